@@ -1,0 +1,26 @@
+#!/usr/bin/env bash
+# Installs every Debian (bookworm) package that dnfkit needs to build, test
+# and benchmark. Idempotent: prints nothing when everything is present.
+# python3-scipy/-numpy/-mne are test-time only (golden vectors); the library
+# and tools never use Python.
+set -euo pipefail
+
+packages=(
+  build-essential cmake ninja-build pkg-config
+  libfftw3-dev libcli11-dev nlohmann-json3-dev
+  libgtest-dev libgmock-dev libbenchmark-dev
+  python3 python3-numpy python3-scipy python3-mne
+)
+
+missing=()
+for p in "${packages[@]}"; do
+  dpkg-query -W -f='${Status}' "$p" 2>/dev/null | grep -q "install ok installed" || missing+=("$p")
+done
+[ ${#missing[@]} -eq 0 ] && exit 0
+
+sudo=()
+[ "$(id -u)" -eq 0 ] || sudo=(sudo)
+echo "install-deps: installing ${missing[*]}"
+"${sudo[@]}" apt-get update -qq
+DEBIAN_FRONTEND=noninteractive "${sudo[@]}" apt-get install -y -qq --no-install-recommends "${missing[@]}" >/dev/null
+echo "install-deps: done"

@@ -1,0 +1,85 @@
+cmake_minimum_required(VERSION 3.25)
+project(dnfkit VERSION 0.1.0
+        DESCRIPTION "Streaming signal processing and the Deep Neuronal Filter"
+        LANGUAGES CXX)
+
+# Options ---------------------------------------------------------------------
+option(DNFKIT_BUILD_TESTS      "Build the unit tests (ctest)"                   ${PROJECT_IS_TOP_LEVEL})
+option(DNFKIT_BUILD_BENCHMARKS "Build the Google Benchmark programs"            ${PROJECT_IS_TOP_LEVEL})
+option(DNFKIT_BUILD_TOOLS      "Build the dnfkit command line"                  ${PROJECT_IS_TOP_LEVEL})
+option(DNFKIT_NATIVE           "Tune for this CPU (-march=native); benchmarks only, never for release builds" OFF)
+option(DNFKIT_SANITIZE         "Build with AddressSanitizer + UndefinedBehaviorSanitizer" OFF)
+option(DNFKIT_REQUIRE_REFERENCE_TOOLS
+       "Fail configuration when python3 with scipy and MNE (the golden-vector generators) is missing" OFF)
+
+if(NOT CMAKE_BUILD_TYPE AND NOT CMAKE_CONFIGURATION_TYPES)
+  set(CMAKE_BUILD_TYPE Release CACHE STRING "Build type" FORCE)
+endif()
+
+set(CMAKE_CXX_STANDARD 20)
+set(CMAKE_CXX_STANDARD_REQUIRED ON)
+set(CMAKE_CXX_EXTENSIONS OFF)
+set(CMAKE_EXPORT_COMPILE_COMMANDS ON)
+
+include(GNUInstallDirs)
+include(CMakePackageConfigHelpers)
+
+find_package(PkgConfig REQUIRED)
+pkg_check_modules(FFTW3 REQUIRED IMPORTED_TARGET fftw3)
+
+# Compile flags for the project's own targets only: warnings are errors here,
+# but never leak to users who link against the installed library.
+add_library(dnfkit_build_flags INTERFACE)
+target_compile_options(dnfkit_build_flags INTERFACE
+  -Wall -Wextra -Wpedantic -Wconversion -Wsign-conversion -Wshadow
+  -Wnon-virtual-dtor -Wold-style-cast -Wcast-align -Woverloaded-virtual
+  -Wnull-dereference -Wdouble-promotion -Wformat=2 -Werror
+  # Configs are aggregates with defaults, filled with designated initialisers
+  # that name only what differs; -Wextra would flag every omitted field.
+  -Wno-missing-field-initializers)
+if(DNFKIT_NATIVE)
+  target_compile_options(dnfkit_build_flags INTERFACE -march=native)
+endif()
+if(DNFKIT_SANITIZE)
+  target_compile_options(dnfkit_build_flags INTERFACE
+    -fsanitize=address,undefined -fno-sanitize-recover=all -fno-omit-frame-pointer)
+  target_link_options(dnfkit_build_flags INTERFACE -fsanitize=address,undefined)
+endif()
+
+add_subdirectory(dsp)
+add_subdirectory(dnf)
+add_subdirectory(io)
+add_subdirectory(daemon)
+add_subdirectory(datasets)
+if(DNFKIT_BUILD_TOOLS)
+  add_subdirectory(tools)
+endif()
+
+if(DNFKIT_BUILD_TESTS)
+  enable_testing()
+  add_subdirectory(tests)
+endif()
+
+# Installation and the CMake package ------------------------------------------
+install(EXPORT dnfkitTargets
+        NAMESPACE dnfkit::
+        DESTINATION ${CMAKE_INSTALL_LIBDIR}/cmake/dnfkit)
+
+file(WRITE ${CMAKE_CURRENT_BINARY_DIR}/dnfkitConfig.cmake.in [==[
+@PACKAGE_INIT@
+include(CMakeFindDependencyMacro)
+find_dependency(PkgConfig)
+pkg_check_modules(FFTW3 REQUIRED IMPORTED_TARGET fftw3)
+include("${CMAKE_CURRENT_LIST_DIR}/dnfkitTargets.cmake")
+check_required_components(dnfkit)
+]==])
+configure_package_config_file(
+  ${CMAKE_CURRENT_BINARY_DIR}/dnfkitConfig.cmake.in
+  ${CMAKE_CURRENT_BINARY_DIR}/dnfkitConfig.cmake
+  INSTALL_DESTINATION ${CMAKE_INSTALL_LIBDIR}/cmake/dnfkit)
+write_basic_package_version_file(
+  ${CMAKE_CURRENT_BINARY_DIR}/dnfkitConfigVersion.cmake
+  COMPATIBILITY SameMinorVersion)
+install(FILES ${CMAKE_CURRENT_BINARY_DIR}/dnfkitConfig.cmake
+              ${CMAKE_CURRENT_BINARY_DIR}/dnfkitConfigVersion.cmake
+        DESTINATION ${CMAKE_INSTALL_LIBDIR}/cmake/dnfkit)

@@ -1,0 +1,1 @@
+# dnf/: see README.md; no targets yet.

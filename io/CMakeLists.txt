@@ -1,0 +1,1 @@
+# io/: see README.md; no targets yet.

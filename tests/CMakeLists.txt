@@ -1,0 +1,66 @@
+find_package(GTest REQUIRED)
+find_package(nlohmann_json REQUIRED)
+include(GoogleTest)
+
+set(DNFKIT_REFERENCE_DIR ${CMAKE_CURRENT_SOURCE_DIR}/reference)
+# Real recordings live beside the project, never inside it.
+get_filename_component(DNFKIT_SHARED_DATASETS ${PROJECT_SOURCE_DIR}/../shared/datasets ABSOLUTE)
+
+add_executable(dnfkit_dsp_tests
+  dsp/test_biquad.cpp
+  dsp/test_butterworth.cpp
+  dsp/test_delay_line.cpp
+  dsp/test_epochs.cpp
+  dsp/test_fir.cpp
+  dsp/test_lms.cpp
+  dsp/test_welch.cpp
+  support/reference.cpp)
+target_include_directories(dnfkit_dsp_tests PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
+target_compile_definitions(dnfkit_dsp_tests PRIVATE
+  DNFKIT_REFERENCE_DIR="${DNFKIT_REFERENCE_DIR}"
+  DNFKIT_SHARED_DATASETS="${DNFKIT_SHARED_DATASETS}")
+target_link_libraries(dnfkit_dsp_tests PRIVATE dnfkit::dsp GTest::gtest_main nlohmann_json::nlohmann_json
+                                               dnfkit_build_flags)
+gtest_discover_tests(dnfkit_dsp_tests DISCOVERY_TIMEOUT 60)
+
+if(DNFKIT_BUILD_TOOLS)
+  add_test(NAME dnfkit_demo_runs COMMAND dnfkit demo --seconds 30)
+  set_tests_properties(dnfkit_demo_runs PROPERTIES PASS_REGULAR_EXPRESSION "mains 49-51 Hz")
+  add_test(NAME dnfkit_rejects_unknown_command COMMAND dnfkit frobnicate)
+  set_tests_properties(dnfkit_rejects_unknown_command PROPERTIES WILL_FAIL TRUE)
+endif()
+
+# The committed golden vectors must be what the generator script produces
+# with Debian's scipy and MNE (guards against stale or hand-edited files).
+find_program(DNFKIT_REFERENCE_PYTHON NAMES python3 PATHS /usr/bin NO_DEFAULT_PATH)
+if(DNFKIT_REFERENCE_PYTHON)
+  execute_process(COMMAND ${DNFKIT_REFERENCE_PYTHON} -c "import scipy, numpy, mne"
+                  RESULT_VARIABLE _dnfkit_reference_missing OUTPUT_QUIET ERROR_QUIET)
+endif()
+if(DNFKIT_SANITIZE)
+  # Python and a downstream build gain nothing from sanitizers; the release
+  # build runs them.
+elseif(DNFKIT_REFERENCE_PYTHON AND _dnfkit_reference_missing EQUAL 0)
+  add_test(NAME golden_vectors_reproducible
+           COMMAND ${DNFKIT_REFERENCE_PYTHON} ${DNFKIT_REFERENCE_DIR}/generate.py
+                   --check ${DNFKIT_REFERENCE_DIR})
+elseif(DNFKIT_REQUIRE_REFERENCE_TOOLS)
+  message(FATAL_ERROR "python3 with scipy, numpy and mne is needed for the golden-vector check "
+                      "(run .ci/install-deps.sh)")
+else()
+  message(STATUS "python3 with scipy/numpy/mne not found: the golden-vector reproducibility test is not registered")
+endif()
+
+# The installed package must be usable with find_package(dnfkit).
+if(NOT DNFKIT_SANITIZE)
+add_test(NAME package_install_and_consume
+         COMMAND ${CMAKE_COMMAND}
+                 -DSOURCE_DIR=${PROJECT_SOURCE_DIR} -DBUILD_DIR=${PROJECT_BINARY_DIR}
+                 -DWORK_DIR=${CMAKE_CURRENT_BINARY_DIR}/package-test
+                 -DCONSUMER_DIR=${CMAKE_CURRENT_SOURCE_DIR}/package
+                 -P ${CMAKE_CURRENT_SOURCE_DIR}/package/run.cmake)
+endif()
+
+if(DNFKIT_BUILD_BENCHMARKS)
+  add_subdirectory(benchmarks)
+endif()

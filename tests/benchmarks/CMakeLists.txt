@@ -1,0 +1,10 @@
+# Google Benchmark programs; not part of ctest. Build with -DDNFKIT_NATIVE=ON
+# for tuned figures, run ./build/tests/benchmarks/dnfkit_bench_dsp.
+find_package(benchmark REQUIRED)
+add_executable(dnfkit_bench_dsp bench_dsp.cpp ../support/reference.cpp)
+target_include_directories(dnfkit_bench_dsp PRIVATE ${PROJECT_SOURCE_DIR}/tests)
+target_compile_definitions(dnfkit_bench_dsp PRIVATE
+  DNFKIT_REFERENCE_DIR="${DNFKIT_REFERENCE_DIR}"
+  DNFKIT_SHARED_DATASETS="${DNFKIT_SHARED_DATASETS}")
+target_link_libraries(dnfkit_bench_dsp PRIVATE dnfkit::dsp benchmark::benchmark nlohmann_json::nlohmann_json
+                                               dnfkit_build_flags)

@@ -1,0 +1,6 @@
+# A downstream project: finds the installed dnfkit and builds against it.
+cmake_minimum_required(VERSION 3.25)
+project(dnfkit_consumer LANGUAGES CXX)
+find_package(dnfkit 0.1 REQUIRED CONFIG)
+add_executable(consumer consumer.cpp)
+target_link_libraries(consumer PRIVATE dnfkit::dsp)

@@ -1,0 +1,67 @@
+#include "support/reference.hpp"
+
+#include <cmath>
+#include <fstream>
+#include <sstream>
+#include <stdexcept>
+
+namespace dnfkit::test {
+
+nlohmann::json load_reference(const std::string& name) {
+  const std::filesystem::path path = std::filesystem::path(DNFKIT_REFERENCE_DIR) / name;
+  std::ifstream in(path);
+  if (!in) throw std::runtime_error("cannot open golden vectors " + path.string());
+  return nlohmann::json::parse(in);
+}
+
+std::vector<double> splitmix64_uniform(std::uint64_t seed, std::size_t n) {
+  std::vector<double> out(n);
+  std::uint64_t state = seed;
+  for (auto& v : out) {
+    state += 0x9E3779B97F4A7C15ULL;
+    std::uint64_t z = state;
+    z = (z ^ (z >> 30)) * 0xBF58476D1CE4E5B9ULL;
+    z = (z ^ (z >> 27)) * 0x94D049BB133111EBULL;
+    z ^= z >> 31;
+    v = static_cast<double>(z >> 11) * (1.0 / 9007199254740992.0) * 2.0 - 1.0;
+  }
+  return out;
+}
+
+std::optional<std::filesystem::path> shared_datasets() {
+  const std::filesystem::path p(DNFKIT_SHARED_DATASETS);
+  if (std::filesystem::is_directory(p)) return p;
+  return std::nullopt;
+}
+
+std::vector<double> read_column(const std::filesystem::path& file, std::size_t column) {
+  std::ifstream in(file, std::ios::binary);
+  if (!in) throw std::runtime_error("cannot open " + file.string());
+  std::stringstream buffer;
+  buffer << in.rdbuf();
+  std::string text = buffer.str();
+  for (auto& c : text) {
+    if (c == '\r') c = '\n';
+  }
+  std::vector<double> out;
+  std::istringstream lines(text);
+  std::string line;
+  while (std::getline(lines, line)) {
+    std::istringstream fields(line);
+    std::string field;
+    std::size_t i = 0;
+    while (fields >> field) {
+      if (i++ == column) {
+        out.push_back(std::stod(field));
+        break;
+      }
+    }
+  }
+  return out;
+}
+
+bool near_relative(double actual, double expected, double rel, double floor) {
+  return std::abs(actual - expected) <= rel * std::max(std::abs(expected), floor);
+}
+
+}  // namespace dnfkit::test

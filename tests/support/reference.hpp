@@ -1,0 +1,30 @@
+#pragma once
+// Helpers shared by the tests: golden vectors, the splitmix64 generator the
+// golden-vector script also uses, tolerance checks, and the real recordings.
+
+#include <cstdint>
+#include <filesystem>
+#include <nlohmann/json.hpp>
+#include <optional>
+#include <string>
+#include <vector>
+
+namespace dnfkit::test {
+
+/// Parsed tests/reference/NAME.
+nlohmann::json load_reference(const std::string& name);
+
+/// n uniform doubles in [-1, 1), bit-identical to generate.py's splitmix64.
+std::vector<double> splitmix64_uniform(std::uint64_t seed, std::size_t n);
+
+/// ../shared/datasets, or nullopt when that folder is absent.
+std::optional<std::filesystem::path> shared_datasets();
+
+/// One whitespace-separated column of a recording (LF, CRLF or CR lines).
+std::vector<double> read_column(const std::filesystem::path& file, std::size_t column);
+
+/// |actual - expected| <= rel * max(|expected|, floor): relative, with an
+/// absolute floor for coefficients that are ~0.
+bool near_relative(double actual, double expected, double rel, double floor);
+
+}  // namespace dnfkit::test

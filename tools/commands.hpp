@@ -1,0 +1,15 @@
+#pragma once
+// Sub-commands of the dnfkit tool. Each registers its options on the app and
+// returns the action to run when it was chosen.
+
+#include <CLI/CLI.hpp>
+
+#include <functional>
+
+namespace dnfkit::tools {
+
+using Action = std::function<int()>;
+
+Action add_demo_command(CLI::App& app);
+
+}  // namespace dnfkit::tools

@@ -1,0 +1,35 @@
+// dnfkit: command-line front end. Parses arguments, runs one sub-command,
+// and turns library errors into a message and a non-zero exit.
+
+#include <exception>
+#include <iostream>
+#include <vector>
+
+#include "commands.hpp"
+
+int main(int argc, char** argv) {
+  CLI::App app{"dnfkit: streaming noise cancellation for EEG (Deep Neuronal Filter, LMS, Laplace)"};
+  app.require_subcommand(1);
+  std::vector<std::pair<CLI::App*, dnfkit::tools::Action>> commands;
+  const auto register_command = [&](auto add) {
+    const auto before = app.get_subcommands({}).size();
+    auto action = add(app);
+    commands.emplace_back(app.get_subcommands({}).at(before), std::move(action));
+  };
+  register_command(dnfkit::tools::add_demo_command);
+
+  try {
+    app.parse(argc, argv);
+  } catch (const CLI::ParseError& e) {
+    return app.exit(e);
+  }
+  try {
+    for (auto& [sub, action] : commands) {
+      if (sub->parsed()) return action();
+    }
+  } catch (const std::exception& e) {
+    std::cerr << "dnfkit: error: " << e.what() << '\n';
+    return 1;
+  }
+  return 1;
+}
