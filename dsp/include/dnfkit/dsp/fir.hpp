@@ -11,6 +11,7 @@
 #include "dnfkit/dsp/block.hpp"
 #include "dnfkit/dsp/butterworth.hpp"
 #include "dnfkit/dsp/delay_line.hpp"
+#include "dnfkit/dsp/dot.hpp"
 #include "dnfkit/dsp/nonfinite.hpp"
 #include "dnfkit/dsp/window.hpp"
 
@@ -34,10 +35,7 @@ class FirFilter : public NonFiniteCounter {
       return record_nonfinite<T>();
     }
     line_.push(x);
-    const auto window = line_.newest_first();
-    T y{};
-    for (std::size_t k = 0; k < taps_.size(); ++k) y += taps_[k] * window[k];
-    return y;
+    return dot(taps_.data(), line_.newest_first().data(), taps_.size());
   }
 
   void filter(std::span<const T> in, std::span<T> out) { filter_block(*this, in, out); }

@@ -15,6 +15,7 @@
 #include <vector>
 
 #include "dnfkit/dsp/delay_line.hpp"
+#include "dnfkit/dsp/dot.hpp"
 #include "dnfkit/dsp/nonfinite.hpp"
 
 namespace dnfkit::dsp {
@@ -47,16 +48,10 @@ class LmsFilter : public NonFiniteCounter {
       return record_nonfinite<T>();
     }
     line_.push(x);
-    const auto window = line_.newest_first();
-    T y{};
-    T energy{};
-    for (std::size_t k = 0; k < weights_.size(); ++k) {
-      y += weights_[k] * window[k];
-      energy += window[k] * window[k];
-    }
-    energy_ = energy;
+    const T* window = line_.newest_first().data();
+    if (config_.normalised) energy_ = dot(window, window, weights_.size());
     have_window_ = true;
-    return y;
+    return dot(weights_.data(), window, weights_.size());
   }
 
   /// Adapts the weights to the error e[n] = d[n] - y[n] of the last filter().
