@@ -70,6 +70,7 @@ file(WRITE ${CMAKE_CURRENT_BINARY_DIR}/dnfkitConfig.cmake.in [==[
 include(CMakeFindDependencyMacro)
 find_dependency(PkgConfig)
 pkg_check_modules(FFTW3 REQUIRED IMPORTED_TARGET fftw3)
+find_dependency(Eigen3 3.3 NO_MODULE)
 include("${CMAKE_CURRENT_LIST_DIR}/dnfkitTargets.cmake")
 check_required_components(dnfkit)
 ]==])

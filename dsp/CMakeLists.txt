@@ -5,6 +5,7 @@ add_library(dnfkit_dsp
   src/epochs.cpp
   src/fir.cpp
   src/lms.cpp
+  src/quality.cpp
   src/welch.cpp
   src/window.cpp)
 add_library(dnfkit::dsp ALIAS dnfkit_dsp)

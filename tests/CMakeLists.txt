@@ -23,6 +23,18 @@ target_link_libraries(dnfkit_dsp_tests PRIVATE dnfkit::dsp GTest::gtest_main nlo
                                                dnfkit_build_flags)
 gtest_discover_tests(dnfkit_dsp_tests DISCOVERY_TIMEOUT 60)
 
+add_executable(dnfkit_dnf_tests
+  dnf/test_network.cpp
+  dnf/test_dnf.cpp
+  support/reference.cpp)
+target_include_directories(dnfkit_dnf_tests PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
+target_compile_definitions(dnfkit_dnf_tests PRIVATE
+  DNFKIT_REFERENCE_DIR="${DNFKIT_REFERENCE_DIR}"
+  DNFKIT_SHARED_DATASETS="${DNFKIT_SHARED_DATASETS}")
+target_link_libraries(dnfkit_dnf_tests PRIVATE dnfkit::dnf dnfkit::datasets GTest::gtest_main
+                                               nlohmann_json::nlohmann_json dnfkit_build_flags)
+gtest_discover_tests(dnfkit_dnf_tests DISCOVERY_TIMEOUT 60)
+
 if(DNFKIT_BUILD_TOOLS)
   add_test(NAME dnfkit_demo_runs COMMAND dnfkit demo --seconds 30)
   set_tests_properties(dnfkit_demo_runs PROPERTIES PASS_REGULAR_EXPRESSION "mains 49-51 Hz")

@@ -1,0 +1,48 @@
+#pragma once
+// Simulated two-channel ring-electrode recordings with ground truth.
+//
+// `published`: the model of the DNF paper's simulation -- fs 500 Hz, 120 s;
+//   noise = white N(0, 15 uV) through a 2nd-order Butterworth band-pass
+//   15-85 Hz (centred at 50 Hz, 70 Hz wide), times 5 for 1.5 s every 15 s;
+//   signal = white N(0, 35 uV) through a 2nd-order Butterworth low-pass at
+//   17 Hz; inner = noise + signal, ring = noise + 0.4 signal.
+// `ring` (default): EEG-like signal (1/f background + 10 Hz alpha) plus a
+//   P300-like evoked potential (10 uV positive peak at 300 ms) at random
+//   7-13 s intervals with a trigger; EMG band-limited 20-120 Hz with
+//   jaw-clench bursts (5x for 1.5 s every 15 s); the muscle reaches the two
+//   electrodes through different short FIR paths (so that a plain
+//   subtraction is not optimal) and the ring picks up alpha times the signal.
+
+#include <cstdint>
+#include <string>
+#include <vector>
+
+namespace dnfkit::datasets {
+
+enum class SimModel { ring, published };
+
+struct SimConfig {
+  SimModel model = SimModel::ring;
+  double fs = 250.0;          ///< ignored by `published` (500 Hz)
+  double seconds = 120.0;
+  std::uint64_t seed = 1;
+  double crosstalk = 0.1;     ///< signal fraction in the ring electrode (`ring`; published: 0.4)
+  double burst_gain = 5.0;
+  double burst_period = 15.0; ///< s
+  double burst_length = 1.5;  ///< s
+
+  void validate() const;
+};
+
+struct SimRecording {
+  double fs = 0;
+  std::vector<double> inner, outer, trigger;
+  std::vector<double> clean;  ///< the signal part of the inner electrode (EEG + evoked potential)
+  std::vector<double> noise;  ///< the noise part of the inner electrode
+};
+
+SimRecording simulate(const SimConfig& config);
+
+SimModel parse_sim_model(const std::string& name);
+
+}  // namespace dnfkit::datasets

@@ -1,0 +1,142 @@
+#include "dnfkit/datasets/simulator.hpp"
+
+#include <cmath>
+#include <numbers>
+#include <random>
+#include <stdexcept>
+
+#include "dnfkit/dsp/biquad.hpp"
+#include "dnfkit/dsp/butterworth.hpp"
+#include "dnfkit/dsp/fir.hpp"
+#include "dnfkit/dsp/format.hpp"
+
+namespace dnfkit::datasets {
+namespace {
+
+using dsp::BiquadCascade;
+
+// Gaussian samples from mt19937_64 by Box-Muller: reproducible across
+// standard libraries (std::normal_distribution is not).
+class Gaussian {
+ public:
+  explicit Gaussian(std::uint64_t seed) : rng_(seed) {}
+  double operator()(double sd) {
+    if (have_spare_) {
+      have_spare_ = false;
+      return sd * spare_;
+    }
+    const double u1 = (static_cast<double>(rng_() >> 11) + 1.0) * (1.0 / 9007199254740993.0);
+    const double u2 = static_cast<double>(rng_() >> 11) * (1.0 / 9007199254740992.0);
+    const double r = std::sqrt(-2.0 * std::log(u1));
+    spare_ = r * std::sin(2 * std::numbers::pi * u2);
+    have_spare_ = true;
+    return sd * r * std::cos(2 * std::numbers::pi * u2);
+  }
+  double uniform(double lo, double hi) {
+    return lo + (hi - lo) * static_cast<double>(rng_() >> 11) * (1.0 / 9007199254740992.0);
+  }
+
+ private:
+  std::mt19937_64 rng_;
+  double spare_ = 0.0;
+  bool have_spare_ = false;
+};
+
+double burst_envelope(const SimConfig& c, double t) {
+  const double phase = std::fmod(t, c.burst_period);
+  return t >= c.burst_period && phase < c.burst_length ? c.burst_gain : 1.0;
+}
+
+SimRecording published(const SimConfig& c) {
+  SimRecording r;
+  r.fs = 500.0;
+  const auto n = static_cast<std::size_t>(c.seconds * r.fs);
+  Gaussian noise_source(c.seed), signal_source(c.seed ^ 0x5DEECE66DULL);
+  BiquadCascade<double> noise_filter(dsp::butterworth_bandpass(2, r.fs, 15.0, 85.0));
+  BiquadCascade<double> signal_filter(dsp::butterworth_lowpass(2, r.fs, 17.0));
+  for (std::size_t i = 0; i < n; ++i) {
+    const double t = static_cast<double>(i) / r.fs;
+    const double noise = noise_filter.filter(noise_source(15e-6)) * burst_envelope(c, t);
+    const double signal = signal_filter.filter(signal_source(35e-6));
+    r.inner.push_back(noise + signal);
+    r.outer.push_back(noise + 0.4 * signal);
+    r.trigger.push_back(0.0);
+    r.clean.push_back(signal);
+    r.noise.push_back(noise);
+  }
+  return r;
+}
+
+SimRecording ring(const SimConfig& c) {
+  SimRecording r;
+  r.fs = c.fs;
+  const auto n = static_cast<std::size_t>(c.seconds * c.fs);
+  Gaussian g(c.seed);
+  // 1/f-like background: white noise through a one-pole low-pass at 1 Hz
+  // plus a weaker broadband part; alpha: 10 Hz band noise.
+  BiquadCascade<double> background(dsp::butterworth_lowpass(1, c.fs, 1.0));
+  BiquadCascade<double> alpha(dsp::butterworth_bandpass(2, c.fs, 8.5, 11.5));
+  BiquadCascade<double> emg(dsp::butterworth_bandpass(2, c.fs, 20.0, std::min(120.0, 0.45 * c.fs)));
+  // Two different paths from the muscle to the electrodes.
+  dsp::FirFilter<double> to_inner({0.9, 0.35, -0.1}), to_ring({0.6, 0.5, 0.25, -0.05});
+
+  // Evoked potential: 10 uV Gaussian peak at 300 ms (sd 50 ms) with a small
+  // negative dip at 150 ms, 800 ms long.
+  const auto ep_len = static_cast<std::size_t>(0.8 * c.fs);
+  std::vector<double> evoked(ep_len);
+  for (std::size_t i = 0; i < ep_len; ++i) {
+    const double t = static_cast<double>(i) / c.fs;
+    evoked[i] = 10e-6 * std::exp(-0.5 * std::pow((t - 0.3) / 0.05, 2)) -
+                2e-6 * std::exp(-0.5 * std::pow((t - 0.15) / 0.03, 2));
+  }
+  std::vector<double> ep(n, 0.0);
+  r.trigger.assign(n, 0.0);
+  for (double t = g.uniform(7.0, 13.0); t < c.seconds - 1.0; t += g.uniform(7.0, 13.0)) {
+    const auto at = static_cast<std::size_t>(t * c.fs);
+    r.trigger[at] = 1.0;
+    for (std::size_t i = 0; i < ep_len && at + i < n; ++i) ep[at + i] += evoked[i];
+  }
+
+  for (std::size_t i = 0; i < n; ++i) {
+    const double t = static_cast<double>(i) / c.fs;
+    const double eeg = background.filter(g(60e-6)) + g(1.5e-6) + alpha.filter(g(12e-6)) + ep[i];
+    const double muscle = emg.filter(g(15e-6)) * burst_envelope(c, t);
+    const double noise_inner = to_inner.filter(muscle), noise_ring = to_ring.filter(muscle);
+    r.inner.push_back(eeg + noise_inner);
+    r.outer.push_back(noise_ring + c.crosstalk * eeg);
+    r.clean.push_back(eeg);
+    r.noise.push_back(noise_inner);
+  }
+  return r;
+}
+
+}  // namespace
+
+void SimConfig::validate() const {
+  using dsp::format_number;
+  if (!std::isfinite(fs) || fs < 100.0) {
+    throw std::invalid_argument("sim: fs " + format_number(fs) + " Hz must be at least 100 Hz");
+  }
+  if (!std::isfinite(seconds) || seconds <= 0.0 || seconds > 24 * 3600.0) {
+    throw std::invalid_argument("sim: duration " + format_number(seconds) + " s must be in (0, 86400]");
+  }
+  if (!std::isfinite(crosstalk) || std::abs(crosstalk) > 10.0) {
+    throw std::invalid_argument("sim: crosstalk " + format_number(crosstalk) + " is implausible");
+  }
+  if (!(burst_period > burst_length) || !(burst_length >= 0.0)) {
+    throw std::invalid_argument("sim: burst length must be shorter than the burst period");
+  }
+}
+
+SimRecording simulate(const SimConfig& config) {
+  config.validate();
+  return config.model == SimModel::published ? published(config) : ring(config);
+}
+
+SimModel parse_sim_model(const std::string& name) {
+  if (name == "ring" || name == "default") return SimModel::ring;
+  if (name == "published") return SimModel::published;
+  throw std::invalid_argument("unknown simulation model '" + name + "' (expected ring or published)");
+}
+
+}  // namespace dnfkit::datasets

@@ -1,0 +1,99 @@
+#pragma once
+// The Deep Neuronal Filter: a funnel-shaped feed-forward net fed by a tapped
+// delay line of the reference (the ring electrode) predicts the noise in the
+// signal (the inner electrode); the prediction, the remover, is subtracted
+// from the delayed signal. The difference is the output and also the error
+// that trains the net by backpropagation, every sample.
+//
+// Timing: filter(s[n], r[n]) returns  s[n - D] - remover[n]  where D =
+// signal_delay (default taps / 2) and the remover sees r[n] .. r[n - taps + 1].
+// So the output lags the input by exactly D samples (the trigger, if any,
+// must be delayed by D as well).
+
+#include <cstddef>
+#include <cstdint>
+#include <iosfwd>
+#include <optional>
+#include <vector>
+
+#include "dnfkit/dnf/network.hpp"
+#include "dnfkit/dsp/delay_line.hpp"
+#include "dnfkit/dsp/running_power.hpp"
+
+namespace dnfkit::dnf {
+
+struct DnfConfig {
+  std::size_t taps = 50;
+  /// Including the output neuron. The paper uses 6; 3 learns faster and
+  /// scored better on every simulation we measured (dnf/README.md).
+  std::size_t layers = 3;
+  std::optional<std::size_t> signal_delay;  ///< samples; default taps / 2
+  double learning_rate = 0.01;
+  std::size_t warmup = 0;  ///< samples before learning starts
+  Activation activation = Activation::tanh;  ///< hidden layers
+  /// The published filter uses tanh here, which caps the remover at +-1 in
+  /// the net's units; linear lets it take any amplitude.
+  Activation output_activation = Activation::linear;
+  /// The net sees the reference divided by its running RMS (and by taps, as
+  /// the published filter divides its delay line) and learns the signal
+  /// divided by the signal's running RMS (the remover is scaled back), so
+  /// the step does not depend on the recording's amplitude or units.
+  /// Off: raw values times input_gain (the published form).
+  bool normalise = true;
+  double power_time_constant = 2500.0;  ///< samples, for the running RMS
+  double input_gain = 1.0;              ///< multiplies the net's inputs when normalise is off
+  bool bias = false;
+  std::uint64_t seed = 1;
+  /// Divergence when |net output| exceeds this (in the net's units: signal
+  /// RMS when normalising) or anything turns non-finite.
+  double divergence_bound = 1e3;
+
+  void validate() const;
+  [[nodiscard]] std::size_t delay() const noexcept { return signal_delay.value_or(taps / 2); }
+  /// n_l = ceil(taps / b^l), b = exp(ln(taps) / (L - 1)), l = 0 .. L-1; last = 1.
+  [[nodiscard]] std::vector<std::size_t> layer_sizes() const;
+};
+
+class DeepNeuronalFilter {
+ public:
+  explicit DeepNeuronalFilter(const DnfConfig& config);
+
+  /// One sample of signal and reference in, the cleaned (delayed) sample out.
+  /// A non-finite input gives NaN for this sample, clears the delay lines and
+  /// running powers (weights stay) and is counted.
+  double filter(double signal, double reference);
+
+  [[nodiscard]] double remover() const noexcept { return remover_; }
+  [[nodiscard]] double delayed_signal() const noexcept { return delayed_signal_; }
+  /// Equals the output: delayed signal minus remover.
+  [[nodiscard]] double error() const noexcept { return error_; }
+  [[nodiscard]] std::size_t delay() const noexcept { return config_.delay(); }
+  [[nodiscard]] std::size_t divergence_events() const noexcept { return divergences_; }
+  [[nodiscard]] std::size_t nonfinite_events() const noexcept { return nonfinite_; }
+  [[nodiscard]] std::size_t samples() const noexcept { return samples_; }
+  [[nodiscard]] const Network& network() const noexcept { return net_; }
+  [[nodiscard]] const DnfConfig& config() const noexcept { return config_; }
+
+  /// Clears the delay lines, running powers and sample count; keeps weights.
+  void reset();
+
+  /// Settings and weights, so a trained filter can be resumed (format in
+  /// dnf/README.md).
+  void save(std::ostream& out) const;
+  static DeepNeuronalFilter load(std::istream& in);
+
+ private:
+  void diverged();
+
+  DnfConfig config_;
+  Network net_;
+  dsp::DelayLine<double> reference_line_;
+  dsp::DelayLine<double> signal_line_;
+  dsp::RunningPower reference_power_;
+  dsp::RunningPower signal_power_;
+  std::vector<double> net_input_;
+  double remover_ = 0.0, delayed_signal_ = 0.0, error_ = 0.0;
+  std::size_t samples_ = 0, divergences_ = 0, nonfinite_ = 0;
+};
+
+}  // namespace dnfkit::dnf

@@ -1,0 +1,87 @@
+#pragma once
+// Fully connected feed-forward network. It holds weights and the per-sample
+// state a learning rule needs (inputs, weighted sums, outputs, deltas); the
+// rules themselves live apart (backprop.hpp, and the closed-loop learners),
+// so that every rule works on the same layers.
+
+#include <Eigen/Core>
+
+#include <cstdint>
+#include <iosfwd>
+#include <span>
+#include <vector>
+
+#include "dnfkit/dnf/activation.hpp"
+
+namespace dnfkit::dnf {
+
+using Matrix = Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor>;
+using Vector = Eigen::VectorXd;
+
+struct LayerSpec {
+  std::size_t neurons = 1;
+  Activation activation = Activation::tanh;
+};
+
+struct NetworkConfig {
+  std::size_t inputs = 1;
+  std::vector<LayerSpec> layers;  ///< first hidden layer .. output layer
+  bool bias = false;              ///< signals are DC-free; off as in the thesis
+  std::uint64_t seed = 1;         ///< weights uniform in [-0.5, 0.5) from this seed
+
+  void validate() const;
+};
+
+struct Layer {
+  Activation activation;
+  Matrix weights;          ///< neurons x inputs: w(j, i) from input i to neuron j
+  Vector bias;             ///< empty without bias
+  Matrix initial_weights;  ///< for the weight distance and reset
+  Vector initial_bias;
+  Vector sum;     ///< v, the weighted sums of the last forward pass
+  Vector output;  ///< y = f(v)
+  Vector delta;   ///< the error signal a rule placed here
+
+  [[nodiscard]] std::size_t neurons() const noexcept { return static_cast<std::size_t>(weights.rows()); }
+  [[nodiscard]] std::size_t inputs() const noexcept { return static_cast<std::size_t>(weights.cols()); }
+};
+
+class Network {
+ public:
+  explicit Network(const NetworkConfig& config);
+
+  /// Forward pass; returns the output layer's activations. Never allocates.
+  const Vector& forward(std::span<const double> input);
+
+  /// The input that layer l saw in the last forward pass.
+  [[nodiscard]] const Vector& layer_input(std::size_t l) const noexcept {
+    return l == 0 ? input_ : layers_[l - 1].output;
+  }
+  [[nodiscard]] std::size_t size() const noexcept { return layers_.size(); }
+  [[nodiscard]] Layer& layer(std::size_t l) noexcept { return layers_[l]; }
+  [[nodiscard]] const Layer& layer(std::size_t l) const noexcept { return layers_[l]; }
+  [[nodiscard]] const Layer& output_layer() const noexcept { return layers_.back(); }
+  [[nodiscard]] std::size_t inputs() const noexcept { return static_cast<std::size_t>(input_.size()); }
+  [[nodiscard]] const NetworkConfig& config() const noexcept { return config_; }
+
+  /// Euclidean distance of layer l's weights (and bias) from their initial values.
+  [[nodiscard]] double weight_distance(std::size_t l) const;
+  /// Restores the initial weights and clears the per-sample state.
+  void reset_weights();
+  /// True when every weight and bias is finite.
+  [[nodiscard]] bool finite() const;
+  /// Multiply-adds of one forward pass.
+  [[nodiscard]] std::size_t connections() const noexcept;
+
+  /// Text format, documented in dnf/README.md: settings, weights and the
+  /// initial weights (so distances continue after a resume).
+  void save(std::ostream& out) const;
+  static Network load(std::istream& in);
+
+ private:
+  NetworkConfig config_;
+  Vector input_;
+  std::vector<Layer> layers_;
+};
+
+}  // namespace dnfkit::dnf

@@ -1,0 +1,191 @@
+#include "dnfkit/dnf/deep_neuronal_filter.hpp"
+
+#include <cmath>
+#include <istream>
+#include <limits>
+#include <ostream>
+#include <stdexcept>
+#include <string>
+
+#include "dnfkit/dnf/backprop.hpp"
+#include "dnfkit/dsp/format.hpp"
+
+namespace dnfkit::dnf {
+namespace {
+
+using dsp::format_number;
+
+NetworkConfig network_config(const DnfConfig& c) {
+  c.validate();
+  NetworkConfig n;
+  n.inputs = c.taps;
+  n.bias = c.bias;
+  n.seed = c.seed;
+  const auto sizes = c.layer_sizes();
+  for (std::size_t l = 0; l < sizes.size(); ++l) {
+    n.layers.push_back({sizes[l], l + 1 == sizes.size() ? c.output_activation : c.activation});
+  }
+  return n;
+}
+
+double inverse_rms(double power) { return power > 0.0 ? 1.0 / std::sqrt(power) : 0.0; }
+
+}  // namespace
+
+void DnfConfig::validate() const {
+  if (taps < 1) throw std::invalid_argument("DNF: taps must be at least 1, got 0");
+  if (layers < 1) throw std::invalid_argument("DNF: layers must be at least 1, got 0");
+  if (delay() >= taps + 100000) {
+    throw std::invalid_argument("DNF: signal delay " + std::to_string(delay()) + " is implausibly long");
+  }
+  if (!std::isfinite(learning_rate) || learning_rate < 0.0) {
+    throw std::invalid_argument("DNF: learning rate " + format_number(learning_rate) +
+                                " must be finite and non-negative");
+  }
+  if (!std::isfinite(power_time_constant) || power_time_constant < 1.0) {
+    throw std::invalid_argument("DNF: power time constant " + format_number(power_time_constant) +
+                                " samples must be at least 1");
+  }
+  if (!std::isfinite(input_gain) || input_gain == 0.0) {
+    throw std::invalid_argument("DNF: input gain " + format_number(input_gain) + " must be finite and non-zero");
+  }
+  if (!(divergence_bound > 0.0)) {
+    throw std::invalid_argument("DNF: divergence bound " + format_number(divergence_bound) + " must be positive");
+  }
+}
+
+std::vector<std::size_t> DnfConfig::layer_sizes() const {
+  std::vector<std::size_t> sizes;
+  if (layers == 1) return {1};
+  const double b = std::exp(std::log(static_cast<double>(taps)) / static_cast<double>(layers - 1));
+  for (std::size_t l = 0; l + 1 < layers; ++l) {
+    const double n = static_cast<double>(taps) / std::pow(b, static_cast<double>(l));
+    // Guard against ceil(2.0000000000004) = 3 from rounding in pow.
+    sizes.push_back(std::max<std::size_t>(1, static_cast<std::size_t>(std::ceil(n - 1e-9))));
+  }
+  sizes.push_back(1);  // taps / b^(L-1) = 1 exactly
+  return sizes;
+}
+
+DeepNeuronalFilter::DeepNeuronalFilter(const DnfConfig& config)
+    : config_(config),
+      net_(network_config(config)),
+      reference_line_(config.taps),
+      signal_line_(config.delay() + 1),
+      reference_power_(config.power_time_constant),
+      signal_power_(config.power_time_constant),
+      net_input_(config.taps, 0.0) {}
+
+double DeepNeuronalFilter::filter(double signal, double reference) {
+  if (!std::isfinite(signal) || !std::isfinite(reference)) {
+    ++nonfinite_;
+    reset();
+    remover_ = delayed_signal_ = error_ = std::numeric_limits<double>::quiet_NaN();
+    return error_;
+  }
+  ++samples_;
+  reference_line_.push(reference);
+  signal_line_.push(signal);
+  delayed_signal_ = signal_line_[config_.delay()];
+
+  double in_scale = config_.input_gain, out_scale = 1.0;
+  if (config_.normalise) {
+    // Unit-RMS reference, divided by the number of taps as in the published
+    // filter, keeps the first layer's sums O(1) for any taps.
+    in_scale = inverse_rms(reference_power_.push(reference)) / static_cast<double>(config_.taps);
+    const double signal_power = signal_power_.push(signal);
+    out_scale = std::sqrt(signal_power);
+  }
+  const auto window = reference_line_.newest_first();
+  for (std::size_t k = 0; k < net_input_.size(); ++k) net_input_[k] = window[k] * in_scale;
+
+  const double y = net_.forward(net_input_)(0);
+  remover_ = y * out_scale;
+  error_ = delayed_signal_ - remover_;
+  if (!std::isfinite(y) || std::abs(y) > config_.divergence_bound || !std::isfinite(error_)) {
+    diverged();
+    return error_;
+  }
+  if (samples_ > config_.warmup && config_.learning_rate > 0.0) {
+    // The error in the net's units: signal RMS when normalising.
+    const double net_error = config_.normalise ? (out_scale > 0.0 ? error_ / out_scale : 0.0) : error_;
+    backprop(net_, net_error, config_.learning_rate);
+    // A cheap periodic scan catches weights that overflowed without (yet)
+    // reaching the output.
+    if (samples_ % 1024 == 0 && !net_.finite()) diverged();
+  }
+  return error_;
+}
+
+void DeepNeuronalFilter::diverged() {
+  ++divergences_;
+  net_.reset_weights();
+  remover_ = 0.0;
+  error_ = delayed_signal_;
+}
+
+void DeepNeuronalFilter::reset() {
+  reference_line_.reset();
+  signal_line_.reset();
+  reference_power_.reset();
+  signal_power_.reset();
+  samples_ = 0;
+}
+
+void DeepNeuronalFilter::save(std::ostream& out) const {
+  const auto old_precision = out.precision(std::numeric_limits<double>::max_digits10);
+  const auto& c = config_;
+  out << "dnfkit-dnf 1\n"
+      << "taps " << c.taps << "\nlayers " << c.layers << "\nsignal_delay " << c.delay()
+      << "\nlearning_rate " << c.learning_rate << "\nwarmup " << c.warmup
+      << "\nactivation " << to_string(c.activation) << "\noutput_activation " << to_string(c.output_activation)
+      << "\nnormalise " << (c.normalise ? 1 : 0) << "\npower_time_constant " << c.power_time_constant
+      << "\ninput_gain " << c.input_gain << "\nbias " << (c.bias ? 1 : 0) << "\nseed " << c.seed
+      << "\ndivergence_bound " << c.divergence_bound << '\n';
+  out.precision(old_precision);
+  net_.save(out);
+}
+
+DeepNeuronalFilter DeepNeuronalFilter::load(std::istream& in) {
+  std::string key;
+  int version = 0;
+  if (!(in >> key >> version) || key != "dnfkit-dnf" || version != 1) {
+    throw std::runtime_error("DNF file: not a dnfkit-dnf version 1 file");
+  }
+  DnfConfig c;
+  const auto read = [&](const char* name, auto& value) {
+    if (!(in >> key) || key != name || !(in >> value)) {
+      throw std::runtime_error(std::string("DNF file: expected ") + name + ", found '" + key + "'");
+    }
+  };
+  std::size_t delay = 0;
+  int normalise = 0, bias = 0;
+  std::string activation, output_activation;
+  read("taps", c.taps);
+  read("layers", c.layers);
+  read("signal_delay", delay);
+  read("learning_rate", c.learning_rate);
+  read("warmup", c.warmup);
+  read("activation", activation);
+  read("output_activation", output_activation);
+  read("normalise", normalise);
+  read("power_time_constant", c.power_time_constant);
+  read("input_gain", c.input_gain);
+  read("bias", bias);
+  read("seed", c.seed);
+  read("divergence_bound", c.divergence_bound);
+  c.signal_delay = delay;
+  c.activation = parse_activation(activation);
+  c.output_activation = parse_activation(output_activation);
+  c.normalise = normalise != 0;
+  c.bias = bias != 0;
+  DeepNeuronalFilter f(c);
+  Network net = Network::load(in);
+  if (net.inputs() != f.net_.inputs() || net.size() != f.net_.size()) {
+    throw std::runtime_error("DNF file: the network does not match the settings");
+  }
+  f.net_ = std::move(net);
+  return f;
+}
+
+}  // namespace dnfkit::dnf

@@ -1,0 +1,45 @@
+#pragma once
+// Running mean square, an exponential average with time constant tau
+// samples, bias-corrected like Adam's moments so that it is valid from the
+// first sample (plain EMAs start at 0 and underestimate for ~tau samples).
+// It scales exactly with its input: power(k x) = k^2 power(x).
+
+#include <cmath>
+#include <cstddef>
+#include <stdexcept>
+
+#include "dnfkit/dsp/format.hpp"
+
+namespace dnfkit::dsp {
+
+class RunningPower {
+ public:
+  explicit RunningPower(double time_constant_samples) : alpha_(1.0 / time_constant_samples) {
+    if (!std::isfinite(time_constant_samples) || time_constant_samples < 1.0) {
+      throw std::invalid_argument("RunningPower: time constant " + format_number(time_constant_samples) +
+                                  " samples must be at least 1");
+    }
+  }
+
+  /// Adds a finite sample; returns the updated estimate.
+  double push(double x) noexcept {
+    sum_ += alpha_ * (x * x - sum_);
+    decay_ *= 1.0 - alpha_;
+    return value();
+  }
+
+  /// Mean square so far; 0 before the first sample.
+  [[nodiscard]] double value() const noexcept { return decay_ < 1.0 ? sum_ / (1.0 - decay_) : 0.0; }
+
+  void reset() noexcept {
+    sum_ = 0.0;
+    decay_ = 1.0;
+  }
+
+ private:
+  double alpha_;
+  double sum_ = 0.0;
+  double decay_ = 1.0;  // (1 - alpha)^n
+};
+
+}  // namespace dnfkit::dsp

@@ -1,0 +1,231 @@
+#include <gtest/gtest.h>
+
+#include <algorithm>
+#include <cmath>
+#include <numbers>
+#include <sstream>
+
+#include "dnfkit/datasets/simulator.hpp"
+#include "dnfkit/dnf/deep_neuronal_filter.hpp"
+#include "dnfkit/dnf/noise_canceller.hpp"
+#include "dnfkit/dsp/quality.hpp"
+#include "dnfkit/dsp/welch.hpp"
+#include "support/reference.hpp"
+
+using namespace dnfkit;
+using namespace dnfkit::dnf;
+
+namespace {
+
+double power(std::span<const double> x) {
+  double s = 0.0;
+  for (double v : x) s += v * v;
+  return s / static_cast<double>(x.size());
+}
+
+// The clean signal as the output sees it: same pre-filter, same delay.
+std::vector<double> clean_as_output(const std::vector<double>& clean, const CancellerConfig& c) {
+  dsp::BiquadCascade<double> f(prefilter_sections(c.prefilter, c.fs, c.prefilter.signal_highpass));
+  dsp::DelayLine<double> d(c.dnf.delay() + 1);
+  std::vector<double> out;
+  for (double v : clean) {
+    d.push(f.filter(v));
+    out.push_back(d[c.dnf.delay()]);
+  }
+  return out;
+}
+
+}  // namespace
+
+TEST(DnfConfig, FunnelLayerSizes) {
+  // taps 100, 6 layers: b = 100^(1/5) = 2.512 -> 100, 40, 16, 7 (6.31), 3 (2.51), 1.
+  const DnfConfig c{.taps = 100, .layers = 6};
+  EXPECT_EQ(c.layer_sizes(), (std::vector<std::size_t>{100, 40, 16, 7, 3, 1}));
+  EXPECT_EQ((DnfConfig{.taps = 50, .layers = 1}.layer_sizes()), (std::vector<std::size_t>{1}));
+  EXPECT_EQ((DnfConfig{.taps = 8, .layers = 4}.layer_sizes()), (std::vector<std::size_t>{8, 4, 2, 1}));
+  EXPECT_THROW(DeepNeuronalFilter({.taps = 0}), std::invalid_argument);
+  EXPECT_THROW(DeepNeuronalFilter({.taps = 10, .learning_rate = -1.0}), std::invalid_argument);
+}
+
+// Output n is signal[n - D] - remover: with learning off and a zero
+// reference the remover is 0, so the output is the input delayed by D.
+TEST(DeepNeuronalFilter, DelaysTheSignalByExactlyD) {
+  for (std::size_t taps : {1u, 10u, 51u}) {
+    DeepNeuronalFilter f({.taps = taps, .learning_rate = 0.0});
+    ASSERT_EQ(f.delay(), taps / 2);
+    for (int n = 0; n < 200; ++n) {
+      const double out = f.filter(static_cast<double>(n), 0.0);
+      ASSERT_EQ(out, n >= static_cast<int>(taps / 2) ? static_cast<double>(n - static_cast<int>(taps / 2)) : 0.0);
+      ASSERT_EQ(f.delayed_signal(), out);
+      ASSERT_EQ(f.error(), out);
+    }
+  }
+  DeepNeuronalFilter custom({.taps = 10, .signal_delay = 7, .learning_rate = 0.0});
+  EXPECT_EQ(custom.delay(), 7u);
+}
+
+TEST(DeepNeuronalFilter, DeterministicForASeed) {
+  const auto s = test::splitmix64_uniform(1, 3000), r = test::splitmix64_uniform(2, 3000);
+  DeepNeuronalFilter a({.taps = 20, .seed = 5}), b({.taps = 20, .seed = 5}), c({.taps = 20, .seed = 6});
+  double diff = 0.0;
+  for (std::size_t i = 0; i < s.size(); ++i) {
+    const double ya = a.filter(s[i] + r[i], r[i]);
+    ASSERT_EQ(ya, b.filter(s[i] + r[i], r[i]));
+    diff += std::abs(ya - c.filter(s[i] + r[i], r[i]));
+  }
+  EXPECT_GT(diff, 0.0);
+}
+
+// Improvement 1: a tanh output neuron caps the remover at +-1 in the net's
+// units. With noise 3 sin(wt), the best a capped remover can do is
+// clip(3 sin, -1, 1), which leaves a fixed part of the noise power; a
+// linear output removes practically all of it.
+TEST(DeepNeuronalFilter, LinearOutputRemovesNoiseBeyondTanhRange) {
+  const auto run = [](Activation out) {
+    DeepNeuronalFilter f({.taps = 8, .layers = 3, .learning_rate = 0.05, .output_activation = out, .normalise = false});
+    std::vector<double> y;
+    for (int n = 0; n < 40000; ++n) {
+      const double ref = std::sin(2 * std::numbers::pi * 13.0 * n / 250.0);
+      y.push_back(f.filter(3.0 * ref, ref));
+    }
+    return power(std::span<const double>(y).last(5000)) / 4.5;  // noise power 9/2
+  };
+  double floor = 0.0;  // mean (3 sin - clip(3 sin))^2 over a period, / 4.5
+  for (int i = 0; i < 100000; ++i) {
+    const double v = 3.0 * std::sin(2 * std::numbers::pi * i / 100000.0);
+    floor += std::pow(v - std::clamp(v, -1.0, 1.0), 2) / 100000.0 / 4.5;
+  }
+  EXPECT_GT(run(Activation::tanh), 0.99 * floor);
+  EXPECT_LT(run(Activation::linear), 1e-3);
+}
+
+// Improvement 2: with normalisation the same recording in volts and in
+// microvolts gives the same cleaned signal up to the factor 1e6 (to
+// rounding: the units enter only through running RMS values that scale
+// exactly; 1e-9 of the RMS leaves room for rounding amplified by learning).
+TEST(NoiseCanceller, AmplitudeInvariantWithNormalisation) {
+  const auto rec = datasets::simulate({.seconds = 20.0, .seed = 3});
+  auto config = CancellerConfig::defaults_for(rec.fs);
+  NoiseCanceller volts(config), microvolts(config);
+  double max_diff = 0.0, sum_sq = 0.0;
+  for (std::size_t i = 0; i < rec.inner.size(); ++i) {
+    const auto a = volts.process(rec.inner[i], rec.outer[i]);
+    const auto b = microvolts.process(rec.inner[i] * 1e6, rec.outer[i] * 1e6);
+    max_diff = std::max({max_diff, std::abs(a.dnf * 1e6 - b.dnf), std::abs(a.nlms * 1e6 - b.nlms)});
+    sum_sq += b.dnf * b.dnf;
+  }
+  const double rms = std::sqrt(sum_sq / static_cast<double>(rec.inner.size()));
+  EXPECT_LT(max_diff, 1e-9 * rms);
+  EXPECT_GT(volts.dnf().network().weight_distance(0), 0.0);  // it did learn
+}
+
+// Improvement 4: exceeding the bound resets the net and passes the delayed
+// signal through for that sample.
+TEST(DeepNeuronalFilter, DivergenceResetsTheNetAndPassesTheSignal) {
+  DeepNeuronalFilter f({.taps = 10, .learning_rate = 0.5, .normalise = false, .divergence_bound = 1e-6});
+  const auto s = test::splitmix64_uniform(7, 500);
+  for (std::size_t i = 0; i < s.size(); ++i) {
+    const double out = f.filter(s[i], s[i]);
+    ASSERT_EQ(out, f.delayed_signal());
+    ASSERT_EQ(f.remover(), 0.0);
+  }
+  EXPECT_GT(f.divergence_events(), 400u);
+  EXPECT_EQ(f.network().weight_distance(0), 0.0);
+}
+
+TEST(DeepNeuronalFilter, NonFiniteInputIsCountedAndForgotten) {
+  DeepNeuronalFilter f({.taps = 10}), fresh({.taps = 10});
+  const auto s = test::splitmix64_uniform(8, 400);
+  EXPECT_TRUE(std::isnan(f.filter(std::nan(""), 0.1)));
+  EXPECT_EQ(f.nonfinite_events(), 1u);
+  // Weights are untouched by the NaN, state is fresh: same as a new filter.
+  for (double v : s) ASSERT_EQ(f.filter(v, v), fresh.filter(v, v));
+}
+
+TEST(DeepNeuronalFilter, SaveAndResume) {
+  const auto s = test::splitmix64_uniform(9, 2000);
+  DeepNeuronalFilter f({.taps = 12, .seed = 4});
+  for (double v : s) f.filter(v, v);
+  std::stringstream file;
+  f.save(file);
+  auto g = DeepNeuronalFilter::load(file);
+  EXPECT_EQ(g.config().taps, 12u);
+  EXPECT_EQ(g.network().weight_distance(0), f.network().weight_distance(0));
+  f.reset();
+  for (double v : s) ASSERT_EQ(f.filter(v, 0.5 * v), g.filter(v, 0.5 * v));
+}
+
+// On a short simulated recording the DNF's output is closer to the clean
+// signal than the unfiltered inner electrode by a clear margin.
+TEST(NoiseCanceller, BeatsTheUnfilteredSignalOnASimulation) {
+  const auto rec = datasets::simulate({.seconds = 60.0, .seed = 11});
+  const auto config = CancellerConfig::defaults_for(rec.fs);
+  NoiseCanceller chain(config);
+  std::vector<double> inner, dnf;
+  for (std::size_t i = 0; i < rec.inner.size(); ++i) {
+    const auto out = chain.process(rec.inner[i], rec.outer[i], rec.trigger[i]);
+    inner.push_back(out.signal);
+    dnf.push_back(out.dnf);
+  }
+  const auto clean = clean_as_output(rec.clean, config);
+  const std::size_t half = rec.inner.size() / 2;  // after convergence
+  const auto tail = [&](const std::vector<double>& v) { return std::span<const double>(v).subspan(half); };
+  const double snr_inner = dsp::snr_db(tail(inner), tail(clean));
+  const double snr_dnf = dsp::snr_db(tail(dnf), tail(clean));
+  EXPECT_GT(snr_dnf, snr_inner + 3.0) << "inner " << snr_inner << " dB, DNF " << snr_dnf << " dB";
+  EXPECT_EQ(chain.dnf().divergence_events(), 0u);
+}
+
+TEST(NoiseCanceller, TriggerAndColumnsAreAlignedWithTheOutput) {
+  auto config = CancellerConfig::defaults_for(250.0);
+  config.prefilter.enabled = false;
+  config.dnf.learning_rate = 0.0;
+  NoiseCanceller chain(config);
+  const std::size_t d = chain.delay();
+  for (std::size_t n = 0; n < 300; ++n) {
+    const auto out = chain.process(static_cast<double>(n), 0.5 * static_cast<double>(n), n == 100 ? 1.0 : 0.0);
+    const double expected = n >= d ? static_cast<double>(n - d) : 0.0;
+    ASSERT_EQ(out.signal, expected);
+    ASSERT_EQ(out.laplace, expected - 0.5 * expected);
+    ASSERT_EQ(out.trigger, n == 100 + d ? 1.0 : 0.0);
+  }
+}
+
+// The DNF removes mains from a real ECG, the reference being a 50 Hz sine
+// in step with the samples: at least 30 dB less power at 50 Hz once learned.
+TEST(DeepNeuronalFilter, RemovesMainsFromRealEcg) {
+  const auto datasets = test::shared_datasets();
+  if (!datasets) GTEST_SKIP() << "../shared/datasets not found: mains removal on real ECG not checked";
+  const auto adc = test::read_column(*datasets / "ecg-mains" / "ecg50hz.dat", 0);
+  ASSERT_GT(adc.size(), 10000u);  // 10 s
+  const double fs = 1000.0;
+  DeepNeuronalFilter f({.taps = 20, .layers = 3, .learning_rate = 0.025});
+  std::vector<double> in, out;
+  for (std::size_t n = 0; n < adc.size(); ++n) {
+    const double ref = std::sin(2 * std::numbers::pi * 50.0 * static_cast<double>(n) / fs);
+    out.push_back(f.filter(adc[n] - 2048.0, ref));
+    in.push_back(f.delayed_signal());
+  }
+  const std::size_t start = adc.size() / 2;  // the last 5 s, after convergence
+  dsp::Welch welch({.fs = fs, .nperseg = 1000});
+  const auto before = welch.estimate(std::span<const double>(in).subspan(start));
+  const auto after = welch.estimate(std::span<const double>(out).subspan(start));
+  const double drop_db = 10 * std::log10(dsp::band_power(before, 50.0, 50.0) / dsp::band_power(after, 50.0, 50.0));
+  EXPECT_GT(drop_db, 30.0);
+}
+
+TEST(CancellerBank, ChannelsWithOwnOrSharedReferences) {
+  auto config = CancellerConfig::defaults_for(250.0);
+  const auto a = test::splitmix64_uniform(20, 1000), b = test::splitmix64_uniform(21, 1000);
+  CancellerBank bank(config, {{0, 2}, {1, 2}}, 3);
+  NoiseCanceller alone(config);
+  std::vector<double> out(2);
+  for (std::size_t i = 0; i < a.size(); ++i) {
+    const std::vector<double> frame{a[i], b[i], 0.5 * a[i]};
+    bank.process(frame, out);
+    ASSERT_EQ(out[0], alone.process(a[i], 0.5 * a[i]).dnf);
+  }
+  EXPECT_THROW(CancellerBank(config, {{0, 3}}, 3), std::invalid_argument);
+  std::vector<double> wrong(1);
+  EXPECT_THROW(bank.process(std::vector<double>(3, 0.0), wrong), std::invalid_argument);
+}
