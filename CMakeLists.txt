@@ -26,6 +26,7 @@ include(CMakePackageConfigHelpers)
 
 find_package(PkgConfig REQUIRED)
 pkg_check_modules(FFTW3 REQUIRED IMPORTED_TARGET fftw3)
+find_package(Threads REQUIRED)
 
 # Compile flags for the project's own targets only: warnings are errors here,
 # but never leak to users who link against the installed library.
@@ -33,7 +34,9 @@ add_library(dnfkit_build_flags INTERFACE)
 target_compile_options(dnfkit_build_flags INTERFACE
   -Wall -Wextra -Wpedantic -Wconversion -Wsign-conversion -Wshadow
   -Wnon-virtual-dtor -Wold-style-cast -Wcast-align -Woverloaded-virtual
-  -Wnull-dereference -Wdouble-promotion -Wformat=2 -Werror
+  -Wdouble-promotion -Wformat=2 -Werror
+  # -Wnull-dereference is left out: GCC 12 reports it inside libstdc++'s
+  # streambuf for ordinary stream use.
   # Configs are aggregates with defaults, filled with designated initialisers
   # that name only what differs; -Wextra would flag every omitted field.
   -Wno-missing-field-initializers)

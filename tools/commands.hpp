@@ -11,5 +11,8 @@ namespace dnfkit::tools {
 using Action = std::function<int()>;
 
 Action add_demo_command(CLI::App& app);
+Action add_clean_command(CLI::App& app);
+Action add_sim_command(CLI::App& app);
+Action add_quality_command(CLI::App& app);
 
 }  // namespace dnfkit::tools

@@ -16,6 +16,9 @@ int main(int argc, char** argv) {
     auto action = add(app);
     commands.emplace_back(app.get_subcommands({}).at(before), std::move(action));
   };
+  register_command(dnfkit::tools::add_clean_command);
+  register_command(dnfkit::tools::add_sim_command);
+  register_command(dnfkit::tools::add_quality_command);
   register_command(dnfkit::tools::add_demo_command);
 
   try {

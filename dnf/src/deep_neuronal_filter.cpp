@@ -74,7 +74,17 @@ DeepNeuronalFilter::DeepNeuronalFilter(const DnfConfig& config)
       signal_line_(config.delay() + 1),
       reference_power_(config.power_time_constant),
       signal_power_(config.power_time_constant),
-      net_input_(config.taps, 0.0) {}
+      net_input_(config.taps, 0.0) {
+  if (config_.zero_output_weights) {
+    // A random output layer makes the untrained remover a random filter of
+    // the reference, added to the output until learning undoes it; from zero
+    // the remover starts silent (as LMS does) and the gradient reaches the
+    // hidden layers as soon as the output weights move.
+    auto& out = net_.layer(net_.size() - 1);
+    out.weights.setZero();
+    out.initial_weights.setZero();
+  }
+}
 
 double DeepNeuronalFilter::filter(double signal, double reference) {
   if (!std::isfinite(signal) || !std::isfinite(reference)) {
@@ -100,13 +110,16 @@ double DeepNeuronalFilter::filter(double signal, double reference) {
   for (std::size_t k = 0; k < net_input_.size(); ++k) net_input_[k] = window[k] * in_scale;
 
   const double y = net_.forward(net_input_)(0);
-  remover_ = y * out_scale;
+  // The untrained net's output is arbitrary: subtract it only once the
+  // net learns, so that the warm-up passes the signal through unchanged.
+  const bool learning = samples_ > config_.warmup && config_.learning_rate > 0.0;
+  remover_ = learning ? y * out_scale : 0.0;
   error_ = delayed_signal_ - remover_;
   if (!std::isfinite(y) || std::abs(y) > config_.divergence_bound || !std::isfinite(error_)) {
     diverged();
     return error_;
   }
-  if (samples_ > config_.warmup && config_.learning_rate > 0.0) {
+  if (learning) {
     // The error in the net's units: signal RMS when normalising.
     const double net_error = config_.normalise ? (out_scale > 0.0 ? error_ / out_scale : 0.0) : error_;
     backprop(net_, net_error, config_.learning_rate);
@@ -141,7 +154,8 @@ void DeepNeuronalFilter::save(std::ostream& out) const {
       << "\nactivation " << to_string(c.activation) << "\noutput_activation " << to_string(c.output_activation)
       << "\nnormalise " << (c.normalise ? 1 : 0) << "\npower_time_constant " << c.power_time_constant
       << "\ninput_gain " << c.input_gain << "\nbias " << (c.bias ? 1 : 0) << "\nseed " << c.seed
-      << "\ndivergence_bound " << c.divergence_bound << '\n';
+      << "\ndivergence_bound " << c.divergence_bound << "\nzero_output_weights " << (c.zero_output_weights ? 1 : 0)
+      << '\n';
   out.precision(old_precision);
   net_.save(out);
 }
@@ -174,6 +188,9 @@ DeepNeuronalFilter DeepNeuronalFilter::load(std::istream& in) {
   read("bias", bias);
   read("seed", c.seed);
   read("divergence_bound", c.divergence_bound);
+  int zero_output = 1;
+  read("zero_output_weights", zero_output);
+  c.zero_output_weights = zero_output != 0;
   c.signal_delay = delay;
   c.activation = parse_activation(activation);
   c.output_activation = parse_activation(output_activation);

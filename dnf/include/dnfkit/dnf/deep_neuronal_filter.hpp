@@ -29,7 +29,9 @@ struct DnfConfig {
   std::size_t layers = 3;
   std::optional<std::size_t> signal_delay;  ///< samples; default taps / 2
   double learning_rate = 0.01;
-  std::size_t warmup = 0;  ///< samples before learning starts
+  /// Samples before learning starts; meanwhile the remover is 0 and the
+  /// output is the delayed signal.
+  std::size_t warmup = 0;
   Activation activation = Activation::tanh;  ///< hidden layers
   /// The published filter uses tanh here, which caps the remover at +-1 in
   /// the net's units; linear lets it take any amplitude.
@@ -44,6 +46,9 @@ struct DnfConfig {
   double input_gain = 1.0;              ///< multiplies the net's inputs when normalise is off
   bool bias = false;
   std::uint64_t seed = 1;
+  /// Start the output neuron's weights at 0 (the others uniform in
+  /// [-0.5, 0.5)), so that the untrained filter removes nothing.
+  bool zero_output_weights = true;
   /// Divergence when |net output| exceeds this (in the net's units: signal
   /// RMS when normalising) or anything turns non-finite.
   double divergence_bound = 1e3;

@@ -42,7 +42,7 @@ struct CancellerConfig {
   DnfConfig dnf;
   /// The LMS and NLMS baselines see the reference and signal in units of
   /// their running RMS, as the DNF does, so one step suits any recording.
-  double lms_step = 1e-3;   ///< LMS: w += step e x (unit-RMS inputs)
+  double lms_step = 2e-4;   ///< LMS: w += step e x (unit-RMS inputs)
   double nlms_step = 0.05;  ///< NLMS: w += step e x / (x.x)
   bool baselines = true;
 

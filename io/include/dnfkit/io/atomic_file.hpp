@@ -1,0 +1,31 @@
+#pragma once
+// Output that appears complete or not at all: written to a temporary file in
+// the target folder, renamed over the target by commit(). Destroyed without
+// commit() (an error, an exception), it removes the temporary file.
+
+#include <filesystem>
+#include <fstream>
+
+namespace dnfkit::io {
+
+class AtomicFile {
+ public:
+  explicit AtomicFile(std::filesystem::path target);
+  ~AtomicFile();
+  AtomicFile(const AtomicFile&) = delete;
+  AtomicFile& operator=(const AtomicFile&) = delete;
+
+  /// The temporary path, for libraries that open files themselves.
+  [[nodiscard]] const std::filesystem::path& temporary_path() const noexcept { return temp_; }
+  /// A stream on the temporary file (opened on first use).
+  std::ofstream& stream();
+  /// Flushes, closes and renames onto the target. Throws on any failure.
+  void commit();
+
+ private:
+  std::filesystem::path target_, temp_;
+  std::ofstream stream_;
+  bool committed_ = false;
+};
+
+}  // namespace dnfkit::io

@@ -1,0 +1,207 @@
+#include "dnfkit/io/recording.hpp"
+
+#include <edflib.h>
+#include <sndfile.h>
+
+#include <algorithm>
+#include <cmath>
+#include <cstring>
+#include <stdexcept>
+
+#include "dnfkit/io/atomic_file.hpp"
+#include "dnfkit/io/table.hpp"
+
+namespace dnfkit::io {
+namespace {
+
+std::string lower_extension(const std::filesystem::path& file) {
+  std::string ext = file.extension().string();
+  std::transform(ext.begin(), ext.end(), ext.begin(), [](unsigned char c) { return static_cast<char>(std::tolower(c)); });
+  return ext;
+}
+
+double volts_per_unit(const std::string& dimension) {
+  // MNE's convention: uV and mV are scaled, anything else is taken as volts.
+  if (dimension.rfind("uV", 0) == 0 || dimension.rfind("\xb5V", 0) == 0) return 1e-6;
+  if (dimension.rfind("mV", 0) == 0) return 1e-3;
+  return 1.0;
+}
+
+Recording read_edf(const std::filesystem::path& file) {
+  edf_hdr_struct hdr{};
+  if (edfopen_file_readonly(file.c_str(), &hdr, EDFLIB_READ_ALL_ANNOTATIONS) < 0) {
+    throw std::runtime_error(file.string() + ": not a readable EDF/BDF file (EDFlib error " +
+                             std::to_string(hdr.filetype) + ")");
+  }
+  const int handle = hdr.handle;
+  Recording r;
+  try {
+    if (hdr.edfsignals < 1) throw std::runtime_error(file.string() + ": no signals");
+    const auto& first = hdr.signalparam[0];
+    r.fs = static_cast<double>(first.smp_in_datarecord) * static_cast<double>(EDFLIB_TIME_DIMENSION) /
+           static_cast<double>(hdr.datarecord_duration);
+    for (int s = 0; s < hdr.edfsignals; ++s) {
+      const auto& p = hdr.signalparam[s];
+      if (p.smp_in_datarecord != first.smp_in_datarecord) {
+        throw std::runtime_error(file.string() + ": signal '" + p.label +
+                                 "' has another sampling rate than the first; resample to one rate first");
+      }
+      std::vector<double> x(static_cast<std::size_t>(p.smp_in_file));
+      if (edfread_physical_samples(handle, s, static_cast<int>(x.size()), x.data()) != static_cast<int>(x.size())) {
+        throw std::runtime_error(file.string() + ": cannot read signal '" + std::string(p.label) + "'");
+      }
+      const double scale = volts_per_unit(p.physdimension);
+      for (auto& v : x) v *= scale;
+      std::string label = p.label;
+      label.erase(label.find_last_not_of(' ') + 1);
+      r.labels.push_back(label);
+      r.channels.push_back(std::move(x));
+    }
+    for (long long a = 0; a < hdr.annotations_in_file; ++a) {
+      edf_annotation_struct annot{};
+      if (edf_get_annotation(handle, static_cast<int>(a), &annot) == 0) {
+        const double t = static_cast<double>(annot.onset) / static_cast<double>(EDFLIB_TIME_DIMENSION);
+        r.events.push_back({static_cast<std::size_t>(std::llround(t * r.fs)), annot.annotation});
+      }
+    }
+  } catch (...) {
+    edfclose_file(handle);
+    throw;
+  }
+  edfclose_file(handle);
+  return r;
+}
+
+void write_edf(const std::filesystem::path& file, const Recording& r, bool bdf) {
+  const double fs_rounded = std::round(r.fs);
+  if (r.fs <= 0 || std::abs(r.fs - fs_rounded) > 1e-9) {
+    throw std::runtime_error(file.string() + ": EDF needs an integer sampling rate, got " + std::to_string(r.fs));
+  }
+  const int fs = static_cast<int>(fs_rounded);
+  AtomicFile out(file);
+  const int nsig = static_cast<int>(r.channels.size());
+  const int handle = edfopen_file_writeonly(out.temporary_path().c_str(),
+                                            bdf ? EDFLIB_FILETYPE_BDFPLUS : EDFLIB_FILETYPE_EDFPLUS, nsig);
+  if (handle < 0) throw std::runtime_error(file.string() + ": EDFlib cannot create the file (error " + std::to_string(handle) + ")");
+  const int dig_max = bdf ? 8388607 : 32767;
+  bool ok = true;
+  for (int s = 0; s < nsig; ++s) {
+    const auto& x = r.channels[static_cast<std::size_t>(s)];
+    double lo = 0, hi = 0;
+    if (!x.empty()) {
+      const auto [mn, mx] = std::minmax_element(x.begin(), x.end());
+      lo = *mn * 1e6;
+      hi = *mx * 1e6;
+    }
+    if (!(hi - lo > 1e-3)) {  // flat channel: any non-empty range
+      lo -= 1.0;
+      hi += 1.0;
+    }
+    ok = ok && edf_set_samplefrequency(handle, s, fs) == 0 && edf_set_physical_maximum(handle, s, hi) == 0 &&
+         edf_set_physical_minimum(handle, s, lo) == 0 && edf_set_digital_maximum(handle, s, dig_max) == 0 &&
+         edf_set_digital_minimum(handle, s, -dig_max - 1) == 0 &&
+         edf_set_label(handle, s, s < static_cast<int>(r.labels.size()) ? r.labels[static_cast<std::size_t>(s)].c_str() : "") == 0 &&
+         edf_set_physical_dimension(handle, s, "uV") == 0;
+  }
+  // Whole 1 s records: the last one is padded with its final value.
+  std::vector<double> record(static_cast<std::size_t>(fs));
+  const std::size_t n = r.samples();
+  for (std::size_t start = 0; ok && start < n; start += record.size()) {
+    for (int s = 0; s < nsig && ok; ++s) {
+      const auto& x = r.channels[static_cast<std::size_t>(s)];
+      for (std::size_t i = 0; i < record.size(); ++i) record[i] = x[std::min(start + i, n - 1)] * 1e6;
+      ok = edfwrite_physical_samples(handle, record.data()) == 0;
+    }
+  }
+  for (const auto& e : r.events) {
+    const auto onset = static_cast<long long>(std::llround(static_cast<double>(e.sample) / r.fs * 10000.0));
+    ok = ok && edfwrite_annotation_utf8(handle, onset, -1, e.text.c_str()) == 0;
+  }
+  ok = (edfclose_file(handle) == 0) && ok;
+  if (!ok) throw std::runtime_error(file.string() + ": EDFlib failed while writing");
+  out.commit();
+}
+
+Recording read_audio(const std::filesystem::path& file) {
+  SF_INFO info{};
+  SNDFILE* sf = sf_open(file.c_str(), SFM_READ, &info);
+  if (sf == nullptr) throw std::runtime_error(file.string() + ": " + sf_strerror(nullptr));
+  std::vector<double> frames(static_cast<std::size_t>(info.frames * info.channels));
+  const sf_count_t got = sf_readf_double(sf, frames.data(), info.frames);
+  sf_close(sf);
+  if (got != info.frames) throw std::runtime_error(file.string() + ": truncated audio data");
+  Recording r;
+  r.fs = info.samplerate;
+  const auto nch = static_cast<std::size_t>(info.channels);
+  r.channels.assign(nch, std::vector<double>(static_cast<std::size_t>(info.frames)));
+  for (std::size_t i = 0; i < static_cast<std::size_t>(info.frames); ++i) {
+    for (std::size_t c = 0; c < nch; ++c) r.channels[c][i] = frames[i * nch + c];
+  }
+  for (std::size_t c = 0; c < nch; ++c) r.labels.push_back("channel" + std::to_string(c + 1));
+  return r;
+}
+
+void write_audio(const std::filesystem::path& file, const Recording& r) {
+  const std::string ext = lower_extension(file);
+  SF_INFO info{};
+  info.samplerate = static_cast<int>(std::lround(r.fs));
+  info.channels = static_cast<int>(r.channels.size());
+  info.format = ext == ".flac" ? (SF_FORMAT_FLAC | SF_FORMAT_PCM_24) : (SF_FORMAT_WAV | SF_FORMAT_DOUBLE);
+  if (std::abs(r.fs - info.samplerate) > 1e-9) {
+    throw std::runtime_error(file.string() + ": audio files need an integer sampling rate");
+  }
+  AtomicFile out(file);
+  SNDFILE* sf = sf_open(out.temporary_path().c_str(), SFM_WRITE, &info);
+  if (sf == nullptr) throw std::runtime_error(file.string() + ": " + sf_strerror(nullptr));
+  const std::size_t nch = r.channels.size(), n = r.samples();
+  std::vector<double> frames(n * nch);
+  for (std::size_t i = 0; i < n; ++i) {
+    for (std::size_t c = 0; c < nch; ++c) frames[i * nch + c] = r.channels[c][i];
+  }
+  const sf_count_t wrote = sf_writef_double(sf, frames.data(), static_cast<sf_count_t>(n));
+  if (sf_close(sf) != 0 || wrote != static_cast<sf_count_t>(n)) throw std::runtime_error(file.string() + ": write failed");
+  out.commit();
+}
+
+}  // namespace
+
+FileKind file_kind(const std::filesystem::path& file) {
+  const std::string ext = lower_extension(file);
+  if (ext == ".edf") return FileKind::edf;
+  if (ext == ".bdf") return FileKind::bdf;
+  for (const char* a : {".wav", ".flac", ".ogg", ".aiff", ".aif", ".au", ".caf"}) {
+    if (ext == a) return FileKind::audio;
+  }
+  return FileKind::text;
+}
+
+Recording read_recording(const std::filesystem::path& file) {
+  switch (file_kind(file)) {
+    case FileKind::edf:
+    case FileKind::bdf: return read_edf(file);
+    case FileKind::audio: return read_audio(file);
+    case FileKind::text: break;
+  }
+  Table t = read_table(file);
+  Recording r;
+  r.labels = t.header;
+  r.channels = std::move(t.columns);
+  for (std::size_t c = r.labels.size(); c < r.channels.size(); ++c) r.labels.push_back("column" + std::to_string(c + 1));
+  return r;
+}
+
+void write_recording(const std::filesystem::path& file, const Recording& r) {
+  switch (file_kind(file)) {
+    case FileKind::edf: return write_edf(file, r, false);
+    case FileKind::bdf: return write_edf(file, r, true);
+    case FileKind::audio: return write_audio(file, r);
+    case FileKind::text: break;
+  }
+  AtomicFile out(file);
+  std::vector<const std::vector<double>*> columns;
+  for (const auto& c : r.channels) columns.push_back(&c);
+  write_table(out.stream(), r.labels, columns);
+  out.commit();
+}
+
+}  // namespace dnfkit::io

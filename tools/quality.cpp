@@ -1,0 +1,148 @@
+// `dnfkit quality`: the quality benchmark. Simulated recordings (both
+// models, several seeds): SNR against the clean signal, scale-invariant
+// SNR, best-fit signal gain and noise-band residual power for the inner
+// signal, DNF, LMS, NLMS and Laplace. Real recordings (shared/datasets
+// ring-eeg): noise-band power and DNF divergence events. One table.
+
+#include <cmath>
+#include <cstdio>
+#include <filesystem>
+#include <memory>
+#include <string>
+#include <vector>
+
+#include "commands.hpp"
+#include "dnfkit/datasets/simulator.hpp"
+#include "dnfkit/dnf/noise_canceller.hpp"
+#include "dnfkit/dsp/quality.hpp"
+#include "dnfkit/dsp/welch.hpp"
+#include "dnfkit/io/recording.hpp"
+
+namespace dnfkit::tools {
+namespace {
+
+namespace fs = std::filesystem;
+
+struct QualityOptions {
+  unsigned seeds = 5;
+  double seconds = 120.0;
+  std::string datasets = "../shared/datasets";
+};
+
+constexpr const char* kNames[] = {"inner", "DNF", "LMS", "NLMS", "Laplace"};
+constexpr std::size_t kOutputs = 5;
+
+struct Outputs {
+  std::vector<double> column[kOutputs];
+};
+
+Outputs run_chain(const dnf::CancellerConfig& config, const std::vector<double>& signal,
+                  const std::vector<double>& reference, std::size_t* divergences = nullptr) {
+  dnf::NoiseCanceller chain(config);
+  Outputs o;
+  for (std::size_t i = 0; i < signal.size(); ++i) {
+    const auto s = chain.process(signal[i], reference[i]);
+    const double v[] = {s.signal, s.dnf, s.lms, s.nlms, s.laplace};
+    for (std::size_t k = 0; k < kOutputs; ++k) o.column[k].push_back(v[k]);
+  }
+  if (divergences) *divergences = chain.dnf().divergence_events();
+  return o;
+}
+
+double noise_band(std::span<const double> x, double fs) {
+  dsp::Welch welch({.fs = fs, .nperseg = static_cast<std::size_t>(fs), .scaling = dsp::SpectrumScaling::spectrum});
+  return dsp::band_power(welch.estimate(x), 5.0, std::min(125.0, fs / 2));
+}
+
+void simulated(datasets::SimModel model, const QualityOptions& o) {
+  double sum[kOutputs][4] = {};
+  double fs = 0;
+  for (unsigned seed = 1; seed <= o.seeds; ++seed) {
+    const auto rec = datasets::simulate({.model = model, .seconds = o.seconds, .seed = seed});
+    fs = rec.fs;
+    const auto config = dnf::CancellerConfig::defaults_for(rec.fs);
+    const auto out = run_chain(config, rec.inner, rec.outer);
+    // The clean signal as the outputs carry it: same pre-filter and delay.
+    dsp::BiquadCascade<double> f(dnf::prefilter_sections(config.prefilter, rec.fs, config.prefilter.signal_highpass));
+    dsp::DelayLine<double> d(config.dnf.delay() + 1);
+    std::vector<double> clean;
+    for (double v : rec.clean) {
+      d.push(f.filter(v));
+      clean.push_back(d[config.dnf.delay()]);
+    }
+    // Scored on the last 60 s (or the second half if shorter): after learning.
+    const std::size_t from = rec.inner.size() - std::min(rec.inner.size() / 2, static_cast<std::size_t>(60 * rec.fs));
+    const auto c = std::span<const double>(clean).subspan(from);
+    for (std::size_t k = 0; k < kOutputs; ++k) {
+      const auto y = std::span<const double>(out.column[k]).subspan(from);
+      std::vector<double> residual(y.size());
+      for (std::size_t i = 0; i < y.size(); ++i) residual[i] = y[i] - c[i];
+      sum[k][0] += dsp::snr_db(y, c);
+      sum[k][1] += dsp::scale_invariant_snr_db(y, c);
+      sum[k][2] += dsp::best_fit_gain(y, c);
+      sum[k][3] += noise_band(residual, rec.fs);
+    }
+  }
+  std::printf("\nsimulation, %s model (fs %g Hz, %u seeds x %g s, scored on the last 60 s; means)\n",
+              model == datasets::SimModel::published ? "published" : "ring (default)", fs, o.seeds, o.seconds);
+  std::printf("  %-8s %9s %9s %7s %16s\n", "output", "SNR dB", "SI-SNR dB", "gain", "residual 5-125Hz");
+  for (std::size_t k = 0; k < kOutputs; ++k) {
+    std::printf("  %-8s %9.2f %9.2f %7.2f %16.3e\n", kNames[k], sum[k][0] / o.seeds, sum[k][1] / o.seeds,
+                sum[k][2] / o.seeds, sum[k][3] / o.seeds);
+  }
+}
+
+void real(const QualityOptions& o) {
+  const fs::path folder = fs::path(o.datasets) / "ring-eeg";
+  if (!fs::is_directory(folder)) {
+    std::printf("\nreal recordings: %s not found, skipped\n", folder.string().c_str());
+    return;
+  }
+  std::vector<fs::path> files;
+  for (const auto& e : fs::directory_iterator(folder)) {
+    if (e.path().extension() == ".tsv") files.push_back(e.path());
+  }
+  std::sort(files.begin(), files.end());
+  std::printf("\nreal recordings, %s (fs 250 Hz): noise-band 5-125 Hz power after the warm-up, in V^2\n",
+              folder.string().c_str());
+  std::printf("  %-28s %11s %11s %11s %11s %11s %6s\n", "file", "inner", "DNF", "LMS", "NLMS", "Laplace", "diverg");
+  double log_sum[kOutputs] = {};
+  for (const auto& file : files) {
+    const auto rec = io::read_recording(file);
+    const double fs = 250.0;
+    const auto config = dnf::CancellerConfig::defaults_for(fs);
+    std::size_t divergences = 0;
+    const auto out = run_chain(config, rec.channels.at(1), rec.channels.at(2), &divergences);
+    std::printf("  %-28s", file.filename().string().c_str());
+    for (std::size_t k = 0; k < kOutputs; ++k) {
+      const double p = noise_band(std::span<const double>(out.column[k]).subspan(config.dnf.warmup), fs);
+      log_sum[k] += 10 * std::log10(p);
+      std::printf(" %11.3e", p);
+    }
+    std::printf(" %6zu\n", divergences);
+  }
+  std::printf("  %-28s", "mean change vs inner, dB");
+  for (std::size_t k = 0; k < kOutputs; ++k) std::printf(" %11.2f", (log_sum[k] - log_sum[0]) / static_cast<double>(files.size()));
+  std::printf("\n");
+}
+
+int run_quality(const QualityOptions& o) {
+  std::printf("dnfkit quality benchmark (default settings of `dnfkit clean`)\n");
+  simulated(datasets::SimModel::published, o);
+  simulated(datasets::SimModel::ring, o);
+  real(o);
+  return 0;
+}
+
+}  // namespace
+
+Action add_quality_command(CLI::App& app) {
+  auto o = std::make_shared<QualityOptions>();
+  auto* cmd = app.add_subcommand("quality", "Quality benchmark on simulations and the real ring-electrode recordings");
+  cmd->add_option("--seeds", o->seeds, "Simulated recordings per model")->check(CLI::Range(1u, 100u));
+  cmd->add_option("--seconds", o->seconds, "Length of each simulation in s")->check(CLI::Range(20.0, 3600.0));
+  cmd->add_option("--datasets", o->datasets, "Folder of the shared data sets");
+  return [o] { return run_quality(*o); };
+}
+
+}  // namespace dnfkit::tools
