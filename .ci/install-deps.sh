@@ -7,7 +7,8 @@ set -euo pipefail
 
 packages=(
   build-essential cmake ninja-build pkg-config
-  libfftw3-dev libcli11-dev nlohmann-json3-dev
+  libfftw3-dev libeigen3-dev libsndfile1-dev libedf-dev libtomlplusplus-dev
+  libcli11-dev nlohmann-json3-dev
   libgtest-dev libgmock-dev libbenchmark-dev
   python3 python3-numpy python3-scipy python3-mne
 )

@@ -35,7 +35,14 @@ target_link_libraries(dnfkit_dnf_tests PRIVATE dnfkit::dnf dnfkit::datasets GTes
                                                nlohmann_json::nlohmann_json dnfkit_build_flags)
 gtest_discover_tests(dnfkit_dnf_tests DISCOVERY_TIMEOUT 60)
 
+add_executable(dnfkit_io_tests io/test_table.cpp)
+target_link_libraries(dnfkit_io_tests PRIVATE dnfkit::io GTest::gtest_main dnfkit_build_flags)
+gtest_discover_tests(dnfkit_io_tests DISCOVERY_TIMEOUT 60)
+
 if(DNFKIT_BUILD_TOOLS)
+  add_test(NAME dnfkit_clean_cli
+           COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/tools/clean_cli.sh $<TARGET_FILE:dnfkit>
+                   ${DNFKIT_SHARED_DATASETS} "${DNFKIT_REFERENCE_PYTHON}")
   add_test(NAME dnfkit_demo_runs COMMAND dnfkit demo --seconds 30)
   set_tests_properties(dnfkit_demo_runs PROPERTIES PASS_REGULAR_EXPRESSION "mains 49-51 Hz")
   add_test(NAME dnfkit_rejects_unknown_command COMMAND dnfkit frobnicate)

@@ -122,7 +122,8 @@ TEST(NoiseCanceller, AmplitudeInvariantWithNormalisation) {
 // Improvement 4: exceeding the bound resets the net and passes the delayed
 // signal through for that sample.
 TEST(DeepNeuronalFilter, DivergenceResetsTheNetAndPassesTheSignal) {
-  DeepNeuronalFilter f({.taps = 10, .learning_rate = 0.5, .normalise = false, .divergence_bound = 1e-6});
+  DeepNeuronalFilter f({.taps = 10, .learning_rate = 0.5, .normalise = false, .zero_output_weights = false,
+                        .divergence_bound = 1e-6});
   const auto s = test::splitmix64_uniform(7, 500);
   for (std::size_t i = 0; i < s.size(); ++i) {
     const double out = f.filter(s[i], s[i]);

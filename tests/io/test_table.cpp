@@ -1,0 +1,121 @@
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <filesystem>
+#include <fstream>
+
+#include "dnfkit/io/atomic_file.hpp"
+#include "dnfkit/io/recording.hpp"
+#include "dnfkit/io/table.hpp"
+
+using namespace dnfkit::io;
+namespace fs = std::filesystem;
+
+namespace {
+
+fs::path scratch(const std::string& name) {
+  const auto dir = fs::temp_directory_path() / ("dnfkit-io-test-" + std::to_string(::getpid()));
+  fs::create_directories(dir);
+  return dir / name;
+}
+
+fs::path write_file(const std::string& name, const std::string& content) {
+  const auto p = scratch(name);
+  std::ofstream(p, std::ios::binary) << content;
+  return p;
+}
+
+}  // namespace
+
+TEST(Table, ReadsAllLineEndingsCommentsAndHeaders) {
+  for (const std::string eol : {"\n", "\r\n", "\r"}) {
+    const auto p = write_file("t.tsv", "# a comment" + eol + "idx\tinner\touter" + eol + "1\t0.5\t-2e-6" + eol +
+                                           "2\t0.25\t3" + eol + "% another" + eol + "3\t1\t+4");  // no final newline
+    const auto t = read_table(p);
+    ASSERT_EQ(t.rows(), 3u);
+    EXPECT_EQ(t.header, (std::vector<std::string>{"idx", "inner", "outer"}));
+    EXPECT_EQ(t.columns[2], (std::vector<double>{-2e-6, 3.0, 4.0}));
+  }
+  const auto csv = read_table(write_file("t.csv", "1,2\n3,4\n"));
+  EXPECT_EQ(csv.columns[1], (std::vector<double>{2.0, 4.0}));
+  const auto spaces = read_table(write_file("t.txt", "  1   2\n3 4\n"));
+  EXPECT_EQ(spaces.columns[0], (std::vector<double>{1.0, 3.0}));
+}
+
+TEST(Table, ErrorsNameFileLineColumnAndText) {
+  const auto p = write_file("bad.tsv", "1\t2\n3\tx7\n");
+  try {
+    (void)read_table(p);
+    FAIL() << "no exception";
+  } catch (const std::runtime_error& e) {
+    const std::string m = e.what();
+    EXPECT_NE(m.find("bad.tsv:2: column 2: 'x7'"), std::string::npos) << m;
+  }
+  try {
+    (void)read_table(write_file("ragged.tsv", "1\t2\n3\n"));
+    FAIL() << "no exception";
+  } catch (const std::runtime_error& e) {
+    EXPECT_NE(std::string(e.what()).find("ragged.tsv:2: 1 columns"), std::string::npos) << e.what();
+  }
+  EXPECT_THROW((void)read_table(write_file("empty.tsv", "# nothing\n")), std::runtime_error);
+  EXPECT_THROW((void)read_table(scratch("missing.tsv")), std::runtime_error);
+}
+
+TEST(AtomicFile, NothingAppearsWithoutCommit) {
+  const auto target = scratch("atomic.txt");
+  fs::remove(target);
+  {
+    AtomicFile f(target);
+    f.stream() << "half";
+  }
+  EXPECT_FALSE(fs::exists(target));
+  for (const auto& e : fs::directory_iterator(target.parent_path())) {
+    EXPECT_EQ(e.path().filename().string().find(".atomic.txt.tmp"), std::string::npos) << "left " << e.path();
+  }
+  {
+    AtomicFile f(target);
+    f.stream() << "whole";
+    f.commit();
+  }
+  std::ifstream in(target);
+  std::string s;
+  in >> s;
+  EXPECT_EQ(s, "whole");
+}
+
+// Every format writes and reads back the same samples: text and WAV (double)
+// exactly; EDF and BDF within two steps of their 16/24-bit resolution
+// (range / levels; EDFlib's conversion truncates, so more than half a step
+// is seen) plus 1e-6 of the range, since the header stores the physical
+// range as 8 characters; FLAC within a step of 24 bits at 1 V full scale.
+TEST(Recording, RoundTripsThroughEveryFormat) {
+  Recording r;
+  r.fs = 250.0;
+  r.labels = {"inner", "outer"};
+  r.channels.assign(2, std::vector<double>(1000));
+  for (std::size_t i = 0; i < 1000; ++i) {
+    r.channels[0][i] = 20e-6 * std::sin(0.05 * static_cast<double>(i));
+    r.channels[1][i] = -5e-6 * std::cos(0.11 * static_cast<double>(i));
+  }
+  r.events = {{250, "P300"}, {600, "P300"}};
+  for (const auto& [name, tolerance] : {std::pair{"r.tsv", 0.0}, std::pair{"r.wav", 0.0}, std::pair{"r.edf", 2 * 40e-6 / 65535 + 40e-12},
+                                        std::pair{"r.bdf", 2 * 40e-6 / 16777215 + 40e-12}, std::pair{"r.flac", 1.0 / 8388607}}) {
+    SCOPED_TRACE(name);
+    const auto p = scratch(name);
+    write_recording(p, r);
+    const auto back = read_recording(p);
+    if (file_kind(p) != FileKind::text) {
+      EXPECT_EQ(back.fs, 250.0);
+    }
+    ASSERT_EQ(back.channels.size(), 2u);
+    ASSERT_GE(back.samples(), 1000u);  // EDF pads the last record
+    for (std::size_t c = 0; c < 2; ++c) {
+      for (std::size_t i = 0; i < 1000; ++i) ASSERT_NEAR(back.channels[c][i], r.channels[c][i], tolerance * 1.01 + 1e-300);
+    }
+    if (file_kind(p) == FileKind::edf) {
+      ASSERT_EQ(back.events.size(), 2u);
+      EXPECT_EQ(back.events[1].sample, 600u);
+      EXPECT_EQ(back.labels[0], "inner");
+    }
+  }
+}

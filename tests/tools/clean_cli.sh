@@ -1,0 +1,65 @@
+#!/usr/bin/env bash
+# End-to-end checks of `dnfkit clean` and `dnfkit sim` as a user runs them.
+# usage: clean_cli.sh DNFKIT SHARED_DATASETS PYTHON
+set -u
+dnfkit=$1 datasets=$2 python=${3:-}
+work=$(mktemp -d)
+trap 'rm -rf "$work"' EXIT
+failures=0
+pass() { echo "ok: $*"; }
+fail() { echo "FAIL: $*"; failures=$((failures + 1)); }
+
+cd "$work"
+"$dnfkit" sim -o sim.tsv --seconds 30 --seed 4 >/dev/null || fail "sim"
+out=$("$dnfkit" clean sim.tsv -o clean.tsv --fs 250 2>&1) && pass "clean runs" || fail "clean: $out"
+[ "$(head -1 clean.tsv)" = "$(printf 'time\tsignal\tdnf\tremover\tlms\tnlms\tlaplace\ttrigger')" ] \
+  && pass "header row" || fail "header row: $(head -1 clean.tsv)"
+[ "$(wc -l < clean.tsv)" -eq 7501 ] && pass "one row per sample" || fail "rows: $(wc -l < clean.tsv)"
+grep -q "samples/s" <<<"$out" && grep -q "Divergence events 0" <<<"$out" && pass "summary" || fail "summary: $out"
+
+# Bad input: message names file, line, column and text; non-zero exit; no output.
+{ head -100 sim.tsv; printf '100\t1e-5\tabc\t0\t0\t0\n'; tail -n +102 sim.tsv; } > bad.tsv
+if out=$("$dnfkit" clean bad.tsv -o badout.tsv --fs 250 2>&1); then fail "bad input accepted"; else
+  grep -q "bad.tsv:101: column 3: 'abc'" <<<"$out" && pass "bad input message" || fail "message: $out"
+fi
+[ ! -e badout.tsv ] && [ -z "$(ls -A | grep '\.tmp-')" ] && pass "nothing left behind" || fail "left: $(ls -A)"
+"$dnfkit" clean sim.tsv -o x.tsv >/dev/null 2>&1 && fail "text without --fs accepted" || pass "text needs --fs"
+"$dnfkit" clean sim.tsv -o x.tsv --fs 250 --signal-column 9 >/dev/null 2>&1 && fail "missing column accepted" || pass "missing column rejected"
+printf '[dnf]\ntaps = 20\nbogus = 1\n' > bad.toml
+out=$("$dnfkit" clean sim.tsv -o x.tsv --fs 250 --config bad.toml 2>&1) && fail "bad config accepted" \
+  || { grep -q "unknown key dnf.bogus" <<<"$out" && pass "config key named" || fail "config: $out"; }
+printf '[dnf]\ntaps = 20\nlearning_rate = 0.02\n[input]\nfs = 250.0\n' > good.toml
+out=$("$dnfkit" clean sim.tsv -o cfg.tsv --config good.toml 2>&1) && grep -q "20 taps" <<<"$out" \
+  && pass "config file" || fail "config file: $out"
+
+# Many files: one bad file fails alone, the others are written, exit non-zero.
+mkdir outdir
+"$dnfkit" sim -o sim2.tsv --seconds 20 --seed 5 >/dev/null
+if out=$("$dnfkit" clean sim.tsv bad.tsv sim2.tsv -O outdir --fs 250 -j 2 2>&1); then fail "batch with a bad file exited 0"; else
+  [ -s outdir/sim.tsv ] && [ -s outdir/sim2.tsv ] && [ ! -e outdir/bad.tsv ] && grep -q "1 of 3 files failed" <<<"$out" \
+    && pass "batch reports failures" || fail "batch: $out $(ls outdir)"
+fi
+
+# EDF output readable by MNE, with the triggers as annotations.
+"$dnfkit" clean sim.tsv -o clean.edf --fs 250 >/dev/null 2>&1 || fail "EDF output"
+"$dnfkit" clean clean.edf -o again.tsv --signal-column 2 --reference-column 1 >/dev/null 2>&1 && pass "EDF input" || fail "EDF input"
+if [ -n "$python" ] && "$python" -c "import mne" 2>/dev/null; then
+  "$python" - <<'PY' && pass "MNE reads the EDF" || fail "MNE cannot read the EDF"
+import mne
+raw = mne.io.read_raw_edf("clean.edf", preload=True, verbose="ERROR")
+assert raw.info["sfreq"] == 250.0, raw.info["sfreq"]
+assert raw.ch_names[:2] == ["signal", "dnf"], raw.ch_names
+assert len(raw.annotations) > 0
+PY
+fi
+
+# The CR-only real recordings.
+if [ -d "$datasets/ring-eeg-short-cr" ]; then
+  "$dnfkit" clean "$datasets/ring-eeg-short-cr/subject1.tsv" -o cr.tsv --fs 250 >/dev/null 2>&1 \
+    && [ "$(wc -l < cr.tsv)" -gt 7000 ] && pass "CR-only recording" || fail "CR-only recording"
+else
+  echo "skip: $datasets not found, CR-only recording not checked"
+fi
+
+echo "$failures failure(s)"
+[ "$failures" -eq 0 ]
