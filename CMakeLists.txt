@@ -41,7 +41,9 @@ target_compile_options(dnfkit_build_flags INTERFACE
   # that name only what differs; -Wextra would flag every omitted field.
   -Wno-missing-field-initializers)
 if(DNFKIT_NATIVE)
-  target_compile_options(dnfkit_build_flags INTERFACE -march=native)
+  # GCC 12's AVX-512 intrinsics, as Eigen uses them, trip
+  # -Wmaybe-uninitialized inside the compiler's own headers.
+  target_compile_options(dnfkit_build_flags INTERFACE -march=native -Wno-maybe-uninitialized)
 endif()
 if(DNFKIT_SANITIZE)
   target_compile_options(dnfkit_build_flags INTERFACE

@@ -8,3 +8,6 @@ target_compile_definitions(dnfkit_bench_dsp PRIVATE
   DNFKIT_SHARED_DATASETS="${DNFKIT_SHARED_DATASETS}")
 target_link_libraries(dnfkit_bench_dsp PRIVATE dnfkit::dsp benchmark::benchmark nlohmann_json::nlohmann_json
                                                dnfkit_build_flags)
+
+add_executable(dnfkit_bench_dnf bench_dnf.cpp)
+target_link_libraries(dnfkit_bench_dnf PRIVATE dnfkit::dnf benchmark::benchmark dnfkit_build_flags)
