@@ -35,8 +35,10 @@ target_compile_options(dnfkit_build_flags INTERFACE
   -Wall -Wextra -Wpedantic -Wconversion -Wsign-conversion -Wshadow
   -Wnon-virtual-dtor -Wold-style-cast -Wcast-align -Woverloaded-virtual
   -Wdouble-promotion -Wformat=2 -Werror
-  # -Wnull-dereference is left out: GCC 12 reports it inside libstdc++'s
-  # streambuf for ordinary stream use.
+  # -Wnull-dereference is left out and -Wrestrict turned off: GCC 12 reports
+  # them inside libstdc++ (streambuf; string concatenation, GCC bug 105329)
+  # for ordinary code.
+  -Wno-restrict
   # Configs are aggregates with defaults, filled with designated initialisers
   # that name only what differs; -Wextra would flag every omitted field.
   -Wno-missing-field-initializers)
@@ -54,8 +56,8 @@ endif()
 add_subdirectory(dsp)
 add_subdirectory(dnf)
 add_subdirectory(io)
-add_subdirectory(daemon)
 add_subdirectory(datasets)
+add_subdirectory(daemon)
 if(DNFKIT_BUILD_TOOLS)
   add_subdirectory(tools)
 endif()

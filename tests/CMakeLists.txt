@@ -35,6 +35,10 @@ target_link_libraries(dnfkit_dnf_tests PRIVATE dnfkit::dnf dnfkit::datasets GTes
                                                nlohmann_json::nlohmann_json dnfkit_build_flags)
 gtest_discover_tests(dnfkit_dnf_tests DISCOVERY_TIMEOUT 60)
 
+add_executable(dnfkit_datasets_tests datasets/test_datasets.cpp)
+target_link_libraries(dnfkit_datasets_tests PRIVATE dnfkit::datasets GTest::gtest_main dnfkit_build_flags)
+gtest_discover_tests(dnfkit_datasets_tests DISCOVERY_TIMEOUT 60)
+
 add_executable(dnfkit_io_tests io/test_table.cpp)
 target_link_libraries(dnfkit_io_tests PRIVATE dnfkit::io GTest::gtest_main dnfkit_build_flags)
 gtest_discover_tests(dnfkit_io_tests DISCOVERY_TIMEOUT 60)

@@ -15,11 +15,7 @@ AtomicFile::AtomicFile(std::filesystem::path target) : target_(std::move(target)
   if (!std::filesystem::is_directory(folder)) {
     throw std::runtime_error(target_.string() + ": folder " + folder.string() + " does not exist");
   }
-  // Built step by step: GCC 12's -Wrestrict misfires on "." + string + "...".
-  std::string name = ".";
-  name += target_.filename().string();
-  name += ".tmp-XXXXXX";
-  std::string pattern = (folder / name).string();
+  std::string pattern = (folder / ("." + target_.filename().string() + ".tmp-XXXXXX")).string();
   const int fd = ::mkstemp(pattern.data());
   if (fd < 0) {
     throw std::runtime_error(target_.string() + ": cannot create a temporary file: " + std::strerror(errno));
