@@ -53,6 +53,25 @@ if(DNFKIT_SANITIZE)
   target_link_options(dnfkit_build_flags INTERFACE -fsanitize=address,undefined)
 endif()
 
+# dnfkit_library(NAME SOURCES... LINK ...): a library dnfkit::NAME with the
+# project's include layout, warnings, and install/export rules.
+function(dnfkit_library name)
+  cmake_parse_arguments(ARG "" "" "SOURCES;PUBLIC;PRIVATE" ${ARGN})
+  add_library(dnfkit_${name} ${ARG_SOURCES})
+  add_library(dnfkit::${name} ALIAS dnfkit_${name})
+  set_target_properties(dnfkit_${name} PROPERTIES EXPORT_NAME ${name} OUTPUT_NAME dnfkit_${name}
+                                                  POSITION_INDEPENDENT_CODE ON)
+  target_compile_features(dnfkit_${name} PUBLIC cxx_std_20)
+  target_include_directories(dnfkit_${name} PUBLIC
+    $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include>
+    $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}>)
+  target_link_libraries(dnfkit_${name} PUBLIC ${ARG_PUBLIC} PRIVATE ${ARG_PRIVATE} $<BUILD_INTERFACE:dnfkit_build_flags>)
+  install(TARGETS dnfkit_${name} EXPORT dnfkitTargets
+          ARCHIVE DESTINATION ${CMAKE_INSTALL_LIBDIR}
+          LIBRARY DESTINATION ${CMAKE_INSTALL_LIBDIR})
+  install(DIRECTORY include/ DESTINATION ${CMAKE_INSTALL_INCLUDEDIR})
+endfunction()
+
 add_subdirectory(dsp)
 add_subdirectory(dnf)
 add_subdirectory(io)
@@ -78,6 +97,7 @@ include(CMakeFindDependencyMacro)
 find_dependency(PkgConfig)
 pkg_check_modules(FFTW3 REQUIRED IMPORTED_TARGET fftw3)
 find_dependency(Eigen3 3.3 NO_MODULE)
+pkg_check_modules(SNDFILE REQUIRED IMPORTED_TARGET sndfile)
 include("${CMAKE_CURRENT_LIST_DIR}/dnfkitTargets.cmake")
 check_required_components(dnfkit)
 ]==])

@@ -6,42 +6,25 @@ set(DNFKIT_REFERENCE_DIR ${CMAKE_CURRENT_SOURCE_DIR}/reference)
 # Real recordings live beside the project, never inside it.
 get_filename_component(DNFKIT_SHARED_DATASETS ${PROJECT_SOURCE_DIR}/../shared/datasets ABSOLUTE)
 
-add_executable(dnfkit_dsp_tests
-  dsp/test_biquad.cpp
-  dsp/test_butterworth.cpp
-  dsp/test_delay_line.cpp
-  dsp/test_epochs.cpp
-  dsp/test_fir.cpp
-  dsp/test_lms.cpp
-  dsp/test_welch.cpp
-  support/reference.cpp)
-target_include_directories(dnfkit_dsp_tests PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
-target_compile_definitions(dnfkit_dsp_tests PRIVATE
-  DNFKIT_REFERENCE_DIR="${DNFKIT_REFERENCE_DIR}"
-  DNFKIT_SHARED_DATASETS="${DNFKIT_SHARED_DATASETS}")
-target_link_libraries(dnfkit_dsp_tests PRIVATE dnfkit::dsp GTest::gtest_main nlohmann_json::nlohmann_json
-                                               dnfkit_build_flags)
-gtest_discover_tests(dnfkit_dsp_tests DISCOVERY_TIMEOUT 60)
+# dnfkit_test(NAME SOURCES... LINK ...): a GoogleTest program registered test by test.
+function(dnfkit_test name)
+  cmake_parse_arguments(ARG "" "" "SOURCES;LINK" ${ARGN})
+  add_executable(${name} ${ARG_SOURCES} support/reference.cpp)
+  target_include_directories(${name} PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
+  target_compile_definitions(${name} PRIVATE
+    DNFKIT_REFERENCE_DIR="${DNFKIT_REFERENCE_DIR}"
+    DNFKIT_SHARED_DATASETS="${DNFKIT_SHARED_DATASETS}")
+  target_link_libraries(${name} PRIVATE ${ARG_LINK} GTest::gtest_main nlohmann_json::nlohmann_json dnfkit_build_flags)
+  gtest_discover_tests(${name} DISCOVERY_TIMEOUT 60)
+endfunction()
 
-add_executable(dnfkit_dnf_tests
-  dnf/test_network.cpp
-  dnf/test_dnf.cpp
-  support/reference.cpp)
-target_include_directories(dnfkit_dnf_tests PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
-target_compile_definitions(dnfkit_dnf_tests PRIVATE
-  DNFKIT_REFERENCE_DIR="${DNFKIT_REFERENCE_DIR}"
-  DNFKIT_SHARED_DATASETS="${DNFKIT_SHARED_DATASETS}")
-target_link_libraries(dnfkit_dnf_tests PRIVATE dnfkit::dnf dnfkit::datasets GTest::gtest_main
-                                               nlohmann_json::nlohmann_json dnfkit_build_flags)
-gtest_discover_tests(dnfkit_dnf_tests DISCOVERY_TIMEOUT 60)
-
-add_executable(dnfkit_datasets_tests datasets/test_datasets.cpp)
-target_link_libraries(dnfkit_datasets_tests PRIVATE dnfkit::datasets GTest::gtest_main dnfkit_build_flags)
-gtest_discover_tests(dnfkit_datasets_tests DISCOVERY_TIMEOUT 60)
-
-add_executable(dnfkit_io_tests io/test_table.cpp)
-target_link_libraries(dnfkit_io_tests PRIVATE dnfkit::io GTest::gtest_main dnfkit_build_flags)
-gtest_discover_tests(dnfkit_io_tests DISCOVERY_TIMEOUT 60)
+dnfkit_test(dnfkit_dsp_tests
+  SOURCES dsp/test_biquad.cpp dsp/test_butterworth.cpp dsp/test_delay_line.cpp dsp/test_epochs.cpp
+          dsp/test_fir.cpp dsp/test_lms.cpp dsp/test_welch.cpp
+  LINK dnfkit::dsp)
+dnfkit_test(dnfkit_dnf_tests SOURCES dnf/test_network.cpp dnf/test_dnf.cpp LINK dnfkit::dnf dnfkit::datasets)
+dnfkit_test(dnfkit_datasets_tests SOURCES datasets/test_datasets.cpp LINK dnfkit::datasets)
+dnfkit_test(dnfkit_io_tests SOURCES io/test_table.cpp LINK dnfkit::io)
 
 if(DNFKIT_BUILD_TOOLS)
   add_test(NAME dnfkit_clean_cli
