@@ -4,3 +4,6 @@ dnfkit_library(dnf
   SOURCES src/activation.cpp src/backprop.cpp src/deep_neuronal_filter.cpp src/network.cpp
           src/noise_canceller.cpp
   PUBLIC dnfkit::dsp Eigen3::Eigen)
+# Lets tests forbid Eigen heap allocation on the per-sample path (a flag
+# check on Eigen's malloc; defined for every user so all units agree).
+target_compile_definitions(dnfkit_dnf PUBLIC EIGEN_RUNTIME_NO_MALLOC)

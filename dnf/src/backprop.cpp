@@ -4,9 +4,8 @@ namespace dnfkit::dnf {
 
 void inject_error(Network& net, std::size_t l, const Eigen::Ref<const Vector>& error) {
   auto& layer = net.layer(l);
-  for (Eigen::Index j = 0; j < layer.delta.size(); ++j) {
-    layer.delta(j) = error(j) * derivative(layer.activation, layer.sum(j), layer.output(j));
-  }
+  layer.delta = error;
+  scale_by_derivative(layer.activation, layer.sum, layer.output, layer.delta);
 }
 
 void propagate_backward(Network& net, std::size_t from, std::size_t to) {
@@ -14,9 +13,7 @@ void propagate_backward(Network& net, std::size_t from, std::size_t to) {
     auto& layer = net.layer(l);
     const auto& next = net.layer(l + 1);
     layer.delta.noalias() = next.weights.transpose() * next.delta;
-    for (Eigen::Index j = 0; j < layer.delta.size(); ++j) {
-      layer.delta(j) *= derivative(layer.activation, layer.sum(j), layer.output(j));
-    }
+    scale_by_derivative(layer.activation, layer.sum, layer.output, layer.delta);
   }
 }
 
@@ -31,9 +28,8 @@ void update_weights(Network& net, double eta, std::size_t first, std::size_t las
 void backprop(Network& net, double output_error, double eta) {
   const std::size_t out = net.size() - 1;
   auto& layer = net.layer(out);
-  for (Eigen::Index j = 0; j < layer.delta.size(); ++j) {
-    layer.delta(j) = output_error * derivative(layer.activation, layer.sum(j), layer.output(j));
-  }
+  layer.delta.setConstant(output_error);
+  scale_by_derivative(layer.activation, layer.sum, layer.output, layer.delta);
   propagate_backward(net, out, 0);
   update_weights(net, eta, 0, out);
 }

@@ -99,7 +99,7 @@ const Vector& Network::forward(std::span<const double> input) {
   for (auto& layer : layers_) {
     layer.sum.noalias() = layer.weights * *x;
     if (layer.bias.size() > 0) layer.sum += layer.bias;
-    for (Eigen::Index j = 0; j < layer.sum.size(); ++j) layer.output(j) = activate(layer.activation, layer.sum(j));
+    activate(layer.activation, layer.sum, layer.output);
     x = &layer.output;
   }
   return layers_.back().output;

@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <limits>
 #include <numbers>
 #include <sstream>
 
@@ -229,4 +230,22 @@ TEST(CancellerBank, ChannelsWithOwnOrSharedReferences) {
   EXPECT_THROW(CancellerBank(config, {{0, 3}}, 3), std::invalid_argument);
   std::vector<double> wrong(1);
   EXPECT_THROW(bank.process(std::vector<double>(3, 0.0), wrong), std::invalid_argument);
+}
+
+TEST(NoiseCanceller, NonFiniteSamplesDoNotPoisonTheChain) {
+  const auto rec = datasets::simulate({.seconds = 20.0, .seed = 12});
+  const auto config = CancellerConfig::defaults_for(rec.fs);
+  NoiseCanceller chain(config);
+  std::size_t nan_outputs = 0;
+  for (std::size_t i = 0; i < rec.inner.size(); ++i) {
+    const double s = (i == 3000 || i == 3001) ? std::nan("") : rec.inner[i];
+    const double r = i == 4000 ? std::numeric_limits<double>::infinity() : rec.outer[i];
+    const auto out = chain.process(s, r, rec.trigger[i]);
+    if (!std::isfinite(out.dnf) || !std::isfinite(out.lms) || !std::isfinite(out.nlms)) ++nan_outputs;
+    if (i > 4500) {
+      ASSERT_TRUE(std::isfinite(out.dnf) && std::isfinite(out.lms) && std::isfinite(out.nlms)) << "sample " << i;
+    }
+  }
+  EXPECT_EQ(chain.nonfinite_events(), 3u);  // the pre-filters saw three bad samples
+  EXPECT_LE(nan_outputs, 3u);
 }

@@ -1,0 +1,39 @@
+// The per-sample paths never allocate. Counted two ways: a replaced global
+// operator new (std containers, in every build) and Eigen's own malloc check
+// (EIGEN_RUNTIME_NO_MALLOC is defined for dnfkit::dnf; its assertion is
+// active in builds without NDEBUG, such as the sanitizer build in CI).
+
+#include <gtest/gtest.h>
+
+#include <atomic>
+#include <cstdlib>
+#include <cmath>
+#include <new>
+
+#include "dnfkit/dnf/noise_canceller.hpp"
+
+namespace {
+std::atomic<std::size_t> allocations{0};
+}
+
+void* operator new(std::size_t n) {
+  ++allocations;
+  if (void* p = std::malloc(n ? n : 1)) return p;
+  throw std::bad_alloc();
+}
+void operator delete(void* p) noexcept { std::free(p); }
+void operator delete(void* p, std::size_t) noexcept { std::free(p); }
+
+TEST(NoAllocation, CleaningChainPerSample) {
+  auto config = dnfkit::dnf::CancellerConfig::defaults_for(250.0);
+  config.dnf.warmup = 10;  // learn from the start: backprop is on the path
+  config.dnf.layers = 6;
+  dnfkit::dnf::NoiseCanceller chain(config);
+  for (int i = 0; i < 100; ++i) (void)chain.process(std::sin(i * 0.1), std::cos(i * 0.3));
+  const std::size_t before = allocations.load();
+  Eigen::internal::set_is_malloc_allowed(false);
+  for (int i = 0; i < 2000; ++i) (void)chain.process(std::sin(i * 0.1), std::cos(i * 0.3), i % 250 == 0);
+  Eigen::internal::set_is_malloc_allowed(true);
+  EXPECT_EQ(allocations.load(), before);
+  EXPECT_GT(chain.dnf().network().weight_distance(0), 0.0);
+}
