@@ -2,6 +2,8 @@
 // operator new (std containers, in every build) and Eigen's own malloc check
 // (EIGEN_RUNTIME_NO_MALLOC is defined for dnfkit::dnf; its assertion is
 // active in builds without NDEBUG, such as the sanitizer build in CI).
+// AddressSanitizer owns operator new there, so the count runs in the
+// release build only.
 
 #include <gtest/gtest.h>
 
@@ -16,6 +18,7 @@ namespace {
 std::atomic<std::size_t> allocations{0};
 }
 
+#ifndef __SANITIZE_ADDRESS__
 void* operator new(std::size_t n) {
   ++allocations;
   if (void* p = std::malloc(n ? n : 1)) return p;
@@ -23,6 +26,7 @@ void* operator new(std::size_t n) {
 }
 void operator delete(void* p) noexcept { std::free(p); }
 void operator delete(void* p, std::size_t) noexcept { std::free(p); }
+#endif
 
 TEST(NoAllocation, CleaningChainPerSample) {
   auto config = dnfkit::dnf::CancellerConfig::defaults_for(250.0);
