@@ -67,7 +67,8 @@ std::vector<std::size_t> DnfConfig::layer_sizes() const {
   return sizes;
 }
 
-DeepNeuronalFilter::DeepNeuronalFilter(const DnfConfig& config)
+template <class T>
+BasicDeepNeuronalFilter<T>::BasicDeepNeuronalFilter(const DnfConfig& config)
     : config_(config),
       net_(network_config(config)),
       reference_line_(config.taps),
@@ -86,7 +87,8 @@ DeepNeuronalFilter::DeepNeuronalFilter(const DnfConfig& config)
   }
 }
 
-double DeepNeuronalFilter::filter(double signal, double reference) {
+template <class T>
+double BasicDeepNeuronalFilter<T>::filter(double signal, double reference) {
   if (!std::isfinite(signal) || !std::isfinite(reference)) {
     ++nonfinite_;
     reset();
@@ -107,9 +109,9 @@ double DeepNeuronalFilter::filter(double signal, double reference) {
     out_scale = std::sqrt(signal_power);
   }
   const auto window = reference_line_.newest_first();
-  for (std::size_t k = 0; k < net_input_.size(); ++k) net_input_[k] = window[k] * in_scale;
+  for (std::size_t k = 0; k < net_input_.size(); ++k) net_input_[k] = static_cast<T>(window[k] * in_scale);
 
-  const double y = net_.forward(net_input_)(0);
+  const double y = static_cast<double>(net_.forward(net_input_)(0));
   // The untrained net's output is arbitrary: subtract it only once the
   // net learns, so that the warm-up passes the signal through unchanged.
   const bool learning = samples_ > config_.warmup && config_.learning_rate > 0.0;
@@ -130,14 +132,16 @@ double DeepNeuronalFilter::filter(double signal, double reference) {
   return error_;
 }
 
-void DeepNeuronalFilter::diverged() {
+template <class T>
+void BasicDeepNeuronalFilter<T>::diverged() {
   ++divergences_;
   net_.reset_weights();
   remover_ = 0.0;
   error_ = delayed_signal_;
 }
 
-void DeepNeuronalFilter::reset() {
+template <class T>
+void BasicDeepNeuronalFilter<T>::reset() {
   reference_line_.reset();
   signal_line_.reset();
   reference_power_.reset();
@@ -145,7 +149,8 @@ void DeepNeuronalFilter::reset() {
   samples_ = 0;
 }
 
-void DeepNeuronalFilter::save(std::ostream& out) const {
+template <class T>
+void BasicDeepNeuronalFilter<T>::save(std::ostream& out) const {
   const auto old_precision = out.precision(std::numeric_limits<double>::max_digits10);
   const auto& c = config_;
   out << "dnfkit-dnf 1\n"
@@ -160,7 +165,8 @@ void DeepNeuronalFilter::save(std::ostream& out) const {
   net_.save(out);
 }
 
-DeepNeuronalFilter DeepNeuronalFilter::load(std::istream& in) {
+template <class T>
+BasicDeepNeuronalFilter<T> BasicDeepNeuronalFilter<T>::load(std::istream& in) {
   std::string key;
   int version = 0;
   if (!(in >> key >> version) || key != "dnfkit-dnf" || version != 1) {
@@ -196,13 +202,16 @@ DeepNeuronalFilter DeepNeuronalFilter::load(std::istream& in) {
   c.output_activation = parse_activation(output_activation);
   c.normalise = normalise != 0;
   c.bias = bias != 0;
-  DeepNeuronalFilter f(c);
-  Network net = Network::load(in);
+  BasicDeepNeuronalFilter f(c);
+  BasicNetwork<T> net = BasicNetwork<T>::load(in);
   if (net.inputs() != f.net_.inputs() || net.size() != f.net_.size()) {
     throw std::runtime_error("DNF file: the network does not match the settings");
   }
   f.net_ = std::move(net);
   return f;
 }
+
+template class BasicDeepNeuronalFilter<double>;
+template class BasicDeepNeuronalFilter<float>;
 
 }  // namespace dnfkit::dnf

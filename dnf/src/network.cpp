@@ -16,7 +16,7 @@ constexpr int kFormatVersion = 1;
 
 // Uniform in [-0.5, 0.5) from the top 53 bits: the same on every platform
 // (std::uniform_real_distribution is not specified bit for bit).
-double uniform_weight(std::mt19937_64& rng) {
+double uniform_weight(std::mt19937_64& rng) {  // then rounded to the net's type
   return static_cast<double>(rng() >> 11) * (1.0 / 9007199254740992.0) - 0.5;
 }
 
@@ -34,7 +34,8 @@ T read_value(std::istream& in, const char* what) {
   return v;
 }
 
-void write_matrix(std::ostream& out, const char* name, const Matrix& m) {
+template <class M>
+void write_matrix(std::ostream& out, const char* name, const M& m) {
   out << name << '\n';
   for (Eigen::Index r = 0; r < m.rows(); ++r) {
     for (Eigen::Index c = 0; c < m.cols(); ++c) out << (c ? " " : "") << m(r, c);
@@ -42,11 +43,12 @@ void write_matrix(std::ostream& out, const char* name, const Matrix& m) {
   }
 }
 
-void read_matrix(std::istream& in, const char* name, Matrix& m) {
+template <class M>
+void read_matrix(std::istream& in, const char* name, M& m) {
   expect_word(in, name);
   for (Eigen::Index r = 0; r < m.rows(); ++r) {
     for (Eigen::Index c = 0; c < m.cols(); ++c) {
-      m(r, c) = read_value<double>(in, name);
+      m(r, c) = static_cast<typename M::Scalar>(read_value<double>(in, name));
       if (!std::isfinite(m(r, c))) throw std::runtime_error(std::string("network file: non-finite ") + name);
     }
   }
@@ -64,22 +66,22 @@ void NetworkConfig::validate() const {
   }
 }
 
-Network::Network(const NetworkConfig& config) : config_(config) {
+template <class T>
+BasicNetwork<T>::BasicNetwork(const NetworkConfig& config) : config_(config) {
   config_.validate();
-  input_ = Vector::Zero(static_cast<Eigen::Index>(config_.inputs));
+  input_ = VectorT<T>::Zero(static_cast<Eigen::Index>(config_.inputs));
   std::mt19937_64 rng(config_.seed);
   std::size_t previous = config_.inputs;
   for (const auto& spec : config_.layers) {
-    Layer layer{spec.activation, Matrix(spec.neurons, previous), Vector(), Matrix(), Vector(),
-                Vector::Zero(static_cast<Eigen::Index>(spec.neurons)),
-                Vector::Zero(static_cast<Eigen::Index>(spec.neurons)),
-                Vector::Zero(static_cast<Eigen::Index>(spec.neurons))};
+    const auto n = static_cast<Eigen::Index>(spec.neurons);
+    Layer layer{spec.activation, MatrixT<T>(n, static_cast<Eigen::Index>(previous)), VectorT<T>(), MatrixT<T>(),
+                VectorT<T>(), VectorT<T>::Zero(n), VectorT<T>::Zero(n), VectorT<T>::Zero(n)};
     for (Eigen::Index r = 0; r < layer.weights.rows(); ++r) {
-      for (Eigen::Index c = 0; c < layer.weights.cols(); ++c) layer.weights(r, c) = uniform_weight(rng);
+      for (Eigen::Index c = 0; c < layer.weights.cols(); ++c) layer.weights(r, c) = static_cast<T>(uniform_weight(rng));
     }
     if (config_.bias) {
       layer.bias.resize(static_cast<Eigen::Index>(spec.neurons));
-      for (auto& b : layer.bias) b = uniform_weight(rng);
+      for (auto& b : layer.bias) b = static_cast<T>(uniform_weight(rng));
     }
     layer.initial_weights = layer.weights;
     layer.initial_bias = layer.bias;
@@ -88,14 +90,15 @@ Network::Network(const NetworkConfig& config) : config_(config) {
   }
 }
 
-const Vector& Network::forward(std::span<const double> input) {
+template <class T>
+const VectorT<T>& BasicNetwork<T>::forward(std::span<const T> input) {
   if (input.size() != inputs()) {
     // A programming error of the caller, not a data condition.
     throw std::invalid_argument("Network::forward: " + std::to_string(input.size()) + " inputs for a net of " +
                                 std::to_string(inputs()));
   }
-  input_ = Eigen::Map<const Vector>(input.data(), static_cast<Eigen::Index>(input.size()));
-  const Vector* x = &input_;
+  input_ = Eigen::Map<const VectorT<T>>(input.data(), static_cast<Eigen::Index>(input.size()));
+  const VectorT<T>* x = &input_;
   for (auto& layer : layers_) {
     layer.sum.noalias() = layer.weights * *x;
     if (layer.bias.size() > 0) layer.sum += layer.bias;
@@ -105,14 +108,16 @@ const Vector& Network::forward(std::span<const double> input) {
   return layers_.back().output;
 }
 
-double Network::weight_distance(std::size_t l) const {
+template <class T>
+double BasicNetwork<T>::weight_distance(std::size_t l) const {
   const auto& layer = layers_.at(l);
-  double d2 = (layer.weights - layer.initial_weights).squaredNorm();
-  if (layer.bias.size() > 0) d2 += (layer.bias - layer.initial_bias).squaredNorm();
+  double d2 = (layer.weights - layer.initial_weights).template cast<double>().squaredNorm();
+  if (layer.bias.size() > 0) d2 += (layer.bias - layer.initial_bias).template cast<double>().squaredNorm();
   return std::sqrt(d2);
 }
 
-void Network::reset_weights() {
+template <class T>
+void BasicNetwork<T>::reset_weights() {
   input_.setZero();
   for (auto& layer : layers_) {
     layer.weights = layer.initial_weights;
@@ -123,20 +128,23 @@ void Network::reset_weights() {
   }
 }
 
-bool Network::finite() const {
+template <class T>
+bool BasicNetwork<T>::finite() const {
   for (const auto& layer : layers_) {
     if (!layer.weights.allFinite() || !layer.bias.allFinite()) return false;
   }
   return true;
 }
 
-std::size_t Network::connections() const noexcept {
+template <class T>
+std::size_t BasicNetwork<T>::connections() const noexcept {
   std::size_t n = 0;
   for (const auto& layer : layers_) n += layer.neurons() * layer.inputs();
   return n;
 }
 
-void Network::save(std::ostream& out) const {
+template <class T>
+void BasicNetwork<T>::save(std::ostream& out) const {
   const auto old_precision = out.precision(std::numeric_limits<double>::max_digits10);
   out << kMagic << ' ' << kFormatVersion << '\n'
       << "inputs " << config_.inputs << '\n'
@@ -148,14 +156,15 @@ void Network::save(std::ostream& out) const {
     write_matrix(out, "weights", layer.weights);
     write_matrix(out, "initial", layer.initial_weights);
     if (config_.bias) {
-      write_matrix(out, "bias", Matrix(layer.bias.transpose()));
-      write_matrix(out, "initial_bias", Matrix(layer.initial_bias.transpose()));
+      write_matrix(out, "bias", MatrixT<T>(layer.bias.transpose()));
+      write_matrix(out, "initial_bias", MatrixT<T>(layer.initial_bias.transpose()));
     }
   }
   out.precision(old_precision);
 }
 
-Network Network::load(std::istream& in) {
+template <class T>
+BasicNetwork<T> BasicNetwork<T>::load(std::istream& in) {
   expect_word(in, kMagic);
   const int version = read_value<int>(in, "format version");
   if (version != kFormatVersion) {
@@ -172,7 +181,7 @@ Network Network::load(std::istream& in) {
   const auto count = read_value<std::size_t>(in, "layer count");
   if (count == 0 || count > 10000) throw std::runtime_error("network file: implausible layer count");
   struct Stored {
-    Matrix weights, initial, bias, initial_bias;
+    MatrixT<T> weights, initial, bias, initial_bias;
   };
   std::vector<Stored> stored;
   for (std::size_t l = 0; l < count; ++l) {
@@ -183,7 +192,7 @@ Network Network::load(std::istream& in) {
     const auto rows = static_cast<Eigen::Index>(spec.neurons);
     const auto cols = static_cast<Eigen::Index>(l == 0 ? config.inputs : config.layers.back().neurons);
     config.layers.push_back(spec);
-    Stored s{Matrix(rows, cols), Matrix(rows, cols), Matrix(1, rows), Matrix(1, rows)};
+    Stored s{MatrixT<T>(rows, cols), MatrixT<T>(rows, cols), MatrixT<T>(1, rows), MatrixT<T>(1, rows)};
     read_matrix(in, "weights", s.weights);
     read_matrix(in, "initial", s.initial);
     if (config.bias) {
@@ -192,7 +201,7 @@ Network Network::load(std::istream& in) {
     }
     stored.push_back(std::move(s));
   }
-  Network net(config);
+  BasicNetwork net(config);
   for (std::size_t l = 0; l < count; ++l) {
     auto& layer = net.layers_[l];
     layer.weights = stored[l].weights;
@@ -204,5 +213,8 @@ Network Network::load(std::istream& in) {
   }
   return net;
 }
+
+template class BasicNetwork<double>;
+template class BasicNetwork<float>;
 
 }  // namespace dnfkit::dnf

@@ -25,9 +25,10 @@ std::vector<double> noise(std::size_t n) {
 
 dnf::DnfConfig six_layers(std::size_t taps) { return {.taps = taps, .layers = 6}; }
 
+template <class Filter>
 void BM_Dnf6Layers(benchmark::State& state) {
   const auto taps = static_cast<std::size_t>(state.range(0));
-  dnf::DeepNeuronalFilter f(six_layers(taps));
+  Filter f(six_layers(taps));
   const auto x = noise(4096);
   std::size_t i = 0;
   for (auto _ : state) {
@@ -37,7 +38,8 @@ void BM_Dnf6Layers(benchmark::State& state) {
   state.SetItemsProcessed(state.iterations());
   state.counters["MACs"] = static_cast<double>(f.network().connections());
 }
-BENCHMARK(BM_Dnf6Layers)->Arg(50)->Arg(100)->Arg(200)->Arg(500);
+BENCHMARK_TEMPLATE(BM_Dnf6Layers, dnf::DeepNeuronalFilter)->Arg(50)->Arg(100)->Arg(200)->Arg(500);
+BENCHMARK_TEMPLATE(BM_Dnf6Layers, dnf::DeepNeuronalFilterFloat)->Arg(50)->Arg(100)->Arg(200)->Arg(500);
 
 void BM_Lms(benchmark::State& state) {
   dsp::LmsFilter<double> f({.taps = static_cast<std::size_t>(state.range(0)), .step = 1e-3});

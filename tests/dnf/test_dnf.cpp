@@ -249,3 +249,28 @@ TEST(NoiseCanceller, NonFiniteSamplesDoNotPoisonTheChain) {
   EXPECT_EQ(chain.nonfinite_events(), 3u);  // the pre-filters saw three bad samples
   EXPECT_LE(nan_outputs, 3u);
 }
+
+// The float net follows the double one: on a simulation its SNR is within
+// 0.5 dB (float rounding, ~1e-7 relative, perturbs the learning path but
+// not where it converges).
+TEST(DeepNeuronalFilterFloat, CleansLikeTheDoubleFilter) {
+  const auto rec = datasets::simulate({.seconds = 60.0, .seed = 13});
+  auto config = CancellerConfig::defaults_for(rec.fs);
+  config.prefilter.enabled = false;
+  DeepNeuronalFilter d(config.dnf);
+  DeepNeuronalFilterFloat f(config.dnf);
+  std::vector<double> out_d, out_f, clean;
+  for (std::size_t i = 0; i < rec.inner.size(); ++i) {
+    out_d.push_back(d.filter(rec.inner[i], rec.outer[i]));
+    out_f.push_back(f.filter(rec.inner[i], rec.outer[i]));
+    clean.push_back(i >= d.delay() ? rec.clean[i - d.delay()] : 0.0);
+  }
+  const std::size_t half = rec.inner.size() / 2;
+  const auto tail = [&](const std::vector<double>& v) { return std::span<const double>(v).subspan(half); };
+  const double snr_d = dsp::snr_db(tail(out_d), tail(clean)), snr_f = dsp::snr_db(tail(out_f), tail(clean));
+  EXPECT_NEAR(snr_f, snr_d, 0.5);
+  EXPECT_GT(snr_d, dsp::snr_db(tail(rec.inner), tail(clean)) + 3.0);
+  std::stringstream file;
+  f.save(file);
+  EXPECT_EQ(DeepNeuronalFilterFloat::load(file).network().weight_distance(0), f.network().weight_distance(0));
+}

@@ -9,6 +9,9 @@
 
 namespace dnfkit::dnf {
 
+template <class T>
+using VectorT = Eigen::Matrix<T, Eigen::Dynamic, 1>;
+
 enum class Activation {
   shifted_logistic,  ///< 1 / (1 + e^-v) - 0.5, f' = (0.5 + y)(0.5 - y)
   tanh,              ///< f' = 1 - y^2
@@ -19,23 +22,26 @@ enum class Activation {
 /// y = f(v). tanh is computed as 1 - 2 / (e^{2v} + 1), which Eigen
 /// vectorises (its tanh is scalar for double); the absolute error stays at
 /// rounding level and it saturates to +-1 without overflow trouble.
-inline void activate(Activation a, const Eigen::VectorXd& v, Eigen::VectorXd& y) {
+template <class T>
+void activate(Activation a, const VectorT<T>& v, VectorT<T>& y) {
+  const T half(0.5), one(1), two(2);
   switch (a) {
-    case Activation::shifted_logistic: y = 1.0 / (1.0 + (-v.array()).exp()) - 0.5; return;
-    case Activation::tanh: y = 1.0 - 2.0 / ((2.0 * v.array()).exp() + 1.0); return;
+    case Activation::shifted_logistic: y = one / (one + (-v.array()).exp()) - half; return;
+    case Activation::tanh: y = one - two / ((two * v.array()).exp() + one); return;
     case Activation::linear: y = v; return;
-    case Activation::relu: y = v.array().max(0.0); return;
+    case Activation::relu: y = v.array().max(T(0)); return;
   }
 }
 
 /// delta *= f'(v), with y = f(v).
-inline void scale_by_derivative(Activation a, const Eigen::VectorXd& v, const Eigen::VectorXd& y,
-                                Eigen::VectorXd& delta) {
+template <class T>
+void scale_by_derivative(Activation a, const VectorT<T>& v, const VectorT<T>& y, VectorT<T>& delta) {
+  const T half(0.5), one(1);
   switch (a) {
-    case Activation::shifted_logistic: delta.array() *= (0.5 + y.array()) * (0.5 - y.array()); return;
-    case Activation::tanh: delta.array() *= 1.0 - y.array().square(); return;
+    case Activation::shifted_logistic: delta.array() *= (half + y.array()) * (half - y.array()); return;
+    case Activation::tanh: delta.array() *= one - y.array().square(); return;
     case Activation::linear: return;
-    case Activation::relu: delta.array() *= (v.array() > 0.0).cast<double>(); return;
+    case Activation::relu: delta.array() *= (v.array() > T(0)).template cast<T>(); return;
   }
 }
 

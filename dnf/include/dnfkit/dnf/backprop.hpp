@@ -7,21 +7,28 @@
 
 #include <Eigen/Core>
 
+#include <type_traits>
+
 #include "dnfkit/dnf/network.hpp"
 
 namespace dnfkit::dnf {
 
 /// delta_l = error (elementwise) f'(v_l).
-void inject_error(Network& net, std::size_t layer, const Eigen::Ref<const Vector>& error);
+template <class T>
+void inject_error(BasicNetwork<T>& net, std::size_t layer,
+                  const Eigen::Ref<const VectorT<std::type_identity_t<T>>>& error);
 
 /// For l = from - 1 down to `to`: delta_l = f'(v_l) (W_{l+1}^T delta_{l+1}).
-void propagate_backward(Network& net, std::size_t from, std::size_t to = 0);
+template <class T>
+void propagate_backward(BasicNetwork<T>& net, std::size_t from, std::size_t to = 0);
 
 /// W_l += eta delta_l x_l^T (and bias += eta delta_l) for l in [first, last].
-void update_weights(Network& net, double eta, std::size_t first, std::size_t last);
+template <class T>
+void update_weights(BasicNetwork<T>& net, double eta, std::size_t first, std::size_t last);
 
 /// One step of error backpropagation for a single output: inject the error
 /// at the output, propagate to the first layer, update every layer.
-void backprop(Network& net, double output_error, double eta);
+template <class T>
+void backprop(BasicNetwork<T>& net, double output_error, double eta);
 
 }  // namespace dnfkit::dnf

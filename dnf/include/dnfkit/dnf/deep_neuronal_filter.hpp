@@ -59,9 +59,12 @@ struct DnfConfig {
   [[nodiscard]] std::vector<std::size_t> layer_sizes() const;
 };
 
-class DeepNeuronalFilter {
+/// Samples are double at the interface; T is the net's arithmetic (double,
+/// or float for speed).
+template <class T>
+class BasicDeepNeuronalFilter {
  public:
-  explicit DeepNeuronalFilter(const DnfConfig& config);
+  explicit BasicDeepNeuronalFilter(const DnfConfig& config);
 
   /// One sample of signal and reference in, the cleaned (delayed) sample out.
   /// A non-finite input gives NaN for this sample, clears the delay lines and
@@ -76,7 +79,7 @@ class DeepNeuronalFilter {
   [[nodiscard]] std::size_t divergence_events() const noexcept { return divergences_; }
   [[nodiscard]] std::size_t nonfinite_events() const noexcept { return nonfinite_; }
   [[nodiscard]] std::size_t samples() const noexcept { return samples_; }
-  [[nodiscard]] const Network& network() const noexcept { return net_; }
+  [[nodiscard]] const BasicNetwork<T>& network() const noexcept { return net_; }
   [[nodiscard]] const DnfConfig& config() const noexcept { return config_; }
 
   /// Clears the delay lines, running powers and sample count; keeps weights.
@@ -85,20 +88,25 @@ class DeepNeuronalFilter {
   /// Settings and weights, so a trained filter can be resumed (format in
   /// dnf/README.md).
   void save(std::ostream& out) const;
-  static DeepNeuronalFilter load(std::istream& in);
+  static BasicDeepNeuronalFilter load(std::istream& in);
 
  private:
   void diverged();
 
   DnfConfig config_;
-  Network net_;
+  BasicNetwork<T> net_;
   dsp::DelayLine<double> reference_line_;
   dsp::DelayLine<double> signal_line_;
   dsp::RunningPower reference_power_;
   dsp::RunningPower signal_power_;
-  std::vector<double> net_input_;
+  std::vector<T> net_input_;
   double remover_ = 0.0, delayed_signal_ = 0.0, error_ = 0.0;
   std::size_t samples_ = 0, divergences_ = 0, nonfinite_ = 0;
 };
+
+using DeepNeuronalFilter = BasicDeepNeuronalFilter<double>;
+using DeepNeuronalFilterFloat = BasicDeepNeuronalFilter<float>;
+extern template class BasicDeepNeuronalFilter<double>;
+extern template class BasicDeepNeuronalFilter<float>;
 
 }  // namespace dnfkit::dnf

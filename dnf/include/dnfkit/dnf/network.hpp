@@ -15,8 +15,10 @@
 
 namespace dnfkit::dnf {
 
-using Matrix = Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor>;
-using Vector = Eigen::VectorXd;
+template <class T>
+using MatrixT = Eigen::Matrix<T, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor>;
+using Matrix = MatrixT<double>;
+using Vector = VectorT<double>;
 
 struct LayerSpec {
   std::size_t neurons = 1;
@@ -32,29 +34,36 @@ struct NetworkConfig {
   void validate() const;
 };
 
-struct Layer {
+/// T = double by default; float halves memory traffic and doubles the
+/// vector width where the precision suffices.
+template <class T>
+struct BasicLayer {
   Activation activation;
-  Matrix weights;          ///< neurons x inputs: w(j, i) from input i to neuron j
-  Vector bias;             ///< empty without bias
-  Matrix initial_weights;  ///< for the weight distance and reset
-  Vector initial_bias;
-  Vector sum;     ///< v, the weighted sums of the last forward pass
-  Vector output;  ///< y = f(v)
-  Vector delta;   ///< the error signal a rule placed here
+  MatrixT<T> weights;          ///< neurons x inputs: w(j, i) from input i to neuron j
+  VectorT<T> bias;             ///< empty without bias
+  MatrixT<T> initial_weights;  ///< for the weight distance and reset
+  VectorT<T> initial_bias;
+  VectorT<T> sum;     ///< v, the weighted sums of the last forward pass
+  VectorT<T> output;  ///< y = f(v)
+  VectorT<T> delta;   ///< the error signal a rule placed here
 
   [[nodiscard]] std::size_t neurons() const noexcept { return static_cast<std::size_t>(weights.rows()); }
   [[nodiscard]] std::size_t inputs() const noexcept { return static_cast<std::size_t>(weights.cols()); }
 };
 
-class Network {
+template <class T>
+class BasicNetwork {
  public:
-  explicit Network(const NetworkConfig& config);
+  using Scalar = T;
+  using Layer = BasicLayer<T>;
+
+  explicit BasicNetwork(const NetworkConfig& config);
 
   /// Forward pass; returns the output layer's activations. Never allocates.
-  const Vector& forward(std::span<const double> input);
+  const VectorT<T>& forward(std::span<const T> input);
 
   /// The input that layer l saw in the last forward pass.
-  [[nodiscard]] const Vector& layer_input(std::size_t l) const noexcept {
+  [[nodiscard]] const VectorT<T>& layer_input(std::size_t l) const noexcept {
     return l == 0 ? input_ : layers_[l - 1].output;
   }
   [[nodiscard]] std::size_t size() const noexcept { return layers_.size(); }
@@ -76,12 +85,17 @@ class Network {
   /// Text format, documented in dnf/README.md: settings, weights and the
   /// initial weights (so distances continue after a resume).
   void save(std::ostream& out) const;
-  static Network load(std::istream& in);
+  static BasicNetwork load(std::istream& in);
 
  private:
   NetworkConfig config_;
-  Vector input_;
+  VectorT<T> input_;
   std::vector<Layer> layers_;
 };
+
+using Layer = BasicLayer<double>;
+using Network = BasicNetwork<double>;
+extern template class BasicNetwork<double>;
+extern template class BasicNetwork<float>;
 
 }  // namespace dnfkit::dnf
