@@ -240,7 +240,14 @@ std::string clean_one(const CleanOptions& o, const fs::path& input, const fs::pa
     if ((i & 1023) == 0 || i + 1 == n) progress.update(i + 1, n);
   }
 
-  if (io::file_kind(output) != io::FileKind::text) out.channels.erase(out.channels.begin()), out.labels.erase(out.labels.begin());
+  // Noise-band figures for the summary, on the signal and DNF columns.
+  const std::size_t skip = std::min(n, config.dnf.warmup);
+  const double before = noise_band_power(out.channels[1], fs, skip), after = noise_band_power(out.channels[2], fs, skip);
+  if (io::file_kind(output) != io::FileKind::text) {
+    // Rate-carrying formats need no time column.
+    out.channels.erase(out.channels.begin());
+    out.labels.erase(out.labels.begin());
+  }
   io::write_recording(output, out);
   if (!o.weight_distances.empty()) {
     io::AtomicFile side(o.weight_distances);
@@ -260,10 +267,6 @@ std::string clean_one(const CleanOptions& o, const fs::path& input, const fs::pa
   }
 
   const double seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
-  const std::size_t skip = std::min(n, config.dnf.warmup);
-  const auto& sig_col = out.channels[out.labels.size() == 8 ? 1 : 0];
-  const auto& dnf_col = out.channels[out.labels.size() == 8 ? 2 : 1];
-  const double before = noise_band_power(sig_col, fs, skip), after = noise_band_power(dnf_col, fs, skip);
   char text[1024];
   std::snprintf(text, sizeof text,
                 "%s -> %s: %zu samples (%.1f s at %g Hz), DNF %zu taps, %zu layers, delay %zu samples. "

@@ -35,8 +35,8 @@ double inverse_rms(double power) { return power > 0.0 ? 1.0 / std::sqrt(power) :
 void DnfConfig::validate() const {
   if (taps < 1) throw std::invalid_argument("DNF: taps must be at least 1, got 0");
   if (layers < 1) throw std::invalid_argument("DNF: layers must be at least 1, got 0");
-  if (delay() >= taps + 100000) {
-    throw std::invalid_argument("DNF: signal delay " + std::to_string(delay()) + " is implausibly long");
+  if (delay() > 10'000'000) {
+    throw std::invalid_argument("DNF: signal delay " + std::to_string(delay()) + " samples is implausibly long");
   }
   if (!std::isfinite(learning_rate) || learning_rate < 0.0) {
     throw std::invalid_argument("DNF: learning rate " + format_number(learning_rate) +
@@ -100,12 +100,14 @@ double BasicDeepNeuronalFilter<T>::filter(double signal, double reference) {
   signal_line_.push(signal);
   delayed_signal_ = signal_line_[config_.delay()];
 
+  // Tracked even when not normalising: the chain's baselines use them too.
+  const double reference_power = reference_power_.push(reference);
+  const double signal_power = signal_power_.push(signal);
   double in_scale = config_.input_gain, out_scale = 1.0;
   if (config_.normalise) {
     // Unit-RMS reference, divided by the number of taps as in the published
     // filter, keeps the first layer's sums O(1) for any taps.
-    in_scale = inverse_rms(reference_power_.push(reference)) / static_cast<double>(config_.taps);
-    const double signal_power = signal_power_.push(signal);
+    in_scale = inverse_rms(reference_power) / static_cast<double>(config_.taps);
     out_scale = std::sqrt(signal_power);
   }
   const auto window = reference_line_.newest_first();

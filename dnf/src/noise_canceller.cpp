@@ -66,9 +66,7 @@ NoiseCanceller::NoiseCanceller(const CancellerConfig& config)
       reference_delay_(config.dnf.delay() + 1),
       trigger_delay_(config.dnf.delay() + 1),
       lms_({.taps = config.dnf.taps, .step = config.lms_step}),
-      nlms_({.taps = config.dnf.taps, .step = config.nlms_step, .normalised = true}),
-      reference_power_(config.dnf.power_time_constant),
-      signal_power_(config.dnf.power_time_constant) {}
+      nlms_({.taps = config.dnf.taps, .step = config.nlms_step, .normalised = true}) {}
 
 std::size_t NoiseCanceller::nonfinite_events() const noexcept {
   return (signal_prefilter_ ? signal_prefilter_->nonfinite_events() : 0) +
@@ -92,16 +90,14 @@ CleanedSample NoiseCanceller::process(double signal, double reference, double tr
     // The DNF has already reset itself; the baselines restart their windows.
     lms_.reset();
     nlms_.reset();
-    reference_power_.reset();
-    signal_power_.reset();
     out.lms = out.nlms = out.laplace;
     return out;
   }
-  ++samples_;
-  const double in_scale = inverse_rms(reference_power_.push(r));
-  const double out_scale = std::sqrt(signal_power_.push(s));
+  // The same unit-RMS scaling as the DNF's, from the DNF's running powers.
+  const double in_scale = inverse_rms(dnf_.reference_power());
+  const double out_scale = std::sqrt(dnf_.signal_power());
   const double learn_scale = out_scale > 0.0 ? 1.0 / out_scale : 0.0;
-  const bool learn = samples_ > config_.dnf.warmup;
+  const bool learn = dnf_.samples() > config_.dnf.warmup;
   const auto run = [&](dsp::LmsFilter<double>& f) {
     const double y = f.filter(r * in_scale) * out_scale;
     const double e = out.signal - y;

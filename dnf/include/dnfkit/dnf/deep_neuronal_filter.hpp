@@ -78,7 +78,11 @@ class BasicDeepNeuronalFilter {
   [[nodiscard]] std::size_t delay() const noexcept { return config_.delay(); }
   [[nodiscard]] std::size_t divergence_events() const noexcept { return divergences_; }
   [[nodiscard]] std::size_t nonfinite_events() const noexcept { return nonfinite_; }
+  /// Samples since construction or the last reset.
   [[nodiscard]] std::size_t samples() const noexcept { return samples_; }
+  /// Running mean squares of the inputs (after the last filter() call).
+  [[nodiscard]] double reference_power() const noexcept { return reference_power_.value(); }
+  [[nodiscard]] double signal_power() const noexcept { return signal_power_.value(); }
   [[nodiscard]] const BasicNetwork<T>& network() const noexcept { return net_; }
   [[nodiscard]] const DnfConfig& config() const noexcept { return config_; }
 

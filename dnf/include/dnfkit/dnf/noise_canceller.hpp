@@ -20,7 +20,6 @@
 #include "dnfkit/dsp/biquad.hpp"
 #include "dnfkit/dsp/delay_line.hpp"
 #include "dnfkit/dsp/lms.hpp"
-#include "dnfkit/dsp/running_power.hpp"
 
 namespace dnfkit::dnf {
 
@@ -86,8 +85,6 @@ class NoiseCanceller {
   DeepNeuronalFilter dnf_;
   dsp::DelayLine<double> reference_delay_, trigger_delay_;
   dsp::LmsFilter<double> lms_, nlms_;
-  dsp::RunningPower reference_power_, signal_power_;
-  std::size_t samples_ = 0;
 };
 
 /// One DNF chain per signal channel of an interleaved frame. Each channel
