@@ -3,6 +3,7 @@
 
 #include <unistd.h>
 
+#include <algorithm>
 #include <atomic>
 #include <chrono>
 #include <cmath>
@@ -291,6 +292,14 @@ int run_clean(CleanOptions& o) {
     return 0;
   }
   if (!fs::is_directory(o.output_dir)) throw std::runtime_error(o.output_dir + ": not a folder");
+  // One output per input name: two inputs with the same stem would overwrite each other.
+  std::vector<std::string> stems;
+  for (const auto& in : o.inputs) stems.push_back(fs::path(in).stem().string());
+  std::sort(stems.begin(), stems.end());
+  if (const auto dup = std::adjacent_find(stems.begin(), stems.end()); dup != stems.end()) {
+    throw std::runtime_error("two inputs are named '" + *dup + "': their outputs in " + o.output_dir +
+                             " would overwrite each other");
+  }
   std::atomic<std::size_t> next{0};
   std::mutex lock;
   std::vector<std::string> failures;

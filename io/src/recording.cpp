@@ -6,6 +6,7 @@
 #include <algorithm>
 #include <cmath>
 #include <cstring>
+#include <mutex>
 #include <stdexcept>
 
 #include "dnfkit/io/atomic_file.hpp"
@@ -27,7 +28,15 @@ double volts_per_unit(const std::string& dimension) {
   return 1.0;
 }
 
+// EDFlib keeps its open files in global tables without locking; one EDF
+// file at a time, so that `dnfkit clean -j N` may read and write EDF safely.
+std::mutex& edflib_mutex() {
+  static std::mutex m;
+  return m;
+}
+
 Recording read_edf(const std::filesystem::path& file) {
+  std::lock_guard lock(edflib_mutex());
   edf_hdr_struct hdr{};
   if (edfopen_file_readonly(file.c_str(), &hdr, EDFLIB_READ_ALL_ANNOTATIONS) < 0) {
     throw std::runtime_error(file.string() + ": not a readable EDF/BDF file (EDFlib error " +
@@ -79,6 +88,7 @@ void write_edf(const std::filesystem::path& file, const Recording& r, bool bdf) 
   }
   const int fs = static_cast<int>(fs_rounded);
   AtomicFile out(file);
+  std::lock_guard lock(edflib_mutex());
   const int nsig = static_cast<int>(r.channels.size());
   const int handle = edfopen_file_writeonly(out.temporary_path().c_str(),
                                             bdf ? EDFLIB_FILETYPE_BDFPLUS : EDFLIB_FILETYPE_EDFPLUS, nsig);

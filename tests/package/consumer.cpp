@@ -1,6 +1,8 @@
 #include <dnfkit/dsp/biquad.hpp>
 #include <dnfkit/dsp/butterworth.hpp>
 #include <dnfkit/dsp/welch.hpp>
+#include <dnfkit/dnf/deep_neuronal_filter.hpp>
+#include <dnfkit/io/table.hpp>
 
 #include <cmath>
 #include <cstdio>
@@ -12,8 +14,11 @@ int main() {
   for (double& v : y) v = f.filter(1.0);
   dnfkit::dsp::Welch welch({.fs = 250.0, .nperseg = 250});
   const auto s = welch.estimate(y);
-  // A settled low-pass passes DC with unit gain.
-  const bool ok = std::abs(y.back() - 1.0) < 1e-9 && s.power.size() == 126;
+  dnfkit::dnf::DeepNeuronalFilter dnf({.taps = 10});
+  double out = 0.0;
+  for (int i = 0; i < 100; ++i) out = dnf.filter(std::sin(i * 0.3), std::sin(i * 0.3));
+  // A settled low-pass passes DC with unit gain; the DNF runs and stays finite.
+  const bool ok = std::abs(y.back() - 1.0) < 1e-9 && s.power.size() == 126 && std::isfinite(out);
   std::printf("consumer: %s\n", ok ? "ok" : "WRONG");
   return ok ? 0 : 1;
 }

@@ -40,6 +40,12 @@ if out=$("$dnfkit" clean sim.tsv bad.tsv sim2.tsv -O outdir --fs 250 -j 2 2>&1);
     && pass "batch reports failures" || fail "batch: $out $(ls outdir)"
 fi
 
+mkdir other && cp sim2.tsv other/sim.tsv
+"$dnfkit" clean sim.tsv other/sim.tsv -O outdir --fs 250 >/dev/null 2>&1 && fail "same-named inputs accepted" \
+  || pass "same-named inputs rejected"
+"$dnfkit" clean sim.tsv sim2.tsv -O outdir --fs 250 --format edf -j 2 >/dev/null 2>&1 && [ -s outdir/sim.edf ] && [ -s outdir/sim2.edf ] \
+  && pass "parallel EDF output" || fail "parallel EDF output"
+
 # EDF output readable by MNE, with the triggers as annotations.
 "$dnfkit" clean sim.tsv -o clean.edf --fs 250 >/dev/null 2>&1 || fail "EDF output"
 "$dnfkit" clean clean.edf -o again.tsv --signal-column 2 --reference-column 1 >/dev/null 2>&1 && pass "EDF input" || fail "EDF input"
