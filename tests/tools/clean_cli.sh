@@ -59,6 +59,13 @@ assert len(raw.annotations) > 0
 PY
 fi
 
+# A Glasgow-layout participant folder, cleaned with that layout's columns.
+"$dnfkit" sim --glasgow participant --seconds 20 --seed 6 >/dev/null || fail "sim --glasgow"
+"$dnfkit" clean participant/rawp300.tsv -o p300.tsv --fs 250 --signal-column 1 --reference-column 2 --trigger-column 3 \
+  >/dev/null 2>&1 && "$dnfkit" clean participant/jawclench.tsv -o jaw.tsv --fs 500 --signal-column 8 \
+  --reference-column 9 --trigger-column 0 >/dev/null 2>&1 && [ "$(wc -l < jaw.tsv)" -eq 10001 ] \
+  && pass "Glasgow layout" || fail "Glasgow layout"
+
 # The CR-only real recordings.
 if [ -d "$datasets/ring-eeg-short-cr" ]; then
   "$dnfkit" clean "$datasets/ring-eeg-short-cr/subject1.tsv" -o cr.tsv --fs 250 >/dev/null 2>&1 \
