@@ -44,7 +44,7 @@ struct CleanOptions {
   std::optional<double> learning_rate, power_seconds, lms_step, nlms_step;
   std::optional<std::string> activation, output_activation;
   std::optional<std::uint64_t> seed;
-  bool no_normalise = false, no_prefilter = false;
+  bool no_normalise = false, no_prefilter = false, float_net = false;
   std::optional<double> mains, signal_highpass, reference_highpass, mains_width;
 };
 
@@ -82,7 +82,7 @@ void read_config_file(CleanOptions& o) {
   static const std::vector<std::pair<std::string, std::vector<std::string>>> known{
       {"input", {"fs", "signal_column", "reference_column", "trigger_column"}},
       {"dnf", {"taps", "layers", "delay", "warmup", "learning_rate", "activation", "output_activation", "seed",
-               "normalise", "power_seconds"}},
+               "normalise", "power_seconds", "float"}},
       {"prefilter", {"enabled", "mains", "signal_highpass", "reference_highpass", "mains_width"}},
       {"baselines", {"lms_step", "nlms_step"}}};
   for (const auto& [section, node] : t) {
@@ -113,6 +113,7 @@ void read_config_file(CleanOptions& o) {
   take(t, "dnf", "seed", seed);
   if (seed && !o.seed) o.seed = *seed;
   if (auto n = t["dnf"]["normalise"].value<bool>(); n && !*n) o.no_normalise = true;
+  if (auto f = t["dnf"]["float"].value<bool>(); f && *f) o.float_net = true;
   if (auto p = t["prefilter"]["enabled"].value<bool>(); p && !*p) o.no_prefilter = true;
   take(t, "prefilter", "mains", o.mains);
   take(t, "prefilter", "signal_highpass", o.signal_highpass);
@@ -193,35 +194,24 @@ class Progress {
   std::size_t last_ = 101;
 };
 
-std::string clean_one(const CleanOptions& o, const fs::path& input, const fs::path& output, bool show_progress) {
-  const auto start = std::chrono::steady_clock::now();
-  io::Recording in = io::read_recording(input);
-  const double fs = in.fs > 0 ? in.fs : o.fs.value_or(0.0);
-  if (o.fs && in.fs > 0 && std::abs(*o.fs - in.fs) > 1e-9) {
-    throw std::runtime_error(input.string() + ": --fs " + std::to_string(*o.fs) + " contradicts the file's " +
-                             std::to_string(in.fs) + " Hz");
-  }
-  if (!(fs > 0)) throw std::runtime_error(input.string() + ": the file does not give its sampling rate: pass --fs");
-  const auto cols = columns_for(o, input);
-  const auto& signal = channel(in, cols.signal, "signal", input);
-  const auto& reference = channel(in, cols.reference, "reference", input);
-  std::vector<double> trigger(in.samples(), 0.0);
-  if (cols.trigger > 0) {
-    trigger = channel(in, cols.trigger, "trigger", input);
-  } else {
-    for (const auto& e : in.events) {
-      if (e.sample < trigger.size()) trigger[e.sample] = 1.0;
-    }
-  }
+// What running the chain over a recording leaves for the summary.
+struct ChainResult {
+  double before = 0, after = 0;
+  std::size_t delay = 0, divergences = 0, nonfinite = 0;
+};
 
-  auto config = canceller_config(o, fs);
-  dnf::NoiseCanceller chain(config);
+template <class T>
+ChainResult run_chain(const CleanOptions& o, const dnf::CancellerConfig& config, double fs,
+                      const std::vector<double>& signal, const std::vector<double>& reference,
+                      const std::vector<double>& trigger, const fs::path& input, const fs::path& output,
+                      bool show_progress) {
+  dnf::BasicNoiseCanceller<T> chain(config);
   if (!o.load_weights.empty()) {
     std::ifstream w(o.load_weights);
     if (!w) throw std::runtime_error(o.load_weights + ": cannot open");
-    chain.dnf() = dnf::DeepNeuronalFilter::load(w);
+    chain.dnf() = dnf::BasicDeepNeuronalFilter<T>::load(w);
   }
-  const std::size_t n = in.samples(), layers = chain.dnf().network().size();
+  const std::size_t n = signal.size(), layers = chain.dnf().network().size();
   io::Recording out;
   out.fs = fs;
   out.labels = {"time", "signal", "dnf", "remover", "lms", "nlms", "laplace", "trigger"};
@@ -243,7 +233,9 @@ std::string clean_one(const CleanOptions& o, const fs::path& input, const fs::pa
 
   // Noise-band figures for the summary, on the signal and DNF columns.
   const std::size_t skip = std::min(n, config.dnf.warmup);
-  const double before = noise_band_power(out.channels[1], fs, skip), after = noise_band_power(out.channels[2], fs, skip);
+  ChainResult result{noise_band_power(out.channels[1], fs, skip), noise_band_power(out.channels[2], fs, skip),
+                     chain.delay(), chain.dnf().divergence_events(),
+                     chain.dnf().nonfinite_events() + chain.nonfinite_events()};
   if (io::file_kind(output) != io::FileKind::text) {
     // Rate-carrying formats need no time column.
     out.channels.erase(out.channels.begin());
@@ -267,6 +259,34 @@ std::string clean_one(const CleanOptions& o, const fs::path& input, const fs::pa
     w.commit();
   }
 
+  return result;
+}
+
+std::string clean_one(const CleanOptions& o, const fs::path& input, const fs::path& output, bool show_progress) {
+  const auto start = std::chrono::steady_clock::now();
+  io::Recording in = io::read_recording(input);
+  const double fs = in.fs > 0 ? in.fs : o.fs.value_or(0.0);
+  if (o.fs && in.fs > 0 && std::abs(*o.fs - in.fs) > 1e-9) {
+    throw std::runtime_error(input.string() + ": --fs " + std::to_string(*o.fs) + " contradicts the file's " +
+                             std::to_string(in.fs) + " Hz");
+  }
+  if (!(fs > 0)) throw std::runtime_error(input.string() + ": the file does not give its sampling rate: pass --fs");
+  const auto cols = columns_for(o, input);
+  const auto& signal = channel(in, cols.signal, "signal", input);
+  const auto& reference = channel(in, cols.reference, "reference", input);
+  std::vector<double> trigger(in.samples(), 0.0);
+  if (cols.trigger > 0) {
+    trigger = channel(in, cols.trigger, "trigger", input);
+  } else {
+    for (const auto& e : in.events) {
+      if (e.sample < trigger.size()) trigger[e.sample] = 1.0;
+    }
+  }
+
+  const auto config = canceller_config(o, fs);
+  const auto r = o.float_net ? run_chain<float>(o, config, fs, signal, reference, trigger, input, output, show_progress)
+                             : run_chain<double>(o, config, fs, signal, reference, trigger, input, output, show_progress);
+  const std::size_t n = signal.size();
   const double seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
   char text[1024];
   std::snprintf(text, sizeof text,
@@ -274,9 +294,8 @@ std::string clean_one(const CleanOptions& o, const fs::path& input, const fs::pa
                 "Noise-band (5-%g Hz) power after the warm-up: %.3e before, %.3e after the DNF (%+.1f dB). "
                 "Divergence events %zu, non-finite samples %zu. %.2f s wall time, %.0f samples/s.",
                 input.string().c_str(), output.string().c_str(), n, static_cast<double>(n) / fs, fs, config.dnf.taps,
-                config.dnf.layers, chain.delay(), std::min(125.0, fs / 2), before, after,
-                10 * std::log10(after / before), chain.dnf().divergence_events(),
-                chain.dnf().nonfinite_events() + chain.nonfinite_events(), seconds,
+                config.dnf.layers, r.delay, std::min(125.0, fs / 2), r.before, r.after,
+                10 * std::log10(r.after / r.before), r.divergences, r.nonfinite, seconds,
                 static_cast<double>(n) / seconds);
   return text;
 }
@@ -356,6 +375,7 @@ Action add_clean_command(CLI::App& app) {
   cmd->add_option("--power-seconds", o->power_seconds, "Time constant of the running RMS normalisation (default 10 s)");
   cmd->add_flag("--no-normalise", o->no_normalise, "Feed raw values to the net (the published form)");
   cmd->add_flag("--no-prefilter", o->no_prefilter, "Skip the high-pass and mains band-stop pre-filters");
+  cmd->add_flag("--float", o->float_net, "Run the DNF's net in single precision (faster)");
   cmd->add_option("--mains", o->mains, "Mains frequency: 50, 60, or 0 for no band-stop");
   cmd->add_option("--signal-highpass", o->signal_highpass, "Signal high-pass in Hz (default 0.5)");
   cmd->add_option("--reference-highpass", o->reference_highpass, "Reference high-pass in Hz (default 20)");

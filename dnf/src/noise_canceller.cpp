@@ -58,7 +58,8 @@ CancellerConfig CancellerConfig::defaults_for(double fs) {
   return c;
 }
 
-NoiseCanceller::NoiseCanceller(const CancellerConfig& config)
+template <class T>
+BasicNoiseCanceller<T>::BasicNoiseCanceller(const CancellerConfig& config)
     : config_(validated(config)),
       signal_prefilter_(prefilter(config.prefilter, config.fs, config.prefilter.signal_highpass)),
       reference_prefilter_(prefilter(config.prefilter, config.fs, config.prefilter.reference_highpass)),
@@ -68,12 +69,14 @@ NoiseCanceller::NoiseCanceller(const CancellerConfig& config)
       lms_({.taps = config.dnf.taps, .step = config.lms_step}),
       nlms_({.taps = config.dnf.taps, .step = config.nlms_step, .normalised = true}) {}
 
-std::size_t NoiseCanceller::nonfinite_events() const noexcept {
+template <class T>
+std::size_t BasicNoiseCanceller<T>::nonfinite_events() const noexcept {
   return (signal_prefilter_ ? signal_prefilter_->nonfinite_events() : 0) +
          (reference_prefilter_ ? reference_prefilter_->nonfinite_events() : 0);
 }
 
-CleanedSample NoiseCanceller::process(double signal, double reference, double trigger) {
+template <class T>
+CleanedSample BasicNoiseCanceller<T>::process(double signal, double reference, double trigger) {
   const double s = signal_prefilter_ ? signal_prefilter_->filter(signal) : signal;
   const double r = reference_prefilter_ ? reference_prefilter_->filter(reference) : reference;
   CleanedSample out;
@@ -108,6 +111,9 @@ CleanedSample NoiseCanceller::process(double signal, double reference, double tr
   out.nlms = run(nlms_);
   return out;
 }
+
+template class BasicNoiseCanceller<double>;
+template class BasicNoiseCanceller<float>;
 
 CancellerBank::CancellerBank(const CancellerConfig& config, std::vector<ChannelRoute> routes, std::size_t frame_width)
     : routes_(std::move(routes)), frame_width_(frame_width) {

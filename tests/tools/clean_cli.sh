@@ -17,6 +17,9 @@ out=$("$dnfkit" clean sim.tsv -o clean.tsv --fs 250 2>&1) && pass "clean runs" |
 [ "$(wc -l < clean.tsv)" -eq 7501 ] && pass "one row per sample" || fail "rows: $(wc -l < clean.tsv)"
 grep -q "samples/s" <<<"$out" && grep -q "Divergence events 0" <<<"$out" && pass "summary" || fail "summary: $out"
 
+out=$("$dnfkit" clean sim.tsv -o float.tsv --fs 250 --float 2>&1) && grep -q "after the DNF" <<<"$out" \
+  && pass "float net" || fail "float net: $out"
+
 # Bad input: message names file, line, column and text; non-zero exit; no output.
 { head -100 sim.tsv; printf '100\t1e-5\tabc\t0\t0\t0\n'; tail -n +102 sim.tsv; } > bad.tsv
 if out=$("$dnfkit" clean bad.tsv -o badout.tsv --fs 250 2>&1); then fail "bad input accepted"; else

@@ -66,14 +66,17 @@ struct CleanedSample {
   double trigger = 0;  ///< delayed by D
 };
 
-class NoiseCanceller {
+/// T is the DNF net's arithmetic (double, or float for speed); everything
+/// else runs in double.
+template <class T>
+class BasicNoiseCanceller {
  public:
-  explicit NoiseCanceller(const CancellerConfig& config);
+  explicit BasicNoiseCanceller(const CancellerConfig& config);
 
   CleanedSample process(double signal, double reference, double trigger = 0.0);
 
-  [[nodiscard]] const DeepNeuronalFilter& dnf() const noexcept { return dnf_; }
-  [[nodiscard]] DeepNeuronalFilter& dnf() noexcept { return dnf_; }
+  [[nodiscard]] const BasicDeepNeuronalFilter<T>& dnf() const noexcept { return dnf_; }
+  [[nodiscard]] BasicDeepNeuronalFilter<T>& dnf() noexcept { return dnf_; }
   [[nodiscard]] std::size_t delay() const noexcept { return dnf_.delay(); }
   [[nodiscard]] const CancellerConfig& config() const noexcept { return config_; }
   /// Non-finite samples seen by the pre-filters.
@@ -82,10 +85,15 @@ class NoiseCanceller {
  private:
   CancellerConfig config_;
   std::optional<dsp::BiquadCascade<double>> signal_prefilter_, reference_prefilter_;
-  DeepNeuronalFilter dnf_;
+  BasicDeepNeuronalFilter<T> dnf_;
   dsp::DelayLine<double> reference_delay_, trigger_delay_;
   dsp::LmsFilter<double> lms_, nlms_;
 };
+
+using NoiseCanceller = BasicNoiseCanceller<double>;
+using NoiseCancellerFloat = BasicNoiseCanceller<float>;
+extern template class BasicNoiseCanceller<double>;
+extern template class BasicNoiseCanceller<float>;
 
 /// One DNF chain per signal channel of an interleaved frame. Each channel
 /// names its reference channel; several may share one.
