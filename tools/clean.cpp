@@ -311,6 +311,9 @@ int run_clean(CleanOptions& o) {
     return 0;
   }
   if (!fs::is_directory(o.output_dir)) throw std::runtime_error(o.output_dir + ": not a folder");
+  if (!o.weight_distances.empty() || !o.save_weights.empty()) {
+    throw std::runtime_error("--weight-distances and --save-weights name one file: use them with -o, one input at a time");
+  }
   // One output per input name: two inputs with the same stem would overwrite each other.
   std::vector<std::string> stems;
   for (const auto& in : o.inputs) stems.push_back(fs::path(in).stem().string());
