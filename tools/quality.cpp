@@ -90,6 +90,10 @@ void simulated(datasets::SimModel model, const QualityOptions& o) {
     std::printf("  %-8s %9.2f %9.2f %7.2f %16.3e\n", kNames[k], sum[k][0] / o.seeds, sum[k][1] / o.seeds,
                 sum[k][2] / o.seeds, sum[k][3] / o.seeds);
   }
+  if (model == datasets::SimModel::published) {
+    // The published implementation on this model, as its authors' code scores it.
+    std::printf("  %-8s %9.2f %9.2f %7.2f %16s   (published DNF, for comparison)\n", "paper", 3.0, 0.0, 0.49, "-");
+  }
 }
 
 void real(const QualityOptions& o) {
