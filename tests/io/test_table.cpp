@@ -119,3 +119,40 @@ TEST(Recording, RoundTripsThroughEveryFormat) {
     }
   }
 }
+
+// Arbitrary bytes never crash the readers (the sanitizer build checks
+// memory safety): they parse or throw std::runtime_error naming the file.
+TEST(Table, GarbageInputIsRejectedCleanly) {
+  std::uint64_t state = 12345;
+  const auto next = [&] {
+    state = state * 6364136223846793005ULL + 1442695040888963407ULL;
+    return static_cast<char>(state >> 56);
+  };
+  const std::string alphabet = "0123456789.,-+eE\t \r\n#%naif";
+  for (int trial = 0; trial < 300; ++trial) {
+    std::string content;
+    const int length = trial % 200;
+    for (int i = 0; i < length; ++i) {
+      const char c = next();
+      content += trial % 2 ? c : alphabet[static_cast<unsigned char>(c) % alphabet.size()];
+    }
+    const auto p = write_file("garbage.tsv", content);
+    try {
+      const auto t = read_table(p);
+      for (const auto& column : t.columns) EXPECT_EQ(column.size(), t.rows());
+    } catch (const std::runtime_error& e) {
+      EXPECT_NE(std::string(e.what()).find("garbage.tsv"), std::string::npos) << e.what();
+    }
+  }
+}
+
+TEST(Recording, CorruptEdfIsAnErrorNamingTheFile) {
+  const auto p = write_file("corrupt.edf", std::string(300, 'x'));
+  try {
+    (void)read_recording(p);
+    FAIL() << "no exception";
+  } catch (const std::runtime_error& e) {
+    EXPECT_NE(std::string(e.what()).find("corrupt.edf"), std::string::npos) << e.what();
+  }
+  EXPECT_THROW((void)read_recording(write_file("corrupt.wav", "RIFF1234WAVEjunk")), std::runtime_error);
+}
