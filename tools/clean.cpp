@@ -44,8 +44,9 @@ struct CleanOptions {
   std::optional<double> learning_rate, power_seconds, lms_step, nlms_step;
   std::optional<std::string> activation, output_activation;
   std::optional<std::uint64_t> seed;
-  bool no_normalise = false, no_prefilter = false, float_net = false;
-  std::optional<double> mains, signal_highpass, reference_highpass, mains_width;
+  bool no_normalise = false, no_prefilter = false, float_net = false, bias = false, random_output = false;
+  std::optional<double> mains, signal_highpass, reference_highpass, mains_width, input_gain, divergence_bound;
+  std::optional<std::size_t> prefilter_order;
 };
 
 struct Columns {
@@ -82,8 +83,9 @@ void read_config_file(CleanOptions& o) {
   static const std::vector<std::pair<std::string, std::vector<std::string>>> known{
       {"input", {"fs", "signal_column", "reference_column", "trigger_column"}},
       {"dnf", {"taps", "layers", "delay", "warmup", "learning_rate", "activation", "output_activation", "seed",
-               "normalise", "power_seconds", "float"}},
-      {"prefilter", {"enabled", "mains", "signal_highpass", "reference_highpass", "mains_width"}},
+               "normalise", "power_seconds", "float", "bias", "input_gain", "divergence_bound",
+               "random_output_weights"}},
+      {"prefilter", {"enabled", "order", "mains", "signal_highpass", "reference_highpass", "mains_width"}},
       {"baselines", {"lms_step", "nlms_step"}}};
   for (const auto& [section, node] : t) {
     const auto it = std::find_if(known.begin(), known.end(), [&](const auto& k) { return k.first == section.str(); });
@@ -114,6 +116,11 @@ void read_config_file(CleanOptions& o) {
   if (seed && !o.seed) o.seed = *seed;
   if (auto n = t["dnf"]["normalise"].value<bool>(); n && !*n) o.no_normalise = true;
   if (auto f = t["dnf"]["float"].value<bool>(); f && *f) o.float_net = true;
+  if (auto b = t["dnf"]["bias"].value<bool>(); b && *b) o.bias = true;
+  if (auto r = t["dnf"]["random_output_weights"].value<bool>(); r && *r) o.random_output = true;
+  take(t, "dnf", "input_gain", o.input_gain);
+  take(t, "dnf", "divergence_bound", o.divergence_bound);
+  take(t, "prefilter", "order", o.prefilter_order);
   if (auto p = t["prefilter"]["enabled"].value<bool>(); p && !*p) o.no_prefilter = true;
   take(t, "prefilter", "mains", o.mains);
   take(t, "prefilter", "signal_highpass", o.signal_highpass);
@@ -138,6 +145,11 @@ dnf::CancellerConfig canceller_config(const CleanOptions& o, double fs) {
   if (o.seed) c.dnf.seed = *o.seed;
   if (o.power_seconds) c.dnf.power_time_constant = *o.power_seconds * fs;
   c.dnf.normalise = !o.no_normalise;
+  c.dnf.bias = o.bias;
+  c.dnf.zero_output_weights = !o.random_output;
+  if (o.input_gain) c.dnf.input_gain = *o.input_gain;
+  if (o.divergence_bound) c.dnf.divergence_bound = *o.divergence_bound;
+  if (o.prefilter_order) c.prefilter.order = static_cast<int>(*o.prefilter_order);
   c.prefilter.enabled = !o.no_prefilter;
   if (o.mains) c.prefilter.mains = *o.mains;
   if (o.signal_highpass) c.prefilter.signal_highpass = *o.signal_highpass;
@@ -379,6 +391,12 @@ Action add_clean_command(CLI::App& app) {
   cmd->add_flag("--no-normalise", o->no_normalise, "Feed raw values to the net (the published form)");
   cmd->add_flag("--no-prefilter", o->no_prefilter, "Skip the high-pass and mains band-stop pre-filters");
   cmd->add_flag("--float", o->float_net, "Run the DNF's net in single precision (faster)");
+  cmd->add_flag("--bias", o->bias, "Give the neurons a bias (off: signals are DC-free)");
+  cmd->add_flag("--random-output-weights", o->random_output, "Start the output neuron from random weights (published form)");
+  cmd->add_option("--input-gain", o->input_gain, "Multiplies the net's inputs with --no-normalise (published: 1000/taps)");
+  cmd->add_option("--divergence-bound", o->divergence_bound, "Net output beyond which the net is reset (default 1000)");
+  cmd->add_option("--prefilter-order", o->prefilter_order, "Butterworth order of each pre-filter (default 2)")
+      ->check(CLI::Range(std::size_t{1}, std::size_t{16}));
   cmd->add_option("--mains", o->mains, "Mains frequency: 50, 60, or 0 for no band-stop");
   cmd->add_option("--signal-highpass", o->signal_highpass, "Signal high-pass in Hz (default 0.5)");
   cmd->add_option("--reference-highpass", o->reference_highpass, "Reference high-pass in Hz (default 20)");
