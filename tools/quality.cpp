@@ -96,8 +96,8 @@ void simulated(datasets::SimModel model, const QualityOptions& o) {
   }
 }
 
-void real(const QualityOptions& o) {
-  const fs::path folder = fs::path(o.datasets) / "ring-eeg";
+void real(const QualityOptions& o, const char* name, const char* what) {
+  const fs::path folder = fs::path(o.datasets) / name;
   if (!fs::is_directory(folder)) {
     std::printf("\nreal recordings: %s not found, skipped\n", folder.string().c_str());
     return;
@@ -107,8 +107,8 @@ void real(const QualityOptions& o) {
     if (e.path().extension() == ".tsv") files.push_back(e.path());
   }
   std::sort(files.begin(), files.end());
-  std::printf("\nreal recordings, %s (fs 250 Hz): noise-band 5-125 Hz power after the warm-up, in V^2\n",
-              folder.string().c_str());
+  std::printf("\nreal recordings, %s (%s, fs 250 Hz): noise-band 5-125 Hz power after the warm-up, in V^2\n",
+              folder.string().c_str(), what);
   std::printf("  %-28s %11s %11s %11s %11s %11s %6s\n", "file", "inner", "DNF", "LMS", "NLMS", "Laplace", "diverg");
   double log_sum[kOutputs] = {};
   for (const auto& file : files) {
@@ -134,7 +134,8 @@ int run_quality(const QualityOptions& o) {
   std::printf("dnfkit quality benchmark (default settings of `dnfkit clean`)\n");
   simulated(datasets::SimModel::published, o);
   simulated(datasets::SimModel::ring, o);
-  real(o);
+  real(o, "ring-eeg", "EEG, inner vs ring electrode");
+  real(o, "ecg-emg", "ECG with muscle noise vs an EMG reference");
   return 0;
 }
 
