@@ -10,11 +10,12 @@ get_filename_component(DNFKIT_SHARED_DATASETS ${PROJECT_SOURCE_DIR}/../shared/da
 function(dnfkit_test name)
   cmake_parse_arguments(ARG "" "" "SOURCES;LINK" ${ARGN})
   add_executable(${name} ${ARG_SOURCES} support/reference.cpp)
+  # The support code reads recordings with io::read_table.
   target_include_directories(${name} PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
   target_compile_definitions(${name} PRIVATE
     DNFKIT_REFERENCE_DIR="${DNFKIT_REFERENCE_DIR}"
     DNFKIT_SHARED_DATASETS="${DNFKIT_SHARED_DATASETS}")
-  target_link_libraries(${name} PRIVATE ${ARG_LINK} GTest::gtest_main nlohmann_json::nlohmann_json dnfkit_build_flags)
+  target_link_libraries(${name} PRIVATE ${ARG_LINK} dnfkit::io GTest::gtest_main nlohmann_json::nlohmann_json dnfkit_build_flags)
   gtest_discover_tests(${name} DISCOVERY_TIMEOUT 60)
 endfunction()
 

@@ -20,7 +20,7 @@
 
 #include "commands.hpp"
 #include "dnfkit/dnf/noise_canceller.hpp"
-#include "dnfkit/dsp/welch.hpp"
+#include "dnfkit/dsp/quality.hpp"
 #include "dnfkit/io/atomic_file.hpp"
 #include "dnfkit/io/recording.hpp"
 #include "dnfkit/io/table.hpp"
@@ -180,11 +180,7 @@ const std::vector<double>& channel(const io::Recording& r, std::size_t one_based
 }
 
 double noise_band_power(const std::vector<double>& x, double fs, std::size_t skip) {
-  const auto n = static_cast<std::size_t>(fs);
-  if (x.size() < skip + n) return std::nan("");
-  dsp::Welch welch({.fs = fs, .nperseg = n, .scaling = dsp::SpectrumScaling::spectrum});
-  const auto s = welch.estimate(std::span<const double>(x).subspan(skip));
-  return dsp::band_power(s, 5.0, std::min(125.0, fs / 2));
+  return dsp::noise_band_power(std::span<const double>(x).subspan(std::min(skip, x.size())), fs);
 }
 
 class Progress {

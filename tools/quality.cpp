@@ -15,7 +15,6 @@
 #include "dnfkit/datasets/simulator.hpp"
 #include "dnfkit/dnf/noise_canceller.hpp"
 #include "dnfkit/dsp/quality.hpp"
-#include "dnfkit/dsp/welch.hpp"
 #include "dnfkit/io/recording.hpp"
 
 namespace dnfkit::tools {
@@ -49,11 +48,6 @@ Outputs run_chain(const dnf::CancellerConfig& config, const std::vector<double>&
   return o;
 }
 
-double noise_band(std::span<const double> x, double fs) {
-  dsp::Welch welch({.fs = fs, .nperseg = static_cast<std::size_t>(fs), .scaling = dsp::SpectrumScaling::spectrum});
-  return dsp::band_power(welch.estimate(x), 5.0, std::min(125.0, fs / 2));
-}
-
 void simulated(datasets::SimModel model, const QualityOptions& o) {
   double sum[kOutputs][4] = {};
   double fs = 0;
@@ -62,14 +56,7 @@ void simulated(datasets::SimModel model, const QualityOptions& o) {
     fs = rec.fs;
     const auto config = dnf::CancellerConfig::defaults_for(rec.fs);
     const auto out = run_chain(config, rec.inner, rec.outer);
-    // The clean signal as the outputs carry it: same pre-filter and delay.
-    dsp::BiquadCascade<double> f(dnf::prefilter_sections(config.prefilter, rec.fs, config.prefilter.signal_highpass));
-    dsp::DelayLine<double> d(config.dnf.delay() + 1);
-    std::vector<double> clean;
-    for (double v : rec.clean) {
-      d.push(f.filter(v));
-      clean.push_back(d[config.dnf.delay()]);
-    }
+    const auto clean = dnf::clean_as_output(rec.clean, config);
     // Scored on the last 60 s (or the second half if shorter): after learning.
     const std::size_t from = rec.inner.size() - std::min(rec.inner.size() / 2, static_cast<std::size_t>(60 * rec.fs));
     const auto c = std::span<const double>(clean).subspan(from);
@@ -80,7 +67,7 @@ void simulated(datasets::SimModel model, const QualityOptions& o) {
       sum[k][0] += dsp::snr_db(y, c);
       sum[k][1] += dsp::scale_invariant_snr_db(y, c);
       sum[k][2] += dsp::best_fit_gain(y, c);
-      sum[k][3] += noise_band(residual, rec.fs);
+      sum[k][3] += dsp::noise_band_power(residual, rec.fs);
     }
   }
   std::printf("\nsimulation, %s model (fs %g Hz, %u seeds x %g s, scored on the last 60 s; means)\n",
@@ -119,7 +106,7 @@ void real(const QualityOptions& o, const char* name, const char* what) {
     const auto out = run_chain(config, rec.channels.at(1), rec.channels.at(2), &divergences);
     std::printf("  %-28s", file.filename().string().c_str());
     for (std::size_t k = 0; k < kOutputs; ++k) {
-      const double p = noise_band(std::span<const double>(out.column[k]).subspan(config.dnf.warmup), fs);
+      const double p = dsp::noise_band_power(std::span<const double>(out.column[k]).subspan(config.dnf.warmup), fs);
       log_sum[k] += 10 * std::log10(p);
       std::printf(" %11.3e", p);
     }

@@ -28,7 +28,6 @@ NetworkConfig network_config(const DnfConfig& c) {
   return n;
 }
 
-double inverse_rms(double power) { return power > 0.0 ? 1.0 / std::sqrt(power) : 0.0; }
 
 }  // namespace
 
@@ -107,7 +106,7 @@ double BasicDeepNeuronalFilter<T>::filter(double signal, double reference) {
   if (config_.normalise) {
     // Unit-RMS reference, divided by the number of taps as in the published
     // filter, keeps the first layer's sums O(1) for any taps.
-    in_scale = inverse_rms(reference_power) / static_cast<double>(config_.taps);
+    in_scale = dsp::inverse_rms(reference_power) / static_cast<double>(config_.taps);
     out_scale = std::sqrt(signal_power);
   }
   const auto window = reference_line_.newest_first();

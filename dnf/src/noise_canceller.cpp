@@ -22,7 +22,6 @@ const CancellerConfig& validated(const CancellerConfig& c) {
   return c;
 }
 
-double inverse_rms(double power) { return power > 0.0 ? 1.0 / std::sqrt(power) : 0.0; }
 
 }  // namespace
 
@@ -34,6 +33,18 @@ std::vector<dsp::SecondOrderSection> prefilter_sections(const PrefilterConfig& p
     sections.insert(sections.end(), notch.begin(), notch.end());
   }
   return sections;
+}
+
+std::vector<double> clean_as_output(std::span<const double> clean, const CancellerConfig& c) {
+  auto f = prefilter(c.prefilter, c.fs, c.prefilter.signal_highpass);
+  dsp::DelayLine<double> delay(c.dnf.delay() + 1);
+  std::vector<double> out;
+  out.reserve(clean.size());
+  for (double v : clean) {
+    delay.push(f ? f->filter(v) : v);
+    out.push_back(delay[c.dnf.delay()]);
+  }
+  return out;
 }
 
 void CancellerConfig::validate() const {
@@ -97,7 +108,7 @@ CleanedSample BasicNoiseCanceller<T>::process(double signal, double reference, d
     return out;
   }
   // The same unit-RMS scaling as the DNF's, from the DNF's running powers.
-  const double in_scale = inverse_rms(dnf_.reference_power());
+  const double in_scale = dsp::inverse_rms(dnf_.reference_power());
   const double out_scale = std::sqrt(dnf_.signal_power());
   const double learn_scale = out_scale > 0.0 ? 1.0 / out_scale : 0.0;
   const bool learn = dnf_.samples() > config_.dnf.warmup;

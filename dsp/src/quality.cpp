@@ -1,8 +1,12 @@
 #include "dnfkit/dsp/quality.hpp"
 
+#include <algorithm>
 #include <cmath>
 #include <stdexcept>
 #include <string>
+
+#include "dnfkit/dsp/dot.hpp"
+#include "dnfkit/dsp/welch.hpp"
 
 namespace dnfkit::dsp {
 namespace {
@@ -14,11 +18,7 @@ void check(std::span<const double> a, std::span<const double> b) {
   }
 }
 
-double dot(std::span<const double> a, std::span<const double> b) {
-  double s = 0.0;
-  for (std::size_t i = 0; i < a.size(); ++i) s += a[i] * b[i];
-  return s;
-}
+double dot(std::span<const double> a, std::span<const double> b) { return dsp::dot(a.data(), b.data(), a.size()); }
 
 }  // namespace
 
@@ -32,6 +32,13 @@ double snr_db(std::span<const double> output, std::span<const double> clean) {
   double err = 0.0;
   for (std::size_t i = 0; i < output.size(); ++i) err += (output[i] - clean[i]) * (output[i] - clean[i]);
   return 10.0 * std::log10(dot(clean, clean) / err);
+}
+
+double noise_band_power(std::span<const double> x, double fs, double f_low, double f_high) {
+  const auto n = static_cast<std::size_t>(fs);
+  if (x.size() < n) return std::nan("");
+  Welch welch({.fs = fs, .nperseg = n, .scaling = SpectrumScaling::spectrum});
+  return band_power(welch.estimate(x), f_low, std::min(f_high, fs / 2));
 }
 
 double scale_invariant_snr_db(std::span<const double> output, std::span<const double> clean) {

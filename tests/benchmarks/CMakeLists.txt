@@ -6,7 +6,7 @@ target_include_directories(dnfkit_bench_dsp PRIVATE ${PROJECT_SOURCE_DIR}/tests)
 target_compile_definitions(dnfkit_bench_dsp PRIVATE
   DNFKIT_REFERENCE_DIR="${DNFKIT_REFERENCE_DIR}"
   DNFKIT_SHARED_DATASETS="${DNFKIT_SHARED_DATASETS}")
-target_link_libraries(dnfkit_bench_dsp PRIVATE dnfkit::dsp benchmark::benchmark nlohmann_json::nlohmann_json
+target_link_libraries(dnfkit_bench_dsp PRIVATE dnfkit::dsp dnfkit::io benchmark::benchmark nlohmann_json::nlohmann_json
                                                dnfkit_build_flags)
 
 add_executable(dnfkit_bench_dnf bench_dnf.cpp)

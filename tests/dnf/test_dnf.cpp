@@ -24,18 +24,6 @@ double power(std::span<const double> x) {
   return s / static_cast<double>(x.size());
 }
 
-// The clean signal as the output sees it: same pre-filter, same delay.
-std::vector<double> clean_as_output(const std::vector<double>& clean, const CancellerConfig& c) {
-  dsp::BiquadCascade<double> f(prefilter_sections(c.prefilter, c.fs, c.prefilter.signal_highpass));
-  dsp::DelayLine<double> d(c.dnf.delay() + 1);
-  std::vector<double> out;
-  for (double v : clean) {
-    d.push(f.filter(v));
-    out.push_back(d[c.dnf.delay()]);
-  }
-  return out;
-}
-
 }  // namespace
 
 TEST(DnfConfig, FunnelLayerSizes) {

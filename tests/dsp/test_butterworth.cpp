@@ -14,15 +14,8 @@ using dnfkit::test::near_relative;
 
 namespace {
 
-BandType band_type(const std::string& name) {
-  if (name == "lowpass") return BandType::lowpass;
-  if (name == "highpass") return BandType::highpass;
-  if (name == "bandpass") return BandType::bandpass;
-  return BandType::bandstop;
-}
-
 std::vector<SecondOrderSection> design(const nlohmann::json& c) {
-  const auto type = band_type(c["btype"]);
+  const auto type = dnfkit::test::band_type(c["btype"]);
   if (c["wn"].is_array()) return butterworth(c["order"], type, c["fs"], c["wn"][0], c["wn"][1]);
   return butterworth(c["order"], type, c["fs"], c["wn"].get<double>());
 }

@@ -8,15 +8,6 @@
 
 using namespace dnfkit::dsp;
 
-namespace {
-BandType band_type(const std::string& name) {
-  if (name == "lowpass") return BandType::lowpass;
-  if (name == "highpass") return BandType::highpass;
-  if (name == "bandpass") return BandType::bandpass;
-  return BandType::bandstop;
-}
-}  // namespace
-
 // Taps equal scipy.signal.firwin within 1e-12 (absolute; taps are O(0.1) and
 // both sides compute the same sums, differing only in libm rounding and the
 // order of a few additions).
@@ -27,7 +18,7 @@ TEST(Firwin, EqualsScipy) {
     SCOPED_TRACE(c.dump().substr(0, 120));
     Window window{parse_window_type(c["window"]), c["beta"]};
     const auto& cut = c["cutoff"];
-    const auto taps = firwin(c["numtaps"], band_type(c["btype"]), c["fs"], cut[0],
+    const auto taps = firwin(c["numtaps"], dnfkit::test::band_type(c["btype"]), c["fs"], cut[0],
                              cut.size() > 1 ? cut[1].get<double>() : 0.0, window);
     ASSERT_EQ(taps.size(), c["taps"].size());
     for (std::size_t i = 0; i < taps.size(); ++i) {

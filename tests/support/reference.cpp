@@ -1,8 +1,9 @@
 #include "support/reference.hpp"
 
+#include "dnfkit/io/table.hpp"
+
 #include <cmath>
 #include <fstream>
-#include <sstream>
 #include <stdexcept>
 
 namespace dnfkit::test {
@@ -35,29 +36,15 @@ std::optional<std::filesystem::path> shared_datasets() {
 }
 
 std::vector<double> read_column(const std::filesystem::path& file, std::size_t column) {
-  std::ifstream in(file, std::ios::binary);
-  if (!in) throw std::runtime_error("cannot open " + file.string());
-  std::stringstream buffer;
-  buffer << in.rdbuf();
-  std::string text = buffer.str();
-  for (auto& c : text) {
-    if (c == '\r') c = '\n';
-  }
-  std::vector<double> out;
-  std::istringstream lines(text);
-  std::string line;
-  while (std::getline(lines, line)) {
-    std::istringstream fields(line);
-    std::string field;
-    std::size_t i = 0;
-    while (fields >> field) {
-      if (i++ == column) {
-        out.push_back(std::stod(field));
-        break;
-      }
-    }
-  }
-  return out;
+  return io::read_table(file).columns.at(column);
+}
+
+dsp::BandType band_type(const std::string& name) {
+  if (name == "lowpass") return dsp::BandType::lowpass;
+  if (name == "highpass") return dsp::BandType::highpass;
+  if (name == "bandpass") return dsp::BandType::bandpass;
+  if (name == "bandstop") return dsp::BandType::bandstop;
+  throw std::runtime_error("unknown btype " + name);
 }
 
 bool near_relative(double actual, double expected, double rel, double floor) {

@@ -9,6 +9,8 @@
 #include <string>
 #include <vector>
 
+#include "dnfkit/dsp/butterworth.hpp"
+
 namespace dnfkit::test {
 
 /// Parsed tests/reference/NAME.
@@ -20,8 +22,11 @@ std::vector<double> splitmix64_uniform(std::uint64_t seed, std::size_t n);
 /// ../shared/datasets, or nullopt when that folder is absent.
 std::optional<std::filesystem::path> shared_datasets();
 
-/// One whitespace-separated column of a recording (LF, CRLF or CR lines).
+/// One column (0-based) of a recording, read with io::read_table.
 std::vector<double> read_column(const std::filesystem::path& file, std::size_t column);
+
+/// scipy's btype names.
+dsp::BandType band_type(const std::string& name);
 
 /// |actual - expected| <= rel * max(|expected|, floor): relative, with an
 /// absolute floor for coefficients that are ~0.

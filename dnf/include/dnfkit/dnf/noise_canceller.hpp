@@ -56,6 +56,11 @@ struct CancellerConfig {
 /// mains band-stop. Empty when pre-filtering is off.
 std::vector<dsp::SecondOrderSection> prefilter_sections(const PrefilterConfig& p, double fs, double highpass);
 
+struct CancellerConfig;
+/// A known clean signal as the chain's outputs carry it: through the signal
+/// pre-filter and delayed by D, for scoring outputs against ground truth.
+std::vector<double> clean_as_output(std::span<const double> clean, const CancellerConfig& config);
+
 struct CleanedSample {
   double signal = 0;  ///< the pre-filtered signal, delayed by D
   double dnf = 0;

@@ -12,6 +12,9 @@
 
 namespace dnfkit::dsp {
 
+/// 1 / sqrt(power), or 0 for a silent (zero-power) input.
+[[nodiscard]] inline double inverse_rms(double power) noexcept { return power > 0.0 ? 1.0 / std::sqrt(power) : 0.0; }
+
 class RunningPower {
  public:
   explicit RunningPower(double time_constant_samples) : alpha_(1.0 / time_constant_samples) {
