@@ -27,6 +27,8 @@ include(CMakePackageConfigHelpers)
 find_package(PkgConfig REQUIRED)
 pkg_check_modules(FFTW3 REQUIRED IMPORTED_TARGET fftw3)
 find_package(Threads REQUIRED)
+# Header-only parts: Boost.Math (test distributions), later Boost.Asio.
+find_package(Boost 1.74 REQUIRED)
 
 # Compile flags for the project's own targets only: warnings are errors here,
 # but never leak to users who link against the installed library.
@@ -97,6 +99,7 @@ include(CMakeFindDependencyMacro)
 find_dependency(PkgConfig)
 pkg_check_modules(FFTW3 REQUIRED IMPORTED_TARGET fftw3)
 find_dependency(Eigen3 3.3 NO_MODULE)
+find_dependency(Boost 1.74)
 pkg_check_modules(SNDFILE REQUIRED IMPORTED_TARGET sndfile)
 include("${CMAKE_CURRENT_LIST_DIR}/dnfkitTargets.cmake")
 check_required_components(dnfkit)

@@ -222,14 +222,14 @@ ChainResult run_chain(const CleanOptions& o, const dnf::CancellerConfig& config,
   const std::size_t n = signal.size(), layers = chain.dnf().network().size();
   io::Recording out;
   out.fs = fs;
-  out.labels = {"time", "signal", "dnf", "remover", "lms", "nlms", "laplace", "trigger"};
+  out.labels = {"time", "signal", "dnf", "remover", "lms", "nlms", "laplace", "trigger", "reference"};
   out.channels.assign(out.labels.size(), std::vector<double>(n));
   std::vector<std::vector<double>> distances(layers + 1);
   const auto distance_step = std::max<std::size_t>(1, static_cast<std::size_t>(fs / 10));
   Progress progress(show_progress && !o.quiet, input.filename().string());
   for (std::size_t i = 0; i < n; ++i) {
     const auto s = chain.process(signal[i], reference[i], trigger[i]);
-    const double values[] = {static_cast<double>(i) / fs, s.signal, s.dnf, s.remover, s.lms, s.nlms, s.laplace, s.trigger};
+    const double values[] = {static_cast<double>(i) / fs, s.signal, s.dnf, s.remover, s.lms, s.nlms, s.laplace, s.trigger, s.reference};
     for (std::size_t c = 0; c < out.channels.size(); ++c) out.channels[c][i] = values[c];
     if (s.trigger > 0.5 && (i == 0 || out.channels[7][i - 1] <= 0.5)) out.events.push_back({i, "trigger"});
     if (!o.weight_distances.empty() && i % distance_step == 0) {

@@ -14,5 +14,8 @@ Action add_demo_command(CLI::App& app);
 Action add_clean_command(CLI::App& app);
 Action add_sim_command(CLI::App& app);
 Action add_quality_command(CLI::App& app);
+Action add_psd_command(CLI::App& app);
+Action add_p300_command(CLI::App& app);
+Action add_snr_command(CLI::App& app);
 
 }  // namespace dnfkit::tools

@@ -20,6 +20,9 @@ int main(int argc, char** argv) {
   register_command(dnfkit::tools::add_sim_command);
   register_command(dnfkit::tools::add_quality_command);
   register_command(dnfkit::tools::add_demo_command);
+  register_command(dnfkit::tools::add_psd_command);
+  register_command(dnfkit::tools::add_p300_command);
+  register_command(dnfkit::tools::add_snr_command);
 
   try {
     app.parse(argc, argv);

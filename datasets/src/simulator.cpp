@@ -9,38 +9,13 @@
 #include "dnfkit/dsp/butterworth.hpp"
 #include "dnfkit/dsp/fir.hpp"
 #include "dnfkit/dsp/format.hpp"
+#include "random.hpp"
 
 namespace dnfkit::datasets {
 namespace {
 
 using dsp::BiquadCascade;
-
-// Gaussian samples from mt19937_64 by Box-Muller: reproducible across
-// standard libraries (std::normal_distribution is not).
-class Gaussian {
- public:
-  explicit Gaussian(std::uint64_t seed) : rng_(seed) {}
-  double operator()(double sd) {
-    if (have_spare_) {
-      have_spare_ = false;
-      return sd * spare_;
-    }
-    const double u1 = (static_cast<double>(rng_() >> 11) + 1.0) * (1.0 / 9007199254740993.0);
-    const double u2 = static_cast<double>(rng_() >> 11) * (1.0 / 9007199254740992.0);
-    const double r = std::sqrt(-2.0 * std::log(u1));
-    spare_ = r * std::sin(2 * std::numbers::pi * u2);
-    have_spare_ = true;
-    return sd * r * std::cos(2 * std::numbers::pi * u2);
-  }
-  double uniform(double lo, double hi) {
-    return lo + (hi - lo) * static_cast<double>(rng_() >> 11) * (1.0 / 9007199254740992.0);
-  }
-
- private:
-  std::mt19937_64 rng_;
-  double spare_ = 0.0;
-  bool have_spare_ = false;
-};
+using detail::Gaussian;
 
 double burst_envelope(const SimConfig& c, double t) {
   const double phase = std::fmod(t, c.burst_period);
@@ -80,15 +55,8 @@ SimRecording ring(const SimConfig& c) {
   // Two different paths from the muscle to the electrodes.
   dsp::FirFilter<double> to_inner({0.9, 0.35, -0.1}), to_ring({0.6, 0.5, 0.25, -0.05});
 
-  // Evoked potential: 10 uV Gaussian peak at 300 ms (sd 50 ms) with a small
-  // negative dip at 150 ms, 800 ms long.
-  const auto ep_len = static_cast<std::size_t>(0.8 * c.fs);
-  std::vector<double> evoked(ep_len);
-  for (std::size_t i = 0; i < ep_len; ++i) {
-    const double t = static_cast<double>(i) / c.fs;
-    evoked[i] = 10e-6 * std::exp(-0.5 * std::pow((t - 0.3) / 0.05, 2)) -
-                2e-6 * std::exp(-0.5 * std::pow((t - 0.15) / 0.03, 2));
-  }
+  const auto evoked = p300_waveform(c.fs);
+  const std::size_t ep_len = evoked.size();
   std::vector<double> ep(n, 0.0);
   r.trigger.assign(n, 0.0);
   for (double t = g.uniform(7.0, 13.0); t < c.seconds - 1.0; t += g.uniform(7.0, 13.0)) {
@@ -131,6 +99,17 @@ void SimConfig::validate() const {
 SimRecording simulate(const SimConfig& config) {
   config.validate();
   return config.model == SimModel::published ? published(config) : ring(config);
+}
+
+std::vector<double> p300_waveform(double fs, double peak) {
+  // 800 ms: a Gaussian peak at 300 ms (sd 50 ms) with a dip of a fifth of
+  // the peak at 150 ms (sd 30 ms).
+  std::vector<double> evoked(static_cast<std::size_t>(0.8 * fs));
+  for (std::size_t i = 0; i < evoked.size(); ++i) {
+    const double t = static_cast<double>(i) / fs;
+    evoked[i] = peak * (std::exp(-0.5 * std::pow((t - 0.3) / 0.05, 2)) - 0.2 * std::exp(-0.5 * std::pow((t - 0.15) / 0.03, 2)));
+  }
+  return evoked;
 }
 
 SimModel parse_sim_model(const std::string& name) {

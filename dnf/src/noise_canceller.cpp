@@ -96,10 +96,11 @@ CleanedSample BasicNoiseCanceller<T>::process(double signal, double reference, d
   out.signal = dnf_.delayed_signal();
   trigger_delay_.push(trigger);
   out.trigger = trigger_delay_[delay()];
+  reference_delay_.push(r);
+  out.reference = reference_delay_[delay()];
   if (!config_.baselines) return out;
 
-  reference_delay_.push(r);
-  out.laplace = out.signal - reference_delay_[delay()];
+  out.laplace = out.signal - out.reference;
   if (!std::isfinite(s) || !std::isfinite(r)) {
     // The DNF has already reset itself; the baselines restart their windows.
     lms_.reset();

@@ -184,9 +184,18 @@ double band_power(const PowerSpectrum& spectrum, double f_low, double f_high) {
                                 " Hz is above the upper edge " + format_number(f_high) + " Hz");
   }
   double sum = 0.0;
+  std::size_t bins = 0;
   for (std::size_t k = 0; k < spectrum.power.size(); ++k) {
     const double f = spectrum.frequencies[k];
-    if (f >= f_low && f <= f_high) sum += spectrum.power[k];
+    if (f >= f_low && f <= f_high) {
+      sum += spectrum.power[k];
+      ++bins;
+    }
+  }
+  // An empty band would read as "no power": a wrong answer, not a small one.
+  if (bins == 0) {
+    throw std::invalid_argument("band_power: no frequency bin lies in " + format_number(f_low) + " .. " +
+                                format_number(f_high) + " Hz (bins every " + format_number(spectrum.resolution) + " Hz)");
   }
   return spectrum.scaling == SpectrumScaling::density ? sum * spectrum.resolution : sum;
 }

@@ -196,8 +196,14 @@ Recording read_recording(const std::filesystem::path& file) {
   Recording r;
   r.labels = t.header;
   r.channels = std::move(t.columns);
+  r.lines = std::move(t.lines);
   for (std::size_t c = r.labels.size(); c < r.channels.size(); ++c) r.labels.push_back("column" + std::to_string(c + 1));
   return r;
+}
+
+std::string Recording::where(const std::filesystem::path& file, std::size_t sample) const {
+  if (sample < lines.size()) return file.string() + ":" + std::to_string(lines[sample]);
+  return file.string() + ": sample " + std::to_string(sample);
 }
 
 void write_recording(const std::filesystem::path& file, const Recording& r) {

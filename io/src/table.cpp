@@ -92,6 +92,7 @@ Table read_table(const std::filesystem::path& file) {
       }
       table.columns[c].push_back(v);
     }
+    table.lines.push_back(line_number);
   }
   if (table.rows() == 0) throw std::runtime_error(file.string() + ": no data rows");
   return table;

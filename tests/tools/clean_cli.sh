@@ -12,7 +12,7 @@ fail() { echo "FAIL: $*"; failures=$((failures + 1)); }
 cd "$work"
 "$dnfkit" sim -o sim.tsv --seconds 30 --seed 4 >/dev/null || fail "sim"
 out=$("$dnfkit" clean sim.tsv -o clean.tsv --fs 250 2>&1) && pass "clean runs" || fail "clean: $out"
-[ "$(head -1 clean.tsv)" = "$(printf 'time\tsignal\tdnf\tremover\tlms\tnlms\tlaplace\ttrigger')" ] \
+[ "$(head -1 clean.tsv)" = "$(printf 'time\tsignal\tdnf\tremover\tlms\tnlms\tlaplace\ttrigger\treference')" ] \
   && pass "header row" || fail "header row: $(head -1 clean.tsv)"
 [ "$(wc -l < clean.tsv)" -eq 7501 ] && pass "one row per sample" || fail "rows: $(wc -l < clean.tsv)"
 grep -q "samples/s" <<<"$out" && grep -q "Divergence events 0" <<<"$out" && pass "summary" || fail "summary: $out"

@@ -43,6 +43,11 @@ struct SimRecording {
 
 SimRecording simulate(const SimConfig& config);
 
+/// The P300-like evoked potential of the `ring` model: 800 ms long, a
+/// positive Gaussian peak of `peak` volts at 300 ms (sd 50 ms) and a small
+/// negative dip (a fifth of the peak) at 150 ms.
+std::vector<double> p300_waveform(double fs, double peak = 10e-6);
+
 SimModel parse_sim_model(const std::string& name);
 
 }  // namespace dnfkit::datasets

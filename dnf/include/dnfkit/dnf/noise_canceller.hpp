@@ -8,7 +8,7 @@
 //   dnf     = s[n-D] - DNF remover(r[n..n-N+1])
 //   lms     = s[n-D] - LMS(r),  nlms = s[n-D] - NLMS(r)
 //   laplace = s[n-D] - r[n-D]
-//   trigger = trigger[n-D]
+//   trigger = trigger[n-D], reference = r[n-D]
 // with D the DNF's signal delay.
 
 #include <cstddef>
@@ -69,6 +69,7 @@ struct CleanedSample {
   double nlms = 0;
   double laplace = 0;
   double trigger = 0;  ///< delayed by D
+  double reference = 0;  ///< the pre-filtered reference, delayed by D (laplace = signal - reference)
 };
 
 /// T is the DNF net's arithmetic (double, or float for speed); everything

@@ -23,6 +23,11 @@ struct Recording {
   std::vector<std::string> labels;
   std::vector<std::vector<double>> channels;  ///< [channel][sample]
   std::vector<Event> events;
+  /// Text tables: the 1-based line of each sample in the file, for error
+  /// messages. Empty for other formats.
+  std::vector<std::size_t> lines;
+  /// "FILE:LINE" for a text table, "FILE: sample N" otherwise.
+  [[nodiscard]] std::string where(const std::filesystem::path& file, std::size_t sample) const;
 
   [[nodiscard]] std::size_t samples() const noexcept { return channels.empty() ? 0 : channels.front().size(); }
 };

@@ -14,6 +14,7 @@ namespace dnfkit::io {
 struct Table {
   std::vector<std::string> header;           ///< empty when the file has none
   std::vector<std::vector<double>> columns;  ///< [column][row]
+  std::vector<std::size_t> lines;            ///< 1-based line in the file of each row
   [[nodiscard]] std::size_t rows() const noexcept { return columns.empty() ? 0 : columns.front().size(); }
 };
 

@@ -1,0 +1,44 @@
+#pragma once
+// What the analysis commands (psd, p300, snr, report) share: reading a
+// recording with its sampling rate, choosing columns by label or number,
+// and refusing non-finite samples and unusable trigger columns with a
+// message that names the file and line.
+
+#include <filesystem>
+#include <optional>
+#include <span>
+#include <string>
+#include <vector>
+
+#include "dnfkit/io/recording.hpp"
+
+namespace dnfkit::tools {
+
+struct LoadedRecording {
+  std::filesystem::path file;
+  io::Recording data;
+  double fs = 0.0;
+};
+
+/// fs: the command line's --fs; required for text tables, and must agree
+/// with the rate of files that carry one.
+LoadedRecording load_recording(const std::filesystem::path& file, std::optional<double> fs);
+
+/// spec: a label of the file ("dnf") or a 1-based column number ("3").
+std::size_t column_index(const LoadedRecording& r, const std::string& spec, const char* role);
+
+/// The column, after checking every sample is finite.
+std::span<const double> finite_column(const LoadedRecording& r, std::size_t index, const char* role);
+
+/// The trigger signal: the column `spec` if given; otherwise a column named
+/// "trigger" if there is one, else the file's events (EDF annotations) as
+/// unit pulses. Throws when there is none or it is constant.
+std::vector<double> trigger_signal(const LoadedRecording& r, const std::optional<std::string>& spec);
+
+/// Writes text to the file atomically, or to stdout when path is empty.
+void write_text(const std::string& path, const std::string& text);
+
+/// "a:b" -> {a, b} (a band in Hz or an interval in s); throws naming `what`.
+std::pair<double, double> parse_range(const std::string& text, const char* what);
+
+}  // namespace dnfkit::tools
