@@ -21,7 +21,7 @@ endfunction()
 
 dnfkit_test(dnfkit_dsp_tests
   SOURCES dsp/test_biquad.cpp dsp/test_butterworth.cpp dsp/test_delay_line.cpp dsp/test_epochs.cpp
-          dsp/test_fir.cpp dsp/test_lms.cpp dsp/test_welch.cpp
+          dsp/test_fir.cpp dsp/test_lms.cpp dsp/test_stats.cpp dsp/test_welch.cpp
   LINK dnfkit::dsp)
 dnfkit_test(dnfkit_dnf_tests SOURCES dnf/test_network.cpp dnf/test_dnf.cpp LINK dnfkit::dnf dnfkit::datasets)
 dnfkit_test(dnfkit_no_allocation_tests SOURCES dnf/test_no_allocation.cpp LINK dnfkit::dnf)
@@ -52,6 +52,10 @@ elseif(DNFKIT_REFERENCE_PYTHON AND _dnfkit_reference_missing EQUAL 0)
   add_test(NAME golden_vectors_reproducible
            COMMAND ${DNFKIT_REFERENCE_PYTHON} ${DNFKIT_REFERENCE_DIR}/generate.py
                    --check ${DNFKIT_REFERENCE_DIR})
+  if(DNFKIT_BUILD_TOOLS)
+    add_test(NAME dnfkit_analysis_matches_scipy_mne
+             COMMAND ${DNFKIT_REFERENCE_PYTHON} ${CMAKE_CURRENT_SOURCE_DIR}/tools/analysis_check.py $<TARGET_FILE:dnfkit>)
+  endif()
 elseif(DNFKIT_REQUIRE_REFERENCE_TOOLS)
   message(FATAL_ERROR "python3 with scipy, numpy and mne is needed for the golden-vector check "
                       "(run .ci/install-deps.sh)")

@@ -83,8 +83,13 @@ std::string snr_text(const SnrSummary& s) {
   out += "\nimprovement over " + s.columns[0] + " (dB, mean +- sd over " + std::to_string(s.recordings.size()) +
          " recordings):\n";
   for (std::size_t c = 1; c < s.columns.size(); ++c) {
-    std::snprintf(line, sizeof line, "  %-10s %+6.2f +- %.2f\n", s.columns[c].c_str(), dsp::mean(s.improvement[c]),
-                  dsp::sample_sd(s.improvement[c]));
+    if (s.recordings.size() > 1) {
+      std::snprintf(line, sizeof line, "  %-10s %+6.2f +- %.2f\n", s.columns[c].c_str(), dsp::mean(s.improvement[c]),
+                    dsp::sample_sd(s.improvement[c]));
+    } else {
+      std::snprintf(line, sizeof line, "  %-10s %+6.2f (no sd from one recording)\n", s.columns[c].c_str(),
+                    dsp::mean(s.improvement[c]));
+    }
     out += line;
   }
   out += "paired tests of the SNR (two-sided):\n";

@@ -189,6 +189,32 @@ def epochs_cases():
             "events": events, "cases": cases}
 
 
+def stats_cases():
+    from scipy import stats
+    cases = []
+    def add(name, a, b):
+        a, b = np.asarray(a, float), np.asarray(b, float)
+        t = stats.ttest_rel(a, b)
+        w = stats.wilcoxon(a, b)
+        cases.append({"name": name, "a": a.tolist(), "b": b.tolist(),
+                      "t": {"statistic": float(t.statistic), "p": float(t.pvalue)},
+                      "wilcoxon": {"statistic": float(w.statistic), "p": float(w.pvalue)},
+                      "mean": float(np.mean(a)), "sd": float(np.std(a, ddof=1)), "median": float(np.median(a))})
+    import warnings
+    warnings.filterwarnings("ignore", message="Exact p-value calculation does not work")
+    warnings.filterwarnings("ignore", message="Sample size too small for normal approximation")
+    u = splitmix64(31, 200)
+    add("twelve subjects", 4.1 + 2.8 * u[:12], 1.8 + 1.3 * u[12:24])
+    add("three", u[24:27], u[27:30])
+    add("twenty", 1.0 + u[30:50], u[50:70])
+    add("fifty exact", u[70:120] + 0.1, u[120:170])
+    add("sixty approximate", np.concatenate([u[:60]]) + 0.05, u[100:160])
+    add("ties", [1, 2, 3, 4, 5, 6, 7, 8], [0, 1, 1, 2, 5.5, 6.5, 5, 7.5])
+    add("zeros", [1, 2, 3, 4, 5, 6, 7, 8, 9], [1, 1, 3, 2, 6, 4, 6, 9, 5])
+    add("centre", [1, 2, 3, 4], [2, 0, 5, 0])
+    return cases
+
+
 def generate():
     have = os.path.isdir(DATASETS)
     meta = {"scipy": scipy.__version__, "numpy": np.__version__}
@@ -199,6 +225,7 @@ def generate():
         "firwin.json": {"meta": meta, "cases": firwin_cases()},
         "welch.json": {"meta": meta, "cases": welch_cases(have)},
         "epochs.json": epochs_cases(),
+        "stats.json": {"meta": meta, "cases": stats_cases()},
     }
 
 
