@@ -32,6 +32,10 @@ if(DNFKIT_BUILD_TOOLS)
   add_test(NAME dnfkit_clean_cli
            COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/tools/clean_cli.sh $<TARGET_FILE:dnfkit>
                    ${DNFKIT_SHARED_DATASETS} "${DNFKIT_REFERENCE_PYTHON}")
+  # Python's standard library only: the report check needs no scipy.
+  find_program(DNFKIT_PYTHON NAMES python3 REQUIRED)
+  add_test(NAME dnfkit_report_renders COMMAND ${DNFKIT_PYTHON} ${CMAKE_CURRENT_SOURCE_DIR}/tools/check_report.py
+                                              $<TARGET_FILE:dnfkit>)
   add_test(NAME dnfkit_demo_runs COMMAND dnfkit demo --seconds 30)
   set_tests_properties(dnfkit_demo_runs PROPERTIES PASS_REGULAR_EXPRESSION "mains 49-51 Hz")
   add_test(NAME dnfkit_rejects_unknown_command COMMAND dnfkit frobnicate)

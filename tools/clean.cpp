@@ -18,6 +18,7 @@
 #include <toml++/toml.h>
 #include <vector>
 
+#include "cleaning.hpp"
 #include "commands.hpp"
 #include "dnfkit/dnf/noise_canceller.hpp"
 #include "dnfkit/dsp/quality.hpp"
@@ -219,31 +220,16 @@ ChainResult run_chain(const CleanOptions& o, const dnf::CancellerConfig& config,
     if (!w) throw std::runtime_error(o.load_weights + ": cannot open");
     chain.dnf() = dnf::BasicDeepNeuronalFilter<T>::load(w);
   }
-  const std::size_t n = signal.size(), layers = chain.dnf().network().size();
-  io::Recording out;
-  out.fs = fs;
-  out.labels = {"time", "signal", "dnf", "remover", "lms", "nlms", "laplace", "trigger", "reference"};
-  out.channels.assign(out.labels.size(), std::vector<double>(n));
-  std::vector<std::vector<double>> distances(layers + 1);
-  const auto distance_step = std::max<std::size_t>(1, static_cast<std::size_t>(fs / 10));
+  const std::size_t n = signal.size();
   Progress progress(show_progress && !o.quiet, input.filename().string());
-  for (std::size_t i = 0; i < n; ++i) {
-    const auto s = chain.process(signal[i], reference[i], trigger[i]);
-    const double values[] = {static_cast<double>(i) / fs, s.signal, s.dnf, s.remover, s.lms, s.nlms, s.laplace, s.trigger, s.reference};
-    for (std::size_t c = 0; c < out.channels.size(); ++c) out.channels[c][i] = values[c];
-    if (s.trigger > 0.5 && (i == 0 || out.channels[7][i - 1] <= 0.5)) out.events.push_back({i, "trigger"});
-    if (!o.weight_distances.empty() && i % distance_step == 0) {
-      distances[0].push_back(static_cast<double>(i) / fs);
-      for (std::size_t l = 0; l < layers; ++l) distances[l + 1].push_back(chain.dnf().network().weight_distance(l));
-    }
-    if ((i & 1023) == 0 || i + 1 == n) progress.update(i + 1, n);
-  }
+  auto cleaned = run_canceller(chain, fs, signal, reference, trigger,
+                               [&](std::size_t done, std::size_t total) { progress.update(done, total); });
+  auto& out = cleaned.output;
 
   // Noise-band figures for the summary, on the signal and DNF columns.
   const std::size_t skip = std::min(n, config.dnf.warmup);
   ChainResult result{noise_band_power(out.channels[1], fs, skip), noise_band_power(out.channels[2], fs, skip),
-                     chain.delay(), chain.dnf().divergence_events(),
-                     chain.dnf().nonfinite_events() + chain.nonfinite_events()};
+                     cleaned.delay, cleaned.divergences, cleaned.nonfinite};
   if (io::file_kind(output) != io::FileKind::text) {
     // Rate-carrying formats need no time column.
     out.channels.erase(out.channels.begin());
@@ -253,10 +239,10 @@ ChainResult run_chain(const CleanOptions& o, const dnf::CancellerConfig& config,
   if (!o.weight_distances.empty()) {
     io::AtomicFile side(o.weight_distances);
     std::vector<std::string> header{"time"};
-    std::vector<const std::vector<double>*> cols_out{&distances[0]};
-    for (std::size_t l = 0; l < layers; ++l) {
+    std::vector<const std::vector<double>*> cols_out{&cleaned.distance_times};
+    for (std::size_t l = 0; l < cleaned.distances.size(); ++l) {
       header.push_back("layer" + std::to_string(l + 1));
-      cols_out.push_back(&distances[l + 1]);
+      cols_out.push_back(&cleaned.distances[l]);
     }
     io::write_table(side.stream(), header, cols_out);
     side.commit();

@@ -17,5 +17,6 @@ Action add_quality_command(CLI::App& app);
 Action add_psd_command(CLI::App& app);
 Action add_p300_command(CLI::App& app);
 Action add_snr_command(CLI::App& app);
+Action add_report_command(CLI::App& app);
 
 }  // namespace dnfkit::tools
