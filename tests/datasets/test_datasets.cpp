@@ -75,3 +75,38 @@ TEST(Glasgow, LoadsWhatTheSimulatorWritesInThatLayout) {
   EXPECT_THROW(write_glasgow(dir, "jawclench", p300), std::invalid_argument);  // 250 Hz is not the task rate
   fs::remove_all(dir);
 }
+
+#include "dnfkit/datasets/semi_synthetic.hpp"
+
+TEST(SemiSynthetic, AddsTheWaveformAtRandomIntervalsWithATrigger) {
+  using namespace dnfkit::datasets;
+  const double fs = 250;
+  std::vector<double> inner(250 * 120, 1e-6), outer(250 * 120, -2e-6);
+  const auto r = add_evoked_potentials(inner, outer, {.fs = fs, .alpha = 0.25, .first_onset = 7.0, .seed = 3});
+  ASSERT_GE(r.onsets.size(), 8u);
+  EXPECT_GE(r.onsets.front(), static_cast<std::size_t>((7.0 + 7.0) * fs));
+  for (std::size_t k = 1; k < r.onsets.size(); ++k) {
+    const double gap = static_cast<double>(r.onsets[k] - r.onsets[k - 1]) / fs;
+    EXPECT_GE(gap, 7.0 - 1.0 / fs);
+    EXPECT_LE(gap, 13.0 + 1.0 / fs);
+  }
+  EXPECT_LE(r.onsets.back() + static_cast<std::size_t>(fs), inner.size());
+  const auto wave = p300_waveform(fs);
+  double triggers = 0;
+  for (const double t : r.trigger) triggers += t;
+  EXPECT_EQ(triggers, static_cast<double>(r.onsets.size()));
+  const std::size_t at = r.onsets[2];
+  for (std::size_t i = 0; i < wave.size(); ++i) {
+    EXPECT_DOUBLE_EQ(r.inner[at + i], 1e-6 + wave[i]);
+    EXPECT_DOUBLE_EQ(r.outer[at + i], -2e-6 + 0.25 * wave[i]);
+  }
+  // The peak: about 10 uV at 300 ms.
+  const auto top = std::max_element(wave.begin(), wave.end());
+  EXPECT_NEAR(*top, 10e-6, 0.1e-6);
+  EXPECT_EQ(top - wave.begin(), 75);
+  // Same seed, same recording; another seed, other times.
+  EXPECT_EQ(add_evoked_potentials(inner, outer, {.fs = fs, .seed = 3}).onsets,
+            add_evoked_potentials(inner, outer, {.fs = fs, .seed = 3}).onsets);
+  EXPECT_NE(add_evoked_potentials(inner, outer, {.fs = fs, .seed = 4}).onsets,
+            add_evoked_potentials(inner, outer, {.fs = fs, .seed = 3}).onsets);
+}
