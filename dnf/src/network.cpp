@@ -85,6 +85,7 @@ BasicNetwork<T>::BasicNetwork(const NetworkConfig& config) : config_(config) {
     }
     layer.initial_weights = layer.weights;
     layer.initial_bias = layer.bias;
+    layer.scratch = VectorT<T>::Zero(n);
     layers_.push_back(std::move(layer));
     previous = spec.neurons;
   }

@@ -41,3 +41,26 @@ TEST(NoAllocation, CleaningChainPerSample) {
   EXPECT_EQ(allocations.load(), before);
   EXPECT_GT(chain.dnf().network().weight_distance(0), 0.0);
 }
+
+#include "dnfkit/dnf/learning_rules.hpp"
+
+TEST(NoAllocation, ClosedLoopRulesPerStep) {
+  using namespace dnfkit::dnf;
+  NetworkConfig nc{.inputs = 24, .layers = {{11, Activation::shifted_logistic}, {11, Activation::shifted_logistic},
+                                            {3, Activation::shifted_logistic}}};
+  for (const auto rule : {LearningRule::cldl, LearningRule::sar, LearningRule::pam, LearningRule::fcl, LearningRule::echo}) {
+    Network net(nc);
+    std::vector<double> x(24);
+    for (std::size_t i = 0; i < x.size(); ++i) x[i] = std::sin(0.3 * static_cast<double>(i));
+    (void)net.forward(x);
+    (void)learn(net, {.rule = rule, .eta = 0.01}, 0.3);
+    const std::size_t before = allocations.load();
+    Eigen::internal::set_is_malloc_allowed(false);
+    for (int step = 0; step < 50; ++step) {
+      (void)net.forward(x);
+      (void)learn(net, {.rule = rule, .eta = 0.01, .sar_sign_at_update = step % 2 == 0}, 0.3 * std::cos(step), 1.5);
+    }
+    Eigen::internal::set_is_malloc_allowed(true);
+    EXPECT_EQ(allocations.load(), before) << to_string(rule);
+  }
+}

@@ -46,6 +46,7 @@ struct BasicLayer {
   VectorT<T> sum;     ///< v, the weighted sums of the last forward pass
   VectorT<T> output;  ///< y = f(v)
   VectorT<T> delta;   ///< the error signal a rule placed here
+  VectorT<T> scratch;  ///< per-neuron working space of the rules (no per-step allocation)
 
   [[nodiscard]] std::size_t neurons() const noexcept { return static_cast<std::size_t>(weights.rows()); }
   [[nodiscard]] std::size_t inputs() const noexcept { return static_cast<std::size_t>(weights.cols()); }

@@ -1,0 +1,187 @@
+#include "dnfkit/dnf/learning_rules.hpp"
+
+#include <cmath>
+#include <stdexcept>
+
+namespace dnfkit::dnf {
+
+LearningRule parse_learning_rule(const std::string& name) {
+  if (name == "cldl") return LearningRule::cldl;
+  if (name == "sar") return LearningRule::sar;
+  if (name == "pam") return LearningRule::pam;
+  if (name == "fcl") return LearningRule::fcl;
+  if (name == "echo") return LearningRule::echo;
+  throw std::invalid_argument("unknown learning rule '" + name + "' (expected cldl, sar, pam, fcl or echo)");
+}
+
+std::string to_string(LearningRule rule) {
+  switch (rule) {
+    case LearningRule::cldl: return "cldl";
+    case LearningRule::sar: return "sar";
+    case LearningRule::pam: return "pam";
+    case LearningRule::fcl: return "fcl";
+    case LearningRule::echo: return "echo";
+  }
+  return "?";
+}
+
+void RuleConfig::validate() const {
+  if (!std::isfinite(eta) || eta < 0) throw std::invalid_argument("learning rule: eta must be finite and >= 0");
+  if (!(echo_epsilon > 0)) throw std::invalid_argument("learning rule: echo epsilon must be positive");
+  if (echo_max_passes == 0) throw std::invalid_argument("learning rule: echo needs at least one pass");
+}
+
+double pam_modulation(double error, double error_derivative, double cue) {
+  return std::abs(std::exp(error * error_derivative) * cue);
+}
+
+namespace {
+
+// The same error at every neuron of the output layer, through f'.
+template <class T>
+void inject_output(BasicNetwork<T>& net, double error) {
+  auto& out = net.layer(net.size() - 1);
+  out.delta.setConstant(static_cast<T>(error));
+  scale_by_derivative(out.activation, out.sum, out.output, out.delta);
+}
+
+// Multiplies each layer's delta by F (PaM's priming sign x modulation).
+template <class T>
+void to_sign(BasicNetwork<T>& net, double factor) {
+  for (std::size_t l = 0; l < net.size(); ++l) {
+    auto& d = net.layer(l).delta;
+    d = d.array().sign() * static_cast<T>(factor);
+  }
+}
+
+// SaR: delta_l = S_l R_l. delta holds the travelling term (thesis: the
+// sign; published: the raw delta), scratch the relevance R.
+template <class T>
+void sar_deltas(BasicNetwork<T>& net, double error, bool sign_at_update) {
+  const std::size_t top = net.size() - 1;
+  inject_output(net, error);
+  auto& out = net.layer(top);
+  out.scratch = out.delta.array().abs();  // R_out = |f'(v) E|
+  for (std::size_t l = top; l-- > 0;) {
+    auto& layer = net.layer(l);
+    auto& next = net.layer(l + 1);
+    if (!sign_at_update) next.delta = next.delta.array().sign();
+    layer.delta.noalias() = next.weights.transpose() * next.delta;
+    scale_by_derivative(layer.activation, layer.sum, layer.output, layer.delta);
+    // Relevance |f'(v_j) sum_k w_jk E|: E itself, one layer only.
+    layer.scratch = next.weights.colwise().sum().transpose() * static_cast<T>(error);
+    scale_by_derivative(layer.activation, layer.sum, layer.output, layer.scratch);
+    layer.scratch = layer.scratch.array().abs();
+  }
+  for (std::size_t l = 0; l <= top; ++l) {
+    auto& layer = net.layer(l);
+    layer.delta = layer.delta.array().sign() * layer.scratch.array();
+  }
+}
+
+// delta_l = f'(v_l) (W_l delta_{l-1}) normalised, for l in [first, last], first >= 1.
+template <class T>
+void forward_from(BasicNetwork<T>& net, std::size_t first, std::size_t last, ForwardNormalisation n);
+
+template <class T>
+void normalise_forward(BasicLayer<T>& layer, ForwardNormalisation n) {
+  if (n == ForwardNormalisation::mean_weight) {
+    layer.scratch = layer.weights.cwiseAbs().rowwise().mean();
+    layer.delta.array() /= layer.scratch.array().max(T(1e-30));
+  } else {
+    layer.delta *= static_cast<T>(layer.inputs());
+  }
+  scale_by_derivative(layer.activation, layer.sum, layer.output, layer.delta);
+}
+
+template <class T>
+void forward_from(BasicNetwork<T>& net, std::size_t first, std::size_t last, ForwardNormalisation n) {
+  for (std::size_t l = first; l <= last; ++l) {
+    auto& layer = net.layer(l);
+    layer.delta.noalias() = layer.weights * net.layer(l - 1).delta;
+    normalise_forward(layer, n);
+  }
+}
+
+// Sum over i, j of |eta delta_j x_i|: the summed absolute change the last
+// update made to layer l (without keeping a copy of its weights).
+template <class T>
+double summed_change(const BasicNetwork<T>& net, std::size_t l, double eta) {
+  return eta * static_cast<double>(net.layer(l).delta.cwiseAbs().sum()) *
+         static_cast<double>(net.layer_input(l).cwiseAbs().sum());
+}
+
+}  // namespace
+
+template <class T>
+void propagate_forward(BasicNetwork<T>& net, const Eigen::Ref<const VectorT<std::type_identity_t<T>>>& input_error,
+                       std::size_t to, ForwardNormalisation normalisation) {
+  if (static_cast<std::size_t>(input_error.size()) != net.inputs()) {
+    throw std::invalid_argument("propagate_forward: " + std::to_string(input_error.size()) + " input errors for " +
+                                std::to_string(net.inputs()) + " inputs");
+  }
+  auto& first = net.layer(0);
+  first.delta.noalias() = first.weights * input_error;
+  normalise_forward(first, normalisation);
+  forward_from(net, 1, std::min(to, net.size() - 1), normalisation);
+}
+
+template <class T>
+std::size_t learn(BasicNetwork<T>& net, const RuleConfig& c, double error, double modulation) {
+  const std::size_t top = net.size() - 1;
+  switch (c.rule) {
+    case LearningRule::cldl:
+      inject_output(net, error);
+      propagate_backward(net, top, 0);
+      update_weights(net, c.eta, 0, top);
+      return 1;
+    case LearningRule::sar:
+      sar_deltas(net, error, c.sar_sign_at_update);
+      update_weights(net, c.eta, 0, top);
+      return 1;
+    case LearningRule::pam:
+      inject_output(net, error);
+      propagate_backward(net, top, 0);
+      to_sign(net, modulation);
+      update_weights(net, c.eta, 0, top);
+      return 1;
+    case LearningRule::fcl: {
+      // delta^0 = E at every input: W_0 (E 1) = E times the row sums.
+      auto& first = net.layer(0);
+      first.delta = first.weights.rowwise().sum() * static_cast<T>(error);
+      normalise_forward(first, c.fcl_normalisation);
+      forward_from(net, 1, top, c.fcl_normalisation);
+      update_weights(net, c.eta, 0, top);
+      return 1;
+    }
+    case LearningRule::echo: {
+      // Pass 1, 3, ...: CLDL down to layer 0; pass 2, 4, ...: layer 0's
+      // internal errors forward (FCL) up to the output. Each pass ends when
+      // its terminating layer changed by less than epsilon in total.
+      std::size_t passes = 0;
+      while (passes < 2 * c.echo_max_passes) {
+        ++passes;
+        inject_output(net, error);
+        propagate_backward(net, top, 0);
+        update_weights(net, c.eta, 0, top);
+        if (top == 0 || summed_change(net, 0, c.eta) < c.echo_epsilon) break;
+        ++passes;
+        forward_from(net, 1, top, c.fcl_normalisation);
+        update_weights(net, c.eta, 1, top);
+        if (summed_change(net, top, c.eta) < c.echo_epsilon) break;
+      }
+      return passes;
+    }
+  }
+  return 0;
+}
+
+#define DNFKIT_INSTANTIATE(T)                                                                                   \
+  template void propagate_forward(BasicNetwork<T>&, const Eigen::Ref<const VectorT<T>>&, std::size_t,          \
+                                  ForwardNormalisation);                                                        \
+  template std::size_t learn(BasicNetwork<T>&, const RuleConfig&, double, double);
+DNFKIT_INSTANTIATE(double)
+DNFKIT_INSTANTIATE(float)
+#undef DNFKIT_INSTANTIATE
+
+}  // namespace dnfkit::dnf
