@@ -36,10 +36,18 @@ if(DNFKIT_BUILD_TOOLS)
   find_program(DNFKIT_PYTHON NAMES python3 REQUIRED)
   add_test(NAME dnfkit_report_renders COMMAND ${DNFKIT_PYTHON} ${CMAKE_CURRENT_SOURCE_DIR}/tools/check_report.py
                                               $<TARGET_FILE:dnfkit>)
-  add_test(NAME dnfkit_p300_benchmark_real_data
-           COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/tools/p300_benchmark.sh $<TARGET_FILE:dnfkit>
-                   ${DNFKIT_SHARED_DATASETS} ${DNFKIT_PYTHON})
-  set_tests_properties(dnfkit_p300_benchmark_real_data PROPERTIES SKIP_RETURN_CODE 77)
+  # 24 cleaning runs of real recordings: seconds in release, minutes under
+  # the sanitizers, which gain nothing here that the report test lacks.
+  if(NOT DNFKIT_SANITIZE)
+    add_test(NAME dnfkit_p300_benchmark_real_data
+             COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/tools/p300_benchmark.sh $<TARGET_FILE:dnfkit>
+                     ${DNFKIT_SHARED_DATASETS} ${DNFKIT_PYTHON})
+    set_tests_properties(dnfkit_p300_benchmark_real_data PROPERTIES SKIP_RETURN_CODE 77)
+  endif()
+  if(DNFKIT_SANITIZE)
+    set_tests_properties(dnfkit_report_renders PROPERTIES
+      ENVIRONMENT "LSAN_OPTIONS=suppressions=${CMAKE_CURRENT_SOURCE_DIR}/sanitizer/lsan.supp")
+  endif()
   add_test(NAME dnfkit_demo_runs COMMAND dnfkit demo --seconds 30)
   set_tests_properties(dnfkit_demo_runs PROPERTIES PASS_REGULAR_EXPRESSION "mains 49-51 Hz")
   add_test(NAME dnfkit_rejects_unknown_command COMMAND dnfkit frobnicate)

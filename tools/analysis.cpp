@@ -88,6 +88,16 @@ void write_text(const std::string& path, const std::string& text) {
   out.commit();
 }
 
+std::string two_column_text(const std::string& header, const std::vector<double>& a, const std::vector<double>& b) {
+  std::string text = header + "\n";
+  char line[64];
+  for (std::size_t i = 0; i < a.size() && i < b.size(); ++i) {
+    std::snprintf(line, sizeof line, "%.17g\t%.17g\n", a[i], b[i]);
+    text += line;
+  }
+  return text;
+}
+
 std::pair<double, double> parse_range(const std::string& text, const char* what) {
   const auto colon = text.find(':');
   double a = 0, b = 0;

@@ -38,6 +38,10 @@ std::vector<double> trigger_signal(const LoadedRecording& r, const std::optional
 /// Writes text to the file atomically, or to stdout when path is empty.
 void write_text(const std::string& path, const std::string& text);
 
+/// Two columns as tab-separated text under a header line, with every digit
+/// needed to read the doubles back exactly.
+std::string two_column_text(const std::string& header, const std::vector<double>& a, const std::vector<double>& b);
+
 /// "a:b" -> {a, b} (a band in Hz or an interval in s); throws naming `what`.
 std::pair<double, double> parse_range(const std::string& text, const char* what);
 

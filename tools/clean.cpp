@@ -18,6 +18,7 @@
 #include <toml++/toml.h>
 #include <vector>
 
+#include "analysis.hpp"
 #include "cleaning.hpp"
 #include "commands.hpp"
 #include "dnfkit/dnf/noise_canceller.hpp"
@@ -258,13 +259,9 @@ ChainResult run_chain(const CleanOptions& o, const dnf::CancellerConfig& config,
 
 std::string clean_one(const CleanOptions& o, const fs::path& input, const fs::path& output, bool show_progress) {
   const auto start = std::chrono::steady_clock::now();
-  io::Recording in = io::read_recording(input);
-  const double fs = in.fs > 0 ? in.fs : o.fs.value_or(0.0);
-  if (o.fs && in.fs > 0 && std::abs(*o.fs - in.fs) > 1e-9) {
-    throw std::runtime_error(input.string() + ": --fs " + std::to_string(*o.fs) + " contradicts the file's " +
-                             std::to_string(in.fs) + " Hz");
-  }
-  if (!(fs > 0)) throw std::runtime_error(input.string() + ": the file does not give its sampling rate: pass --fs");
+  const auto loaded = load_recording(input, o.fs);
+  const io::Recording& in = loaded.data;
+  const double fs = loaded.fs;
   const auto cols = columns_for(o, input);
   const auto& signal = channel(in, cols.signal, "signal", input);
   const auto& reference = channel(in, cols.reference, "reference", input);

@@ -115,13 +115,9 @@ int run_p300(const P300Options& o) {
     text = j.dump() + "\n";
   } else {
     char line[96];
-    std::snprintf(line, sizeof line, "# %zu epochs used, %zu rejected, %zu incomplete\ntime\taverage\n", used, rejected,
+    std::snprintf(line, sizeof line, "# %zu epochs used, %zu rejected, %zu incomplete\ntime\taverage", used, rejected,
                   incomplete);
-    text = line;
-    for (std::size_t i = 0; i < times.size(); ++i) {
-      std::snprintf(line, sizeof line, "%.17g\t%.17g\n", times[i], average[i]);
-      text += line;
-    }
+    text = two_column_text(line, times, average);
   }
   write_text(o.output, text);
   return 0;

@@ -61,12 +61,7 @@ int run_psd(const PsdOptions& o) {
                            {"psd", s.power}};
     text = j.dump() + "\n";
   } else {
-    text = "freq\tpsd\n";
-    char line[64];
-    for (std::size_t k = 0; k < s.power.size(); ++k) {
-      std::snprintf(line, sizeof line, "%.17g\t%.17g\n", s.frequencies[k], s.power[k]);
-      text += line;
-    }
+    text = two_column_text("freq\tpsd", s.frequencies, s.power);
   }
   write_text(o.output, text);
   return 0;

@@ -6,6 +6,7 @@
 #include <concepts>
 #include <cstddef>
 #include <span>
+#include <stdexcept>
 #include <utility>
 #include <vector>
 
@@ -61,6 +62,21 @@ class BiquadCascade : public NonFiniteCounter {
   }
 
   [[nodiscard]] std::span<const SecondOrderSection> sections() const noexcept { return sections_; }
+
+  /// The filter memory (z1, z2 of each section), so that a saved filter
+  /// resumes exactly where it stopped.
+  [[nodiscard]] std::vector<T> memory() const {
+    std::vector<T> m;
+    for (const auto& z : state_) {
+      m.push_back(z.z1);
+      m.push_back(z.z2);
+    }
+    return m;
+  }
+  void set_memory(std::span<const T> m) {
+    if (m.size() != 2 * state_.size()) throw std::invalid_argument("BiquadCascade::set_memory: wrong size");
+    for (std::size_t s = 0; s < state_.size(); ++s) state_[s] = {m[2 * s], m[2 * s + 1]};
+  }
 
  private:
   struct State {

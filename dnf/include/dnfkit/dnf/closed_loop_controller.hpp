@@ -1,0 +1,95 @@
+#pragma once
+// A closed-loop controller: a fixed reflex reacts to an error E late; this
+// block, fed by early predictive signals, learns from E every step until
+// the disturbance never reaches the reflex. Per step:
+//   action = step(predictors, reflex_error)
+// Each predictor goes through a filter bank; the filtered signals are the
+// net's inputs; after the forward pass the chosen rule learns from E; the
+// output neurons, weighted, make the action (the predictive part: the
+// caller adds its reflex). ICO is the single-layer differential-Hebbian
+// learner on the same filtered inputs.
+
+#include <cstddef>
+#include <iosfwd>
+#include <optional>
+#include <span>
+#include <string>
+#include <vector>
+
+#include "dnfkit/dnf/learning_rules.hpp"
+#include "dnfkit/dnf/network.hpp"
+#include "dnfkit/dsp/biquad.hpp"
+#include "dnfkit/dsp/filter_bank.hpp"
+
+namespace dnfkit::dnf {
+
+enum class Learner { none, cldl, sar, pam, fcl, echo, ico };
+Learner parse_learner(const std::string& name);
+std::string to_string(Learner learner);
+
+struct ControllerConfig {
+  std::size_t predictors = 48;
+  dsp::FilterBankConfig filter_bank;
+  std::vector<std::size_t> hidden{11, 11};  ///< hidden layer sizes (may be empty)
+  std::size_t outputs = 3;
+  Activation activation = Activation::shifted_logistic;  ///< every layer
+  Learner learner = Learner::cldl;
+  RuleConfig rule;  ///< eta and the rule variants; rule.rule follows `learner`
+  /// Weighting of the output neurons into one action; empty = 1 each.
+  std::vector<double> output_weights;
+  double input_gain = 1.0;  ///< multiplies the filtered predictors
+  std::uint64_t seed = 1;
+  void validate() const;
+  [[nodiscard]] std::size_t inputs() const noexcept { return predictors * filter_bank.filters; }
+};
+
+class ClosedLoopController {
+ public:
+  explicit ClosedLoopController(const ControllerConfig& config);
+
+  /// predictors: config.predictors values; reflex_error: E now; modulation:
+  /// PaM's global factor (see pam_modulation). Returns the predictive
+  /// action. Allocates nothing.
+  double step(std::span<const double> predictors, double reflex_error, double modulation = 1.0);
+
+  /// Per-layer distance of the weights from their initial values (ICO: one layer).
+  [[nodiscard]] std::vector<double> weight_distances() const;
+  [[nodiscard]] const Network& network() const noexcept { return net_; }
+  [[nodiscard]] const ControllerConfig& config() const noexcept { return config_; }
+  [[nodiscard]] std::size_t steps() const noexcept { return steps_; }
+
+  /// Text: the configuration, the weights and the filter memories, so that a
+  /// loaded controller continues exactly where the saved one stopped.
+  void save(std::ostream& out) const;
+  static ClosedLoopController load(std::istream& in);
+
+ private:
+  ControllerConfig config_;
+  std::vector<dsp::FilterBank> banks_;
+  std::vector<double> inputs_, filtered_;
+  Network net_;
+  // ICO: weights, the last correlation terms, the reflex pathway u0.
+  std::vector<double> ico_weights_, ico_initial_, ico_last_c_;
+  dsp::BiquadCascade<double> ico_reflex_;
+  double ico_last_u0_ = 0.0;
+  std::size_t steps_ = 0;
+};
+
+/// The thesis' success condition: |E| below `fraction` of its running
+/// maximum for `hold` consecutive steps, counted only after `after` steps.
+class SuccessDetector {
+ public:
+  explicit SuccessDetector(double fraction = 0.01, std::size_t hold = 100, std::size_t after = 100);
+  /// Feeds one step's error; true from the step at which the condition holds.
+  bool update(double error);
+  /// The (1-based) step at which the condition was first met.
+  [[nodiscard]] std::optional<std::size_t> success_step() const noexcept { return success_; }
+
+ private:
+  double fraction_;
+  std::size_t hold_, after_, step_ = 0, run_ = 0;
+  double max_ = 0.0;
+  std::optional<std::size_t> success_;
+};
+
+}  // namespace dnfkit::dnf
