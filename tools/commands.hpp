@@ -19,5 +19,6 @@ Action add_p300_command(CLI::App& app);
 Action add_snr_command(CLI::App& app);
 Action add_report_command(CLI::App& app);
 Action add_p300_benchmark_command(CLI::App& app);
+Action add_robot_command(CLI::App& app);
 
 }  // namespace dnfkit::tools

@@ -25,6 +25,7 @@ int main(int argc, char** argv) {
   register_command(dnfkit::tools::add_snr_command);
   register_command(dnfkit::tools::add_report_command);
   register_command(dnfkit::tools::add_p300_benchmark_command);
+  register_command(dnfkit::tools::add_robot_command);
 
   try {
     app.parse(argc, argv);

@@ -1,0 +1,56 @@
+#pragma once
+// One trial of the line follower: the reflex E = (L - R) * gain steers,
+// a closed-loop controller fed by the look-ahead predictors adds its
+// learned action, and learns from E every step:
+//   wheel speeds = base +- (E + k * predictive action).
+
+#include <cstddef>
+#include <functional>
+#include <optional>
+#include <vector>
+
+#include "dnfkit/datasets/line_world.hpp"
+#include "dnfkit/dnf/closed_loop_controller.hpp"
+
+namespace dnfkit::datasets {
+
+struct TrialConfig {
+  LineWorldConfig world;
+  /// predictors is taken from the world; learner none = reflex only.
+  dnf::ControllerConfig controller;
+  std::size_t steps = 5000;
+  double predictive_gain = 10.0;  ///< k
+  double lost_distance = 20.0;    ///< cm from the path: the trial ends, lost
+  bool stop_at_success = false;
+};
+
+struct TrialStep {
+  std::size_t step = 0;
+  double error = 0, action = 0, reflex = 0, predictive = 0;
+  Pose pose;
+  std::vector<double> distances;  ///< per-layer weight distance (empty for reflex only)
+};
+
+struct TrialResult {
+  std::optional<std::size_t> success_step;
+  double error_integral = 0;  ///< sum over steps of |E|
+  double max_error = 0;
+  double laps = 0;
+  std::size_t steps = 0;
+  bool lost = false;
+};
+
+/// PaM's modulating factor for the line follower: |exp(e de) atan(h / d)|,
+/// with e and de the error and its change per step in units of the
+/// largest possible reflex error (so that the exponent stays within +-2,
+/// whatever the reflex gain), h and d from the look-ahead row.
+double line_follower_modulation(const LineWorld& world, double error, double previous_error);
+
+using TrialLog = std::function<void(const TrialStep&)>;
+/// With a log, distances are filled every step (costs a pass over the weights).
+TrialResult run_trial(const TrialConfig& config, const TrialLog& log = {});
+
+/// The controller configuration for a world: predictors from the world.
+dnf::ControllerConfig controller_for(const LineWorld& world, dnf::ControllerConfig controller);
+
+}  // namespace dnfkit::datasets

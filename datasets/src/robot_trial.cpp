@@ -1,0 +1,66 @@
+#include "dnfkit/datasets/robot_trial.hpp"
+
+#include <cmath>
+
+namespace dnfkit::datasets {
+
+double line_follower_modulation(const LineWorld& world, double error, double previous_error) {
+  const double largest = world.config().reflex_gain * (1.0 / (1.0 + std::exp(-1.0)) - 0.5);
+  const double e = error / largest, de = (error - previous_error) / largest;
+  return dnf::pam_modulation(e, de, std::atan(world.lookahead_offset() / world.lookahead_distance()));
+}
+
+dnf::ControllerConfig controller_for(const LineWorld& world, dnf::ControllerConfig controller) {
+  controller.predictors = world.predictor_count();
+  return controller;
+}
+
+TrialResult run_trial(const TrialConfig& config, const TrialLog& log) {
+  LineWorld world(config.world);
+  const bool learning = config.controller.learner != dnf::Learner::none;
+  std::optional<dnf::ClosedLoopController> controller;
+  if (learning) controller.emplace(controller_for(world, config.controller));
+  std::vector<double> predictors(world.predictor_count());
+  dnf::SuccessDetector success;
+  TrialResult r;
+  double previous_error = 0.0;
+  TrialStep row;
+  for (std::size_t k = 1; k <= config.steps; ++k) {
+    const double e = world.reflex_error();
+    double predictive = 0.0;
+    if (controller) {
+      world.predictors(predictors);
+      const double modulation = config.controller.learner == dnf::Learner::pam
+                                    ? line_follower_modulation(world, e, previous_error)
+                                    : 1.0;
+      predictive = config.predictive_gain * controller->step(predictors, e, modulation);
+    }
+    previous_error = e;
+    const double action = e + predictive;
+    world.step(config.world.base_speed + action, config.world.base_speed - action);
+    r.error_integral += std::abs(e);
+    r.max_error = std::max(r.max_error, std::abs(e));
+    r.steps = k;
+    (void)success.update(e);
+    if (log) {
+      row.step = k;
+      row.error = e;
+      row.action = action;
+      row.reflex = e;
+      row.predictive = predictive;
+      row.pose = world.pose();
+      if (controller) row.distances = controller->weight_distances();
+      log(row);
+    }
+    if (world.distance_to_path() > config.lost_distance) {
+      r.lost = true;
+      break;
+    }
+    if (config.stop_at_success && success.success_step()) break;
+  }
+  r.success_step = success.success_step();
+  r.laps = world.laps();
+  return r;
+}
+
+}  // namespace dnfkit::datasets

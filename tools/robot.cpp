@@ -1,0 +1,158 @@
+// `dnfkit robot`: one trial of the headless line follower with a chosen
+// learner; a CSV log, steps to success and the error integral, optional
+// plots.
+
+#include "robot.hpp"
+
+#include <cmath>
+#include <cstdio>
+#include <filesystem>
+#include <memory>
+#include <nlohmann/json.hpp>
+#include <sstream>
+#include <string>
+#include <vector>
+
+#include "analysis.hpp"
+#include "commands.hpp"
+#include "dnfkit/io/atomic_file.hpp"
+#include "plot.hpp"
+
+namespace dnfkit::tools {
+namespace {
+
+namespace fs = std::filesystem;
+
+struct RobotOptions {
+  std::string learner = "cldl", track = "c-loop", log, plot, layers = "11,11";
+  double eta = std::exp(-1.0), noise = 0.0, gain = 10.0;
+  std::uint64_t seed = 1;
+  std::size_t steps = 5000, outputs = 3;
+  bool json = false, published = false;
+};
+
+int run_robot(const RobotOptions& o) {
+  RobotTrialOptions t{o.learner, o.track, o.layers, o.eta, o.noise, o.gain, o.seed, o.steps, o.outputs, o.published};
+  const auto config = trial_config(t);
+  std::ostringstream csv;
+  std::vector<double> xs, ys, steps, errors;
+  bool header = false;
+  const bool want_log = !o.log.empty() || !o.plot.empty();
+  const auto result = datasets::run_trial(config, !want_log ? datasets::TrialLog{} : [&](const datasets::TrialStep& s) {
+    if (!header) {
+      csv << "step,error,action,reflex_action,predictive_action";
+      for (std::size_t l = 0; l < s.distances.size(); ++l) csv << ",distance_layer" << l + 1;
+      csv << ",x,y,heading\n";
+      header = true;
+    }
+    char line[256];
+    std::snprintf(line, sizeof line, "%zu,%.9g,%.9g,%.9g,%.9g", s.step, s.error, s.action, s.reflex, s.predictive);
+    csv << line;
+    for (const double d : s.distances) csv << ',' << d;
+    std::snprintf(line, sizeof line, ",%.6f,%.6f,%.6f\n", s.pose.x, s.pose.y, s.pose.heading);
+    csv << line;
+    xs.push_back(s.pose.x);
+    ys.push_back(s.pose.y);
+    steps.push_back(static_cast<double>(s.step));
+    errors.push_back(s.error);
+  });
+  if (!o.log.empty()) write_text(o.log, csv.str());
+  if (!o.plot.empty()) {
+    fs::create_directories(o.plot);
+    const datasets::LineWorld world(config.world);
+    PlotLine path{{}, {}, "path", false};
+    for (const auto& [x, y] : world.path()) {
+      path.x.push_back(x);
+      path.y.push_back(y);
+    }
+    path.x.push_back(world.path().front().first);
+    path.y.push_back(world.path().front().second);
+    render_figure(fs::path(o.plot) / "trajectory",
+                  {{"trajectory (" + o.learner + ", seed " + std::to_string(o.seed) + ")", "x / cm", "y / cm",
+                    {path, {xs, ys, "robot", false}}, false, std::pair{0.0, 250.0}, std::pair{0.0, 250.0}}},
+                  {.columns = 1, .width = 800, .height = 800});
+    render_figure(fs::path(o.plot) / "error", {{"reflex error", "step", "E", {{steps, errors, "", false}}, false,
+                                                std::nullopt, std::nullopt}},
+                  {.columns = 1, .width = 1100, .height = 450});
+  }
+  const auto success = result.success_step ? nlohmann::json(*result.success_step) : nlohmann::json(nullptr);
+  if (o.json) {
+    const nlohmann::json j{{"learner", o.learner}, {"seed", o.seed},           {"eta", o.eta},
+                           {"steps", result.steps}, {"success_step", success},  {"error_integral", result.error_integral},
+                           {"max_error", result.max_error}, {"laps", result.laps}, {"lost", result.lost}};
+    std::printf("%s\n", j.dump().c_str());
+  } else {
+    std::printf("learner %s, seed %llu, eta %g: %zu steps, %.2f laps%s; success %s; error integral %.1f (max |E| %.2f)\n",
+                o.learner.c_str(), static_cast<unsigned long long>(o.seed), o.eta, result.steps, result.laps,
+                result.lost ? ", LOST the path" : "",
+                result.success_step ? ("at step " + std::to_string(*result.success_step)).c_str() : "never",
+                result.error_integral, result.max_error);
+  }
+  return 0;
+}
+
+}  // namespace
+
+std::vector<std::size_t> parse_layers(const std::string& text) {
+  std::vector<std::size_t> layers;
+  if (text.empty() || text == "none") return layers;
+  std::size_t start = 0;
+  while (start <= text.size()) {
+    const auto comma = text.find(',', start);
+    const auto item = text.substr(start, comma == std::string::npos ? std::string::npos : comma - start);
+    std::size_t used = 0;
+    unsigned long v = 0;
+    try {
+      v = std::stoul(item, &used);
+    } catch (const std::exception&) {
+      used = 0;
+    }
+    if (used != item.size() || item.empty() || v == 0) {
+      throw std::runtime_error("--layers '" + text + "': expected hidden layer sizes like 11,11 (or none)");
+    }
+    layers.push_back(v);
+    if (comma == std::string::npos) break;
+    start = comma + 1;
+  }
+  return layers;
+}
+
+datasets::TrialConfig trial_config(const RobotTrialOptions& o) {
+  datasets::TrialConfig c;
+  c.world.track = datasets::parse_track(o.track);
+  c.world.motor_noise = o.noise;
+  c.world.seed = o.seed;
+  c.controller.learner = dnf::parse_learner(o.learner);
+  c.controller.hidden = parse_layers(o.layers);
+  c.controller.outputs = o.outputs;
+  c.controller.rule.eta = o.eta;
+  c.controller.rule.sar_sign_at_update = o.published;
+  if (o.published) c.controller.rule.fcl_normalisation = dnf::ForwardNormalisation::previous_layer;
+  c.controller.seed = o.seed;
+  c.steps = o.steps;
+  c.predictive_gain = o.gain;
+  return c;
+}
+
+Action add_robot_command(CLI::App& app) {
+  auto o = std::make_shared<RobotOptions>();
+  auto* cmd = app.add_subcommand("robot", "One trial of the headless line-following robot with a closed-loop learner");
+  cmd->add_option("--learner", o->learner, "cldl, sar, pam, fcl, echo, ico or none (reflex only)")
+      ->check(CLI::IsMember({"cldl", "sar", "pam", "fcl", "echo", "ico", "none"}));
+  cmd->add_option("--eta", o->eta, "Learning rate (default e^-1)")->check(CLI::NonNegativeNumber);
+  cmd->add_option("--seed", o->seed, "Seed of the weights and the motor noise");
+  cmd->add_option("--steps", o->steps, "Steps of 30 ms (default 5000)")->check(CLI::Range(std::size_t{1}, std::size_t{10000000}));
+  cmd->add_option("--layers", o->layers, "Hidden layer sizes, e.g. 11,11 (default) or none");
+  cmd->add_option("--outputs", o->outputs, "Output neurons (default 3)")->check(CLI::Range(std::size_t{1}, std::size_t{100}));
+  cmd->add_option("--track", o->track, "c-loop (default), figure-eight or circle")
+      ->check(CLI::IsMember({"c-loop", "figure-eight", "circle"}));
+  cmd->add_option("--noise", o->noise, "Motor noise, relative (e.g. 0.05 for +-5 %)")->check(CLI::Range(0.0, 0.5));
+  cmd->add_option("--gain", o->gain, "Gain k of the learned action (default 10)");
+  cmd->add_flag("--published", o->published, "Published-code variants of SaR and FCL");
+  cmd->add_option("--log", o->log, "CSV log: step, error, actions, per-layer weight distance, x, y, heading");
+  cmd->add_option("--plot", o->plot, "Folder for trajectory and error plots (PNG and SVG)");
+  cmd->add_flag("--json", o->json, "Print the result as JSON");
+  return [o] { return run_robot(*o); };
+}
+
+}  // namespace dnfkit::tools
