@@ -2,7 +2,7 @@
 find_package(CLI11 CONFIG REQUIRED)
 pkg_check_modules(TOMLPLUSPLUS REQUIRED IMPORTED_TARGET tomlplusplus)
 find_package(nlohmann_json REQUIRED)
-add_executable(dnfkit dnfkit.cpp analysis.cpp clean.cpp cleaning.cpp demo.cpp p300.cpp p300_benchmark.cpp psd.cpp plot.cpp quality.cpp report.cpp robot.cpp sim.cpp
+add_executable(dnfkit dnfkit.cpp analysis.cpp clean.cpp cleaning.cpp demo.cpp p300.cpp p300_benchmark.cpp psd.cpp plot.cpp quality.cpp report.cpp robot.cpp robot_experiments.cpp sim.cpp
                       snr.cpp snr_summary.cpp)
 # PLplot draws the report figures (its cairo driver for PNG and SVG).
 pkg_check_modules(PLPLOT REQUIRED IMPORTED_TARGET plplot)

@@ -26,6 +26,7 @@ int main(int argc, char** argv) {
   register_command(dnfkit::tools::add_report_command);
   register_command(dnfkit::tools::add_p300_benchmark_command);
   register_command(dnfkit::tools::add_robot_command);
+  register_command(dnfkit::tools::add_robot_experiments_command);
 
   try {
     app.parse(argc, argv);

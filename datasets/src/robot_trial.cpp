@@ -39,6 +39,7 @@ TrialResult run_trial(const TrialConfig& config, const TrialLog& log) {
     const double action = e + predictive;
     world.step(config.world.base_speed + action, config.world.base_speed - action);
     r.error_integral += std::abs(e);
+    if (k + config.final_steps > config.steps) r.final_error_integral += std::abs(e);
     r.max_error = std::max(r.max_error, std::abs(e));
     r.steps = k;
     (void)success.update(e);

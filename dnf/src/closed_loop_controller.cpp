@@ -76,7 +76,7 @@ void ControllerConfig::validate() const {
 ClosedLoopController::ClosedLoopController(const ControllerConfig& config)
     : config_(config),
       net_((config_.validate(), network_config(config_))),
-      ico_reflex_(std::vector{dsp::resonator_section(config_.filter_bank.shortest_period, config_.filter_bank.q)}) {
+      ico_reflex_(std::vector{dsp::resonator_section(config_.filter_bank.longest_period, config_.filter_bank.q)}) {
   if (config_.output_weights.empty()) config_.output_weights.assign(config_.outputs, 1.0);
   config_.rule.rule = rule_of(config_.learner);
   for (std::size_t p = 0; p < config_.predictors; ++p) banks_.emplace_back(config_.filter_bank);

@@ -73,6 +73,17 @@ double median(std::span<const double> x) {
   return 0.5 * (*std::max_element(v.begin(), v.begin() + static_cast<std::ptrdiff_t>(mid)) + upper);
 }
 
+double quantile(std::span<const double> x, double q) {
+  if (x.empty() || !(q >= 0.0 && q <= 1.0)) return std::nan("");
+  std::vector<double> v(x.begin(), x.end());
+  std::sort(v.begin(), v.end());
+  const double position = q * static_cast<double>(v.size() - 1);
+  const auto below = static_cast<std::size_t>(position);
+  const std::size_t above = std::min(below + 1, v.size() - 1);
+  const double t = position - static_cast<double>(below);
+  return v[below] + t * (v[above] - v[below]);
+}
+
 PairedTest paired_t_test(std::span<const double> a, std::span<const double> b) {
   const auto d = differences(a, b, "paired t test");
   if (d.size() < 2) throw std::invalid_argument("paired t test: needs at least two pairs, got " + std::to_string(d.size()));

@@ -29,6 +29,9 @@ TEST(Stats, PairedTestsEqualScipy) {
     EXPECT_NEAR(mean(a), c["mean"].get<double>(), 1e-12 * std::abs(c["mean"].get<double>()));
     EXPECT_NEAR(sample_sd(a), c["sd"].get<double>(), 1e-12 * c["sd"].get<double>());
     EXPECT_DOUBLE_EQ(median(a), c["median"].get<double>());
+    EXPECT_NEAR(quantile(a, 0.25), c["quartiles"][0].get<double>(), 1e-12 * std::abs(c["quartiles"][0].get<double>()));
+    EXPECT_NEAR(quantile(a, 0.75), c["quartiles"][1].get<double>(), 1e-12 * std::abs(c["quartiles"][1].get<double>()));
+    EXPECT_DOUBLE_EQ(quantile(a, 0.5), median(a));
   }
 }
 

@@ -199,7 +199,8 @@ def stats_cases():
         cases.append({"name": name, "a": a.tolist(), "b": b.tolist(),
                       "t": {"statistic": float(t.statistic), "p": float(t.pvalue)},
                       "wilcoxon": {"statistic": float(w.statistic), "p": float(w.pvalue)},
-                      "mean": float(np.mean(a)), "sd": float(np.std(a, ddof=1)), "median": float(np.median(a))})
+                      "mean": float(np.mean(a)), "sd": float(np.std(a, ddof=1)), "median": float(np.median(a)),
+                      "quartiles": [float(np.quantile(a, 0.25)), float(np.quantile(a, 0.75))]})
     import warnings
     warnings.filterwarnings("ignore", message="Exact p-value calculation does not work")
     warnings.filterwarnings("ignore", message="Sample size too small for normal approximation")

@@ -21,6 +21,7 @@ struct TrialConfig {
   std::size_t steps = 5000;
   double predictive_gain = 10.0;  ///< k
   double lost_distance = 20.0;    ///< cm from the path: the trial ends, lost
+  std::size_t final_steps = 1000; ///< the window of final_error_integral
   bool stop_at_success = false;
 };
 
@@ -34,6 +35,7 @@ struct TrialStep {
 struct TrialResult {
   std::optional<std::size_t> success_step;
   double error_integral = 0;  ///< sum over steps of |E|
+  double final_error_integral = 0;  ///< the same over the last `final_steps` steps (what learning left)
   double max_error = 0;
   double laps = 0;
   std::size_t steps = 0;

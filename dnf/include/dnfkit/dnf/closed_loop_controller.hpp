@@ -7,7 +7,10 @@
 // net's inputs; after the forward pass the chosen rule learns from E; the
 // output neurons, weighted, make the action (the predictive part: the
 // caller adds its reflex). ICO is the single-layer differential-Hebbian
-// learner on the same filtered inputs.
+// learner on the same filtered inputs; its reflex pathway u0 is E through
+// the bank's slowest resonator, so that a predictor that leads the reflex
+// leads u0 too (with u0 = E unfiltered, the smeared predictors lag it and
+// the rule learns the wrong sign).
 
 #include <cstddef>
 #include <iosfwd>

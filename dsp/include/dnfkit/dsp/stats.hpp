@@ -15,6 +15,9 @@ double mean(std::span<const double> x);
 double sample_sd(std::span<const double> x);
 /// Median (mean of the two middle values for an even count).
 double median(std::span<const double> x);
+/// The q-quantile (0 <= q <= 1) with linear interpolation between order
+/// statistics (numpy's default).
+double quantile(std::span<const double> x, double q);
 
 struct PairedTest {
   double statistic = 0.0;  ///< t, or the Wilcoxon T = min(R+, R-)
