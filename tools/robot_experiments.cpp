@@ -44,7 +44,8 @@ std::vector<datasets::TrialResult> run_all(const std::vector<datasets::TrialConf
 std::string steps_summary(const std::vector<datasets::TrialResult>& r) {
   std::vector<double> s;
   for (const auto& t : r) s.push_back(t.success_step && !t.lost ? static_cast<double>(*t.success_step) : 1e12);
-  const auto show = [&](double v) { return v >= 1e12 ? std::string("never") : std::to_string(static_cast<long>(std::lround(v))); };
+  // A quantile between a success and a "never" is "never" too.
+  const auto show = [&](double v) { return v >= 1e11 ? std::string("never") : std::to_string(static_cast<long>(std::lround(v))); };
   return show(dsp::quantile(s, 0.5)) + " [" + show(dsp::quantile(s, 0.25)) + ", " + show(dsp::quantile(s, 0.75)) + "]";
 }
 
@@ -54,7 +55,7 @@ std::string integral_summary(const std::vector<datasets::TrialResult>& r, bool f
   std::vector<double> s;
   for (const auto& t : r) s.push_back(t.lost ? 1e300 : final_only ? t.final_error_integral : t.error_integral);
   const auto show = [](double v) {
-    if (v >= 1e300) return std::string("lost");
+    if (v >= 1e299) return std::string("lost");  // a quantile that touches a lost trial
     char text[32];
     std::snprintf(text, sizeof text, "%.0f", v);
     return std::string(text);

@@ -1,0 +1,126 @@
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <sstream>
+#include <vector>
+
+#include "dnfkit/dnf/closed_loop_controller.hpp"
+#include "dnfkit/dsp/filter_bank.hpp"
+
+using namespace dnfkit;
+
+TEST(FilterBank, ResonatorsHaveUnityDcGainAndLaterPeaksForLongerPeriods) {
+  dsp::FilterBank bank({.filters = 5, .longest_period = 10, .shortest_period = 3});
+  std::vector<double> out(5);
+  // Step response: settles at 1 (unity DC gain).
+  for (int i = 0; i < 400; ++i) bank.filter(1.0, out);
+  for (const double v : out) EXPECT_NEAR(v, 1.0, 1e-9);
+  // Impulse response: the slower the resonator, the later its centre of
+  // mass (its mean delay); q = 0.51 is close to critical damping, so the
+  // short ones peak at once and only the mean delay orders them strictly.
+  bank.reset();
+  std::vector<double> mass(5, 0.0), moment(5, 0.0);
+  for (int i = 0; i < 200; ++i) {
+    bank.filter(i == 0 ? 1.0 : 0.0, out);
+    for (std::size_t k = 0; k < 5; ++k) {
+      mass[k] += out[k];
+      moment[k] += i * out[k];
+    }
+  }
+  for (std::size_t k = 0; k < 5; ++k) EXPECT_NEAR(mass[k], 1.0, 1e-9);  // unity DC gain again
+  for (std::size_t k = 1; k < 5; ++k) EXPECT_LT(moment[k] / mass[k], moment[k - 1] / mass[k - 1]) << "filter " << k;
+  EXPECT_GT(moment[0] / mass[0], 1.0);  // period 10: more than a step late
+  EXPECT_EQ(bank.config().periods().front(), 10.0);
+  EXPECT_EQ(bank.config().periods().back(), 3.0);
+  EXPECT_THROW(dsp::FilterBank({.q = 0.5}), std::invalid_argument);
+  EXPECT_THROW(dsp::FilterBank({.longest_period = 2, .shortest_period = 3}), std::invalid_argument);
+}
+
+TEST(FilterBank, DelaysAndMemoryResumeExactly) {
+  dsp::FilterBank delays({.type = dsp::FilterBankType::delay, .filters = 3, .longest_period = 6, .shortest_period = 2});
+  std::vector<double> out(3);
+  for (int i = 1; i <= 10; ++i) delays.filter(i, out);
+  EXPECT_EQ(out[0], 4.0);  // x[n - 6]
+  EXPECT_EQ(out[1], 6.0);  // x[n - 4]
+  EXPECT_EQ(out[2], 8.0);  // x[n - 2]
+  for (const auto type : {dsp::FilterBankType::resonator, dsp::FilterBankType::delay}) {
+    dsp::FilterBank a({.type = type}), b({.type = type});
+    std::vector<double> oa(5), ob(5);
+    for (int i = 0; i < 37; ++i) a.filter(std::sin(0.3 * i), oa);
+    b.set_memory(a.memory());
+    for (int i = 37; i < 60; ++i) {
+      a.filter(std::sin(0.3 * i), oa);
+      b.filter(std::sin(0.3 * i), ob);
+      EXPECT_EQ(oa, ob);
+    }
+  }
+}
+
+TEST(SuccessDetector, ErrorBelowOnePercentOfItsMaximumForAHundredSteps) {
+  dnf::SuccessDetector d;
+  for (int i = 1; i <= 150; ++i) EXPECT_FALSE(d.update(i % 7 == 0 ? 10.0 : 1.0));
+  for (int i = 151; i <= 249; ++i) EXPECT_FALSE(d.update(0.05)) << i;
+  EXPECT_TRUE(d.update(-0.05));
+  EXPECT_EQ(d.success_step(), 250u);
+  // The first 100 steps do not count, and a single large error restarts the count.
+  dnf::SuccessDetector early;
+  early.update(5.0);
+  for (int i = 2; i <= 150; ++i) early.update(0.0);
+  early.update(5.0);
+  for (int i = 152; i <= 251; ++i) early.update(0.0);
+  EXPECT_EQ(early.success_step(), 251u);
+}
+
+namespace {
+
+dnf::ControllerConfig small(dnf::Learner learner) {
+  return {.predictors = 6, .hidden = {5, 4}, .outputs = 2, .learner = learner, .rule = {.eta = 0.05}, .seed = 3};
+}
+
+std::vector<double> predictors_at(int step) {
+  std::vector<double> p(6);
+  for (std::size_t i = 0; i < p.size(); ++i) p[i] = 0.2 * std::sin(0.05 * step + static_cast<double>(i));
+  return p;
+}
+
+double error_at(int step) { return std::sin(0.05 * step + 1.3) * (step % 50 < 10 ? 3.0 : 0.2); }
+
+}  // namespace
+
+TEST(ClosedLoopController, SaveAndLoadResumeIdentically) {
+  for (const auto learner : {dnf::Learner::none, dnf::Learner::cldl, dnf::Learner::sar, dnf::Learner::pam,
+                             dnf::Learner::fcl, dnf::Learner::echo, dnf::Learner::ico}) {
+    SCOPED_TRACE(dnf::to_string(learner));
+    dnf::ClosedLoopController a(small(learner));
+    for (int k = 0; k < 300; ++k) (void)a.step(predictors_at(k), error_at(k), 1.5);
+    std::stringstream file;
+    a.save(file);
+    auto b = dnf::ClosedLoopController::load(file);
+    EXPECT_EQ(b.steps(), a.steps());
+    for (int k = 300; k < 500; ++k) {
+      const double x = a.step(predictors_at(k), error_at(k), 1.5), y = b.step(predictors_at(k), error_at(k), 1.5);
+      ASSERT_EQ(x, y) << "step " << k;
+    }
+    EXPECT_EQ(a.weight_distances(), b.weight_distances());
+    if (learner == dnf::Learner::none) {
+      for (const double d : a.weight_distances()) EXPECT_EQ(d, 0.0);
+    } else {
+      EXPECT_GT(a.weight_distances().front(), 0.0);
+    }
+  }
+}
+
+TEST(ClosedLoopController, NonFiniteErrorDoesNotLearnOrPoison) {
+  dnf::ClosedLoopController c(small(dnf::Learner::cldl));
+  for (int k = 0; k < 50; ++k) (void)c.step(predictors_at(k), error_at(k));
+  const auto before = c.weight_distances();
+  (void)c.step(predictors_at(50), std::nan(""));
+  EXPECT_EQ(c.weight_distances(), before);
+  auto p = predictors_at(51);
+  p[2] = INFINITY;
+  EXPECT_TRUE(std::isfinite(c.step(p, 0.5)));
+  EXPECT_TRUE(c.network().finite());
+  EXPECT_THROW((void)c.step(std::vector<double>(3), 0.1), std::invalid_argument);
+  EXPECT_THROW(dnf::ClosedLoopController({.predictors = 6, .outputs = 2, .output_weights = {1, 2, 3}}), std::invalid_argument);
+  EXPECT_THROW((void)dnf::parse_learner("hebbian"), std::invalid_argument);
+}
