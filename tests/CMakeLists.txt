@@ -45,9 +45,11 @@ if(DNFKIT_BUILD_TOOLS)
     set_tests_properties(dnfkit_p300_benchmark_real_data PROPERTIES SKIP_RETURN_CODE 77)
   endif()
   if(DNFKIT_SANITIZE)
-    set_tests_properties(dnfkit_report_renders PROPERTIES
+    set_tests_properties(dnfkit_report_renders dnfkit_robot_cli PROPERTIES
       ENVIRONMENT "LSAN_OPTIONS=suppressions=${CMAKE_CURRENT_SOURCE_DIR}/sanitizer/lsan.supp")
   endif()
+  add_test(NAME dnfkit_robot_cli COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/tools/robot_cli.sh $<TARGET_FILE:dnfkit>
+                                          ${DNFKIT_PYTHON})
   add_test(NAME dnfkit_demo_runs COMMAND dnfkit demo --seconds 30)
   set_tests_properties(dnfkit_demo_runs PROPERTIES PASS_REGULAR_EXPRESSION "mains 49-51 Hz")
   add_test(NAME dnfkit_rejects_unknown_command COMMAND dnfkit frobnicate)

@@ -11,3 +11,6 @@ target_link_libraries(dnfkit_bench_dsp PRIVATE dnfkit::dsp dnfkit::io benchmark:
 
 add_executable(dnfkit_bench_dnf bench_dnf.cpp)
 target_link_libraries(dnfkit_bench_dnf PRIVATE dnfkit::dnf benchmark::benchmark dnfkit_build_flags)
+
+add_executable(dnfkit_bench_learners bench_learners.cpp)
+target_link_libraries(dnfkit_bench_learners PRIVATE dnfkit::dnf benchmark::benchmark dnfkit_build_flags)

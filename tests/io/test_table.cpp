@@ -13,8 +13,18 @@ namespace fs = std::filesystem;
 
 namespace {
 
+fs::path scratch_dir() { return fs::temp_directory_path() / ("dnfkit-io-test-" + std::to_string(::getpid())); }
+
+// ctest runs each test in a process of its own: each removes its folder.
+struct RemoveScratchAtExit {
+  ~RemoveScratchAtExit() {
+    std::error_code ignored;
+    fs::remove_all(scratch_dir(), ignored);
+  }
+} remove_scratch_at_exit;
+
 fs::path scratch(const std::string& name) {
-  const auto dir = fs::temp_directory_path() / ("dnfkit-io-test-" + std::to_string(::getpid()));
+  const auto dir = scratch_dir();
   fs::create_directories(dir);
   return dir / name;
 }

@@ -49,7 +49,9 @@ def max_relative(a, b):
     return float(np.max(np.abs(a - b)) / np.max(np.abs(b)))
 
 
+import atexit, shutil  # noqa: E402
 work = tempfile.mkdtemp(prefix="dnfkit-analysis-")
+atexit.register(shutil.rmtree, work, ignore_errors=True)
 os.chdir(work)
 fs = 250.0
 files = []

@@ -62,7 +62,9 @@ def check_folder(folder, expect_images, label):
         check(any(figure in i for i in images), f"{label}: has a {figure} figure")
 
 
+import atexit, shutil  # noqa: E402
 work = tempfile.mkdtemp(prefix="dnfkit-report-")
+atexit.register(shutil.rmtree, work, ignore_errors=True)
 os.chdir(work)
 p = run("report", "simulated", "--seconds", 40)
 check(p.returncode == 0, f"report of a simulation: {p.stderr.strip()}")
