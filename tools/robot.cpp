@@ -128,6 +128,7 @@ datasets::TrialConfig trial_config(const RobotTrialOptions& o) {
   c.controller.rule.eta = o.eta;
   c.controller.rule.sar_sign_at_update = o.published;
   if (o.published) c.controller.rule.fcl_normalisation = dnf::ForwardNormalisation::previous_layer;
+  c.published_pam_cue = o.published;
   c.controller.seed = o.seed;
   c.steps = o.steps;
   c.predictive_gain = o.gain;
@@ -148,7 +149,7 @@ Action add_robot_command(CLI::App& app) {
       ->check(CLI::IsMember({"c-loop", "figure-eight", "circle"}));
   cmd->add_option("--noise", o->noise, "Motor noise, relative (e.g. 0.05 for +-5 %)")->check(CLI::Range(0.0, 0.5));
   cmd->add_option("--gain", o->gain, "Gain k of the learned action (default 10)");
-  cmd->add_flag("--published", o->published, "Published-code variants of SaR and FCL");
+  cmd->add_flag("--published", o->published, "Published-code variants of SaR, FCL and PaM's cue");
   cmd->add_option("--log", o->log, "CSV log: step, error, actions, per-layer weight distance, x, y, heading");
   cmd->add_option("--plot", o->plot, "Folder for trajectory and error plots (PNG and SVG)");
   cmd->add_flag("--json", o->json, "Print the result as JSON");

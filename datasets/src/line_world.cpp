@@ -198,19 +198,26 @@ void LineWorld::predictors(std::span<double> out) const {
   }
 }
 
-double LineWorld::lookahead_offset() const {
+std::optional<std::size_t> LineWorld::darkest_sensor(std::size_t row) const {
   const std::size_t n = config_.sensors_per_row;
-  const double ahead = config_.rows.front();
-  double best = 0.0, where = 0.0;
+  const double ahead = config_.rows.at(row);
+  double best = 0.0;
+  std::optional<std::size_t> index;
   for (std::size_t i = 0; i < n; ++i) {
     const double left = (static_cast<double>(n - 1) / 2 - static_cast<double>(i)) * config_.sensor_spacing;
     const double d = std::max(0.0, sigmoid(1.0) - read(ahead, left));
     if (d > best) {
       best = d;
-      where = left;
+      index = i;
     }
   }
-  return where;
+  return index;
+}
+
+double LineWorld::lookahead_offset() const {
+  const auto i = darkest_sensor(0);
+  if (!i) return 0.0;
+  return (static_cast<double>(config_.sensors_per_row - 1) / 2 - static_cast<double>(*i)) * config_.sensor_spacing;
 }
 
 double LineWorld::lookahead_distance() const noexcept { return config_.rows.front() - config_.sensor_ahead; }

@@ -4,10 +4,15 @@
 
 namespace dnfkit::datasets {
 
-double line_follower_modulation(const LineWorld& world, double error, double previous_error) {
+double line_follower_modulation(const LineWorld& world, double error, double previous_error, bool published_cue) {
   const double largest = world.config().reflex_gain * (1.0 / (1.0 + std::exp(-1.0)) - 0.5);
   const double e = error / largest, de = (error - previous_error) / largest;
-  return dnf::pam_modulation(e, de, std::atan(world.lookahead_offset() / world.lookahead_distance()));
+  double cue = std::atan(world.lookahead_offset() / world.lookahead_distance());
+  if (published_cue && world.config().rows.size() >= 2) {
+    const auto a = world.darkest_sensor(0), b = world.darkest_sensor(1);
+    cue = a && b ? std::abs(static_cast<double>(*a) - static_cast<double>(*b)) + 1.0 : 0.0;
+  }
+  return dnf::pam_modulation(e, de, cue);
 }
 
 dnf::ControllerConfig controller_for(const LineWorld& world, dnf::ControllerConfig controller) {
@@ -31,7 +36,7 @@ TrialResult run_trial(const TrialConfig& config, const TrialLog& log) {
     if (controller) {
       world.predictors(predictors);
       const double modulation = config.controller.learner == dnf::Learner::pam
-                                    ? line_follower_modulation(world, e, previous_error)
+                                    ? line_follower_modulation(world, e, previous_error, config.published_pam_cue)
                                     : 1.0;
       predictive = config.predictive_gain * controller->step(predictors, e, modulation);
     }

@@ -124,3 +124,27 @@ TEST(ClosedLoopController, NonFiniteErrorDoesNotLearnOrPoison) {
   EXPECT_THROW(dnf::ClosedLoopController({.predictors = 6, .outputs = 2, .output_weights = {1, 2, 3}}), std::invalid_argument);
   EXPECT_THROW((void)dnf::parse_learner("hebbian"), std::invalid_argument);
 }
+
+// ICO by hand: one predictor, one resonator. u = resonator(x), u0 =
+// resonator(E) (the reflex pathway, the slowest filter), w += eta (c_t +
+// c_{t-1}) / 2 with c = (u0_t - u0_{t-1}) u_t; the action is w u before the update.
+TEST(ClosedLoopController, IcoFollowsTheDifferentialHebbianRule) {
+  const double eta = 0.3;
+  dnf::ClosedLoopController ico({.predictors = 1, .filter_bank = {.filters = 1, .longest_period = 5, .shortest_period = 5},
+                                 .learner = dnf::Learner::ico, .rule = {.eta = eta}});
+  dsp::BiquadCascade<double> fx(std::vector{dsp::resonator_section(5, 0.51)}), fe(std::vector{dsp::resonator_section(5, 0.51)});
+  double w = 0, last_c = 0, last_u0 = 0;
+  for (int k = 0; k < 40; ++k) {
+    const double x = k >= 3 && k < 8 ? 1.0 : 0.0;   // the predictor comes first ...
+    const double e = k >= 6 && k < 11 ? 2.0 : 0.0;  // ... the reflex later
+    const double u = fx.filter(x), u0 = fe.filter(e);
+    const double expected_action = w * u;
+    const double c = (u0 - last_u0) * u;
+    w += eta * 0.5 * (c + last_c);
+    last_c = c;
+    last_u0 = u0;
+    EXPECT_NEAR(ico.step(std::vector{x}, e), expected_action, 1e-15) << k;
+  }
+  EXPECT_NEAR(ico.weight_distances().front(), std::abs(w), 1e-15);
+  EXPECT_GT(w, 0.0);  // a predictor that leads the reflex gains a positive weight
+}

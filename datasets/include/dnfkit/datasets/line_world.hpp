@@ -12,6 +12,7 @@
 
 #include <cstddef>
 #include <cstdint>
+#include <optional>
 #include <random>
 #include <span>
 #include <string>
@@ -68,6 +69,9 @@ class LineWorld {
   /// Lateral position (cm, left positive) of the darkest sensor of the first
   /// look-ahead row, 0 when it sees no path: PaM's h.
   [[nodiscard]] double lookahead_offset() const;
+  /// Index (0 = leftmost) of the darkest sensor of look-ahead row `row`, or
+  /// nullopt when the row sees no path.
+  [[nodiscard]] std::optional<std::size_t> darkest_sensor(std::size_t row) const;
   /// Distance from the ground sensors to the first look-ahead row: PaM's d.
   [[nodiscard]] double lookahead_distance() const noexcept;
 

@@ -23,6 +23,9 @@ struct TrialConfig {
   double lost_distance = 20.0;    ///< cm from the path: the trial ends, lost
   std::size_t final_steps = 1000; ///< the window of final_error_integral
   bool stop_at_success = false;
+  /// PaM's cue as the published code: |difference of the darkest sensors'
+  /// indices in the first two rows| + 1, instead of |atan(h / d)|.
+  bool published_pam_cue = false;
 };
 
 struct TrialStep {
@@ -46,7 +49,7 @@ struct TrialResult {
 /// with e and de the error and its change per step in units of the
 /// largest possible reflex error (so that the exponent stays within +-2,
 /// whatever the reflex gain), h and d from the look-ahead row.
-double line_follower_modulation(const LineWorld& world, double error, double previous_error);
+double line_follower_modulation(const LineWorld& world, double error, double previous_error, bool published_cue = false);
 
 using TrialLog = std::function<void(const TrialStep&)>;
 /// With a log, distances are filled every step (costs a pass over the weights).
