@@ -1,6 +1,6 @@
 # dnfkit::io -- sources and sinks: files (text tables, audio, EDF).
 pkg_check_modules(SNDFILE REQUIRED IMPORTED_TARGET sndfile)
 dnfkit_library(io
-  SOURCES src/atomic_file.cpp src/recording.cpp src/table.cpp
+  SOURCES src/atomic_file.cpp src/attys_protocol.cpp src/recording.cpp src/table.cpp
   PUBLIC dnfkit::dsp dnfkit::dnf
   PRIVATE PkgConfig::SNDFILE edf)
