@@ -26,7 +26,7 @@ dnfkit_test(dnfkit_dsp_tests
 dnfkit_test(dnfkit_dnf_tests SOURCES dnf/test_network.cpp dnf/test_controller.cpp dnf/test_dnf.cpp dnf/test_learning_rules.cpp LINK dnfkit::dnf dnfkit::datasets)
 dnfkit_test(dnfkit_no_allocation_tests SOURCES dnf/test_no_allocation.cpp LINK dnfkit::dnf)
 dnfkit_test(dnfkit_datasets_tests SOURCES datasets/test_datasets.cpp datasets/test_line_world.cpp LINK dnfkit::datasets)
-dnfkit_test(dnfkit_io_tests SOURCES io/test_attys.cpp io/test_table.cpp LINK dnfkit::io)
+dnfkit_test(dnfkit_io_tests SOURCES io/test_attys.cpp io/test_attys_link.cpp io/test_table.cpp LINK dnfkit::io)
 
 if(DNFKIT_BUILD_TOOLS)
   add_test(NAME dnfkit_clean_cli

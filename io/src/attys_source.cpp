@@ -1,0 +1,224 @@
+#include "dnfkit/io/attys_source.hpp"
+
+#include <bluetooth/bluetooth.h>
+#include <bluetooth/rfcomm.h>
+#include <fcntl.h>
+#include <sys/socket.h>
+#include <termios.h>
+#include <unistd.h>
+
+#include <utility>  // before Boost 1.74 Asio, which uses std::exchange without it
+#include <boost/asio.hpp>
+#include <cmath>
+#include <cstring>
+#include <regex>
+#include <stdexcept>
+#include <thread>
+
+namespace dnfkit::io {
+namespace {
+
+namespace asio = boost::asio;
+using Clock = std::chrono::steady_clock;
+
+// One open connection: a file descriptor in an Asio stream, reads with a
+// timeout.
+class Link {
+ public:
+  explicit Link(int fd) : stream_(context_, fd) {}
+  // Reads what arrives within `timeout`; returns bytes read, 0 on timeout;
+  // throws on end of file or an error (the device went away).
+  std::size_t read(char* data, std::size_t size, std::chrono::milliseconds timeout) {
+    std::size_t got = 0;
+    boost::system::error_code error;
+    bool done = false;
+    stream_.async_read_some(asio::buffer(data, size), [&](const boost::system::error_code& e, std::size_t n) {
+      error = e;
+      got = n;
+      done = true;
+    });
+    context_.restart();
+    context_.run_for(timeout);
+    if (!done) {
+      stream_.cancel();
+      context_.restart();
+      context_.run();
+      return got;
+    }
+    if (error && error != asio::error::operation_aborted) throw boost::system::system_error(error);
+    return got;
+  }
+  void write(const std::string& text) { asio::write(stream_, asio::buffer(text)); }
+
+ private:
+  asio::io_context context_;
+  asio::posix::stream_descriptor stream_;
+};
+
+int open_device(const std::string& device) {
+  if (is_bluetooth_address(device)) {
+    const int fd = ::socket(AF_BLUETOOTH, SOCK_STREAM, BTPROTO_RFCOMM);
+    if (fd < 0) throw std::runtime_error("Bluetooth: cannot create an RFCOMM socket: " + std::string(std::strerror(errno)));
+    sockaddr_rc address{};
+    address.rc_family = AF_BLUETOOTH;
+    address.rc_channel = 1;
+    str2ba(device.c_str(), &address.rc_bdaddr);
+    if (::connect(fd, reinterpret_cast<sockaddr*>(&address), sizeof address) != 0) {
+      const std::string why = std::strerror(errno);
+      ::close(fd);
+      throw std::runtime_error("Bluetooth: cannot connect to " + device + ": " + why);
+    }
+    return fd;
+  }
+  const int fd = ::open(device.c_str(), O_RDWR | O_NOCTTY | O_CLOEXEC);
+  if (fd < 0) throw std::runtime_error(device + ": cannot open: " + std::strerror(errno));
+  termios t{};
+  if (::tcgetattr(fd, &t) == 0) {
+    // Raw: no echo, no CR/LF translation (the baud rate does not matter on RFCOMM).
+    ::cfmakeraw(&t);
+    ::tcsetattr(fd, TCSANOW, &t);
+  }
+  return fd;
+}
+
+std::vector<ChannelInfo> attys_channels() {
+  return {{"ch1", "V"},       {"ch2", "V"},       {"din", ""},   {"accel_x", "m/s^2"}, {"accel_y", "m/s^2"},
+          {"accel_z", "m/s^2"}, {"mag_x", "T"}, {"mag_y", "T"}, {"mag_z", "T"}};
+}
+
+}  // namespace
+
+bool is_bluetooth_address(const std::string& device) {
+  static const std::regex address("^([0-9A-Fa-f]{2}:){5}[0-9A-Fa-f]{2}$");
+  return std::regex_match(device, address);
+}
+
+void AttysSourceConfig::validate() const {
+  if (device.empty()) throw std::invalid_argument("Attys: no device given (a path or a Bluetooth address)");
+  (void)attys::gain_factor(settings.gain1);
+  (void)attys::gain_factor(settings.gain2);
+  (void)attys::accel_full_scale_g(settings.accel_range);
+  if (!(watchdog_seconds > 0) || !(reconnect_seconds > 0) || command_retries < 1 || !(ok_timeout_seconds > 0)) {
+    throw std::invalid_argument("Attys: watchdog, reconnect and OK timeouts must be positive, retries >= 1");
+  }
+}
+
+AttysSource::AttysSource(const AttysSourceConfig& config) : config_(config), channels_(attys_channels()) {
+  config_.validate();
+}
+
+double AttysSource::fs() const { return attys::rate_hz(config_.settings.rate); }
+
+void AttysSource::run(SourceListener& listener, std::stop_token stop) {
+  const bool high_speed = config_.settings.rate == attys::Rate::hz500;
+  const double rate = fs();
+  const auto started = Clock::now();
+  std::uint64_t next_sample = 0;  // the counter of the next sample to deliver
+  std::vector<double> values(channels_.size());
+  const auto watchdog = std::chrono::duration_cast<std::chrono::milliseconds>(std::chrono::duration<double>(config_.watchdog_seconds));
+  const auto ok_timeout = std::chrono::duration_cast<std::chrono::milliseconds>(std::chrono::duration<double>(config_.ok_timeout_seconds));
+  bool first_connection = true;
+
+  while (!stop.stop_requested()) {
+    std::unique_ptr<Link> link;
+    try {
+      link = std::make_unique<Link>(open_device(config_.device));
+    } catch (const std::exception& e) {
+      listener.on_status(std::string("Attys: ") + e.what() + "; retrying");
+      std::this_thread::sleep_for(std::chrono::duration<double>(config_.reconnect_seconds));
+      continue;
+    }
+    attys::TimestampTracker timestamps;
+    attys::ArrivalTracker arrivals(2.0 / rate);
+    std::string pending;
+    char chunk[4096];
+    try {
+      // The start-up sequence: clear the device's buffer, then each command
+      // until it is acknowledged (data lines may come first).
+      link->write("\n\n\n\n\r");
+      for (const auto& command : attys::startup_commands(config_.settings)) {
+        bool acknowledged = false;
+        for (int attempt = 0; attempt < config_.command_retries && !acknowledged && !stop.stop_requested(); ++attempt) {
+          link->write(command + "\n");
+          std::string reply;
+          const auto deadline = Clock::now() + ok_timeout;
+          while (Clock::now() < deadline && reply.find("OK") == std::string::npos) {
+            const auto n = link->read(chunk, sizeof chunk, std::chrono::duration_cast<std::chrono::milliseconds>(deadline - Clock::now()) + std::chrono::milliseconds(1));
+            reply.append(chunk, n);
+          }
+          acknowledged = reply.find("OK") != std::string::npos;
+        }
+        if (!acknowledged) throw std::runtime_error("no OK for '" + command + "'");
+      }
+      link->write("x=1\n");
+      if (!first_connection) {
+        // Continue the count from the wall clock so that the gap shows.
+        const auto due = static_cast<std::uint64_t>(std::chrono::duration<double>(Clock::now() - started).count() * rate);
+        if (due > next_sample) {
+          listener.on_gap({next_sample, due - next_sample, "reconnected to the amplifier"});
+          counters_.lost += due - next_sample;
+          next_sample = due;
+        }
+        ++counters_.reconnects;
+      }
+      listener.on_status("Attys: streaming from " + config_.device);
+      first_connection = false;
+
+      auto last_bytes = Clock::now();
+      while (!stop.stop_requested()) {
+        const auto n = link->read(chunk, sizeof chunk, std::chrono::milliseconds(100));
+        const auto now = Clock::now();
+        if (n == 0) {
+          if (now - last_bytes > watchdog) throw std::runtime_error("no data for " + std::to_string(config_.watchdog_seconds) + " s");
+          continue;
+        }
+        last_bytes = now;
+        pending.append(chunk, n);
+        std::size_t start = 0;
+        for (std::size_t lf; (lf = pending.find('\n', start)) != std::string::npos; start = lf + 1) {
+          std::string_view line(pending.data() + start, lf - start);
+          // A frame line ends in CR LF; anything else is a reception error.
+          const bool crlf = !line.empty() && line.back() == '\r';
+          if (crlf) line.remove_suffix(1);
+          if (line.empty() || line == "OK") continue;
+          const auto decoded = crlf ? attys::decode_base64(line, config_.settings, high_speed) : std::nullopt;
+          if (!decoded) {
+            ++counters_.malformed;
+            continue;
+          }
+          std::size_t lost = 0;
+          if (high_speed) {
+            lost = 2 * arrivals.update(std::chrono::duration<double>(now - started).count());
+          } else {
+            lost = timestamps.update(decoded->samples[0].timestamp);
+          }
+          if (lost > 0) {
+            listener.on_gap({next_sample, lost, "samples lost on the link"});
+            counters_.lost += lost;
+            next_sample += lost;
+          }
+          for (std::size_t k = 0; k < decoded->count; ++k) {
+            const auto& s = decoded->samples[k];
+            values = {s.ch1, s.ch2, (s.din0 ? 1.0 : 0.0) + (s.din1 ? 2.0 : 0.0), s.accel[0], s.accel[1], s.accel[2],
+                      s.mag[0], s.mag[1], s.mag[2]};
+            listener.on_frame({next_sample++, now, values});
+            ++counters_.received;
+          }
+        }
+        pending.erase(0, start);
+        if (pending.size() > 4096) {
+          // No line end in 4 kB: garbage; resynchronise on the next line.
+          ++counters_.malformed;
+          pending.clear();
+        }
+      }
+    } catch (const std::exception& e) {
+      if (stop.stop_requested()) break;
+      listener.on_status(std::string("Attys: ") + e.what() + "; reconnecting");
+      link.reset();
+      std::this_thread::sleep_for(std::chrono::duration<double>(config_.reconnect_seconds));
+    }
+  }
+}
+
+}  // namespace dnfkit::io
