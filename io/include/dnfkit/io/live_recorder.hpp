@@ -1,0 +1,73 @@
+#pragma once
+// A BDF+ file written while recording, for the daemon: one data record per
+// second, each written whole with one system call as soon as it is full,
+// and the header's record count rewritten after it. A crash (kill -9)
+// therefore loses at most the last second and leaves a valid file that
+// EDFlib, `dnfkit clean` and MNE (`read_raw_bdf`) open. Gaps and triggers
+// go into the "BDF Annotations" signal.
+//
+// EDFlib writes the header only when the file is closed, so it cannot give
+// this guarantee; the writer here keeps to the BDF+ layout that EDFlib
+// reads (24-bit samples, "BDF+C", 1 s records).
+//
+// quantise() returns what a reader will get back for a value (the 24-bit
+// step and EDFlib's physical formula), so that a live pipeline can process
+// exactly the values on disk.
+
+#include <cstdint>
+#include <filesystem>
+#include <span>
+#include <string>
+#include <vector>
+
+namespace dnfkit::io {
+
+struct RecorderChannel {
+  std::string label;
+  std::string unit = "uV";  ///< "uV" (values given in volts), or a unit taken as is
+  double physical_min = -100000, physical_max = 100000;  ///< in `unit`; integers keep the mapping exact
+};
+
+struct RecorderConfig {
+  std::filesystem::path file;
+  int fs = 250;
+  std::vector<RecorderChannel> channels;
+  std::string recording = "dnfkitd";
+  void validate() const;
+};
+
+class LiveRecorder {
+ public:
+  explicit LiveRecorder(RecorderConfig config);
+  ~LiveRecorder();
+  LiveRecorder(const LiveRecorder&) = delete;
+  LiveRecorder& operator=(const LiveRecorder&) = delete;
+
+  /// The value a reader gets back for `value` on channel c (volts for "uV").
+  [[nodiscard]] double quantise(std::size_t channel, double value) const;
+  /// One sample instant, one value per channel (NaN is stored as 0).
+  void write(std::span<const double> values);
+  /// An annotation at `sample` (sample counter since the start).
+  void annotate(std::uint64_t sample, const std::string& text);
+  /// Pads the last record (repeating nothing: zeros) and closes the file.
+  void close();
+  [[nodiscard]] std::uint64_t records() const noexcept { return records_; }
+  [[nodiscard]] std::uint64_t samples() const noexcept { return samples_; }
+
+ private:
+  void write_record();
+
+  struct Mapping {
+    double bitvalue, offset, to_si;
+  };
+  RecorderConfig config_;
+  std::vector<Mapping> mapping_;
+  int fd_ = -1;
+  std::vector<std::uint8_t> record_;
+  std::size_t filled_ = 0;  // samples in the current record
+  std::uint64_t records_ = 0, samples_ = 0;
+  std::vector<std::pair<std::uint64_t, std::string>> annotations_;
+  std::size_t annotation_bytes_ = 0;
+};
+
+}  // namespace dnfkit::io

@@ -1,0 +1,34 @@
+#pragma once
+// A recording played back as a source, at real-time pace or as fast as
+// possible, from any format `dnfkit clean` reads: the daemon without hardware.
+
+#include <filesystem>
+#include <optional>
+
+#include "dnfkit/io/recording.hpp"
+#include "dnfkit/io/source.hpp"
+
+namespace dnfkit::io {
+
+struct ReplayConfig {
+  std::filesystem::path file;
+  std::optional<double> fs;  ///< required for text tables
+  bool real_time = true;
+  bool loop = false;         ///< start again at the end instead of stopping
+};
+
+class ReplaySource final : public Source {
+ public:
+  explicit ReplaySource(const ReplayConfig& config);
+  [[nodiscard]] double fs() const override { return fs_; }
+  [[nodiscard]] const std::vector<ChannelInfo>& channels() const override { return channels_; }
+  void run(SourceListener& listener, std::stop_token stop) override;
+
+ private:
+  ReplayConfig config_;
+  Recording recording_;
+  double fs_ = 0;
+  std::vector<ChannelInfo> channels_;
+};
+
+}  // namespace dnfkit::io

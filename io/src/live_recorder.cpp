@@ -1,0 +1,193 @@
+#include "dnfkit/io/live_recorder.hpp"
+
+#include <fcntl.h>
+#include <unistd.h>
+
+#include <algorithm>
+#include <cmath>
+#include <cstdio>
+#include <cstring>
+#include <ctime>
+#include <stdexcept>
+
+namespace dnfkit::io {
+namespace {
+
+constexpr double kDigitalMin = -8388608.0, kDigitalMax = 8388607.0;
+constexpr std::size_t kAnnotationSamples = 60;  // 180 bytes of TALs per record
+
+std::string field(const std::string& text, std::size_t width) {
+  std::string f = text.substr(0, width);
+  f.resize(width, ' ');
+  return f;
+}
+
+std::string number(double v, std::size_t width) {
+  char text[32];
+  std::snprintf(text, sizeof text, "%.*g", static_cast<int>(width), v);
+  std::string s = text;
+  if (s.size() > width) throw std::invalid_argument("BDF: the number " + s + " does not fit in " + std::to_string(width) + " characters");
+  return field(s, width);
+}
+
+void write_all(int fd, const void* data, std::size_t size, off_t at) {
+  const auto* p = static_cast<const std::uint8_t*>(data);
+  while (size > 0) {
+    const auto n = ::pwrite(fd, p, size, at);
+    if (n < 0) {
+      if (errno == EINTR) continue;
+      throw std::runtime_error(std::string("BDF: write failed: ") + std::strerror(errno));
+    }
+    p += n;
+    at += n;
+    size -= static_cast<std::size_t>(n);
+  }
+}
+
+}  // namespace
+
+void RecorderConfig::validate() const {
+  if (file.empty()) throw std::invalid_argument("recorder: no file");
+  if (fs < 1) throw std::invalid_argument("recorder: the sampling rate must be a positive integer");
+  if (channels.empty()) throw std::invalid_argument("recorder: no channels");
+  for (const auto& c : channels) {
+    if (!(c.physical_max > c.physical_min)) {
+      throw std::invalid_argument("recorder: channel '" + c.label + "' needs physical_max > physical_min");
+    }
+  }
+}
+
+LiveRecorder::LiveRecorder(RecorderConfig config) : config_(std::move(config)) {
+  config_.validate();
+  const std::size_t ns = config_.channels.size() + 1;
+  for (const auto& c : config_.channels) {
+    // EDFlib's reading formula: phys = bitvalue * (offset + digital).
+    const double bitvalue = (c.physical_max - c.physical_min) / (kDigitalMax - kDigitalMin);
+    mapping_.push_back({bitvalue, c.physical_max / bitvalue - kDigitalMax, c.unit == "uV" ? 1e-6 : 1.0});
+  }
+  std::string h;
+  std::time_t now = std::time(nullptr);
+  std::tm t{};
+  ::localtime_r(&now, &t);
+  char date[32], clock[16], start[48];
+  // EDF's start date has a two-digit year (1985-2084, by the spec's clipping rule).
+  std::snprintf(date, sizeof date, "%02d.%02d.%02d", t.tm_mday, t.tm_mon + 1, t.tm_year % 100);
+  std::strftime(clock, sizeof clock, "%H.%M.%S", &t);
+  static const char* months[] = {"JAN", "FEB", "MAR", "APR", "MAY", "JUN", "JUL", "AUG", "SEP", "OCT", "NOV", "DEC"};
+  std::snprintf(start, sizeof start, "Startdate %02d-%s-%04d", t.tm_mday, months[t.tm_mon], t.tm_year + 1900);
+  h += '\xff';
+  h += "BIOSEMI";
+  h += field("X X X X", 80);
+  h += field(std::string(start) + " X X " + config_.recording, 80);
+  h += field(date, 8) + field(clock, 8);
+  h += number(static_cast<double>(256 * (ns + 1)), 8);
+  h += field("BDF+C", 44);
+  h += field("0", 8);  // records: rewritten after each record
+  h += field("1", 8);  // 1 s per record
+  h += number(static_cast<double>(ns), 4);
+  const auto each = [&](auto&& text_of, std::size_t width) {
+    for (std::size_t s = 0; s < ns; ++s) h += field(text_of(s), width);
+  };
+  const auto is_annotation = [&](std::size_t s) { return s == ns - 1; };
+  each([&](std::size_t s) { return is_annotation(s) ? std::string("BDF Annotations") : config_.channels[s].label; }, 16);
+  each([](std::size_t) { return std::string(); }, 80);
+  each([&](std::size_t s) { return is_annotation(s) ? std::string() : config_.channels[s].unit; }, 8);
+  each([&](std::size_t s) { return is_annotation(s) ? number(-1, 8) : number(config_.channels[s].physical_min, 8); }, 8);
+  each([&](std::size_t s) { return is_annotation(s) ? number(1, 8) : number(config_.channels[s].physical_max, 8); }, 8);
+  each([](std::size_t) { return number(kDigitalMin, 8); }, 8);
+  each([](std::size_t) { return number(kDigitalMax, 8); }, 8);
+  each([](std::size_t) { return std::string(); }, 80);
+  each([&](std::size_t s) { return number(is_annotation(s) ? kAnnotationSamples : static_cast<double>(config_.fs), 8); }, 8);
+  each([](std::size_t) { return std::string(); }, 32);
+
+  fd_ = ::open(config_.file.c_str(), O_WRONLY | O_CREAT | O_TRUNC | O_CLOEXEC, 0644);
+  if (fd_ < 0) throw std::runtime_error(config_.file.string() + ": cannot create: " + std::strerror(errno));
+  write_all(fd_, h.data(), h.size(), 0);
+  annotation_bytes_ = 3 * kAnnotationSamples;
+  record_.assign(3 * static_cast<std::size_t>(config_.fs) * config_.channels.size() + annotation_bytes_, 0);
+}
+
+LiveRecorder::~LiveRecorder() {
+  try {
+    close();
+  } catch (...) {
+    // A destructor must not throw; close() explicitly to see errors.
+  }
+}
+
+double LiveRecorder::quantise(std::size_t c, double value) const {
+  const auto& m = mapping_.at(c);
+  const auto& ch = config_.channels[c];
+  const double unit_value = std::isfinite(value) ? value / m.to_si : 0.0;
+  const double digital = std::clamp(std::round(unit_value / m.bitvalue - m.offset), kDigitalMin, kDigitalMax);
+  (void)ch;
+  return m.bitvalue * (m.offset + digital) * m.to_si;
+}
+
+void LiveRecorder::write(std::span<const double> values) {
+  if (fd_ < 0) throw std::logic_error("recorder: closed");
+  if (values.size() != config_.channels.size()) throw std::invalid_argument("recorder: wrong number of values");
+  const auto fs = static_cast<std::size_t>(config_.fs);
+  for (std::size_t c = 0; c < values.size(); ++c) {
+    const auto& m = mapping_[c];
+    const double unit_value = std::isfinite(values[c]) ? values[c] / m.to_si : 0.0;
+    const auto digital = static_cast<std::int32_t>(std::clamp(std::round(unit_value / m.bitvalue - m.offset), kDigitalMin, kDigitalMax));
+    const auto u = static_cast<std::uint32_t>(digital);
+    std::uint8_t* p = record_.data() + 3 * (c * fs + filled_);
+    p[0] = static_cast<std::uint8_t>(u);
+    p[1] = static_cast<std::uint8_t>(u >> 8);
+    p[2] = static_cast<std::uint8_t>(u >> 16);
+  }
+  ++samples_;
+  if (++filled_ == fs) write_record();
+}
+
+void LiveRecorder::annotate(std::uint64_t sample, const std::string& text) { annotations_.emplace_back(sample, text); }
+
+void LiveRecorder::write_record() {
+  const auto fs = static_cast<std::size_t>(config_.fs);
+  const std::size_t data_bytes = 3 * fs * config_.channels.size();
+  std::uint8_t* tal = record_.data() + data_bytes;
+  std::memset(tal, 0, annotation_bytes_);
+  char text[64];
+  std::snprintf(text, sizeof text, "+%llu\x14\x14", static_cast<unsigned long long>(records_));
+  std::size_t used = std::strlen(text) + 1;  // the time-keeping TAL and its 0
+  std::memcpy(tal, text, used - 1);
+  // Annotations that fit go into this record; the rest wait for the next.
+  std::vector<std::pair<std::uint64_t, std::string>> later;
+  for (const auto& [sample, what] : annotations_) {
+    char onset[32];
+    std::snprintf(onset, sizeof onset, "+%.6f\x14", static_cast<double>(sample) / config_.fs);
+    std::string entry = onset + what.substr(0, 100) + "\x14";
+    if (used + entry.size() + 1 <= annotation_bytes_) {
+      std::memcpy(tal + used, entry.data(), entry.size());
+      used += entry.size() + 1;
+    } else {
+      later.emplace_back(sample, what);
+    }
+  }
+  annotations_ = std::move(later);
+  const auto header = static_cast<off_t>(256 * (config_.channels.size() + 2));
+  write_all(fd_, record_.data(), record_.size(), header + static_cast<off_t>(records_ * record_.size()));
+  ++records_;
+  const std::string count = field(std::to_string(records_), 8);
+  write_all(fd_, count.data(), count.size(), 236);
+  filled_ = 0;
+  std::fill(record_.begin(), record_.begin() + static_cast<std::ptrdiff_t>(data_bytes), std::uint8_t{0});
+}
+
+void LiveRecorder::close() {
+  if (fd_ < 0) return;
+  if (filled_ > 0 || !annotations_.empty()) {
+    // The last, partial second: padded with zeros so that it is a record.
+    while (filled_ > 0 && filled_ < static_cast<std::size_t>(config_.fs)) {
+      ++filled_;
+    }
+    write_record();
+  }
+  ::fsync(fd_);
+  ::close(fd_);
+  fd_ = -1;
+}
+
+}  // namespace dnfkit::io

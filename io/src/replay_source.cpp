@@ -1,0 +1,37 @@
+#include "dnfkit/io/replay_source.hpp"
+
+#include <cmath>
+#include <stdexcept>
+#include <thread>
+
+namespace dnfkit::io {
+
+ReplaySource::ReplaySource(const ReplayConfig& config) : config_(config), recording_(read_recording(config.file)) {
+  fs_ = recording_.fs > 0 ? recording_.fs : config_.fs.value_or(0.0);
+  if (!(fs_ > 0)) throw std::runtime_error(config_.file.string() + ": the file does not give its sampling rate: set fs");
+  if (config_.fs && recording_.fs > 0 && std::abs(*config_.fs - recording_.fs) > 1e-9) {
+    throw std::runtime_error(config_.file.string() + ": fs contradicts the file's rate");
+  }
+  for (const auto& label : recording_.labels) channels_.push_back({label, ""});
+  if (recording_.samples() == 0) throw std::runtime_error(config_.file.string() + ": no samples");
+}
+
+void ReplaySource::run(SourceListener& listener, std::stop_token stop) {
+  using Clock = std::chrono::steady_clock;
+  std::vector<double> values(channels_.size());
+  const auto start = Clock::now();
+  const std::size_t n = recording_.samples();
+  for (std::uint64_t sample = 0; !stop.stop_requested(); ++sample) {
+    const std::size_t i = static_cast<std::size_t>(sample % n);
+    if (sample >= n && !config_.loop) break;
+    if (config_.real_time) {
+      std::this_thread::sleep_until(start + std::chrono::duration_cast<Clock::duration>(
+                                                std::chrono::duration<double>(static_cast<double>(sample) / fs_)));
+    }
+    for (std::size_t c = 0; c < values.size(); ++c) values[c] = recording_.channels[c][i];
+    listener.on_frame({sample, Clock::now(), values});
+    ++counters_.received;
+  }
+}
+
+}  // namespace dnfkit::io
