@@ -81,9 +81,13 @@ int open_device(const std::string& device) {
   return fd;
 }
 
-std::vector<ChannelInfo> attys_channels() {
-  return {{"ch1", "V"},       {"ch2", "V"},       {"din", ""},   {"accel_x", "m/s^2"}, {"accel_y", "m/s^2"},
-          {"accel_z", "m/s^2"}, {"mag_x", "T"}, {"mag_y", "T"}, {"mag_z", "T"}};
+std::vector<ChannelInfo> attys_channels(const attys::Settings& s) {
+  const double g = attys::accel_full_scale_g(s.accel_range) * 9.80665;
+  return {{"ch1", "V", attys::kReference / attys::gain_factor(s.gain1)},
+          {"ch2", "V", attys::kReference / attys::gain_factor(s.gain2)},
+          {"din", "", 3},
+          {"accel_x", "m/s^2", g}, {"accel_y", "m/s^2", g}, {"accel_z", "m/s^2", g},
+          {"mag_x", "T", 4800e-6}, {"mag_y", "T", 4800e-6}, {"mag_z", "T", 4800e-6}};
 }
 
 }  // namespace
@@ -103,7 +107,7 @@ void AttysSourceConfig::validate() const {
   }
 }
 
-AttysSource::AttysSource(const AttysSourceConfig& config) : config_(config), channels_(attys_channels()) {
+AttysSource::AttysSource(const AttysSourceConfig& config) : config_(config), channels_(attys_channels(config.settings)) {
   config_.validate();
 }
 

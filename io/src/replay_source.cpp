@@ -1,5 +1,6 @@
 #include "dnfkit/io/replay_source.hpp"
 
+#include <algorithm>
 #include <cmath>
 #include <stdexcept>
 #include <thread>
@@ -12,7 +13,11 @@ ReplaySource::ReplaySource(const ReplayConfig& config) : config_(config), record
   if (config_.fs && recording_.fs > 0 && std::abs(*config_.fs - recording_.fs) > 1e-9) {
     throw std::runtime_error(config_.file.string() + ": fs contradicts the file's rate");
   }
-  for (const auto& label : recording_.labels) channels_.push_back({label, ""});
+  for (std::size_t c = 0; c < recording_.labels.size(); ++c) {
+    double peak = 0;
+    for (const double v : recording_.channels[c]) peak = std::isfinite(v) ? std::max(peak, std::abs(v)) : peak;
+    channels_.push_back({recording_.labels[c], "V", peak > 0 ? peak : 1.0});
+  }
   if (recording_.samples() == 0) throw std::runtime_error(config_.file.string() + ": no samples");
 }
 

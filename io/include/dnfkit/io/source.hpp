@@ -19,6 +19,7 @@ namespace dnfkit::io {
 struct ChannelInfo {
   std::string label;
   std::string unit;  ///< SI: "V", "m/s^2", "T", "" for digital inputs
+  double full_scale = 0;  ///< largest magnitude the channel can carry (0: unknown)
 };
 
 struct SourceFrame {

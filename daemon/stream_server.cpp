@@ -1,0 +1,267 @@
+#include "stream_server.hpp"
+
+#include <utility>  // before Boost 1.74 Asio, which uses std::exchange without it
+#include <boost/asio.hpp>
+#include <cstring>
+#include <deque>
+#include <list>
+#include <mutex>
+#include <nlohmann/json.hpp>
+
+namespace dnfkit::daemon {
+namespace {
+
+namespace asio = boost::asio;
+using tcp = asio::ip::tcp;
+using Frame = std::shared_ptr<const std::string>;
+
+constexpr std::size_t kMaxRequest = 4096;  // bytes of one request line
+
+void put_be32(std::string& s, std::uint32_t v) {
+  for (int shift = 24; shift >= 0; shift -= 8) s += static_cast<char>(v >> shift & 0xff);
+}
+void put_le32(std::string& s, std::uint32_t v) {
+  for (int shift = 0; shift < 32; shift += 8) s += static_cast<char>(v >> shift & 0xff);
+}
+
+}  // namespace
+
+struct StreamServer::Impl {
+  DaemonConfig config;
+  double fs;
+  std::size_t channels;
+  std::function<std::string()> metadata;
+  asio::io_context io;
+  tcp::acceptor data_acceptor{io}, meta_acceptor{io};
+  asio::signal_set signals{io, SIGINT, SIGTERM};
+  std::size_t queue_limit;
+  std::atomic<std::uint64_t> dropped{0};
+  std::uint64_t next_id = 1;
+
+  struct Client : std::enable_shared_from_this<Client> {
+    Impl* server;
+    tcp::socket socket;
+    std::uint64_t id;
+    std::string peer;
+    std::deque<Frame> queue;
+    bool writing = false, ready = false, closed = false;
+    std::uint64_t sent = 0, dropped = 0;
+    asio::streambuf handshake;
+    Client(Impl* s, tcp::socket sock, std::uint64_t i) : server(s), socket(std::move(sock)), id(i) {
+      boost::system::error_code e;
+      const auto ep = socket.remote_endpoint(e);
+      peer = e ? "?" : ep.address().to_string() + ":" + std::to_string(ep.port());
+    }
+    void close() {
+      if (closed) return;
+      closed = true;
+      boost::system::error_code ignored;
+      socket.shutdown(tcp::socket::shutdown_both, ignored);
+      socket.close(ignored);
+      server->clients.remove(shared_from_this());
+    }
+    void start() {
+      socket.set_option(tcp::no_delay(true));
+      if (server->needs_token()) {
+        auto self = shared_from_this();
+        asio::async_read_until(socket, handshake, '\n', [self](const boost::system::error_code& e, std::size_t n) {
+          if (e || n > kMaxRequest) return self->close();
+          std::string line(asio::buffers_begin(self->handshake.data()), asio::buffers_begin(self->handshake.data()) + static_cast<std::ptrdiff_t>(n));
+          while (!line.empty() && (line.back() == '\n' || line.back() == '\r')) line.pop_back();
+          if (line != self->server->config.token) return self->close();
+          self->begin_stream();
+        });
+      } else {
+        begin_stream();
+      }
+    }
+    void begin_stream() {
+      ready = true;
+      queue.push_front(server->preamble());
+      pump();
+    }
+    void push(const Frame& f) {
+      if (!ready || closed) return;
+      if (queue.size() >= server->queue_limit) {
+        if (server->config.slow_client == SlowClientPolicy::disconnect) return close();
+        // Drop the oldest frame not already being written.
+        queue.erase(queue.begin() + (writing ? 1 : 0));
+        ++dropped;
+        ++server->dropped;
+      }
+      queue.push_back(f);
+      pump();
+    }
+    void pump() {
+      if (writing || queue.empty() || closed) return;
+      writing = true;
+      auto self = shared_from_this();
+      const Frame f = queue.front();
+      asio::async_write(socket, asio::buffer(*f), [self, f](const boost::system::error_code& e, std::size_t) {
+        self->writing = false;
+        if (e) return self->close();
+        self->queue.pop_front();
+        ++self->sent;
+        self->pump();
+      });
+    }
+  };
+  std::list<std::shared_ptr<Client>> clients;
+
+  Impl(const DaemonConfig& c, double rate, std::size_t n, std::function<std::string()> m)
+      : config(c), fs(rate), channels(n), metadata(std::move(m)),
+        queue_limit(std::max<std::size_t>(16, static_cast<std::size_t>(c.queue_seconds * rate))) {}
+
+  [[nodiscard]] bool needs_token() const { return !is_loopback(config.address) || !config.token.empty(); }
+
+  Frame preamble() const {
+    std::string p;
+    put_be32(p, 1);
+    put_be32(p, 1);
+    put_le32(p, static_cast<std::uint32_t>(std::lround(fs)));
+    put_le32(p, static_cast<std::uint32_t>(channels));
+    put_le32(p, 1);
+    p.append(12, '\0');
+    return std::make_shared<const std::string>(std::move(p));
+  }
+
+  void listen(tcp::acceptor& a, unsigned short port) {
+    const tcp::endpoint ep(asio::ip::make_address(config.address), port);
+    a.open(ep.protocol());
+    a.set_option(tcp::acceptor::reuse_address(true));
+    a.bind(ep);
+    a.listen();
+  }
+
+  void accept_data() {
+    data_acceptor.async_accept([this](const boost::system::error_code& e, tcp::socket s) {
+      if (e) return;
+      if (clients.size() >= config.max_clients) {
+        boost::system::error_code ignored;
+        s.close(ignored);  // over the limit: refused
+      } else {
+        auto c = std::make_shared<Client>(this, std::move(s), next_id++);
+        clients.push_back(c);
+        c->start();
+      }
+      accept_data();
+    });
+  }
+
+  struct MetaSession : std::enable_shared_from_this<MetaSession> {
+    Impl* server;
+    tcp::socket socket;
+    asio::streambuf buffer{kMaxRequest};
+    bool authorised;
+    MetaSession(Impl* s, tcp::socket sock) : server(s), socket(std::move(sock)), authorised(!s->needs_token()) {}
+    void read() {
+      auto self = shared_from_this();
+      asio::async_read_until(socket, buffer, '\n', [self](const boost::system::error_code& e, std::size_t n) {
+        if (e) {
+          if (e == asio::error::not_found) self->reply_and_close("request line longer than 4096 bytes");
+          return;
+        }
+        std::string line(asio::buffers_begin(self->buffer.data()), asio::buffers_begin(self->buffer.data()) + static_cast<std::ptrdiff_t>(n));
+        self->buffer.consume(n);
+        self->answer(line);
+      });
+    }
+    void reply_and_close(const std::string& error) {
+      auto self = shared_from_this();
+      auto text = std::make_shared<std::string>(nlohmann::json{{"error", error}}.dump() + "\n");
+      asio::async_write(socket, asio::buffer(*text), [self, text](const boost::system::error_code&, std::size_t) {
+        boost::system::error_code ignored;
+        self->socket.close(ignored);
+      });
+    }
+    void answer(const std::string& line) {
+      nlohmann::json request;
+      try {
+        request = nlohmann::json::parse(line);
+      } catch (const std::exception&) {
+        return reply_and_close("not a JSON object");
+      }
+      if (!request.is_object() || !request.contains("request") || !request["request"].is_string()) {
+        return reply_and_close("expected {\"request\": \"metadata\"} or {\"request\": \"status\"}");
+      }
+      if (!authorised) {
+        if (!request.contains("token") || request["token"] != server->config.token) return reply_and_close("token required");
+        authorised = true;
+      }
+      const auto what = request["request"].get<std::string>();
+      if (what != "metadata" && what != "status") return reply_and_close("unknown request '" + what + "'");
+      auto self = shared_from_this();
+      auto text = std::make_shared<std::string>(server->metadata() + "\n");
+      asio::async_write(socket, asio::buffer(*text), [self, text](const boost::system::error_code& e, std::size_t) {
+        if (!e) self->read();
+      });
+    }
+  };
+
+  void accept_meta() {
+    meta_acceptor.async_accept([this](const boost::system::error_code& e, tcp::socket s) {
+      if (e) return;
+      std::make_shared<MetaSession>(this, std::move(s))->read();
+      accept_meta();
+    });
+  }
+};
+
+StreamServer::StreamServer(const DaemonConfig& config, double fs, std::size_t channels, std::function<std::string()> metadata)
+    : impl_(std::make_unique<Impl>(config, fs, channels, std::move(metadata))) {
+  try {
+    impl_->listen(impl_->data_acceptor, config.port);
+    impl_->listen(impl_->meta_acceptor, config.metadata_port);
+  } catch (const boost::system::system_error& e) {
+    throw std::runtime_error("cannot listen on " + config.address + " ports " + std::to_string(config.port) + "/" +
+                             std::to_string(config.metadata_port) + ": " + e.what());
+  }
+  impl_->accept_data();
+  impl_->accept_meta();
+}
+
+StreamServer::~StreamServer() = default;
+
+void StreamServer::publish(std::uint64_t sample, std::span<const double> values) {
+  std::string bytes;
+  bytes.reserve(8 * values.size() + 8);
+  if (impl_->config.counter) bytes.append(reinterpret_cast<const char*>(&sample), 8);  // x86-64/arm64: LE
+  bytes.append(reinterpret_cast<const char*>(values.data()), 8 * values.size());
+  auto frame = std::make_shared<const std::string>(std::move(bytes));
+  asio::post(impl_->io, [this, frame] {
+    // Copy: a push may close (and remove) a client.
+    const auto snapshot = impl_->clients;
+    for (const auto& c : snapshot) c->push(frame);
+  });
+}
+
+void StreamServer::run(std::function<void()> on_signal) {
+  impl_->signals.async_wait([on_signal](const boost::system::error_code& e, int) {
+    if (!e && on_signal) on_signal();
+  });
+  impl_->io.run();
+}
+
+void StreamServer::stop() {
+  asio::post(impl_->io, [this] {
+    // Send what is queued? No: a stop is a stop; close every connection.
+    const auto snapshot = impl_->clients;
+    for (const auto& c : snapshot) c->close();
+    boost::system::error_code ignored;
+    impl_->data_acceptor.close(ignored);
+    impl_->meta_acceptor.close(ignored);
+    impl_->signals.cancel(ignored);
+    impl_->io.stop();
+  });
+}
+
+std::vector<ClientStats> StreamServer::clients() const {
+  std::vector<ClientStats> out;
+  for (const auto& c : impl_->clients) out.push_back({c->id, c->peer, c->sent, c->dropped, c->queue.size()});
+  return out;
+}
+
+std::uint64_t StreamServer::frames_dropped() const noexcept { return impl_->dropped; }
+std::size_t StreamServer::client_count() const { return impl_->clients.size(); }
+
+}  // namespace dnfkit::daemon

@@ -1,0 +1,53 @@
+#pragma once
+// The TCP outputs of dnfkitd, on one Boost.Asio thread:
+//  - the data port: on connect the 32-byte preamble of
+//    ../shared/docs/stream-protocol.md, then one frame of float64 LE per
+//    sample instant (optionally preceded by a uint64 LE sample counter);
+//  - the metadata port: line-oriented JSON, one request per line
+//    ({"request": "metadata"} or {"request": "status"}), one reply per line.
+// Clients beyond loopback must first send the shared token as a line. Each
+// client has a bounded queue; a slow one loses its oldest frames (counted)
+// or is disconnected, as configured; the acquisition thread never waits.
+
+#include <atomic>
+#include <cstdint>
+#include <functional>
+#include <memory>
+#include <span>
+#include <string>
+
+#include "config.hpp"
+
+namespace dnfkit::daemon {
+
+struct ClientStats {
+  std::uint64_t id = 0;
+  std::string peer;
+  std::uint64_t sent = 0, dropped = 0;
+  std::size_t queued = 0;
+};
+
+class StreamServer {
+ public:
+  /// metadata() is called on the server thread to answer requests.
+  StreamServer(const DaemonConfig& config, double fs, std::size_t channels, std::function<std::string()> metadata);
+  ~StreamServer();
+  StreamServer(const StreamServer&) = delete;
+  StreamServer& operator=(const StreamServer&) = delete;
+
+  /// Any thread: queues one frame for every client. Never blocks.
+  void publish(std::uint64_t sample, std::span<const double> values);
+  /// Runs the server (and SIGINT/SIGTERM handling) until stop(); `on_signal`
+  /// is called on a signal.
+  void run(std::function<void()> on_signal);
+  void stop();
+  [[nodiscard]] std::vector<ClientStats> clients() const;
+  [[nodiscard]] std::uint64_t frames_dropped() const noexcept;
+  [[nodiscard]] std::size_t client_count() const;
+
+ private:
+  struct Impl;
+  std::unique_ptr<Impl> impl_;
+};
+
+}  // namespace dnfkit::daemon
