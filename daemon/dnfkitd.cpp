@@ -50,10 +50,25 @@ class Pipeline final : public io::SourceListener {
     if (!config.record.empty()) {
       io::RecorderConfig rc{.file = config.record, .fs = static_cast<int>(std::lround(source.fs()))};
       for (const auto& c : channels) {
-        const bool volts = c.unit == "V";
-        const double scale = volts ? 1e6 : 1.0;
-        const double top = std::ceil((c.full_scale > 0 ? c.full_scale : 1.0) * scale * 1.0001);
-        rc.channels.push_back({c.label, volts ? "uV" : c.unit, -top, top});
+        if (c.unit.empty()) {
+          // Digital inputs: physical = digital, so integers stay exact.
+          rc.channels.push_back({c.label, "", -8388608, 8388607});
+          continue;
+        }
+        // Volts as uV, mV or V: whichever keeps the bound an integer of at
+        // most 7 digits (EDF's 8 characters with the sign).
+        const double full = (c.full_scale > 0 ? c.full_scale : 1.0) * 1.0001;
+        std::string unit = c.unit;
+        double scale = 1.0;
+        if (c.unit == "V") {
+          for (const auto& [u, k] : {std::pair{"uV", 1e6}, std::pair{"mV", 1e3}, std::pair{"V", 1.0}}) {
+            unit = u;
+            scale = k;
+            if (std::ceil(full * k) < 1e7) break;
+          }
+        }
+        const double top = std::ceil(full * scale);
+        rc.channels.push_back({c.label, unit, -top, top});
       }
       for (const auto& r : config.channels) rc.channels.push_back({r.label, "uV", -100000, 100000});
       recorder_.emplace(rc);
@@ -76,11 +91,13 @@ class Pipeline final : public io::SourceListener {
     std::lock_guard lock(mutex_);
     gaps_.push_back(g);
     if (gaps_.size() > 100) gaps_.erase(gaps_.begin());
-    if (recorder_) recorder_->annotate(g.first, "gap " + std::to_string(g.count) + " samples: " + g.reason);
-    // Every lost instant still gets a frame (NaN: no data), and the chains
-    // restart their state; the recording holds zeros there, annotated.
+    if (recorder_) recorder_->annotate(g.first, "gap " + std::to_string(g.count) + " samples (" + g.reason + ")");
+    // The chains restart their state (NaN input); the recording holds zeros
+    // there, annotated. The stream: with sample counters the jump in the
+    // counter is the gap; without, every lost instant gets a NaN frame so
+    // that readers that count frames stay aligned in time.
     std::fill(raw_.begin(), raw_.end(), std::nan(""));
-    for (std::uint64_t k = 0; k < g.count; ++k) process(g.first + k, raw_, true);
+    for (std::uint64_t k = 0; k < g.count; ++k) process(g.first + k, raw_, true, !config_.counter);
   }
 
   void on_status(std::string_view message) override {
@@ -113,7 +130,7 @@ class Pipeline final : public io::SourceListener {
   [[nodiscard]] std::optional<std::size_t> trigger() const { return trigger_; }
 
  private:
-  void process(std::uint64_t sample, const std::vector<double>& raw, bool gap) {
+  void process(std::uint64_t sample, const std::vector<double>& raw, bool gap, bool publish = true) {
     for (std::size_t i = 0; i < chains_.size(); ++i) {
       const double trig = trigger_ ? raw[*trigger_] : 0.0;
       const auto s = chains_[i].process(raw[routes_[i].first], raw[routes_[i].second], trig);
@@ -126,7 +143,7 @@ class Pipeline final : public io::SourceListener {
       recorder_->write(row_);
     }
     last_sample_ = sample;
-    if (server_) server_->publish(sample, out_);
+    if (server_ && publish) server_->publish(sample, out_);
   }
 
   const DaemonConfig& config_;

@@ -62,6 +62,11 @@ struct StreamServer::Impl {
     }
     void start() {
       socket.set_option(tcp::no_delay(true));
+      // A small kernel buffer (about 0.1 s of frames): the bounded queue,
+      // not the kernel, decides what a slow reader loses.
+      const auto frame_bytes = 8 * (server->channels + 1);
+      socket.set_option(asio::socket_base::send_buffer_size(
+          static_cast<int>(std::max<std::size_t>(4096, static_cast<std::size_t>(0.1 * server->fs) * frame_bytes))));
       if (server->needs_token()) {
         auto self = shared_from_this();
         asio::async_read_until(socket, handshake, '\n', [self](const boost::system::error_code& e, std::size_t n) {

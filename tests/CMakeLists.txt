@@ -74,6 +74,13 @@ elseif(DNFKIT_REFERENCE_PYTHON AND _dnfkit_reference_missing EQUAL 0)
     add_test(NAME dnfkit_analysis_matches_scipy_mne
              COMMAND ${DNFKIT_REFERENCE_PYTHON} ${CMAKE_CURRENT_SOURCE_DIR}/tools/analysis_check.py $<TARGET_FILE:dnfkit>)
   endif()
+  if(DNFKIT_BUILD_TOOLS)
+    # Emulator -> dnfkitd -> clients, on loopback and ptys; about 40 s of
+    # real time. The sanitizer build runs the Attys link tests instead.
+    add_test(NAME dnfkitd_end_to_end
+             COMMAND ${DNFKIT_REFERENCE_PYTHON} ${CMAKE_CURRENT_SOURCE_DIR}/daemon/end_to_end.py
+                     $<TARGET_FILE:dnfkitd> $<TARGET_FILE:dnfkit> $<TARGET_FILE:attys-emulator>)
+  endif()
 elseif(DNFKIT_REQUIRE_REFERENCE_TOOLS)
   message(FATAL_ERROR "python3 with scipy, numpy and mne is needed for the golden-vector check "
                       "(run .ci/install-deps.sh)")

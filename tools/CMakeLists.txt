@@ -8,4 +8,6 @@ add_executable(dnfkit dnfkit.cpp analysis.cpp clean.cpp cleaning.cpp demo.cpp p3
 pkg_check_modules(PLPLOT REQUIRED IMPORTED_TARGET plplot)
 target_link_libraries(dnfkit PRIVATE dnfkit::io dnfkit::datasets CLI11::CLI11 PkgConfig::TOMLPLUSPLUS nlohmann_json::nlohmann_json PkgConfig::PLPLOT
                                      Threads::Threads dnfkit_build_flags)
-install(TARGETS dnfkit RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})
+add_executable(attys-emulator attys_emulator.cpp)
+target_link_libraries(attys-emulator PRIVATE dnfkit::io dnfkit::datasets CLI11::CLI11 Threads::Threads dnfkit_build_flags)
+install(TARGETS dnfkit attys-emulator RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})

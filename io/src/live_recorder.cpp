@@ -14,7 +14,7 @@ namespace dnfkit::io {
 namespace {
 
 constexpr double kDigitalMin = -8388608.0, kDigitalMax = 8388607.0;
-constexpr std::size_t kAnnotationSamples = 60;  // 180 bytes of TALs per record
+constexpr std::size_t kAnnotationSamples = 400;  // 1200 bytes of TALs per record: ~25 events a second
 
 std::string field(const std::string& text, std::size_t width) {
   std::string f = text.substr(0, width);
@@ -63,7 +63,9 @@ LiveRecorder::LiveRecorder(RecorderConfig config) : config_(std::move(config)) {
   for (const auto& c : config_.channels) {
     // EDFlib's reading formula: phys = bitvalue * (offset + digital).
     const double bitvalue = (c.physical_max - c.physical_min) / (kDigitalMax - kDigitalMin);
-    mapping_.push_back({bitvalue, c.physical_max / bitvalue - kDigitalMax, c.unit == "uV" ? 1e-6 : 1.0});
+    // The same units as the readers scale (MNE's convention): uV, mV, else as is.
+    const double to_si = c.unit == "uV" ? 1e-6 : c.unit == "mV" ? 1e-3 : 1.0;
+    mapping_.push_back({bitvalue, c.physical_max / bitvalue - kDigitalMax, to_si});
   }
   std::string h;
   std::time_t now = std::time(nullptr);
@@ -158,7 +160,7 @@ void LiveRecorder::write_record() {
   for (const auto& [sample, what] : annotations_) {
     char onset[32];
     std::snprintf(onset, sizeof onset, "+%.6f\x14", static_cast<double>(sample) / config_.fs);
-    std::string entry = onset + what.substr(0, 100) + "\x14";
+    std::string entry = onset + what.substr(0, 80) + "\x14";
     if (used + entry.size() + 1 <= annotation_bytes_) {
       std::memcpy(tal + used, entry.data(), entry.size());
       used += entry.size() + 1;

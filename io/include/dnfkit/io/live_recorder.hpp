@@ -24,7 +24,7 @@ namespace dnfkit::io {
 
 struct RecorderChannel {
   std::string label;
-  std::string unit = "uV";  ///< "uV" (values given in volts), or a unit taken as is
+  std::string unit = "uV";  ///< "uV" or "mV" (values given in volts), or a unit taken as is
   double physical_min = -100000, physical_max = 100000;  ///< in `unit`; integers keep the mapping exact
 };
 

@@ -1,0 +1,345 @@
+"""dnfkitd end to end, on loopback and ptys only.
+
+usage: end_to_end.py DNFKITD DNFKIT ATTYS_EMULATOR [quick]
+
+1. emulator -> daemon -> client: the client's values are bit-identical to
+   `dnfkit clean` run on the raw recording the daemon wrote;
+2. faults (drops, truncated and LF-only lines, garbage, a stall, a
+   disconnect): counters and gap events, recovery, no silent holes;
+3. a slow client and nine fast ones: the fast ones get every sample;
+4. kill -9 while recording: the file opens and holds all but the last second;
+5. bad configurations and bad client requests.
+"""
+import atexit
+import json
+import os
+import shutil
+import signal
+import socket
+import struct
+import subprocess
+import sys
+import tempfile
+import time
+
+import numpy as np
+
+DNFKITD, DNFKIT, EMULATOR = (os.path.abspath(p) for p in sys.argv[1:4])
+failures = 0
+work = tempfile.mkdtemp(prefix="dnfkitd-test-")
+atexit.register(shutil.rmtree, work, ignore_errors=True)
+os.chdir(work)
+children = []
+
+
+def cleanup():
+    for p in children:
+        if p.poll() is None:
+            p.kill()
+            p.wait()
+
+
+atexit.register(cleanup)
+
+
+def check(ok, what):
+    global failures
+    print(("ok: " if ok else "FAIL: ") + what, flush=True)
+    failures += not ok
+
+
+def free_ports(n):
+    socks = [socket.socket() for _ in range(n)]
+    for s in socks:
+        s.bind(("127.0.0.1", 0))
+    ports = [s.getsockname()[1] for s in socks]
+    for s in socks:
+        s.close()
+    return ports
+
+
+def start(cmd, log):
+    p = subprocess.Popen(cmd, stdout=open(log, "w"), stderr=subprocess.STDOUT)
+    children.append(p)
+    return p
+
+
+def write_config(name, source, extra_stream="", record="rec.bdf", channels=None):
+    port, meta = free_ports(2)
+    chans = channels or '[[channel]]\nlabel = "Cz"\nsignal = "ch1"\nreference = "ch2"\n'
+    rec = f'[record]\nfile = "{record}"\n' if record else ""
+    with open(name, "w") as f:
+        f.write(f"{source}\n{chans}\n[stream]\nport = {port}\nmetadata_port = {meta}\ncounter = true\n{extra_stream}\n{rec}")
+    return port, meta
+
+
+def connect(port, timeout=10):
+    deadline = time.time() + timeout
+    while True:
+        try:
+            return socket.create_connection(("127.0.0.1", port), timeout=5)
+        except OSError:
+            if time.time() > deadline:
+                raise
+            time.sleep(0.05)
+
+
+class Client:
+    def __init__(self, port, rcvbuf=None):
+        if rcvbuf:
+            self.sock = socket.socket()
+            self.sock.setsockopt(socket.SOL_SOCKET, socket.SO_RCVBUF, rcvbuf)
+            deadline = time.time() + 10
+            while True:
+                try:
+                    self.sock.connect(("127.0.0.1", port))
+                    break
+                except OSError:
+                    if time.time() > deadline:
+                        raise
+                    time.sleep(0.05)
+        else:
+            self.sock = connect(port)
+        self.buf = b""
+        self.preamble = None
+        self.n = None
+
+    def read_for(self, seconds):
+        self.sock.settimeout(0.2)
+        end = time.time() + seconds
+        while time.time() < end:
+            try:
+                data = self.sock.recv(1 << 16)
+                if not data:
+                    break
+                self.buf += data
+            except socket.timeout:
+                pass
+        return self.frames()
+
+    def frames(self):
+        if len(self.buf) < 32:
+            return []
+        self.preamble = self.buf[:32]
+        self.n = struct.unpack("<I", self.preamble[12:16])[0]
+        size = 8 + 8 * self.n
+        body = self.buf[32:]
+        return [struct.unpack(f"<Q{self.n}d", body[i * size:(i + 1) * size]) for i in range(len(body) // size)]
+
+
+def metadata(port, request=b'{"request": "metadata"}\n'):
+    m = connect(port)
+    m.sendall(request)
+    line = m.makefile().readline()
+    m.close()
+    return json.loads(line)
+
+
+def stop(p, sig=signal.SIGTERM):
+    p.send_signal(sig)
+    try:
+        return p.wait(timeout=10)
+    except subprocess.TimeoutExpired:
+        p.kill()
+        return None
+
+
+def clean_recording(path):
+    out = subprocess.run([DNFKIT, "clean", path, "-o", "clean.tsv", "--signal-column", "1", "--reference-column", "2",
+                          "--trigger-column", "3", "-q"], capture_output=True, text=True)
+    if out.returncode != 0:
+        return None
+    with open("clean.tsv") as f:
+        header = f.readline().rstrip("\n").split("\t")
+    data = np.loadtxt("clean.tsv", skiprows=1, ndmin=2)
+    return {h: data[:, i] for i, h in enumerate(header)}
+
+
+attys_source = '[source]\ntype = "attys"\ndevice = "{link}"\nrate = 250\n'
+
+# --- 1. bit-identical to dnfkit clean on the daemon's raw recording ---------
+link = os.path.join(work, "attys")
+emu = start([EMULATOR, "--link", link, "--seconds", "60", "--seed", "3"], "emu.log")
+time.sleep(0.3)
+port, meta = write_config("d.toml", attys_source.format(link=link), 'trigger = "din"')
+d = start([DNFKITD, "--config", "d.toml"], "d.log")
+c = Client(port)
+frames = c.read_for(4.0)
+m = metadata(meta)
+rc = stop(d)
+check(rc == 0, f"SIGTERM: exit 0 (got {rc})")
+check(c.preamble is not None and struct.unpack(">II", c.preamble[:8]) == (1, 1)
+      and struct.unpack("<III", c.preamble[8:20]) == (250, 2, 1), "preamble: version 1, LE, 250 Hz, 2 channels, 1 sample")
+check(len(frames) > 700, f"about 4 s of frames ({len(frames)})")
+counters = [f[0] for f in frames]
+check(counters == list(range(counters[0], counters[0] + len(counters))), "sample counters contiguous")
+check(m["stream_id"].startswith("dnfkit-") and m["fs"] == 250 and [ch["label"] for ch in m["channels"]] == ["Cz", "din"]
+      and m["channels"][0]["unit"] == "V" and m["channels"][0]["filter"]["taps"] == 50, "metadata: id, rate, labels, units, filter")
+check(m["counters"]["samples_lost"] == 0 and m["counters"]["lines_malformed"] == 0 and len(m["clients"]) == 1,
+      "metadata: counters and clients")
+ref = clean_recording("rec.bdf")
+check(ref is not None, "dnfkit clean reads the daemon's recording")
+if ref is not None and frames:
+    got = np.array([f[1] for f in frames])
+    trig = np.array([f[2] for f in frames])
+    idx = np.array(counters)
+    same = len(ref["dnf"]) > idx[-1] and np.array_equal(got.view(np.uint64), ref["dnf"][idx].view(np.uint64)) \
+        and np.array_equal(trig, ref["trigger"][idx])
+    check(same, f"client values bit-identical to `dnfkit clean` on the recording ({len(idx)} samples)")
+import mne  # noqa: E402
+mne.set_log_level("ERROR")
+raw = mne.io.read_raw_bdf("rec.bdf", preload=True)
+check(raw.info["sfreq"] == 250 and "Cz" in raw.ch_names and "ch1" in raw.ch_names, "MNE reads the recording")
+# The daemon's stream id is stable across restarts.
+d = start([DNFKITD, "--config", "d.toml"], "d2.log")
+m2 = metadata(meta)
+stop(d)
+check(m2["stream_id"] == m["stream_id"], "stream id stable across restarts")
+stop(emu)
+
+# --- 2. faults -----------------------------------------------------------------
+emu = start([EMULATOR, "--link", link, "--seconds", "60", "--drop", "0.01", "--truncate", "0.01", "--lf-only", "0.01",
+             "--garbage", "0.01", "--stall-at", "3", "--stall-seconds", "3", "--disconnect-at", "9"], "emu2.log")
+time.sleep(0.3)
+port, meta = write_config("f.toml", attys_source.format(link=link), record="faults.bdf")
+d = start([DNFKITD, "--config", "f.toml"], "f.log")
+c = Client(port)
+frames = c.read_for(13.0)
+m = metadata(meta)
+stop(d)
+stop(emu)
+k = m["counters"]
+check(k["samples_lost"] > 750 and k["lines_malformed"] > 5 and k["reconnects"] >= 2,
+      f"fault counters: lost {k['samples_lost']}, malformed {k['lines_malformed']}, reconnects {k['reconnects']}")
+gaps = k["gaps"]
+check(len(gaps) > 5 and any("reconnect" in g["reason"] for g in gaps), f"gap events ({len(gaps)}), a reconnect among them")
+counters = [f[0] for f in frames]
+# With sample counters the stream skips lost instants: every jump is a
+# reported gap, and nothing else is missing.
+jumps = {a + 1: b - a - 1 for a, b in zip(counters, counters[1:]) if b != a + 1}
+reported = {g["first"]: g["count"] for g in gaps}
+check(jumps and all(reported.get(first) == n for first, n in jumps.items()),
+      f"every jump in the counters is a reported gap ({len(jumps)} jumps)")
+check(counters[-1] > 12 * 250 - 100, "streaming recovered after the stall and the disconnect")
+r = subprocess.run([DNFKIT, "clean", "faults.bdf", "-o", "faults.tsv", "--signal-column", "1", "--reference-column", "2",
+                    "-q"], capture_output=True, text=True)
+raw = mne.io.read_raw_bdf("faults.bdf", preload=True)
+annotated = sum(int(a["description"].split()[1]) for a in raw.annotations if a["description"].startswith("gap"))
+check(r.returncode == 0 and raw.n_times >= k["last_sample"] + 1, "the recording has a row for every instant")
+check(annotated == k["samples_lost"], f"every lost sample is annotated in the recording ({annotated} of {k['samples_lost']})")
+
+# --- 3. a slow client and nine fast ones ------------------------------------------
+fs = 1000
+t = np.arange(fs * 30) / fs
+sig = np.column_stack([np.arange(len(t)), 1e-4 * np.sin(2 * np.pi * 10 * t), 5e-5 * np.sin(2 * np.pi * 60 * t)])
+np.savetxt("fast.tsv", sig, delimiter="\t", header="index\tinner\touter", comments="")
+chans = "".join(f'[[channel]]\nlabel = "c{i}"\nsignal = "inner"\nreference = "outer"\n' for i in range(4))
+for policy in ("drop_oldest", "disconnect"):
+    port, meta = write_config("s.toml", f'[source]\ntype = "replay"\nfile = "fast.tsv"\nfs = {fs}\n',
+                              f'queue_seconds = 0.2\nslow_client = "{policy}"', record=None, channels=chans)
+    d = start([DNFKITD, "--config", "s.toml"], "s.log")
+    slow = Client(port, rcvbuf=2048)
+    fast = [Client(port) for _ in range(9)]
+    end = time.time() + 6
+    while time.time() < end:
+        for f in fast:
+            f.read_for(0.02)
+    mid = metadata(meta)
+    stop(d)
+    complete = True
+    for f in fast:
+        fr = f.frames()
+        cs = [x[0] for x in fr]
+        complete &= len(cs) > 4000 and cs == list(range(cs[0], cs[0] + len(cs)))
+    check(complete, f"{policy}: the nine fast clients got every sample")
+    if policy == "drop_oldest":
+        slow_stats = [c for c in mid["clients"] if c["dropped"] > 0]
+        check(len(slow_stats) == 1 and mid["frames_dropped_for_slow_clients"] > 0,
+              f"drop_oldest: the slow client lost frames, counted ({mid['frames_dropped_for_slow_clients']})")
+    else:
+        check(len(mid["clients"]) == 9, f"disconnect: the slow client was dropped ({len(mid['clients'])} clients left)")
+
+# --- 4. kill -9 while recording -------------------------------------------------------
+replay_channel = '[[channel]]\nlabel = "Cz"\nsignal = "inner"\nreference = "outer"\n'
+port, meta = write_config("k.toml", f'[source]\ntype = "replay"\nfile = "fast.tsv"\nfs = {fs}\n', record="killed.bdf",
+                          channels=replay_channel)
+d = start([DNFKITD, "--config", "k.toml"], "k.log")
+c = Client(port)
+c.read_for(3.5)
+last = c.frames()[-1][0]
+d.kill()
+d.wait()
+raw = mne.io.read_raw_bdf("killed.bdf", preload=True)
+check(raw.n_times >= last + 1 - fs and raw.n_times % fs == 0,
+      f"kill -9: MNE opens the file, {raw.n_times} samples of the {last + 1} streamed (at most 1 s lost)")
+r = subprocess.run([DNFKIT, "clean", "killed.bdf", "-o", "killed.tsv", "--signal-column", "1", "--reference-column", "2",
+                    "-q"], capture_output=True, text=True)
+check(r.returncode == 0, f"kill -9: dnfkit clean (EDFlib) opens the file too {r.stderr.strip()}")
+
+# --- 5. bad configurations and bad requests ----------------------------------------
+bad = {
+    "unknown key": ('[source]\ntype = "replay"\nfile = "fast.tsv"\nfs = 1000\nspeed = 2\n', "source.speed: unknown key"),
+    "no source": ('[[channel]]\nsignal = "a"\nreference = "b"\n', "source: missing"),
+    "bad type": ('[source]\ntype = "usb"\n', "source.type"),
+    "missing channel": ('[source]\ntype = "replay"\nfile = "fast.tsv"\nfs = 1000\n', "channel: missing"),
+    "no token": ('[source]\ntype = "replay"\nfile = "fast.tsv"\nfs = 1000\n[[channel]]\nsignal = "inner"\nreference = "outer"\n'
+                 '[stream]\naddress = "0.0.0.0"\n', "stream.token"),
+    "bad port": ('[source]\ntype = "replay"\nfile = "fast.tsv"\nfs = 1000\n[[channel]]\nsignal = "inner"\nreference = "outer"\n'
+                 '[stream]\nport = 70000\n', "stream.port"),
+    "unknown source channel": ('[source]\ntype = "replay"\nfile = "fast.tsv"\nfs = 1000\n[[channel]]\nsignal = "Fz"\n'
+                               'reference = "outer"\n', "channel[0].signal: no source channel 'Fz'"),
+    "bad taps": ('[source]\ntype = "replay"\nfile = "fast.tsv"\nfs = 1000\n[[channel]]\nsignal = "inner"\nreference = "outer"\n'
+                 'taps = "many"\n', "channel[0].taps: has the wrong type"),
+    "TOML syntax": ('[source\n', "bad.toml:1"),
+}
+for what, (text, expect) in bad.items():
+    with open("bad.toml", "w") as f:
+        f.write(text)
+    r = subprocess.run([DNFKITD, "--config", "bad.toml"], capture_output=True, text=True, timeout=20)
+    check(r.returncode != 0 and expect in r.stderr, f"bad config ({what}): '{expect}' ({r.stderr.strip()})")
+port, meta = write_config("g.toml", f'[source]\ntype = "replay"\nfile = "fast.tsv"\nfs = {fs}\n', record=None,
+                          channels=replay_channel)
+d = start([DNFKITD, "--config", "g.toml"], "g.log")
+for req, expect in ((b"hello\n", "not a JSON object"), (b'{"request": "shutdown"}\n', "unknown request"),
+                    (b"[1,2]\n", "expected"), (b"x" * 5000 + b"\n", "longer than 4096")):
+    try:
+        reply = metadata(meta, req)
+        check(expect in reply.get("error", ""), f"bad request answered with an error: {reply}")
+    except Exception as e:  # noqa: BLE001
+        check(False, f"bad request {req[:20]!r}: {e}")
+g = connect(port)
+g.sendall(os.urandom(20000))  # garbage to the data port: ignored
+time.sleep(0.5)
+g.close()
+check(d.poll() is None and metadata(meta)["fs"] == fs, "garbage from clients: the daemon runs on")
+stop(d)
+
+# Beyond loopback a shared token is required, first, as a line.
+token = "0123456789abcdef-token"
+port, meta = write_config("t.toml", f'[source]\ntype = "replay"\nfile = "fast.tsv"\nfs = {fs}\n',
+                          f'address = "0.0.0.0"\ntoken = "{token}"', record=None, channels=replay_channel)
+d = start([DNFKITD, "--config", "t.toml"], "t.log")
+wrong = connect(port)
+wrong.sendall(b"guess\n")
+wrong.settimeout(3)
+try:
+    got = wrong.recv(64)
+except OSError:
+    got = b""
+right = connect(port)
+right.sendall(token.encode() + b"\n")
+right.settimeout(3)
+pre = b""
+while len(pre) < 32:
+    chunk = right.recv(32 - len(pre))
+    if not chunk:
+        break
+    pre += chunk
+no_token = metadata(meta)
+with_token = metadata(meta, json.dumps({"request": "metadata", "token": token}).encode() + b"\n")
+stop(d)
+check(got == b"" and len(pre) == 32, "token: a wrong one is disconnected unanswered, the right one gets the stream")
+check(no_token.get("error") == "token required" and with_token.get("fs") == fs, "token: the metadata port asks for it too")
+
+print(f"{failures} failure(s)")
+sys.exit(1 if failures else 0)
