@@ -8,7 +8,7 @@ set -euo pipefail
 packages=(
   build-essential cmake ninja-build pkg-config
   libfftw3-dev libeigen3-dev libsndfile1-dev libedf-dev libtomlplusplus-dev
-  libcli11-dev nlohmann-json3-dev libboost-dev libplplot-dev plplot-driver-cairo
+  libcli11-dev nlohmann-json3-dev libboost-dev libbluetooth-dev libplplot-dev plplot-driver-cairo
   libgtest-dev libgmock-dev libbenchmark-dev
   python3 python3-numpy python3-scipy python3-mne
 )

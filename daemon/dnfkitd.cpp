@@ -47,8 +47,17 @@ class Pipeline final : public io::SourceListener {
       chains_.emplace_back(canceller_config(r, source.fs()));
     }
     if (!config.trigger.empty()) trigger_ = find_channel(channels, config.trigger, "stream.trigger");
-    if (!config.record.empty()) {
-      io::RecorderConfig rc{.file = config.record, .fs = static_cast<int>(std::lround(source.fs()))};
+    raw_.resize(channels.size());
+    row_.resize(channels.size() + config.channels.size());
+    out_.resize(config.channels.size() + (trigger_ ? 1 : 0));
+  }
+
+  /// Opens the recording (after everything else has been checked and bound).
+  void start_recording() {
+    const auto& channels = source_.channels();
+    if (!config_.record.empty()) {
+      const auto& config = config_;
+      io::RecorderConfig rc{.file = config.record, .fs = static_cast<int>(std::lround(source_.fs()))};
       for (const auto& c : channels) {
         if (c.unit.empty()) {
           // Digital inputs: physical = digital, so integers stay exact.
@@ -73,9 +82,6 @@ class Pipeline final : public io::SourceListener {
       for (const auto& r : config.channels) rc.channels.push_back({r.label, "uV", -100000, 100000});
       recorder_.emplace(rc);
     }
-    raw_.resize(channels.size());
-    row_.resize(channels.size() + config.channels.size());
-    out_.resize(config.channels.size() + (trigger_ ? 1 : 0));
   }
 
   void attach(StreamServer* server) { server_ = server; }
@@ -186,7 +192,7 @@ nlohmann::json metadata(const DaemonConfig& config, io::Source& source, Pipeline
   return j;
 }
 
-int run(const std::string& config_file) {
+int run(const std::string& config_file, bool check_only) {
   const auto config = load_config(config_file);
   std::unique_ptr<io::Source> source;
   if (config.source_type == "attys") {
@@ -195,9 +201,15 @@ int run(const std::string& config_file) {
     source = std::make_unique<io::ReplaySource>(config.replay);
   }
   Pipeline pipeline(config, *source);
+  if (check_only) {
+    std::printf("%s: configuration OK (%zu channel(s), stream id %s)\n", config_file.c_str(), config.channels.size(),
+                config.stream_id.c_str());
+    return 0;
+  }
   StreamServer server(config, source->fs(), config.channels.size() + (pipeline.trigger() ? 1 : 0),
                       [&] { return metadata(config, *source, pipeline, server).dump(); });
   pipeline.attach(&server);
+  pipeline.start_recording();
 
   std::printf("dnfkitd %s: %s source %s at %g Hz; %zu cleaned channel(s)", config.stream_id.c_str(),
               config.source_type.c_str(),
@@ -238,14 +250,16 @@ int run(const std::string& config_file) {
 int main(int argc, char** argv) {
   CLI::App app{"dnfkitd: real-time EEG noise cancellation daemon (Attys or a replayed file -> DNF -> TCP + BDF+)"};
   std::string config;
-  app.add_option("--config", config, "TOML configuration")->required()->check(CLI::ExistingFile);
+  bool check = false;
+  app.add_option("--config", config, "TOML configuration (see daemon/example.toml)")->required()->check(CLI::ExistingFile);
+  app.add_flag("--check", check, "Check the configuration and exit");
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {
     return app.exit(e);
   }
   try {
-    return dnfkit::daemon::run(config);
+    return dnfkit::daemon::run(config, check);
   } catch (const std::exception& e) {
     std::cerr << "dnfkitd: error: " << e.what() << '\n';
     return 1;

@@ -50,6 +50,8 @@ if(DNFKIT_BUILD_TOOLS)
   endif()
   add_test(NAME dnfkit_robot_cli COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/tools/robot_cli.sh $<TARGET_FILE:dnfkit>
                                           ${DNFKIT_PYTHON})
+  add_test(NAME dnfkitd_example_config_is_valid
+           COMMAND dnfkitd --check --config ${PROJECT_SOURCE_DIR}/daemon/example.toml)
   add_test(NAME dnfkit_demo_runs COMMAND dnfkit demo --seconds 30)
   set_tests_properties(dnfkit_demo_runs PROPERTIES PASS_REGULAR_EXPRESSION "mains 49-51 Hz")
   add_test(NAME dnfkit_rejects_unknown_command COMMAND dnfkit frobnicate)

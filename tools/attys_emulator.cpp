@@ -3,6 +3,7 @@
 // or a recording file at real-time pace; injects faults on request.
 
 #include <signal.h>
+#include <time.h>
 
 #include <CLI/CLI.hpp>
 #include <atomic>
@@ -21,7 +22,7 @@ void on_signal(int) { stop_requested = true; }
 
 int main(int argc, char** argv) {
   CLI::App app{"attys-emulator: the device side of the Attys protocol on a pty"};
-  std::string link, file;
+  std::string link, file, emit_log;
   double fs = 250, seconds = 120, duration = 0;
   std::size_t signal_column = 2, reference_column = 3, trigger_column = 4;
   std::uint64_t seed = 1;
@@ -44,6 +45,7 @@ int main(int argc, char** argv) {
   app.add_option("--stall-at", stall_at, "Stop sending at this time (s) ...");
   app.add_option("--stall-seconds", faults.stall_seconds, "... for this long (default 3)");
   app.add_option("--disconnect-at", disconnect_at, "Close the pty at this time (s), reopen a new one");
+  app.add_option("--emit-log", emit_log, "Write 'sample<TAB>CLOCK_MONOTONIC ns' for each line that sets DIN0 (latency)");
   app.add_flag("--fresh-500hz-timestamp", fresh_timestamp, "Update the 500 Hz timestamp byte (the firmware does not)");
   try {
     app.parse(argc, argv);
@@ -71,12 +73,22 @@ int main(int argc, char** argv) {
       din = sim.trigger;
     }
     const std::size_t n = ch1.size();
+    std::FILE* emits = emit_log.empty() ? nullptr : std::fopen(emit_log.c_str(), "w");
+    if (!emit_log.empty() && !emits) throw std::runtime_error(emit_log + ": cannot create");
     dnfkit::io::AttysEmulator emulator({
         .signal = [&](std::uint64_t k) { return std::pair{ch1[k % n], ch2[k % n]}; },
         .din = [&](std::uint64_t k) { return din.empty() ? 0 : (din[k % n] > 0.5 ? 1 : 0); },
         .link = link,
         .stale_500hz_timestamp = !fresh_timestamp,
-        .faults = faults});
+        .faults = faults,
+        .on_emit = [&](std::uint64_t k) {
+          if (!emits || din.empty() || !(din[k % n] > 0.5)) return;
+          timespec t{};
+          ::clock_gettime(CLOCK_MONOTONIC, &t);
+          std::fprintf(emits, "%llu\t%lld\n", static_cast<unsigned long long>(k),
+                       static_cast<long long>(t.tv_sec) * 1000000000LL + t.tv_nsec);
+          std::fflush(emits);
+        }});
     const auto pty = emulator.open();
     std::printf("attys-emulator: %s -> %s, playing %s (%zu samples)\n", link.c_str(), pty.c_str(),
                 file.empty() ? "a simulation" : file.c_str(), n);
@@ -91,6 +103,7 @@ int main(int argc, char** argv) {
     }
     device.request_stop();
     device.join();
+    if (emits) std::fclose(emits);
     const auto& c = emulator.counters();
     std::printf("attys-emulator: %llu lines, %llu dropped, %llu truncated, %llu LF only, %llu garbage, %llu commands\n",
                 static_cast<unsigned long long>(c.lines), static_cast<unsigned long long>(c.dropped),

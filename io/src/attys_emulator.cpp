@@ -118,6 +118,7 @@ void AttysEmulator::emit_sample() {
   f.gpio = static_cast<std::uint8_t>((din & 1 ? 0x20 : 0) | (din & 2 ? 0x40 : 0));
   // 1 g on z.
   f.accel = {0x8000, 0x8000, static_cast<std::uint16_t>(32768 + std::lround(32768.0 / attys::accel_full_scale_g(accel_range_)))};
+  const std::uint64_t first_sample = sample_;
   std::string line;
   if (high_speed && binary_) {
     const auto [b1, b2] = fields_of(sample_ + 1);
@@ -153,6 +154,7 @@ void AttysEmulator::emit_sample() {
     line = junk + line;
   }
   send(line);
+  if (config_.on_emit) config_.on_emit(first_sample);
 }
 
 void AttysEmulator::run(std::stop_token stop) {

@@ -36,6 +36,9 @@ struct AttysEmulatorConfig {
   std::filesystem::path link;
   bool stale_500hz_timestamp = true;  ///< the published firmware's behaviour
   AttysFaults faults;
+  /// Called after each line is written with the first sample it carries
+  /// (for latency measurements); may be empty.
+  std::function<void(std::uint64_t sample)> on_emit;
 };
 
 struct AttysEmulatorCounters {
