@@ -185,10 +185,7 @@ DaemonConfig load_config(const std::filesystem::path& file) {
 
 dnf::CancellerConfig canceller_config(const ChannelRoute& route, double fs) {
   auto c = dnf::CancellerConfig::defaults_for(fs);
-  if (route.taps) {
-    c.dnf.taps = *route.taps;
-    c.dnf.warmup = static_cast<std::size_t>(std::lround(3.0 * fs / 0.5)) + c.dnf.taps;
-  }
+  if (route.taps) c.set_taps(*route.taps);
   if (route.layers) c.dnf.layers = *route.layers;
   if (route.learning_rate) c.dnf.learning_rate = *route.learning_rate;
   if (route.signal_highpass) c.prefilter.signal_highpass = *route.signal_highpass;

@@ -134,10 +134,7 @@ void read_config_file(CleanOptions& o) {
 
 dnf::CancellerConfig canceller_config(const CleanOptions& o, double fs) {
   auto c = dnf::CancellerConfig::defaults_for(fs);
-  if (o.taps) {
-    c.dnf.taps = *o.taps;
-    c.dnf.warmup = static_cast<std::size_t>(std::lround(3.0 * fs / 0.5)) + c.dnf.taps;
-  }
+  if (o.taps) c.set_taps(*o.taps);
   if (o.layers) c.dnf.layers = *o.layers;
   if (o.delay) c.dnf.signal_delay = *o.delay;
   if (o.warmup) c.dnf.warmup = *o.warmup;

@@ -63,10 +63,14 @@ void CancellerConfig::validate() const {
 CancellerConfig CancellerConfig::defaults_for(double fs) {
   CancellerConfig c;
   c.fs = fs;
-  c.dnf.taps = std::max<std::size_t>(2, static_cast<std::size_t>(std::lround(fs / 5.0)));
-  c.dnf.warmup = static_cast<std::size_t>(std::lround(3.0 * fs / 0.5)) + c.dnf.taps;
+  c.set_taps(std::max<std::size_t>(2, static_cast<std::size_t>(std::lround(fs / 5.0))));
   c.dnf.power_time_constant = 10.0 * fs;
   return c;
+}
+
+void CancellerConfig::set_taps(std::size_t taps) {
+  dnf.taps = taps;
+  dnf.warmup = static_cast<std::size_t>(std::lround(3.0 * fs / 0.5)) + taps;
 }
 
 template <class T>

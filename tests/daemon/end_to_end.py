@@ -20,12 +20,16 @@ import struct
 import subprocess
 import sys
 import tempfile
+
+sys.path.insert(0, os.path.join(os.path.dirname(os.path.abspath(__file__)), "..", "support"))
+from checks import Checks  # noqa: E402
+
+check = Checks()
 import time
 
 import numpy as np
 
 DNFKITD, DNFKIT, EMULATOR = (os.path.abspath(p) for p in sys.argv[1:4])
-failures = 0
 work = tempfile.mkdtemp(prefix="dnfkitd-test-")
 atexit.register(shutil.rmtree, work, ignore_errors=True)
 os.chdir(work)
@@ -41,11 +45,6 @@ def cleanup():
 
 atexit.register(cleanup)
 
-
-def check(ok, what):
-    global failures
-    print(("ok: " if ok else "FAIL: ") + what, flush=True)
-    failures += not ok
 
 
 def free_ports(n):
@@ -341,5 +340,4 @@ stop(d)
 check(got == b"" and len(pre) == 32, "token: a wrong one is disconnected unanswered, the right one gets the stream")
 check(no_token.get("error") == "token required" and with_token.get("fs") == fs, "token: the metadata port asks for it too")
 
-print(f"{failures} failure(s)")
-sys.exit(1 if failures else 0)
+check.finish()

@@ -73,6 +73,7 @@ TEST(LearningRules, CldlHandExample) {
   const auto before = hand_net();
   const auto after = step(LearningRule::cldl);
   // delta_out = (0.5, 0.5); delta_h = W1^T delta_out = (1.5, -1).
+  EXPECT_DOUBLE_EQ(after.layer(1).weights(0, 0) - before.layer(1).weights(0, 0), 0.1 * 0.5 * -1.5);
   expect_change(before, after, 1, {{-0.075, 0.0625}, {-0.075, 0.0625}});
   expect_change(before, after, 0, {{0.15, 0.3}, {-0.1, -0.2}});
 }
@@ -91,6 +92,7 @@ TEST(LearningRules, FclHandExample) {
   const auto after = step(LearningRule::fcl);
   // delta0 = W0 (E, E) / mean|w| per row = (-0.25 / 0.75, 0.375 / 0.375);
   // delta1 = W1 delta0 / mean|w| = (-11/3 / 2.5, 2/3 / 1).
+  EXPECT_NEAR(after.layer(0).weights(1, 1) - before.layer(0).weights(1, 1), 0.2, 1e-12);
   expect_change(before, after, 0, {{-0.1 / 3, -0.2 / 3}, {0.1, 0.2}});
   const double d10 = -11.0 / 7.5, d11 = 2.0 / 3.0;
   expect_change(before, after, 1, {{0.1 * d10 * -1.5, 0.1 * d10 * 1.25}, {0.1 * d11 * -1.5, 0.1 * d11 * 1.25}});

@@ -13,19 +13,18 @@ import os
 import subprocess
 import sys
 import tempfile
+
+sys.path.insert(0, os.path.join(os.path.dirname(os.path.abspath(__file__)), "..", "support"))
+from checks import Checks  # noqa: E402
+
+check = Checks()
 import warnings
 
 import numpy as np
 from scipy import signal, stats
 
 DNFKIT = os.path.abspath(sys.argv[1])
-failures = 0
 
-
-def check(ok, what):
-    global failures
-    print(("ok: " if ok else "FAIL: ") + what)
-    failures += not ok
 
 
 def run(*args, expect_ok=True):
@@ -219,5 +218,4 @@ expect_error(["p300", files[0], "--fs", fs, "--column", "dnf", "--mode", "mne", 
              "--drop-incomplete", "mne epochs before the start")
 check(not any(n.startswith(".") and "tmp" in n for n in os.listdir(".")), "no temporary files left behind")
 
-print(f"{failures} failure(s)")
-sys.exit(1 if failures else 0)
+check.finish()

@@ -11,16 +11,15 @@ import struct
 import subprocess
 import sys
 import tempfile
+
+sys.path.insert(0, os.path.join(os.path.dirname(os.path.abspath(__file__)), "..", "support"))
+from checks import Checks  # noqa: E402
+
+check = Checks()
 import xml.etree.ElementTree as ET
 
 DNFKIT = os.path.abspath(sys.argv[1])
-failures = 0
 
-
-def check(ok, what):
-    global failures
-    print(("ok: " if ok else "FAIL: ") + what)
-    failures += not ok
 
 
 def run(*args):
@@ -94,5 +93,4 @@ p = run("report", "bad", "--from", "s1.tsv", "--fs", 250)
 check(p.returncode != 0 and "no report column" in p.stderr and not os.path.exists("bad"),
       f"raw (uncleaned) input is refused: {p.stderr.strip()}")
 check(not [n for n in os.listdir(".") if ".tmp-" in n], "no staging folder left behind")
-print(f"{failures} failure(s)")
-sys.exit(1 if failures else 0)
+check.finish()

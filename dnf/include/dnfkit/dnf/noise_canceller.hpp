@@ -50,6 +50,9 @@ struct CancellerConfig {
   /// taps / 2, learning off for the pre-filters' settling time
   /// (3 fs / 0.5 + taps samples), running RMS over 10 s.
   static CancellerConfig defaults_for(double fs);
+  /// Sets the taps and the warm-up that depends on them (the pre-filters'
+  /// settling time 3 fs / 0.5 plus the taps).
+  void set_taps(std::size_t taps);
 };
 
 /// The sections of one pre-filter: high-pass at `highpass` Hz, then the
