@@ -44,12 +44,12 @@ if(DNFKIT_BUILD_TOOLS)
                      ${DNFKIT_SHARED_DATASETS} ${DNFKIT_PYTHON})
     set_tests_properties(dnfkit_p300_benchmark_real_data PROPERTIES SKIP_RETURN_CODE 77)
   endif()
+  add_test(NAME dnfkit_robot_cli COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/tools/robot_cli.sh $<TARGET_FILE:dnfkit>
+                                          ${DNFKIT_PYTHON})
   if(DNFKIT_SANITIZE)
     set_tests_properties(dnfkit_report_renders dnfkit_robot_cli PROPERTIES
       ENVIRONMENT "LSAN_OPTIONS=suppressions=${CMAKE_CURRENT_SOURCE_DIR}/sanitizer/lsan.supp")
   endif()
-  add_test(NAME dnfkit_robot_cli COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/tools/robot_cli.sh $<TARGET_FILE:dnfkit>
-                                          ${DNFKIT_PYTHON})
   add_test(NAME dnfkitd_example_config_is_valid
            COMMAND dnfkitd --check --config ${PROJECT_SOURCE_DIR}/daemon/example.toml)
   add_test(NAME dnfkit_demo_runs COMMAND dnfkit demo --seconds 30)
