@@ -98,8 +98,8 @@ std::uint32_t volts_to_code(double volts, int gain) {
 std::string base64_encode(std::span<const std::uint8_t> b) {
   std::string out;
   for (std::size_t i = 0; i < b.size(); i += 3) {
-    const std::uint32_t n = static_cast<std::uint32_t>(b[i]) << 16 | (i + 1 < b.size() ? b[i + 1] << 8 : 0) |
-                            (i + 2 < b.size() ? b[i + 2] : 0);
+    const std::uint32_t b1 = i + 1 < b.size() ? b[i + 1] : 0u, b2 = i + 2 < b.size() ? b[i + 2] : 0u;
+    const std::uint32_t n = static_cast<std::uint32_t>(b[i]) << 16 | b1 << 8 | b2;
     out += kAlphabet[n >> 18 & 63];
     out += kAlphabet[n >> 12 & 63];
     out += i + 1 < b.size() ? kAlphabet[n >> 6 & 63] : '=';
