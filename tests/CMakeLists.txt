@@ -67,7 +67,13 @@ if(DNFKIT_REFERENCE_PYTHON)
 endif()
 if(DNFKIT_SANITIZE)
   # Python and a downstream build gain nothing from sanitizers; the release
-  # build runs them.
+  # build runs them. The daemon's quick end-to-end part does: it exercises
+  # the server, the configuration and the recorder under ASan/UBSan.
+  if(DNFKIT_BUILD_TOOLS AND DNFKIT_REFERENCE_PYTHON AND _dnfkit_reference_missing EQUAL 0)
+    add_test(NAME dnfkitd_end_to_end_quick
+             COMMAND ${DNFKIT_REFERENCE_PYTHON} ${CMAKE_CURRENT_SOURCE_DIR}/daemon/end_to_end.py
+                     $<TARGET_FILE:dnfkitd> $<TARGET_FILE:dnfkit> $<TARGET_FILE:attys-emulator> quick)
+  endif()
 elseif(DNFKIT_REFERENCE_PYTHON AND _dnfkit_reference_missing EQUAL 0)
   add_test(NAME golden_vectors_reproducible
            COMMAND ${DNFKIT_REFERENCE_PYTHON} ${DNFKIT_REFERENCE_DIR}/generate.py

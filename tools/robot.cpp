@@ -24,20 +24,18 @@ namespace {
 namespace fs = std::filesystem;
 
 struct RobotOptions {
-  std::string learner = "cldl", track = "c-loop", log, plot, layers = "11,11";
-  double eta = std::exp(-1.0), noise = 0.0, gain = 10.0;
-  std::uint64_t seed = 1;
-  std::size_t steps = 5000, outputs = 3;
-  bool json = false, published = false;
+  RobotTrialOptions trial;
+  std::string log, plot;
+  bool json = false;
 };
 
-int run_robot(const RobotOptions& o) {
-  RobotTrialOptions t{o.learner, o.track, o.layers, o.eta, o.noise, o.gain, o.seed, o.steps, o.outputs, o.published};
-  const auto config = trial_config(t);
+int run_robot(const RobotOptions& options) {
+  const auto& o = options.trial;
+  const auto config = trial_config(o);
   std::ostringstream csv;
   std::vector<double> xs, ys, steps, errors;
   bool header = false;
-  const bool want_log = !o.log.empty() || !o.plot.empty();
+  const bool want_log = !options.log.empty() || !options.plot.empty();
   const auto result = datasets::run_trial(config, !want_log ? datasets::TrialLog{} : [&](const datasets::TrialStep& s) {
     if (!header) {
       csv << "step,error,action,reflex_action,predictive_action";
@@ -56,9 +54,9 @@ int run_robot(const RobotOptions& o) {
     steps.push_back(static_cast<double>(s.step));
     errors.push_back(s.error);
   });
-  if (!o.log.empty()) write_text(o.log, csv.str());
-  if (!o.plot.empty()) {
-    fs::create_directories(o.plot);
+  if (!options.log.empty()) write_text(options.log, csv.str());
+  if (!options.plot.empty()) {
+    fs::create_directories(options.plot);
     const datasets::LineWorld world(config.world);
     PlotLine path{{}, {}, "path", false};
     for (const auto& [x, y] : world.path()) {
@@ -67,16 +65,16 @@ int run_robot(const RobotOptions& o) {
     }
     path.x.push_back(world.path().front().first);
     path.y.push_back(world.path().front().second);
-    render_figure(fs::path(o.plot) / "trajectory",
+    render_figure(fs::path(options.plot) / "trajectory",
                   {{"trajectory (" + o.learner + ", seed " + std::to_string(o.seed) + ")", "x / cm", "y / cm",
                     {path, {xs, ys, "robot", false}}, false, std::pair{0.0, 250.0}, std::pair{0.0, 250.0}}},
                   {.columns = 1, .width = 800, .height = 800});
-    render_figure(fs::path(o.plot) / "error", {{"reflex error", "step", "E", {{steps, errors, "", false}}, false,
+    render_figure(fs::path(options.plot) / "error", {{"reflex error", "step", "E", {{steps, errors, "", false}}, false,
                                                 std::nullopt, std::nullopt}},
                   {.columns = 1, .width = 1100, .height = 450});
   }
   const auto success = result.success_step ? nlohmann::json(*result.success_step) : nlohmann::json(nullptr);
-  if (o.json) {
+  if (options.json) {
     const nlohmann::json j{{"learner", o.learner}, {"seed", o.seed},           {"eta", o.eta},
                            {"steps", result.steps}, {"success_step", success},  {"error_integral", result.error_integral},
                            {"max_error", result.max_error}, {"laps", result.laps}, {"lost", result.lost}};
@@ -138,18 +136,18 @@ datasets::TrialConfig trial_config(const RobotTrialOptions& o) {
 Action add_robot_command(CLI::App& app) {
   auto o = std::make_shared<RobotOptions>();
   auto* cmd = app.add_subcommand("robot", "One trial of the headless line-following robot with a closed-loop learner");
-  cmd->add_option("--learner", o->learner, "cldl, sar, pam, fcl, echo, ico or none (reflex only)")
+  cmd->add_option("--learner", o->trial.learner, "cldl, sar, pam, fcl, echo, ico or none (reflex only)")
       ->check(CLI::IsMember({"cldl", "sar", "pam", "fcl", "echo", "ico", "none"}));
-  cmd->add_option("--eta", o->eta, "Learning rate (default e^-1)")->check(CLI::NonNegativeNumber);
-  cmd->add_option("--seed", o->seed, "Seed of the weights and the motor noise");
-  cmd->add_option("--steps", o->steps, "Steps of 30 ms (default 5000)")->check(CLI::Range(std::size_t{1}, std::size_t{10000000}));
-  cmd->add_option("--layers", o->layers, "Hidden layer sizes, e.g. 11,11 (default) or none");
-  cmd->add_option("--outputs", o->outputs, "Output neurons (default 3)")->check(CLI::Range(std::size_t{1}, std::size_t{100}));
-  cmd->add_option("--track", o->track, "c-loop (default), figure-eight or circle")
+  cmd->add_option("--eta", o->trial.eta, "Learning rate (default e^-1)")->check(CLI::NonNegativeNumber);
+  cmd->add_option("--seed", o->trial.seed, "Seed of the weights and the motor noise");
+  cmd->add_option("--steps", o->trial.steps, "Steps of 30 ms (default 5000)")->check(CLI::Range(std::size_t{1}, std::size_t{10000000}));
+  cmd->add_option("--layers", o->trial.layers, "Hidden layer sizes, e.g. 11,11 (default) or none");
+  cmd->add_option("--outputs", o->trial.outputs, "Output neurons (default 3)")->check(CLI::Range(std::size_t{1}, std::size_t{100}));
+  cmd->add_option("--track", o->trial.track, "c-loop (default), figure-eight or circle")
       ->check(CLI::IsMember({"c-loop", "figure-eight", "circle"}));
-  cmd->add_option("--noise", o->noise, "Motor noise, relative (e.g. 0.05 for +-5 %)")->check(CLI::Range(0.0, 0.5));
-  cmd->add_option("--gain", o->gain, "Gain k of the learned action (default 10)");
-  cmd->add_flag("--published", o->published, "Published-code variants of SaR, FCL and PaM's cue");
+  cmd->add_option("--noise", o->trial.noise, "Motor noise, relative (e.g. 0.05 for +-5 %)")->check(CLI::Range(0.0, 0.5));
+  cmd->add_option("--gain", o->trial.gain, "Gain k of the learned action (default 10)");
+  cmd->add_flag("--published", o->trial.published, "Published-code variants of SaR, FCL and PaM's cue");
   cmd->add_option("--log", o->log, "CSV log: step, error, actions, per-layer weight distance, x, y, heading");
   cmd->add_option("--plot", o->plot, "Folder for trajectory and error plots (PNG and SVG)");
   cmd->add_flag("--json", o->json, "Print the result as JSON");

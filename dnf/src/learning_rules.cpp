@@ -45,9 +45,9 @@ void inject_output(BasicNetwork<T>& net, double error) {
   scale_by_derivative(out.activation, out.sum, out.output, out.delta);
 }
 
-// Multiplies each layer's delta by F (PaM's priming sign x modulation).
+// PaM: each delta becomes its sign (the priming) times the global factor F_M.
 template <class T>
-void to_sign(BasicNetwork<T>& net, double factor) {
+void prime_with_sign(BasicNetwork<T>& net, double factor) {
   for (std::size_t l = 0; l < net.size(); ++l) {
     auto& d = net.layer(l).delta;
     d = d.array().sign() * static_cast<T>(factor);
@@ -142,7 +142,7 @@ std::size_t learn(BasicNetwork<T>& net, const RuleConfig& c, double error, doubl
     case LearningRule::pam:
       inject_output(net, error);
       propagate_backward(net, top, 0);
-      to_sign(net, modulation);
+      prime_with_sign(net, modulation);
       update_weights(net, c.eta, 0, top);
       return 1;
     case LearningRule::fcl: {

@@ -161,7 +161,7 @@ void AttysEmulator::run(std::stop_token stop) {
   if (master_ < 0) (void)open();
   const auto start = Clock::now();
   auto next = start;
-  bool stalled_once = false, disconnected_once = false;
+  bool disconnected_once = false;
   char buffer[256];
   while (!stop.stop_requested()) {
     const double period = (rate_ == attys::Rate::hz500 && binary_ ? 2.0 : 1.0) / attys::rate_hz(rate_);
@@ -176,7 +176,6 @@ void AttysEmulator::run(std::stop_token stop) {
       continue;
     }
     const bool stalled = faults.stall_at && since >= *faults.stall_at && since < *faults.stall_at + faults.stall_seconds;
-    if (stalled) stalled_once = true;
     const auto wait = std::chrono::duration_cast<std::chrono::milliseconds>(next - Clock::now());
     pollfd p{master_, POLLIN, 0};
     if (::poll(&p, 1, static_cast<int>(std::max<long>(0, wait.count()))) > 0 && (p.revents & POLLIN) && !stalled) {
@@ -205,7 +204,6 @@ void AttysEmulator::run(std::stop_token stop) {
       next += std::chrono::duration_cast<Clock::duration>(std::chrono::duration<double>(period));
     }
   }
-  (void)stalled_once;
 }
 
 }  // namespace dnfkit::io

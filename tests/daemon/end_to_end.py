@@ -2,6 +2,8 @@
 
 usage: end_to_end.py DNFKITD DNFKIT ATTYS_EMULATOR [quick]
 
+quick: parts 1 and 5 only (the sanitizer build runs these).
+
 1. emulator -> daemon -> client: the client's values are bit-identical to
    `dnfkit clean` run on the raw recording the daemon wrote;
 2. faults (drops, truncated and LF-only lines, garbage, a stall, a
@@ -30,6 +32,7 @@ import time
 import numpy as np
 
 DNFKITD, DNFKIT, EMULATOR = (os.path.abspath(p) for p in sys.argv[1:4])
+QUICK = "quick" in sys.argv[4:]
 work = tempfile.mkdtemp(prefix="dnfkitd-test-")
 atexit.register(shutil.rmtree, work, ignore_errors=True)
 os.chdir(work)
@@ -196,84 +199,85 @@ stop(d)
 check(m2["stream_id"] == m["stream_id"], "stream id stable across restarts")
 stop(emu)
 
-# --- 2. faults -----------------------------------------------------------------
-emu = start([EMULATOR, "--link", link, "--seconds", "60", "--drop", "0.01", "--truncate", "0.01", "--lf-only", "0.01",
-             "--garbage", "0.01", "--stall-at", "3", "--stall-seconds", "3", "--disconnect-at", "9"], "emu2.log")
-time.sleep(0.3)
-port, meta = write_config("f.toml", attys_source.format(link=link), record="faults.bdf")
-d = start([DNFKITD, "--config", "f.toml"], "f.log")
-c = Client(port)
-frames = c.read_for(13.0)
-m = metadata(meta)
-stop(d)
-stop(emu)
-k = m["counters"]
-check(k["samples_lost"] > 750 and k["lines_malformed"] > 5 and k["reconnects"] >= 2,
-      f"fault counters: lost {k['samples_lost']}, malformed {k['lines_malformed']}, reconnects {k['reconnects']}")
-gaps = k["gaps"]
-check(len(gaps) > 5 and any("reconnect" in g["reason"] for g in gaps), f"gap events ({len(gaps)}), a reconnect among them")
-counters = [f[0] for f in frames]
-# With sample counters the stream skips lost instants: every jump is a
-# reported gap, and nothing else is missing.
-jumps = {a + 1: b - a - 1 for a, b in zip(counters, counters[1:]) if b != a + 1}
-reported = {g["first"]: g["count"] for g in gaps}
-check(jumps and all(reported.get(first) == n for first, n in jumps.items()),
-      f"every jump in the counters is a reported gap ({len(jumps)} jumps)")
-check(counters[-1] > 12 * 250 - 100, "streaming recovered after the stall and the disconnect")
-r = subprocess.run([DNFKIT, "clean", "faults.bdf", "-o", "faults.tsv", "--signal-column", "1", "--reference-column", "2",
-                    "-q"], capture_output=True, text=True)
-raw = mne.io.read_raw_bdf("faults.bdf", preload=True)
-annotated = sum(int(a["description"].split()[1]) for a in raw.annotations if a["description"].startswith("gap"))
-check(r.returncode == 0 and raw.n_times >= k["last_sample"] + 1, "the recording has a row for every instant")
-check(annotated == k["samples_lost"], f"every lost sample is annotated in the recording ({annotated} of {k['samples_lost']})")
-
-# --- 3. a slow client and nine fast ones ------------------------------------------
 fs = 1000
 t = np.arange(fs * 30) / fs
 sig = np.column_stack([np.arange(len(t)), 1e-4 * np.sin(2 * np.pi * 10 * t), 5e-5 * np.sin(2 * np.pi * 60 * t)])
 np.savetxt("fast.tsv", sig, delimiter="\t", header="index\tinner\touter", comments="")
-chans = "".join(f'[[channel]]\nlabel = "c{i}"\nsignal = "inner"\nreference = "outer"\n' for i in range(4))
-for policy in ("drop_oldest", "disconnect"):
-    port, meta = write_config("s.toml", f'[source]\ntype = "replay"\nfile = "fast.tsv"\nfs = {fs}\n',
-                              f'queue_seconds = 0.2\nslow_client = "{policy}"', record=None, channels=chans)
-    d = start([DNFKITD, "--config", "s.toml"], "s.log")
-    slow = Client(port, rcvbuf=2048)
-    fast = [Client(port) for _ in range(9)]
-    end = time.time() + 6
-    while time.time() < end:
-        for f in fast:
-            f.read_for(0.02)
-    mid = metadata(meta)
-    stop(d)
-    complete = True
-    for f in fast:
-        fr = f.frames()
-        cs = [x[0] for x in fr]
-        complete &= len(cs) > 4000 and cs == list(range(cs[0], cs[0] + len(cs)))
-    check(complete, f"{policy}: the nine fast clients got every sample")
-    if policy == "drop_oldest":
-        slow_stats = [c for c in mid["clients"] if c["dropped"] > 0]
-        check(len(slow_stats) == 1 and mid["frames_dropped_for_slow_clients"] > 0,
-              f"drop_oldest: the slow client lost frames, counted ({mid['frames_dropped_for_slow_clients']})")
-    else:
-        check(len(mid["clients"]) == 9, f"disconnect: the slow client was dropped ({len(mid['clients'])} clients left)")
-
-# --- 4. kill -9 while recording -------------------------------------------------------
 replay_channel = '[[channel]]\nlabel = "Cz"\nsignal = "inner"\nreference = "outer"\n'
-port, meta = write_config("k.toml", f'[source]\ntype = "replay"\nfile = "fast.tsv"\nfs = {fs}\n', record="killed.bdf",
-                          channels=replay_channel)
-d = start([DNFKITD, "--config", "k.toml"], "k.log")
-c = Client(port)
-c.read_for(3.5)
-last = c.frames()[-1][0]
-d.kill()
-d.wait()
-raw = mne.io.read_raw_bdf("killed.bdf", preload=True)
-check(raw.n_times >= last + 1 - fs and raw.n_times % fs == 0,
-      f"kill -9: MNE opens the file, {raw.n_times} samples of the {last + 1} streamed (at most 1 s lost)")
-r = subprocess.run([DNFKIT, "clean", "killed.bdf", "-o", "killed.tsv", "--signal-column", "1", "--reference-column", "2",
-                    "-q"], capture_output=True, text=True)
-check(r.returncode == 0, f"kill -9: dnfkit clean (EDFlib) opens the file too {r.stderr.strip()}")
+if not QUICK:
+    # --- 2. faults -----------------------------------------------------------------
+    emu = start([EMULATOR, "--link", link, "--seconds", "60", "--drop", "0.01", "--truncate", "0.01", "--lf-only", "0.01",
+                 "--garbage", "0.01", "--stall-at", "3", "--stall-seconds", "3", "--disconnect-at", "9"], "emu2.log")
+    time.sleep(0.3)
+    port, meta = write_config("f.toml", attys_source.format(link=link), record="faults.bdf")
+    d = start([DNFKITD, "--config", "f.toml"], "f.log")
+    c = Client(port)
+    frames = c.read_for(13.0)
+    m = metadata(meta)
+    stop(d)
+    stop(emu)
+    k = m["counters"]
+    check(k["samples_lost"] > 750 and k["lines_malformed"] > 5 and k["reconnects"] >= 2,
+          f"fault counters: lost {k['samples_lost']}, malformed {k['lines_malformed']}, reconnects {k['reconnects']}")
+    gaps = k["gaps"]
+    check(len(gaps) > 5 and any("reconnect" in g["reason"] for g in gaps), f"gap events ({len(gaps)}), a reconnect among them")
+    counters = [f[0] for f in frames]
+    # With sample counters the stream skips lost instants: every jump is a
+    # reported gap, and nothing else is missing.
+    jumps = {a + 1: b - a - 1 for a, b in zip(counters, counters[1:]) if b != a + 1}
+    reported = {g["first"]: g["count"] for g in gaps}
+    check(jumps and all(reported.get(first) == n for first, n in jumps.items()),
+          f"every jump in the counters is a reported gap ({len(jumps)} jumps)")
+    check(counters[-1] > 12 * 250 - 100, "streaming recovered after the stall and the disconnect")
+    r = subprocess.run([DNFKIT, "clean", "faults.bdf", "-o", "faults.tsv", "--signal-column", "1", "--reference-column", "2",
+                        "-q"], capture_output=True, text=True)
+    raw = mne.io.read_raw_bdf("faults.bdf", preload=True)
+    annotated = sum(int(a["description"].split()[1]) for a in raw.annotations if a["description"].startswith("gap"))
+    check(r.returncode == 0 and raw.n_times >= k["last_sample"] + 1, "the recording has a row for every instant")
+    check(annotated == k["samples_lost"], f"every lost sample is annotated in the recording ({annotated} of {k['samples_lost']})")
+
+    # --- 3. a slow client and nine fast ones ------------------------------------------
+    chans = "".join(f'[[channel]]\nlabel = "c{i}"\nsignal = "inner"\nreference = "outer"\n' for i in range(4))
+    for policy in ("drop_oldest", "disconnect"):
+        port, meta = write_config("s.toml", f'[source]\ntype = "replay"\nfile = "fast.tsv"\nfs = {fs}\n',
+                                  f'queue_seconds = 0.2\nslow_client = "{policy}"', record=None, channels=chans)
+        d = start([DNFKITD, "--config", "s.toml"], "s.log")
+        slow = Client(port, rcvbuf=2048)
+        fast = [Client(port) for _ in range(9)]
+        end = time.time() + 6
+        while time.time() < end:
+            for f in fast:
+                f.read_for(0.02)
+        mid = metadata(meta)
+        stop(d)
+        complete = True
+        for f in fast:
+            fr = f.frames()
+            cs = [x[0] for x in fr]
+            complete &= len(cs) > 4000 and cs == list(range(cs[0], cs[0] + len(cs)))
+        check(complete, f"{policy}: the nine fast clients got every sample")
+        if policy == "drop_oldest":
+            slow_stats = [c for c in mid["clients"] if c["dropped"] > 0]
+            check(len(slow_stats) == 1 and mid["frames_dropped_for_slow_clients"] > 0,
+                  f"drop_oldest: the slow client lost frames, counted ({mid['frames_dropped_for_slow_clients']})")
+        else:
+            check(len(mid["clients"]) == 9, f"disconnect: the slow client was dropped ({len(mid['clients'])} clients left)")
+
+    # --- 4. kill -9 while recording -------------------------------------------------------
+    port, meta = write_config("k.toml", f'[source]\ntype = "replay"\nfile = "fast.tsv"\nfs = {fs}\n', record="killed.bdf",
+                              channels=replay_channel)
+    d = start([DNFKITD, "--config", "k.toml"], "k.log")
+    c = Client(port)
+    c.read_for(3.5)
+    last = c.frames()[-1][0]
+    d.kill()
+    d.wait()
+    raw = mne.io.read_raw_bdf("killed.bdf", preload=True)
+    check(raw.n_times >= last + 1 - fs and raw.n_times % fs == 0,
+          f"kill -9: MNE opens the file, {raw.n_times} samples of the {last + 1} streamed (at most 1 s lost)")
+    r = subprocess.run([DNFKIT, "clean", "killed.bdf", "-o", "killed.tsv", "--signal-column", "1", "--reference-column", "2",
+                        "-q"], capture_output=True, text=True)
+    check(r.returncode == 0, f"kill -9: dnfkit clean (EDFlib) opens the file too {r.stderr.strip()}")
 
 # --- 5. bad configurations and bad requests ----------------------------------------
 bad = {
