@@ -19,6 +19,9 @@ import struct
 import subprocess
 import sys
 import tempfile
+
+sys.path.insert(0, os.path.join(os.path.dirname(os.path.abspath(__file__)), "..", "support"))
+from loopback import connect, free_ports  # noqa: E402
 import time
 
 import numpy as np
@@ -27,25 +30,6 @@ DNFKITD, EMULATOR = (os.path.abspath(p) for p in sys.argv[1:3])
 seconds = float(sys.argv[sys.argv.index("--seconds") + 1]) if "--seconds" in sys.argv else 30.0
 work = tempfile.mkdtemp(prefix="dnfkitd-bench-")
 os.chdir(work)
-
-
-def ports(n):
-    s = [socket.socket() for _ in range(n)]
-    for x in s:
-        x.bind(("127.0.0.1", 0))
-    p = [x.getsockname()[1] for x in s]
-    for x in s:
-        x.close()
-    return p
-
-
-def connect(port):
-    for _ in range(200):
-        try:
-            return socket.create_connection(("127.0.0.1", port))
-        except OSError:
-            time.sleep(0.05)
-    raise RuntimeError("no daemon")
 
 
 # --- latency ---------------------------------------------------------------
@@ -63,7 +47,7 @@ np.savetxt("lat.tsv", np.column_stack([np.arange(n), 1e-4 * np.sin(2 * np.pi * 1
 link = os.path.join(work, "attys")
 emu = subprocess.Popen([EMULATOR, "--link", link, "--file", "lat.tsv", "--emit-log", "emits.tsv"], stdout=subprocess.DEVNULL)
 time.sleep(0.3)
-port, meta = ports(2)
+port, meta = free_ports(2)
 with open("lat.toml", "w") as f:
     f.write(f'[source]\ntype = "attys"\ndevice = "{link}"\nrate = {fs}\n[[channel]]\nlabel = "Cz"\nsignal = "ch1"\n'
             f'reference = "ch2"\ntaps = 100\n[stream]\nport = {port}\nmetadata_port = {meta}\ncounter = true\n'
@@ -114,7 +98,7 @@ for rate in (500, 1000):
     np.savetxt("cap.tsv", np.column_stack([np.arange(len(tt)), 1e-4 * np.sin(2 * np.pi * 10 * tt), 5e-5 * np.sin(60 * tt)]),
                delimiter="\t", header="index\tinner\touter", comments="")
     for channels in (4, 16):
-        port, meta = ports(2)
+        port, meta = free_ports(2)
         chans = "".join(f'[[channel]]\nlabel = "c{i}"\nsignal = "inner"\nreference = "outer"\ntaps = 100\n'
                         for i in range(channels))
         with open("cap.toml", "w") as f:

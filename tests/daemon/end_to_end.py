@@ -25,6 +25,7 @@ import tempfile
 
 sys.path.insert(0, os.path.join(os.path.dirname(os.path.abspath(__file__)), "..", "support"))
 from checks import Checks  # noqa: E402
+from loopback import connect, free_ports  # noqa: E402
 
 check = Checks()
 import time
@@ -50,16 +51,6 @@ atexit.register(cleanup)
 
 
 
-def free_ports(n):
-    socks = [socket.socket() for _ in range(n)]
-    for s in socks:
-        s.bind(("127.0.0.1", 0))
-    ports = [s.getsockname()[1] for s in socks]
-    for s in socks:
-        s.close()
-    return ports
-
-
 def start(cmd, log):
     p = subprocess.Popen(cmd, stdout=open(log, "w"), stderr=subprocess.STDOUT)
     children.append(p)
@@ -73,17 +64,6 @@ def write_config(name, source, extra_stream="", record="rec.bdf", channels=None)
     with open(name, "w") as f:
         f.write(f"{source}\n{chans}\n[stream]\nport = {port}\nmetadata_port = {meta}\ncounter = true\n{extra_stream}\n{rec}")
     return port, meta
-
-
-def connect(port, timeout=10):
-    deadline = time.time() + timeout
-    while True:
-        try:
-            return socket.create_connection(("127.0.0.1", port), timeout=5)
-        except OSError:
-            if time.time() > deadline:
-                raise
-            time.sleep(0.05)
 
 
 class Client:
