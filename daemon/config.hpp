@@ -1,34 +1,37 @@
 #pragma once
 // dnfkitd's configuration (TOML), checked completely before anything is
-// opened: every problem names its key.
+// opened: every problem names its file, line and key. The chain sections
+// [dnf], [prefilter] and [baselines] are the pipeline's schema, the same as
+// `dnfkit clean --config`; a [[channel]] may carry its own (as
+// [channel.dnf] ...), which win over the file's.
 
 #include <filesystem>
 #include <optional>
 #include <string>
 #include <vector>
 
-#include "dnfkit/dnf/noise_canceller.hpp"
 #include "dnfkit/io/attys_source.hpp"
 #include "dnfkit/io/replay_source.hpp"
+#include "dnfkit/pipeline/chain_settings.hpp"
 
 namespace dnfkit::daemon {
 
 enum class SlowClientPolicy { drop_oldest, disconnect };
 
-struct ChannelRoute {
+/// One cleaned channel: what it is called and where its inputs come from.
+struct ChannelSpec {
   std::string label;      ///< the cleaned channel's name in the stream
   std::string signal;     ///< source channel label (or 1-based number)
   std::string reference;
   std::string unit = "V";
-  std::optional<std::size_t> taps, layers;
-  std::optional<double> learning_rate, signal_highpass, reference_highpass, mains;
+  pipeline::ChainSettings settings;  ///< the channel's own, then the file's
 };
 
 struct DaemonConfig {
   std::string source_type;  ///< "attys" or "replay"
   io::AttysSourceConfig attys;
   io::ReplayConfig replay;
-  std::vector<ChannelRoute> channels;
+  std::vector<ChannelSpec> channels;
   std::string trigger;  ///< source channel appended to the stream (empty: none)
   std::string address = "127.0.0.1";
   unsigned short port = 5555, metadata_port = 5556;
@@ -41,12 +44,12 @@ struct DaemonConfig {
   std::string stream_id;         ///< default: derived from the source and channel map
 };
 
-/// Throws std::runtime_error "FILE: key: problem".
+/// Throws std::runtime_error "FILE:LINE: key: problem".
 DaemonConfig load_config(const std::filesystem::path& file);
 
-/// The canceller settings of one channel: `dnfkit clean`'s defaults for fs
-/// with the channel's overrides.
-dnf::CancellerConfig canceller_config(const ChannelRoute& route, double fs);
+/// The sampling rate the configuration promises (the Attys rate, or the
+/// replay's fs; a replay without one is checked at 250 Hz until opened).
+double configured_fs(const DaemonConfig& config);
 
 bool is_loopback(const std::string& address);
 

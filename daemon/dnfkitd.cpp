@@ -15,6 +15,7 @@
 #include <thread>
 
 #include "config.hpp"
+#include "dnfkit/dnf/noise_canceller.hpp"
 #include "dnfkit/io/live_recorder.hpp"
 #include "stream_server.hpp"
 
@@ -35,53 +36,74 @@ std::size_t find_channel(const std::vector<io::ChannelInfo>& channels, const std
   throw std::runtime_error(key + ": no source channel '" + spec + "' (the source has " + known + ")");
 }
 
-// The pipeline, called on the source's thread.
+// Each configured channel as a chain of the bank, with the settings it
+// resolves to at the source's rate.
+std::vector<dnf::BankChannel> bank_channels(const DaemonConfig& config, const io::Source& source) {
+  std::vector<dnf::BankChannel> channels;
+  for (std::size_t i = 0; i < config.channels.size(); ++i) {
+    const auto& spec = config.channels[i];
+    const std::string key = "channel[" + std::to_string(i) + "]";
+    channels.push_back({{find_channel(source.channels(), spec.signal, key + ".signal"),
+                         find_channel(source.channels(), spec.reference, key + ".reference")},
+                        spec.settings.resolve(source.fs()).canceller});
+  }
+  return channels;
+}
+
+// What a chain streams: the DNF output, then each baseline it computes.
+std::vector<dnf::OutputColumn> streamed_columns(const dnf::CancellerConfig& c) {
+  std::vector<dnf::OutputColumn> columns{dnf::column_of(dnf::Output::dnf)};
+  for (const auto& col : dnf::computed_columns(c.baselines)) {
+    if (col.output == dnf::Output::lms || col.output == dnf::Output::nlms || col.output == dnf::Output::laplace) {
+      columns.push_back(col);
+    }
+  }
+  return columns;
+}
+
+struct StreamedChannel {
+  std::string label, unit;
+  std::size_t chain;  ///< index into the bank
+  double dnf::CleanedSample::*field;
+};
+
+// The stream's cleaned channels, in frame order: per configured channel its
+// DNF output ("Cz"), then its baselines ("Cz_lms", ...).
+std::vector<StreamedChannel> streamed_channels(const DaemonConfig& config, const dnf::CancellerBank& bank) {
+  std::vector<StreamedChannel> out;
+  for (std::size_t i = 0; i < bank.size(); ++i) {
+    const auto& spec = config.channels[i];
+    for (const auto& col : streamed_columns(bank.chain(i).config())) {
+      const bool dnf = col.output == dnf::Output::dnf;
+      out.push_back({dnf ? spec.label : spec.label + "_" + std::string(col.label), spec.unit, i, col.field});
+    }
+  }
+  return out;
+}
+
+// The pipeline, called on the source's thread: the bank of chains, then the
+// recorder and the stream.
 class Pipeline final : public io::SourceListener {
  public:
-  Pipeline(const DaemonConfig& config, io::Source& source) : config_(config), source_(source) {
-    const auto& channels = source.channels();
-    for (std::size_t i = 0; i < config.channels.size(); ++i) {
-      const auto& r = config.channels[i];
-      const std::string key = "channel[" + std::to_string(i) + "]";
-      routes_.push_back({find_channel(channels, r.signal, key + ".signal"), find_channel(channels, r.reference, key + ".reference")});
-      chains_.emplace_back(canceller_config(r, source.fs()));
-    }
-    if (!config.trigger.empty()) trigger_ = find_channel(channels, config.trigger, "stream.trigger");
-    raw_.resize(channels.size());
-    row_.resize(channels.size() + config.channels.size());
-    out_.resize(config.channels.size() + (trigger_ ? 1 : 0));
+  Pipeline(const DaemonConfig& config, io::Source& source)
+      : config_(config),
+        source_(source),
+        bank_(bank_channels(config, source), source.channels().size(),
+              config.trigger.empty() ? std::nullopt
+                                     : std::optional(find_channel(source.channels(), config.trigger, "stream.trigger"))),
+        streamed_(streamed_channels(config, bank_)) {
+    raw_.resize(source.channels().size());
+    row_.resize(raw_.size() + streamed_.size());
+    out_.resize(streamed_.size() + (bank_.trigger() ? 1 : 0));
   }
 
   /// Opens the recording (after everything else has been checked and bound).
   void start_recording() {
-    const auto& channels = source_.channels();
-    if (!config_.record.empty()) {
-      const auto& config = config_;
-      io::RecorderConfig rc{.file = config.record, .fs = static_cast<int>(std::lround(source_.fs()))};
-      for (const auto& c : channels) {
-        if (c.unit.empty()) {
-          // Digital inputs: physical = digital, so integers stay exact.
-          rc.channels.push_back({c.label, "", -8388608, 8388607});
-          continue;
-        }
-        // Volts as uV, mV or V: whichever keeps the bound an integer of at
-        // most 7 digits (EDF's 8 characters with the sign).
-        const double full = (c.full_scale > 0 ? c.full_scale : 1.0) * 1.0001;
-        std::string unit = c.unit;
-        double scale = 1.0;
-        if (c.unit == "V") {
-          for (const auto& [u, k] : {std::pair{"uV", 1e6}, std::pair{"mV", 1e3}, std::pair{"V", 1.0}}) {
-            unit = u;
-            scale = k;
-            if (std::ceil(full * k) < 1e7) break;
-          }
-        }
-        const double top = std::ceil(full * scale);
-        rc.channels.push_back({c.label, unit, -top, top});
-      }
-      for (const auto& r : config.channels) rc.channels.push_back({r.label, "uV", -100000, 100000});
-      recorder_.emplace(rc);
-    }
+    if (config_.record.empty()) return;
+    io::RecorderConfig rc{.file = config_.record, .fs = static_cast<int>(std::lround(source_.fs()))};
+    for (const auto& c : source_.channels()) rc.channels.push_back(io::recorder_channel(c));
+    for (const auto& c : streamed_) rc.channels.push_back(io::cleaned_recorder_channel(c.label));
+    recorder_.emplace(rc);
   }
 
   void attach(StreamServer* server) { server_ = server; }
@@ -127,25 +149,26 @@ class Pipeline final : public io::SourceListener {
     j["gaps"] = nlohmann::json::array();
     for (const auto& g : gaps_) j["gaps"].push_back({{"first", g.first}, {"count", g.count}, {"reason", g.reason}});
     j["divergence_events"] = nlohmann::json::object();
-    for (std::size_t i = 0; i < chains_.size(); ++i) j["divergence_events"][config_.channels[i].label] = chains_[i].dnf().divergence_events();
+    for (std::size_t i = 0; i < bank_.size(); ++i) {
+      j["divergence_events"][config_.channels[i].label] = bank_.chain(i).dnf().divergence_events();
+    }
     if (recorder_) j["recorded_seconds"] = recorder_->records();
     return j;
   }
 
-  [[nodiscard]] const std::vector<dnf::NoiseCanceller>& chains() const { return chains_; }
-  [[nodiscard]] std::optional<std::size_t> trigger() const { return trigger_; }
+  [[nodiscard]] const dnf::CancellerBank& bank() const { return bank_; }
+  [[nodiscard]] const std::vector<StreamedChannel>& streamed() const { return streamed_; }
+  [[nodiscard]] std::size_t frame_width() const { return out_.size(); }
 
  private:
   void process(std::uint64_t sample, const std::vector<double>& raw, bool gap, bool publish = true) {
-    for (std::size_t i = 0; i < chains_.size(); ++i) {
-      const double trig = trigger_ ? raw[*trigger_] : 0.0;
-      const auto s = chains_[i].process(raw[routes_[i].first], raw[routes_[i].second], trig);
-      out_[i] = s.dnf;
-      if (i == 0 && trigger_) out_.back() = s.trigger;
-    }
+    const auto cleaned = bank_.process(raw);
+    for (std::size_t k = 0; k < streamed_.size(); ++k) out_[k] = cleaned[streamed_[k].chain].*streamed_[k].field;
+    if (bank_.trigger()) out_.back() = cleaned[0].trigger;
     if (recorder_) {
       for (std::size_t c = 0; c < raw.size(); ++c) row_[c] = gap ? 0.0 : raw[c];
-      for (std::size_t i = 0; i < chains_.size(); ++i) row_[raw.size() + i] = out_[i];
+      std::copy(out_.begin(), out_.begin() + static_cast<std::ptrdiff_t>(streamed_.size()),
+                row_.begin() + static_cast<std::ptrdiff_t>(raw.size()));
       recorder_->write(row_);
     }
     last_sample_ = sample;
@@ -154,9 +177,8 @@ class Pipeline final : public io::SourceListener {
 
   const DaemonConfig& config_;
   io::Source& source_;
-  std::vector<std::pair<std::size_t, std::size_t>> routes_;
-  std::vector<dnf::NoiseCanceller> chains_;
-  std::optional<std::size_t> trigger_;
+  dnf::CancellerBank bank_;
+  std::vector<StreamedChannel> streamed_;
   std::optional<io::LiveRecorder> recorder_;
   std::vector<double> raw_, row_, out_;
   std::vector<io::SourceGap> gaps_;
@@ -165,23 +187,29 @@ class Pipeline final : public io::SourceListener {
   std::mutex mutex_;
 };
 
+nlohmann::json filter_metadata(const dnf::CancellerConfig& c) {
+  nlohmann::json baselines = nlohmann::json::array();
+  for (const auto& col : streamed_columns(c)) {
+    if (col.output != dnf::Output::dnf) baselines.push_back(col.label);
+  }
+  return {{"taps", c.dnf.taps}, {"layers", c.dnf.layers}, {"learning_rate", c.dnf.learning_rate},
+          {"delay_samples", c.dnf.delay()}, {"warmup_samples", c.dnf.warmup},
+          {"signal_highpass_hz", c.prefilter.signal_highpass}, {"reference_highpass_hz", c.prefilter.reference_highpass},
+          {"mains_hz", c.prefilter.mains}, {"baselines", baselines}};
+}
+
 nlohmann::json metadata(const DaemonConfig& config, io::Source& source, Pipeline& pipeline, const StreamServer& server) {
   nlohmann::json j;
   j["stream_id"] = config.stream_id;
   j["fs"] = source.fs();
   j["frame"] = {{"counter", config.counter}, {"value_type", "float64 little endian"}, {"preamble_bytes", 32}};
   j["channels"] = nlohmann::json::array();
-  for (std::size_t i = 0; i < config.channels.size(); ++i) {
-    const auto& r = config.channels[i];
-    const auto& c = pipeline.chains()[i].config();
-    j["channels"].push_back({{"label", r.label}, {"unit", r.unit}, {"signal", r.signal}, {"reference", r.reference},
-                             {"filter", {{"taps", c.dnf.taps}, {"layers", c.dnf.layers}, {"learning_rate", c.dnf.learning_rate},
-                                         {"delay_samples", c.dnf.delay()}, {"warmup_samples", c.dnf.warmup},
-                                         {"signal_highpass_hz", c.prefilter.signal_highpass},
-                                         {"reference_highpass_hz", c.prefilter.reference_highpass},
-                                         {"mains_hz", c.prefilter.mains}}}});
+  for (const auto& s : pipeline.streamed()) {
+    const auto& spec = config.channels[s.chain];
+    j["channels"].push_back({{"label", s.label}, {"unit", s.unit}, {"signal", spec.signal}, {"reference", spec.reference},
+                             {"filter", filter_metadata(pipeline.bank().chain(s.chain).config())}});
   }
-  if (pipeline.trigger()) j["channels"].push_back({{"label", config.trigger}, {"unit", ""}, {"trigger", true}});
+  if (pipeline.bank().trigger()) j["channels"].push_back({{"label", config.trigger}, {"unit", ""}, {"trigger", true}});
   j["counters"] = pipeline.status();
   j["clients"] = nlohmann::json::array();
   for (const auto& c : server.clients()) {
@@ -190,6 +218,19 @@ nlohmann::json metadata(const DaemonConfig& config, io::Source& source, Pipeline
   j["frames_dropped_for_slow_clients"] = server.frames_dropped();
   j["clock"] = "sample counter / fs since the start; frames carry no wall-clock time";
   return j;
+}
+
+void print_summary(const DaemonConfig& config, const io::Source& source, const Pipeline& pipeline) {
+  std::printf("dnfkitd %s: %s source %s at %g Hz; %zu cleaned channel(s)", config.stream_id.c_str(),
+              config.source_type.c_str(),
+              (config.source_type == "attys" ? config.attys.device : config.replay.file.string()).c_str(), source.fs(),
+              config.channels.size());
+  for (const auto& c : config.channels) std::printf(" %s = DNF(%s; %s)", c.label.c_str(), c.signal.c_str(), c.reference.c_str());
+  std::printf("%s%s; %zu streamed value(s) per frame; stream on %s:%u (metadata %u)%s; recording %s\n",
+              config.trigger.empty() ? "" : " + trigger ", config.trigger.c_str(), pipeline.frame_width(),
+              config.address.c_str(), config.port, config.metadata_port,
+              config.counter ? ", with sample counters" : "", config.record.empty() ? "off" : config.record.c_str());
+  std::fflush(stdout);
 }
 
 int run(const std::string& config_file, bool check_only) {
@@ -206,20 +247,11 @@ int run(const std::string& config_file, bool check_only) {
                 config.stream_id.c_str());
     return 0;
   }
-  StreamServer server(config, source->fs(), config.channels.size() + (pipeline.trigger() ? 1 : 0),
+  StreamServer server(config, source->fs(), pipeline.frame_width(),
                       [&] { return metadata(config, *source, pipeline, server).dump(); });
   pipeline.attach(&server);
   pipeline.start_recording();
-
-  std::printf("dnfkitd %s: %s source %s at %g Hz; %zu cleaned channel(s)", config.stream_id.c_str(),
-              config.source_type.c_str(),
-              (config.source_type == "attys" ? config.attys.device : config.replay.file.string()).c_str(), source->fs(),
-              config.channels.size());
-  for (const auto& c : config.channels) std::printf(" %s = DNF(%s; %s)", c.label.c_str(), c.signal.c_str(), c.reference.c_str());
-  std::printf("%s%s; stream on %s:%u (metadata %u)%s; recording %s\n", config.trigger.empty() ? "" : " + trigger ",
-              config.trigger.c_str(), config.address.c_str(), config.port, config.metadata_port,
-              config.counter ? ", with sample counters" : "", config.record.empty() ? "off" : config.record.c_str());
-  std::fflush(stdout);
+  print_summary(config, *source, pipeline);
 
   std::jthread acquisition([&](std::stop_token stop) {
     try {

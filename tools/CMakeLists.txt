@@ -1,12 +1,11 @@
 # The `dnfkit` command line: thin compositions of the library blocks.
 find_package(CLI11 CONFIG REQUIRED)
-pkg_check_modules(TOMLPLUSPLUS REQUIRED IMPORTED_TARGET tomlplusplus)
 find_package(nlohmann_json REQUIRED)
-add_executable(dnfkit dnfkit.cpp analysis.cpp clean.cpp cleaning.cpp demo.cpp p300.cpp p300_benchmark.cpp psd.cpp plot.cpp quality.cpp report.cpp robot.cpp robot_experiments.cpp sim.cpp
+add_executable(dnfkit dnfkit.cpp analysis.cpp clean.cpp demo.cpp p300.cpp p300_benchmark.cpp psd.cpp plot.cpp quality.cpp report.cpp robot.cpp robot_experiments.cpp sim.cpp
                       snr.cpp snr_summary.cpp)
 # PLplot draws the report figures (its cairo driver for PNG and SVG).
 pkg_check_modules(PLPLOT REQUIRED IMPORTED_TARGET plplot)
-target_link_libraries(dnfkit PRIVATE dnfkit::io dnfkit::datasets CLI11::CLI11 PkgConfig::TOMLPLUSPLUS nlohmann_json::nlohmann_json PkgConfig::PLPLOT
+target_link_libraries(dnfkit PRIVATE dnfkit::pipeline dnfkit::datasets CLI11::CLI11 nlohmann_json::nlohmann_json PkgConfig::PLPLOT
                                      Threads::Threads dnfkit_build_flags)
 add_executable(attys-emulator attys_emulator.cpp)
 target_link_libraries(attys-emulator PRIVATE dnfkit::io dnfkit::datasets CLI11::CLI11 Threads::Threads dnfkit_build_flags)

@@ -9,155 +9,108 @@
 #include <cmath>
 #include <cstdio>
 #include <filesystem>
-#include <fstream>
 #include <memory>
 #include <mutex>
 #include <optional>
 #include <string>
 #include <thread>
-#include <toml++/toml.h>
 #include <vector>
 
 #include "analysis.hpp"
-#include "cleaning.hpp"
 #include "commands.hpp"
 #include "dnfkit/dnf/noise_canceller.hpp"
+#include "dnfkit/dsp/format.hpp"
 #include "dnfkit/dsp/quality.hpp"
 #include "dnfkit/io/atomic_file.hpp"
 #include "dnfkit/io/recording.hpp"
 #include "dnfkit/io/table.hpp"
+#include "dnfkit/pipeline/chain.hpp"
 
 namespace dnfkit::tools {
 namespace {
 
 namespace fs = std::filesystem;
 
-// Settings as given; unset ones fall back to the config file, then to the
-// defaults chosen from the sampling rate.
+// What the command line gave. Chain settings go straight into `settings`
+// as they are parsed, so that they win over the config file read after.
 struct CleanOptions {
   std::vector<std::string> inputs;
-  std::string output, output_dir, config_file, weight_distances, save_weights, load_weights;
+  std::string output, output_dir, config_file, weight_distances, save_chain, load_chain, channel;
   std::string output_format = "tsv";
   unsigned jobs = 1;
   bool quiet = false;
   std::optional<double> fs;
   std::optional<std::size_t> signal_column, reference_column, trigger_column;
-  std::optional<std::size_t> taps, layers, delay, warmup;
-  std::optional<double> learning_rate, power_seconds, lms_step, nlms_step;
-  std::optional<std::string> activation, output_activation;
-  std::optional<std::uint64_t> seed;
-  bool no_normalise = false, no_prefilter = false, float_net = false, bias = false, random_output = false;
-  std::optional<double> mains, signal_highpass, reference_highpass, mains_width, input_gain, divergence_bound;
-  std::optional<std::size_t> prefilter_order;
+  pipeline::ChainSettings settings;
 };
 
 struct Columns {
   std::size_t signal = 0, reference = 0, trigger = 0;  // 1-based, trigger 0 = none
 };
 
-template <class T>
-void take(const toml::table& t, const char* section, const char* key, std::optional<T>& into) {
-  if (into) return;  // the command line wins
-  const auto node = t[section][key];
-  if (!node) return;
-  if constexpr (std::is_same_v<T, std::string>) {
-    if (auto v = node.template value<std::string>()) into = *v;
-    else throw std::runtime_error(std::string("config: ") + section + "." + key + " must be a string");
-  } else if constexpr (std::is_floating_point_v<T>) {
-    if (auto v = node.template value<double>()) into = *v;
-    else throw std::runtime_error(std::string("config: ") + section + "." + key + " must be a number");
-  } else {
-    auto v = node.template value<std::int64_t>();
-    if (!v || *v < 0) throw std::runtime_error(std::string("config: ") + section + "." + key + " must be a non-negative integer");
-    into = static_cast<T>(*v);
+// The daemon's own sections: a dnfkitd configuration is also a `clean`
+// configuration, so that its recording can be cleaned as it streamed.
+constexpr std::string_view daemon_sections[] = {"source", "stream", "record", "channel"};
+
+void read_input_section(const toml::table& root, const pipeline::TomlReader& reader, CleanOptions& o) {
+  const auto* input = reader.table(root, "", "input");
+  if (!input) return;
+  reader.only(*input, "input.", {"fs", "signal_column", "reference_column", "trigger_column"});
+  if (!o.fs) o.fs = reader.number(*input, "input.", "fs");
+  if (o.fs && !(*o.fs > 0)) reader.fail(input->get("fs"), "input.fs", "must be positive");
+  const auto take = [&](const char* key, std::optional<std::size_t>& into, std::uint64_t minimum) {
+    if (!into) {
+      if (const auto v = reader.count(*input, "input.", key, minimum)) into = static_cast<std::size_t>(*v);
+    }
+  };
+  take("signal_column", o.signal_column, 1);
+  take("reference_column", o.reference_column, 1);
+  take("trigger_column", o.trigger_column, 0);
+}
+
+// With --channel LABEL, that [[channel]]'s own chain tables come first.
+void read_channel_settings(const toml::table& root, const pipeline::TomlReader& reader, CleanOptions& o) {
+  const auto* channels = root["channel"].as_array();
+  bool any_own_settings = false;
+  bool found = false;
+  for (std::size_t i = 0; channels && i < channels->size(); ++i) {
+    const auto* ch = (*channels)[i].as_table();
+    if (!ch) continue;  // dnfkitd reports it
+    const std::string where = "channel[" + std::to_string(i) + "].";
+    const bool own = std::any_of(std::begin(pipeline::chain_sections), std::end(pipeline::chain_sections),
+                                 [&](std::string_view s) { return ch->contains(s); });
+    any_own_settings = any_own_settings || own;
+    if (!o.channel.empty() && pipeline::channel_label(*ch, reader, where) == o.channel) {
+      o.settings.read(*ch, reader, where);
+      found = true;
+    }
+  }
+  if (!o.channel.empty() && !found) {
+    throw std::runtime_error(reader.file() + ": no [[channel]] labelled '" + o.channel + "'");
+  }
+  if (o.channel.empty() && any_own_settings) {
+    throw std::runtime_error(reader.file() + ": its channels have settings of their own: choose one with --channel LABEL");
   }
 }
 
 void read_config_file(CleanOptions& o) {
-  if (o.config_file.empty()) return;
-  toml::table t;
-  try {
-    t = toml::parse_file(o.config_file);
-  } catch (const toml::parse_error& e) {
-    throw std::runtime_error(o.config_file + ":" + std::to_string(e.source().begin.line) + ": " +
-                             std::string(e.description()));
+  if (o.config_file.empty()) {
+    if (!o.channel.empty()) throw std::runtime_error("--channel names a [[channel]] of a --config file");
+    return;
   }
-  static const std::vector<std::pair<std::string, std::vector<std::string>>> known{
-      {"input", {"fs", "signal_column", "reference_column", "trigger_column"}},
-      {"dnf", {"taps", "layers", "delay", "warmup", "learning_rate", "activation", "output_activation", "seed",
-               "normalise", "power_seconds", "float", "bias", "input_gain", "divergence_bound",
-               "random_output_weights"}},
-      {"prefilter", {"enabled", "order", "mains", "signal_highpass", "reference_highpass", "mains_width"}},
-      {"baselines", {"lms_step", "nlms_step"}}};
-  for (const auto& [section, node] : t) {
-    const auto it = std::find_if(known.begin(), known.end(), [&](const auto& k) { return k.first == section.str(); });
-    if (it == known.end() || !node.is_table()) {
-      throw std::runtime_error(o.config_file + ": unknown section [" + std::string(section.str()) + "]");
-    }
-    for (const auto& [key, value] : *node.as_table()) {
-      if (std::find(it->second.begin(), it->second.end(), key.str()) == it->second.end()) {
-        throw std::runtime_error(o.config_file + ":" + std::to_string(value.source().begin.line) + ": unknown key " +
-                                 std::string(section.str()) + "." + std::string(key.str()));
-      }
-    }
+  const auto root = pipeline::TomlReader::parse_file(o.config_file);
+  const pipeline::TomlReader reader(o.config_file);
+  for (const auto& [section, node] : root) {
+    const auto name = section.str();
+    const bool known = name == "input" ||
+                       std::find(std::begin(pipeline::chain_sections), std::end(pipeline::chain_sections), name) !=
+                           std::end(pipeline::chain_sections) ||
+                       std::find(std::begin(daemon_sections), std::end(daemon_sections), name) != std::end(daemon_sections);
+    if (!known) reader.fail(&node, std::string(name), "unknown section");
   }
-  take(t, "input", "fs", o.fs);
-  take(t, "input", "signal_column", o.signal_column);
-  take(t, "input", "reference_column", o.reference_column);
-  take(t, "input", "trigger_column", o.trigger_column);
-  take(t, "dnf", "taps", o.taps);
-  take(t, "dnf", "layers", o.layers);
-  take(t, "dnf", "delay", o.delay);
-  take(t, "dnf", "warmup", o.warmup);
-  take(t, "dnf", "learning_rate", o.learning_rate);
-  take(t, "dnf", "activation", o.activation);
-  take(t, "dnf", "output_activation", o.output_activation);
-  take(t, "dnf", "power_seconds", o.power_seconds);
-  std::optional<std::size_t> seed;
-  take(t, "dnf", "seed", seed);
-  if (seed && !o.seed) o.seed = *seed;
-  if (auto n = t["dnf"]["normalise"].value<bool>(); n && !*n) o.no_normalise = true;
-  if (auto f = t["dnf"]["float"].value<bool>(); f && *f) o.float_net = true;
-  if (auto b = t["dnf"]["bias"].value<bool>(); b && *b) o.bias = true;
-  if (auto r = t["dnf"]["random_output_weights"].value<bool>(); r && *r) o.random_output = true;
-  take(t, "dnf", "input_gain", o.input_gain);
-  take(t, "dnf", "divergence_bound", o.divergence_bound);
-  take(t, "prefilter", "order", o.prefilter_order);
-  if (auto p = t["prefilter"]["enabled"].value<bool>(); p && !*p) o.no_prefilter = true;
-  take(t, "prefilter", "mains", o.mains);
-  take(t, "prefilter", "signal_highpass", o.signal_highpass);
-  take(t, "prefilter", "reference_highpass", o.reference_highpass);
-  take(t, "prefilter", "mains_width", o.mains_width);
-  take(t, "baselines", "lms_step", o.lms_step);
-  take(t, "baselines", "nlms_step", o.nlms_step);
-}
-
-dnf::CancellerConfig canceller_config(const CleanOptions& o, double fs) {
-  auto c = dnf::CancellerConfig::defaults_for(fs);
-  if (o.taps) c.set_taps(*o.taps);
-  if (o.layers) c.dnf.layers = *o.layers;
-  if (o.delay) c.dnf.signal_delay = *o.delay;
-  if (o.warmup) c.dnf.warmup = *o.warmup;
-  if (o.learning_rate) c.dnf.learning_rate = *o.learning_rate;
-  if (o.activation) c.dnf.activation = dnf::parse_activation(*o.activation);
-  if (o.output_activation) c.dnf.output_activation = dnf::parse_activation(*o.output_activation);
-  if (o.seed) c.dnf.seed = *o.seed;
-  if (o.power_seconds) c.dnf.power_time_constant = *o.power_seconds * fs;
-  c.dnf.normalise = !o.no_normalise;
-  c.dnf.bias = o.bias;
-  c.dnf.zero_output_weights = !o.random_output;
-  if (o.input_gain) c.dnf.input_gain = *o.input_gain;
-  if (o.divergence_bound) c.dnf.divergence_bound = *o.divergence_bound;
-  if (o.prefilter_order) c.prefilter.order = static_cast<int>(*o.prefilter_order);
-  c.prefilter.enabled = !o.no_prefilter;
-  if (o.mains) c.prefilter.mains = *o.mains;
-  if (o.signal_highpass) c.prefilter.signal_highpass = *o.signal_highpass;
-  if (o.reference_highpass) c.prefilter.reference_highpass = *o.reference_highpass;
-  if (o.mains_width) c.prefilter.mains_width = *o.mains_width;
-  if (o.lms_step) c.lms_step = *o.lms_step;
-  if (o.nlms_step) c.nlms_step = *o.nlms_step;
-  c.validate();
-  return c;
+  read_input_section(root, reader, o);
+  read_channel_settings(root, reader, o);
+  o.settings.read(root, reader);
 }
 
 Columns columns_for(const CleanOptions& o, const fs::path& input) {
@@ -201,57 +154,29 @@ class Progress {
   std::size_t last_ = 101;
 };
 
-// What running the chain over a recording leaves for the summary.
-struct ChainResult {
-  double before = 0, after = 0;
-  std::size_t delay = 0, divergences = 0, nonfinite = 0;
-};
+// The chain for one recording: loaded whole from a saved chain (the
+// settings given must agree with it), or built from the settings.
+pipeline::Chain make_chain(const CleanOptions& o, double fs) {
+  if (o.load_chain.empty()) return pipeline::Chain(o.settings.resolve(fs));
+  auto chain = pipeline::Chain::load(o.load_chain);
+  o.settings.check_matches(chain.config(), o.load_chain);
+  if (chain.config().canceller.fs != fs) {
+    throw std::runtime_error(o.load_chain + ": the chain ran at " + dsp::format_number(chain.config().canceller.fs) +
+                             " Hz, the recording is at " + dsp::format_number(fs) + " Hz");
+  }
+  return chain;
+}
 
-template <class T>
-ChainResult run_chain(const CleanOptions& o, const dnf::CancellerConfig& config, double fs,
-                      const std::vector<double>& signal, const std::vector<double>& reference,
-                      const std::vector<double>& trigger, const fs::path& input, const fs::path& output,
-                      bool show_progress) {
-  dnf::BasicNoiseCanceller<T> chain(config);
-  if (!o.load_weights.empty()) {
-    std::ifstream w(o.load_weights);
-    if (!w) throw std::runtime_error(o.load_weights + ": cannot open");
-    chain.dnf() = dnf::BasicDeepNeuronalFilter<T>::load(w);
+void write_weight_distances(const std::string& file, const pipeline::CleanedRecording& cleaned) {
+  io::AtomicFile side(file);
+  std::vector<std::string> header{"time"};
+  std::vector<const std::vector<double>*> columns{&cleaned.distance_times};
+  for (std::size_t l = 0; l < cleaned.distances.size(); ++l) {
+    header.push_back("layer" + std::to_string(l + 1));
+    columns.push_back(&cleaned.distances[l]);
   }
-  const std::size_t n = signal.size();
-  Progress progress(show_progress && !o.quiet, input.filename().string());
-  auto cleaned = run_canceller(chain, fs, signal, reference, trigger,
-                               [&](std::size_t done, std::size_t total) { progress.update(done, total); });
-  auto& out = cleaned.output;
-
-  // Noise-band figures for the summary, on the signal and DNF columns.
-  const std::size_t skip = std::min(n, config.dnf.warmup);
-  ChainResult result{noise_band_power(out.channels[1], fs, skip), noise_band_power(out.channels[2], fs, skip),
-                     cleaned.delay, cleaned.divergences, cleaned.nonfinite};
-  if (io::file_kind(output) != io::FileKind::text) {
-    // Rate-carrying formats need no time column.
-    out.channels.erase(out.channels.begin());
-    out.labels.erase(out.labels.begin());
-  }
-  io::write_recording(output, out);
-  if (!o.weight_distances.empty()) {
-    io::AtomicFile side(o.weight_distances);
-    std::vector<std::string> header{"time"};
-    std::vector<const std::vector<double>*> cols_out{&cleaned.distance_times};
-    for (std::size_t l = 0; l < cleaned.distances.size(); ++l) {
-      header.push_back("layer" + std::to_string(l + 1));
-      cols_out.push_back(&cleaned.distances[l]);
-    }
-    io::write_table(side.stream(), header, cols_out);
-    side.commit();
-  }
-  if (!o.save_weights.empty()) {
-    io::AtomicFile w(o.save_weights);
-    chain.dnf().save(w.stream());
-    w.commit();
-  }
-
-  return result;
+  io::write_table(side.stream(), header, columns);
+  side.commit();
 }
 
 std::string clean_one(const CleanOptions& o, const fs::path& input, const fs::path& output, bool show_progress) {
@@ -271,20 +196,35 @@ std::string clean_one(const CleanOptions& o, const fs::path& input, const fs::pa
     }
   }
 
-  const auto config = canceller_config(o, fs);
-  const auto r = o.float_net ? run_chain<float>(o, config, fs, signal, reference, trigger, input, output, show_progress)
-                             : run_chain<double>(o, config, fs, signal, reference, trigger, input, output, show_progress);
+  auto chain = make_chain(o, fs);
+  const auto& config = chain.config().canceller;
+  Progress progress(show_progress && !o.quiet, input.filename().string());
+  auto cleaned = chain.run(signal, reference, trigger, [&](std::size_t done, std::size_t total) { progress.update(done, total); });
   const std::size_t n = signal.size();
+  // Noise-band figures for the summary, on the signal and DNF columns.
+  const std::size_t skip = std::min(n, config.dnf.warmup);
+  const double before = noise_band_power(pipeline::column(cleaned.output, dnf::Output::signal), fs, skip);
+  const double after = noise_band_power(pipeline::column(cleaned.output, dnf::Output::dnf), fs, skip);
+  auto& out = cleaned.output;
+  if (io::file_kind(output) != io::FileKind::text) {
+    // Rate-carrying formats need no time column.
+    out.channels.erase(out.channels.begin());
+    out.labels.erase(out.labels.begin());
+  }
+  io::write_recording(output, out);
+  if (!o.weight_distances.empty()) write_weight_distances(o.weight_distances, cleaned);
+  if (!o.save_chain.empty()) chain.save(o.save_chain);
+
   const double seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
-  char text[1024];
+  char text[1200];
   std::snprintf(text, sizeof text,
-                "%s -> %s: %zu samples (%.1f s at %g Hz), DNF %zu taps, %zu layers, delay %zu samples. "
+                "%s -> %s: %zu samples (%.1f s at %g Hz), DNF %zu taps, %zu layers, delay %zu samples%s%s. "
                 "Noise-band (5-%g Hz) power after the warm-up: %.3e before, %.3e after the DNF (%+.1f dB). "
                 "Divergence events %zu, non-finite samples %zu. %.2f s wall time, %.0f samples/s.",
                 input.string().c_str(), output.string().c_str(), n, static_cast<double>(n) / fs, fs, config.dnf.taps,
-                config.dnf.layers, r.delay, std::min(125.0, fs / 2), r.before, r.after,
-                10 * std::log10(r.after / r.before), r.divergences, r.nonfinite, seconds,
-                static_cast<double>(n) / seconds);
+                config.dnf.layers, cleaned.delay, o.load_chain.empty() ? "" : ", settings and weights from ",
+                o.load_chain.c_str(), std::min(125.0, fs / 2), before, after, 10 * std::log10(after / before),
+                cleaned.divergences, cleaned.nonfinite, seconds, static_cast<double>(n) / seconds);
   return text;
 }
 
@@ -299,8 +239,8 @@ int run_clean(CleanOptions& o) {
     return 0;
   }
   if (!fs::is_directory(o.output_dir)) throw std::runtime_error(o.output_dir + ": not a folder");
-  if (!o.weight_distances.empty() || !o.save_weights.empty()) {
-    throw std::runtime_error("--weight-distances and --save-weights name one file: use them with -o, one input at a time");
+  if (!o.weight_distances.empty() || !o.save_chain.empty()) {
+    throw std::runtime_error("--weight-distances and --save-chain name one file: use them with -o, one input at a time");
   }
   // One output per input name: two inputs with the same stem would overwrite each other.
   std::vector<std::string> stems;
@@ -340,6 +280,36 @@ int run_clean(CleanOptions& o) {
   return 0;
 }
 
+// A flag that sets one chain setting; its help text is the schema's.
+template <class T>
+void add_setting_option(CLI::App* cmd, const std::shared_ptr<CleanOptions>& o, const std::string& names,
+                        std::string_view key) {
+  const std::string flag = names.substr(names.rfind(',') + 1);
+  cmd->add_option_function<T>(
+      names, [o, key, flag](const T& v) { o->settings.set(key, pipeline::SettingValue(v), flag); },
+      std::string(pipeline::chain_setting(key).help) + " [" + std::string(key) + "]");
+}
+
+void add_setting_flag(CLI::App* cmd, const std::shared_ptr<CleanOptions>& o, const std::string& name,
+                      std::string_view key, bool value, const std::string& help) {
+  cmd->add_flag_function(name, [o, key, name, value](std::int64_t) { o->settings.set(key, value, name); },
+                         help + " [" + std::string(key) + " = " + (value ? "true" : "false") + "]");
+}
+
+// --baselines none | lms,nlms,laplace
+void set_baselines(CleanOptions& o, const std::vector<std::string>& names) {
+  bool lms = false, nlms = false, laplace = false;
+  for (const auto& n : names) {
+    if (n == "lms") lms = true;
+    else if (n == "nlms") nlms = true;
+    else if (n == "laplace") laplace = true;
+    else if (n != "none") throw CLI::ValidationError("--baselines", "'" + n + "': expected none, lms, nlms or laplace");
+  }
+  o.settings.set("baselines.lms", lms, "--baselines");
+  o.settings.set("baselines.nlms", nlms, "--baselines");
+  o.settings.set("baselines.laplace", laplace, "--baselines");
+}
+
 }  // namespace
 
 Action add_clean_command(CLI::App& app) {
@@ -350,38 +320,48 @@ Action add_clean_command(CLI::App& app) {
   cmd->add_option("-O,--output-dir", o->output_dir, "Output folder for several inputs");
   cmd->add_option("--format", o->output_format, "Output extension with -O")->check(CLI::IsMember({"tsv", "edf", "bdf", "wav", "flac"}));
   cmd->add_option("-j,--jobs", o->jobs, "Files cleaned at once with -O")->check(CLI::Range(1u, 256u));
-  cmd->add_option("--config", o->config_file, "TOML settings ([input], [dnf], [prefilter], [baselines])")->check(CLI::ExistingFile);
+  cmd->add_option("--config", o->config_file,
+                  "TOML settings ([input], [dnf], [prefilter], [baselines]; a dnfkitd configuration too)")
+      ->check(CLI::ExistingFile);
+  cmd->add_option("--channel", o->channel, "With a dnfkitd --config: the [[channel]] whose own settings apply");
   cmd->add_option("--fs", o->fs, "Sampling rate in Hz (required for text files)")->check(CLI::PositiveNumber);
   cmd->add_option("--signal-column", o->signal_column, "1-based column/channel of the signal (default 2 text, 1 audio/EDF)");
   cmd->add_option("--reference-column", o->reference_column, "1-based column/channel of the reference (default 3 text, 2 audio/EDF)");
   cmd->add_option("--trigger-column", o->trigger_column, "1-based trigger column, 0 = none (default 4 text; EDF: annotations)");
-  cmd->add_option("--taps", o->taps, "Delay-line taps (default fs/5)")->check(CLI::Range(std::size_t{1}, std::size_t{100000}));
-  cmd->add_option("--layers", o->layers, "Layers including the output neuron (default 3)")->check(CLI::Range(std::size_t{1}, std::size_t{64}));
-  cmd->add_option("--delay", o->delay, "Signal delay in samples (default taps/2)");
-  cmd->add_option("--warmup", o->warmup, "Samples without learning (default 3 fs/0.5 + taps)");
-  cmd->add_option("--eta,--learning-rate", o->learning_rate, "DNF learning rate (default 0.01)");
-  cmd->add_option("--activation", o->activation, "Hidden activation: tanh, shifted_logistic, relu, linear");
-  cmd->add_option("--output-activation", o->output_activation, "Output activation (default linear)");
-  cmd->add_option("--seed", o->seed, "Seed of the initial weights");
-  cmd->add_option("--power-seconds", o->power_seconds, "Time constant of the running RMS normalisation (default 10 s)");
-  cmd->add_flag("--no-normalise", o->no_normalise, "Feed raw values to the net (the published form)");
-  cmd->add_flag("--no-prefilter", o->no_prefilter, "Skip the high-pass and mains band-stop pre-filters");
-  cmd->add_flag("--float", o->float_net, "Run the DNF's net in single precision (faster)");
-  cmd->add_flag("--bias", o->bias, "Give the neurons a bias (off: signals are DC-free)");
-  cmd->add_flag("--random-output-weights", o->random_output, "Start the output neuron from random weights (published form)");
-  cmd->add_option("--input-gain", o->input_gain, "Multiplies the net's inputs with --no-normalise (published: 1000/taps)");
-  cmd->add_option("--divergence-bound", o->divergence_bound, "Net output beyond which the net is reset (default 1000)");
-  cmd->add_option("--prefilter-order", o->prefilter_order, "Butterworth order of each pre-filter (default 2)")
-      ->check(CLI::Range(std::size_t{1}, std::size_t{16}));
-  cmd->add_option("--mains", o->mains, "Mains frequency: 50, 60, or 0 for no band-stop");
-  cmd->add_option("--signal-highpass", o->signal_highpass, "Signal high-pass in Hz (default 0.5)");
-  cmd->add_option("--reference-highpass", o->reference_highpass, "Reference high-pass in Hz (default 20)");
-  cmd->add_option("--mains-width", o->mains_width, "Band-stop width in Hz (default 2.5)");
-  cmd->add_option("--lms-step", o->lms_step, "LMS baseline step");
-  cmd->add_option("--nlms-step", o->nlms_step, "NLMS baseline step");
+  add_setting_option<std::uint64_t>(cmd, o, "--taps", "dnf.taps");
+  add_setting_option<std::uint64_t>(cmd, o, "--layers", "dnf.layers");
+  add_setting_option<std::uint64_t>(cmd, o, "--delay", "dnf.delay");
+  add_setting_option<std::uint64_t>(cmd, o, "--warmup", "dnf.warmup");
+  add_setting_option<double>(cmd, o, "--eta,--learning-rate", "dnf.learning_rate");
+  add_setting_option<std::string>(cmd, o, "--activation", "dnf.activation");
+  add_setting_option<std::string>(cmd, o, "--output-activation", "dnf.output_activation");
+  add_setting_option<std::uint64_t>(cmd, o, "--seed", "dnf.seed");
+  add_setting_option<double>(cmd, o, "--power-seconds", "dnf.power_seconds");
+  add_setting_flag(cmd, o, "--no-normalise", "dnf.normalise", false, "Feed raw values to the net (the published form)");
+  add_setting_flag(cmd, o, "--no-prefilter", "prefilter.enabled", false, "Skip the high-pass and mains band-stop pre-filters");
+  add_setting_flag(cmd, o, "--float", "dnf.float", true, "Run the DNF's net in single precision (faster)");
+  add_setting_flag(cmd, o, "--bias", "dnf.bias", true, "Give the neurons a bias (off: signals are DC-free)");
+  add_setting_flag(cmd, o, "--random-output-weights", "dnf.random_output_weights", true,
+                   "Start the output neuron from random weights (published form)");
+  add_setting_option<double>(cmd, o, "--input-gain", "dnf.input_gain");
+  add_setting_option<double>(cmd, o, "--divergence-bound", "dnf.divergence_bound");
+  add_setting_option<std::uint64_t>(cmd, o, "--prefilter-order", "prefilter.order");
+  add_setting_option<double>(cmd, o, "--mains", "prefilter.mains");
+  add_setting_option<double>(cmd, o, "--signal-highpass", "prefilter.signal_highpass");
+  add_setting_option<double>(cmd, o, "--reference-highpass", "prefilter.reference_highpass");
+  add_setting_option<double>(cmd, o, "--mains-width", "prefilter.mains_width");
+  add_setting_option<double>(cmd, o, "--lms-step", "baselines.lms_step");
+  add_setting_option<double>(cmd, o, "--nlms-step", "baselines.nlms_step");
+  cmd->add_option_function<std::vector<std::string>>(
+         "--baselines", [o](const std::vector<std::string>& v) { set_baselines(*o, v); },
+         "Baselines to compute: none, or any of lms nlms laplace (default all)")
+      ->delimiter(',');
   cmd->add_option("--weight-distances", o->weight_distances, "Write per-layer weight distances (TSV, 10 per second)");
-  cmd->add_option("--save-weights", o->save_weights, "Write the trained DNF (settings and weights)");
-  cmd->add_option("--load-weights", o->load_weights, "Start from a saved DNF")->check(CLI::ExistingFile);
+  cmd->add_option("--save-chain,--save-weights", o->save_chain,
+                  "Write the whole trained chain: settings, DNF and baseline weights (TOML)");
+  cmd->add_option("--load-chain,--load-weights", o->load_chain,
+                  "Start from a saved chain; its settings apply, and any setting given must agree")
+      ->check(CLI::ExistingFile);
   cmd->add_flag("-q,--quiet", o->quiet, "No progress bar");
   return [o] { return run_clean(*o); };
 }

@@ -22,7 +22,7 @@
 #include <vector>
 
 #include "analysis.hpp"
-#include "cleaning.hpp"
+#include "dnfkit/pipeline/chain.hpp"
 #include "commands.hpp"
 #include "dnfkit/datasets/semi_synthetic.hpp"
 #include "dnfkit/dsp/evoked.hpp"
@@ -42,8 +42,8 @@ struct BenchmarkOptions {
   bool json = false;
 };
 
-constexpr const char* kColumns[] = {"signal", "dnf", "lms", "laplace"};
-constexpr std::size_t kFilters = 4;
+constexpr auto& kCompared = dnf::compared_outputs;
+constexpr std::size_t kFilters = kCompared.size();
 
 // Largest value of the average between 0.2 and 0.45 s: the P300 peak.
 double peak(const std::vector<double>& average, double fs) {
@@ -85,23 +85,23 @@ int run_benchmark(const BenchmarkOptions& o) {
     const auto inner = finite_column(rec, 1, "inner"), outer = finite_column(rec, 2, "outer");
     const auto semi = datasets::add_evoked_potentials(
         inner, outer, {.fs = fs, .alpha = o.alpha, .first_onset = start, .seed = o.seed + f});
-    auto with = clean(config, semi.inner, semi.outer, semi.trigger);
-    const auto without = clean(config, inner, outer, semi.trigger);
-    const auto& trigger = column(with.output, "trigger");
+    auto with = pipeline::clean({config}, semi.inner, semi.outer, semi.trigger);
+    const auto without = pipeline::clean({config}, inner, outer, semi.trigger);
+    const auto& trigger = pipeline::column(with.output, dnf::Output::trigger);
     SnrRecording row{files[f].filename().string(), {}};
     const auto truth = dnf::clean_as_output(semi.evoked, config);
     const double truth_peak = peak(dsp::paper_evoked(truth, trigger, snr_config.evoked).average, fs);
     for (std::size_t k = 0; k < kFilters; ++k) {
-      const auto& x = column(with.output, kColumns[k]);
+      const auto& x = pipeline::column(with.output, kCompared[k]);
       row.columns.push_back(dsp::paper_snr(x, trigger, snr_config));
-      const auto through = difference(x, column(without.output, kColumns[k]));
+      const auto through = difference(x, pipeline::column(without.output, kCompared[k]));
       kept[k].push_back(peak(dsp::paper_evoked(through, trigger, snr_config.evoked).average, fs) / truth_peak);
     }
     rows.push_back(std::move(row));
     report.push_back({files[f].filename().string(), std::move(with.output), std::move(with.distance_times),
                       std::move(with.distances)});
   }
-  const auto summary = summarise_snr({kColumns, kColumns + kFilters}, rows, snr_config);
+  const auto summary = summarise_snr(pipeline::labels_of(kCompared), rows, snr_config);
 
   char line[256];
   std::string text = "Semi-synthetic P300 benchmark: " + std::to_string(files.size()) + " recordings of " +
@@ -114,8 +114,15 @@ int run_benchmark(const BenchmarkOptions& o) {
   text += snr_text(summary);
   text += "\nP300 peak kept (peak of the averaged output difference with/without the waveform, over the peak of the "
           "waveform through the pre-filter):\n";
-  std::snprintf(line, sizeof line, "%-32s %8s %8s %8s %8s\n", "recording", "inner", "dnf", "lms", "laplace");
+  std::snprintf(line, sizeof line, "%-32s", "recording");
   text += line;
+  for (const auto o : kCompared) {
+    std::snprintf(line, sizeof line, " %8s", o == dnf::Output::signal ? "inner" : std::string(dnf::label_of(o)).c_str());
+    text += line;
+  }
+  std::snprintf(line, sizeof line, "\n");
+  text += line;
+  static_assert(kFilters == 4, "the rows below print four columns");
   for (std::size_t r = 0; r < rows.size(); ++r) {
     std::snprintf(line, sizeof line, "%-32s %7.1f%% %7.1f%% %7.1f%% %7.1f%%\n", rows[r].name.c_str(), 100 * kept[0][r],
                   100 * kept[1][r], 100 * kept[2][r], 100 * kept[3][r]);
@@ -139,7 +146,7 @@ int run_benchmark(const BenchmarkOptions& o) {
     j["alpha"] = o.alpha;
     j["seed"] = o.seed;
     j["learning_rate"] = config.dnf.learning_rate;
-    for (std::size_t k = 0; k < kFilters; ++k) j["peak_kept"][kColumns[k]] = kept[k];
+    for (std::size_t k = 0; k < kFilters; ++k) j["peak_kept"][std::string(dnf::label_of(kCompared[k]))] = kept[k];
     write_text(o.json_file, j.dump(2) + "\n");
   }
   if (!o.report.empty()) {

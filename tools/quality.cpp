@@ -7,8 +7,10 @@
 #include <cmath>
 #include <cstdio>
 #include <filesystem>
+#include <iterator>
 #include <memory>
 #include <string>
+#include <utility>
 #include <vector>
 
 #include "commands.hpp"
@@ -16,6 +18,7 @@
 #include "dnfkit/dnf/noise_canceller.hpp"
 #include "dnfkit/dsp/quality.hpp"
 #include "dnfkit/io/recording.hpp"
+#include "dnfkit/pipeline/chain.hpp"
 
 namespace dnfkit::tools {
 namespace {
@@ -28,8 +31,11 @@ struct QualityOptions {
   std::string datasets = "../shared/datasets";
 };
 
-constexpr const char* kNames[] = {"inner", "DNF", "LMS", "NLMS", "Laplace"};
-constexpr std::size_t kOutputs = 5;
+// The outputs scored, with the names the tables print.
+constexpr std::pair<dnf::Output, const char*> kScored[] = {
+    {dnf::Output::signal, "inner"}, {dnf::Output::dnf, "DNF"}, {dnf::Output::lms, "LMS"},
+    {dnf::Output::nlms, "NLMS"}, {dnf::Output::laplace, "Laplace"}};
+constexpr std::size_t kOutputs = std::size(kScored);
 
 struct Outputs {
   std::vector<double> column[kOutputs];
@@ -37,14 +43,11 @@ struct Outputs {
 
 Outputs run_chain(const dnf::CancellerConfig& config, const std::vector<double>& signal,
                   const std::vector<double>& reference, std::size_t* divergences = nullptr) {
-  dnf::NoiseCanceller chain(config);
+  const std::vector<double> no_trigger(signal.size(), 0.0);
+  auto cleaned = pipeline::clean({config}, signal, reference, no_trigger);
   Outputs o;
-  for (std::size_t i = 0; i < signal.size(); ++i) {
-    const auto s = chain.process(signal[i], reference[i]);
-    const double v[] = {s.signal, s.dnf, s.lms, s.nlms, s.laplace};
-    for (std::size_t k = 0; k < kOutputs; ++k) o.column[k].push_back(v[k]);
-  }
-  if (divergences) *divergences = chain.dnf().divergence_events();
+  for (std::size_t k = 0; k < kOutputs; ++k) o.column[k] = pipeline::column(cleaned.output, kScored[k].first);
+  if (divergences) *divergences = cleaned.divergences;
   return o;
 }
 
@@ -74,7 +77,7 @@ void simulated(datasets::SimModel model, const QualityOptions& o) {
               model == datasets::SimModel::published ? "published" : "ring (default)", fs, o.seeds, o.seconds);
   std::printf("  %-8s %9s %9s %7s %16s\n", "output", "SNR dB", "SI-SNR dB", "gain", "residual 5-125Hz");
   for (std::size_t k = 0; k < kOutputs; ++k) {
-    std::printf("  %-8s %9.2f %9.2f %7.2f %16.3e\n", kNames[k], sum[k][0] / o.seeds, sum[k][1] / o.seeds,
+    std::printf("  %-8s %9.2f %9.2f %7.2f %16.3e\n", kScored[k].second, sum[k][0] / o.seeds, sum[k][1] / o.seeds,
                 sum[k][2] / o.seeds, sum[k][3] / o.seeds);
   }
   if (model == datasets::SimModel::published) {
@@ -96,7 +99,9 @@ void real(const QualityOptions& o, const char* name, const char* what) {
   std::sort(files.begin(), files.end());
   std::printf("\nreal recordings, %s (%s, fs 250 Hz): noise-band 5-125 Hz power after the warm-up, in V^2\n",
               folder.string().c_str(), what);
-  std::printf("  %-28s %11s %11s %11s %11s %11s %6s\n", "file", "inner", "DNF", "LMS", "NLMS", "Laplace", "diverg");
+  std::printf("  %-28s", "file");
+  for (const auto& [output, name] : kScored) std::printf(" %11s", name);
+  std::printf(" %6s\n", "diverg");
   double log_sum[kOutputs] = {};
   for (const auto& file : files) {
     const auto rec = io::read_recording(file);

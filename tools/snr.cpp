@@ -10,6 +10,7 @@
 
 #include "analysis.hpp"
 #include "commands.hpp"
+#include "dnfkit/pipeline/chain.hpp"
 #include "snr_summary.hpp"
 
 namespace dnfkit::tools {
@@ -17,7 +18,7 @@ namespace {
 
 struct SnrOptions {
   std::vector<std::string> files;
-  std::vector<std::string> columns{"signal", "dnf", "lms", "laplace"};
+  std::vector<std::string> columns = pipeline::labels_of(dnf::compared_outputs);
   std::string band = "5:125", output;
   std::optional<std::string> trigger_column;
   std::optional<double> fs;

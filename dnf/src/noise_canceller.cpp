@@ -1,5 +1,6 @@
 #include "dnfkit/dnf/noise_canceller.hpp"
 
+#include <algorithm>
 #include <cmath>
 #include <stdexcept>
 #include <string>
@@ -22,8 +23,26 @@ const CancellerConfig& validated(const CancellerConfig& c) {
   return c;
 }
 
+// What differs between two DNF settings that decide its shape and timing,
+// as "taps 150 against 50"; empty when they agree.
+std::string shape_difference(const DnfConfig& have, const DnfConfig& want) {
+  std::string d;
+  const auto note = [&](const char* what, std::size_t a, std::size_t b) {
+    if (a != b) d += (d.empty() ? "" : ", ") + std::string(what) + " " + std::to_string(a) + " against " + std::to_string(b);
+  };
+  note("taps", have.taps, want.taps);
+  note("layers", have.layers, want.layers);
+  note("delay", have.delay(), want.delay());
+  return d;
+}
 
 }  // namespace
+
+std::size_t PrefilterConfig::settling_samples(double fs) const {
+  if (!enabled) return 0;
+  const double slowest = std::min(signal_highpass, reference_highpass);
+  return static_cast<std::size_t>(std::lround(3.0 * fs / slowest));
+}
 
 std::vector<dsp::SecondOrderSection> prefilter_sections(const PrefilterConfig& p, double fs, double highpass) {
   if (!p.enabled) return {};
@@ -47,9 +66,32 @@ std::vector<double> clean_as_output(std::span<const double> clean, const Cancell
   return out;
 }
 
+std::vector<OutputColumn> computed_columns(const BaselineSet& b) {
+  std::vector<OutputColumn> columns;
+  for (const auto& c : output_columns) {
+    if ((c.output == Output::lms && !b.lms) || (c.output == Output::nlms && !b.nlms) ||
+        (c.output == Output::laplace && !b.laplace)) {
+      continue;
+    }
+    columns.push_back(c);
+  }
+  return columns;
+}
+
 void CancellerConfig::validate() const {
   if (!std::isfinite(fs) || fs <= 0.0) {
     throw std::invalid_argument("sampling rate " + format_number(fs) + " Hz must be positive");
+  }
+  if (prefilter.enabled) {
+    for (const double f : {prefilter.signal_highpass, prefilter.reference_highpass}) {
+      if (!(f > 0.0 && f < fs / 2)) {
+        throw std::invalid_argument("high-pass " + format_number(f) + " Hz must lie between 0 and fs/2 = " +
+                                    format_number(fs / 2) + " Hz");
+      }
+    }
+    if (prefilter.order < 1 || prefilter.order > 16) {
+      throw std::invalid_argument("pre-filter order " + std::to_string(prefilter.order) + " must be 1..16");
+    }
   }
   if (prefilter.enabled && prefilter.mains != 0.0 && !(prefilter.mains_width > 0.0)) {
     throw std::invalid_argument("mains band-stop width " + format_number(prefilter.mains_width) +
@@ -63,15 +105,13 @@ void CancellerConfig::validate() const {
 CancellerConfig CancellerConfig::defaults_for(double fs) {
   CancellerConfig c;
   c.fs = fs;
-  c.set_taps(std::max<std::size_t>(2, static_cast<std::size_t>(std::lround(fs / 5.0))));
+  c.dnf.taps = std::max<std::size_t>(2, static_cast<std::size_t>(std::lround(fs / 5.0)));
+  c.dnf.warmup = c.default_warmup();
   c.dnf.power_time_constant = 10.0 * fs;
   return c;
 }
 
-void CancellerConfig::set_taps(std::size_t taps) {
-  dnf.taps = taps;
-  dnf.warmup = static_cast<std::size_t>(std::lround(3.0 * fs / 0.5)) + taps;
-}
+std::size_t CancellerConfig::default_warmup() const { return prefilter.settling_samples(fs) + dnf.taps; }
 
 template <class T>
 BasicNoiseCanceller<T>::BasicNoiseCanceller(const CancellerConfig& config)
@@ -82,12 +122,30 @@ BasicNoiseCanceller<T>::BasicNoiseCanceller(const CancellerConfig& config)
       reference_delay_(config.dnf.delay() + 1),
       trigger_delay_(config.dnf.delay() + 1),
       lms_({.taps = config.dnf.taps, .step = config.lms_step}),
-      nlms_({.taps = config.dnf.taps, .step = config.nlms_step, .normalised = true}) {}
+      nlms_({.taps = config.dnf.taps, .step = config.nlms_step, .normalised = true}),
+      reference_power_(config.dnf.power_time_constant),
+      signal_power_(config.dnf.power_time_constant) {}
 
 template <class T>
 std::size_t BasicNoiseCanceller<T>::nonfinite_events() const noexcept {
   return (signal_prefilter_ ? signal_prefilter_->nonfinite_events() : 0) +
          (reference_prefilter_ ? reference_prefilter_->nonfinite_events() : 0);
+}
+
+template <class T>
+void BasicNoiseCanceller<T>::restore(BasicDeepNeuronalFilter<T> dnf, std::span<const double> lms_weights,
+                                     std::span<const double> nlms_weights) {
+  if (const auto d = shape_difference(dnf.config(), config_.dnf); !d.empty()) {
+    throw std::invalid_argument("the saved DNF does not fit this chain: " + d);
+  }
+  if (lms_weights.size() != config_.dnf.taps || nlms_weights.size() != config_.dnf.taps) {
+    throw std::invalid_argument("the saved baselines have " + std::to_string(lms_weights.size()) + " and " +
+                                std::to_string(nlms_weights.size()) + " taps, the chain " +
+                                std::to_string(config_.dnf.taps));
+  }
+  dnf_ = std::move(dnf);
+  lms_.set_weights(lms_weights);
+  nlms_.set_weights(nlms_weights);
 }
 
 template <class T>
@@ -102,57 +160,72 @@ CleanedSample BasicNoiseCanceller<T>::process(double signal, double reference, d
   out.trigger = trigger_delay_[delay()];
   reference_delay_.push(r);
   out.reference = reference_delay_[delay()];
-  if (!config_.baselines) return out;
+  if (config_.baselines.laplace) out.laplace = out.signal - out.reference;
+  if (config_.baselines.lms || config_.baselines.nlms) run_baselines(s, r, out);
+  return out;
+}
 
-  out.laplace = out.signal - out.reference;
+template <class T>
+void BasicNoiseCanceller<T>::run_baselines(double s, double r, CleanedSample& out) {
   if (!std::isfinite(s) || !std::isfinite(r)) {
     // The DNF has already reset itself; the baselines restart their windows.
     lms_.reset();
     nlms_.reset();
-    out.lms = out.nlms = out.laplace;
-    return out;
+    reference_power_.reset();
+    signal_power_.reset();
+    samples_ = 0;
+    out.lms = out.nlms = out.signal - out.reference;
+    return;
   }
-  // The same unit-RMS scaling as the DNF's, from the DNF's running powers.
-  const double in_scale = dsp::inverse_rms(dnf_.reference_power());
-  const double out_scale = std::sqrt(dnf_.signal_power());
+  ++samples_;
+  // The same unit-RMS scaling as the DNF's.
+  const double in_scale = dsp::inverse_rms(reference_power_.push(r));
+  const double out_scale = std::sqrt(signal_power_.push(s));
   const double learn_scale = out_scale > 0.0 ? 1.0 / out_scale : 0.0;
-  const bool learn = dnf_.samples() > config_.dnf.warmup;
+  const bool learn = samples_ > config_.dnf.warmup;
   const auto run = [&](dsp::LmsFilter<double>& f) {
     const double y = f.filter(r * in_scale) * out_scale;
     const double e = out.signal - y;
     if (learn) f.update(e * learn_scale);
     return e;
   };
-  out.lms = run(lms_);
-  out.nlms = run(nlms_);
-  return out;
+  if (config_.baselines.lms) out.lms = run(lms_);
+  if (config_.baselines.nlms) out.nlms = run(nlms_);
 }
 
 template class BasicNoiseCanceller<double>;
 template class BasicNoiseCanceller<float>;
 
-CancellerBank::CancellerBank(const CancellerConfig& config, std::vector<ChannelRoute> routes, std::size_t frame_width)
-    : routes_(std::move(routes)), frame_width_(frame_width) {
-  if (routes_.empty()) throw std::invalid_argument("CancellerBank: no channel to clean");
-  for (const auto& r : routes_) {
-    if (r.signal >= frame_width_ || r.reference >= frame_width_) {
-      throw std::invalid_argument("CancellerBank: channel " + std::to_string(r.signal) + " or reference " +
-                                  std::to_string(r.reference) + " outside a frame of " +
+CancellerBank::CancellerBank(std::vector<BankChannel> channels, std::size_t frame_width,
+                             std::optional<std::size_t> trigger)
+    : frame_width_(frame_width), trigger_(trigger) {
+  if (channels.empty()) throw std::invalid_argument("CancellerBank: no channel to clean");
+  if (trigger_ && *trigger_ >= frame_width_) {
+    throw std::invalid_argument("CancellerBank: trigger channel " + std::to_string(*trigger_) +
+                                " outside a frame of " + std::to_string(frame_width_) + " channels");
+  }
+  for (const auto& c : channels) {
+    if (c.route.signal >= frame_width_ || c.route.reference >= frame_width_) {
+      throw std::invalid_argument("CancellerBank: channel " + std::to_string(c.route.signal) + " or reference " +
+                                  std::to_string(c.route.reference) + " outside a frame of " +
                                   std::to_string(frame_width_) + " channels");
     }
-    chains_.emplace_back(config);
+    routes_.push_back(c.route);
+    chains_.emplace_back(c.config);
   }
+  out_.resize(chains_.size());
 }
 
-void CancellerBank::process(std::span<const double> frame, std::span<double> out) {
-  if (frame.size() != frame_width_ || out.size() != chains_.size()) {
+std::span<const CleanedSample> CancellerBank::process(std::span<const double> frame) {
+  if (frame.size() != frame_width_) {
     throw std::invalid_argument("CancellerBank::process: frame of " + std::to_string(frame.size()) +
-                                " and output of " + std::to_string(out.size()) + " samples, expected " +
-                                std::to_string(frame_width_) + " and " + std::to_string(chains_.size()));
+                                " samples, expected " + std::to_string(frame_width_));
   }
+  const double trigger = trigger_ ? frame[*trigger_] : 0.0;
   for (std::size_t c = 0; c < chains_.size(); ++c) {
-    out[c] = chains_[c].process(frame[routes_[c].signal], frame[routes_[c].reference]).dnf;
+    out_[c] = chains_[c].process(frame[routes_[c].signal], frame[routes_[c].reference], trigger);
   }
+  return out_;
 }
 
 }  // namespace dnfkit::dnf

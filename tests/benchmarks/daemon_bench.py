@@ -50,7 +50,7 @@ time.sleep(0.3)
 port, meta = free_ports(2)
 with open("lat.toml", "w") as f:
     f.write(f'[source]\ntype = "attys"\ndevice = "{link}"\nrate = {fs}\n[[channel]]\nlabel = "Cz"\nsignal = "ch1"\n'
-            f'reference = "ch2"\ntaps = 100\n[stream]\nport = {port}\nmetadata_port = {meta}\ncounter = true\n'
+            f'reference = "ch2"\n[channel.dnf]\ntaps = 100\n[stream]\nport = {port}\nmetadata_port = {meta}\ncounter = true\n'
             f'trigger = "din"\n[record]\nfile = "lat.bdf"\n')
 d = subprocess.Popen([DNFKITD, "--config", "lat.toml"], stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
 c = connect(port)
@@ -99,8 +99,8 @@ for rate in (500, 1000):
                delimiter="\t", header="index\tinner\touter", comments="")
     for channels in (4, 16):
         port, meta = free_ports(2)
-        chans = "".join(f'[[channel]]\nlabel = "c{i}"\nsignal = "inner"\nreference = "outer"\ntaps = 100\n'
-                        for i in range(channels))
+        chans = "[dnf]\ntaps = 100\n" + "".join(f'[[channel]]\nlabel = "c{i}"\nsignal = "inner"\nreference = "outer"\n'
+                                                  for i in range(channels))
         with open("cap.toml", "w") as f:
             f.write(f'[source]\ntype = "replay"\nfile = "cap.tsv"\nfs = {rate}\nreal_time = false\nloop = true\n{chans}'
                     f'[stream]\nport = {port}\nmetadata_port = {meta}\nqueue_seconds = 5\n[record]\nfile = "cap.bdf"\n')

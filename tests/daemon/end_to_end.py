@@ -126,9 +126,10 @@ def stop(p, sig=signal.SIGTERM):
         return None
 
 
-def clean_recording(path):
+def clean_recording(path, config=None):
+    extra = ["--config", config] if config else []
     out = subprocess.run([DNFKIT, "clean", path, "-o", "clean.tsv", "--signal-column", "1", "--reference-column", "2",
-                          "--trigger-column", "3", "-q"], capture_output=True, text=True)
+                          "--trigger-column", "3", "-q"] + extra, capture_output=True, text=True)
     if out.returncode != 0:
         return None
     with open("clean.tsv") as f:
@@ -143,7 +144,12 @@ attys_source = '[source]\ntype = "attys"\ndevice = "{link}"\nrate = 250\n'
 link = os.path.join(work, "attys")
 emu = start([EMULATOR, "--link", link, "--seconds", "60", "--seed", "3"], "emu.log")
 time.sleep(0.3)
-port, meta = write_config("d.toml", attys_source.format(link=link), 'trigger = "din"')
+# One file for both programs: dnfkitd runs it, and `dnfkit clean --config`
+# reads the same chain sections (non-default values, an LMS baseline) to
+# reproduce the stream from the recording.
+chain_sections = ('[dnf]\ntaps = 40\nlearning_rate = 0.02\n[prefilter]\nreference_highpass = 15.0\nmains = 60\n'
+                  '[baselines]\nlms = true\n')
+port, meta = write_config("d.toml", chain_sections + attys_source.format(link=link), 'trigger = "din"')
 d = start([DNFKITD, "--config", "d.toml"], "d.log")
 c = Client(port)
 frames = c.read_for(4.0)
@@ -151,23 +157,31 @@ m = metadata(meta)
 rc = stop(d)
 check(rc == 0, f"SIGTERM: exit 0 (got {rc})")
 check(c.preamble is not None and struct.unpack(">II", c.preamble[:8]) == (1, 1)
-      and struct.unpack("<III", c.preamble[8:20]) == (250, 2, 1), "preamble: version 1, LE, 250 Hz, 2 channels, 1 sample")
+      and struct.unpack("<III", c.preamble[8:20]) == (250, 3, 1), "preamble: version 1, LE, 250 Hz, 3 channels, 1 sample")
 check(len(frames) > 700, f"about 4 s of frames ({len(frames)})")
 counters = [f[0] for f in frames]
 check(counters == list(range(counters[0], counters[0] + len(counters))), "sample counters contiguous")
-check(m["stream_id"].startswith("dnfkit-") and m["fs"] == 250 and [ch["label"] for ch in m["channels"]] == ["Cz", "din"]
-      and m["channels"][0]["unit"] == "V" and m["channels"][0]["filter"]["taps"] == 50, "metadata: id, rate, labels, units, filter")
+check(m["stream_id"].startswith("dnfkit-") and m["fs"] == 250
+      and [ch["label"] for ch in m["channels"]] == ["Cz", "Cz_lms", "din"] and m["channels"][0]["unit"] == "V"
+      and m["channels"][0]["filter"]["taps"] == 40 and m["channels"][0]["filter"]["reference_highpass_hz"] == 15
+      and m["channels"][0]["filter"]["baselines"] == ["lms"], f"metadata: id, rate, labels, units, filter {m['channels']}")
 check(m["counters"]["samples_lost"] == 0 and m["counters"]["lines_malformed"] == 0 and len(m["clients"]) == 1,
       "metadata: counters and clients")
-ref = clean_recording("rec.bdf")
-check(ref is not None, "dnfkit clean reads the daemon's recording")
+ref = clean_recording("rec.bdf", "d.toml")
+check(ref is not None, "dnfkit clean reads the daemon's recording with the daemon's configuration")
 if ref is not None and frames:
     got = np.array([f[1] for f in frames])
-    trig = np.array([f[2] for f in frames])
+    got_lms = np.array([f[2] for f in frames])
+    trig = np.array([f[3] for f in frames])
     idx = np.array(counters)
     same = len(ref["dnf"]) > idx[-1] and np.array_equal(got.view(np.uint64), ref["dnf"][idx].view(np.uint64)) \
+        and np.array_equal(got_lms.view(np.uint64), ref["lms"][idx].view(np.uint64)) \
         and np.array_equal(trig, ref["trigger"][idx])
-    check(same, f"client values bit-identical to `dnfkit clean` on the recording ({len(idx)} samples)")
+    check(same, f"client values (DNF and LMS) bit-identical to `dnfkit clean --config` of the same file on the "
+                f"recording ({len(idx)} samples)")
+    default = clean_recording("rec.bdf")
+    check(default is not None and not np.array_equal(default["dnf"][idx], ref["dnf"][idx]),
+          "the file's chain settings took effect (defaults give another output)")
 import mne  # noqa: E402
 mne.set_log_level("ERROR")
 raw = mne.io.read_raw_bdf("rec.bdf", preload=True)
@@ -272,7 +286,11 @@ bad = {
     "unknown source channel": ('[source]\ntype = "replay"\nfile = "fast.tsv"\nfs = 1000\n[[channel]]\nsignal = "Fz"\n'
                                'reference = "outer"\n', "channel[0].signal: no source channel 'Fz'"),
     "bad taps": ('[source]\ntype = "replay"\nfile = "fast.tsv"\nfs = 1000\n[[channel]]\nsignal = "inner"\nreference = "outer"\n'
-                 'taps = "many"\n', "channel[0].taps: has the wrong type"),
+                 '[channel.dnf]\ntaps = "many"\n', 'bad.toml:9: channel[0].dnf.taps: expected a whole number >= 1, got the string "many"'),
+    "bad normalise": ('[source]\ntype = "replay"\nfile = "fast.tsv"\nfs = 1000\n[dnf]\nnormalise = 3\n[[channel]]\nsignal = "inner"\n'
+                      'reference = "outer"\n', "bad.toml:6: dnf.normalise: expected true or false, got the integer 3"),
+    "old inline chain key": ('[source]\ntype = "replay"\nfile = "fast.tsv"\nfs = 1000\n[[channel]]\nsignal = "inner"\n'
+                             'reference = "outer"\ntaps = 20\n', "bad.toml:8: channel[0].taps: unknown key"),
     "TOML syntax": ('[source\n', "bad.toml:1"),
 }
 for what, (text, expect) in bad.items():

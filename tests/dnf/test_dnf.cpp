@@ -204,20 +204,65 @@ TEST(DeepNeuronalFilter, RemovesMainsFromRealEcg) {
   EXPECT_GT(drop_db, 30.0);
 }
 
-TEST(CancellerBank, ChannelsWithOwnOrSharedReferences) {
-  auto config = CancellerConfig::defaults_for(250.0);
+TEST(CancellerBank, ChannelsWithOwnSettingsOrSharedReferencesAndATrigger) {
+  const auto config = CancellerConfig::defaults_for(250.0);
+  auto other = config;
+  other.dnf.taps = 30;
+  other.dnf.warmup = other.default_warmup();
   const auto a = test::splitmix64_uniform(20, 1000), b = test::splitmix64_uniform(21, 1000);
-  CancellerBank bank(config, {{0, 2}, {1, 2}}, 3);
-  NoiseCanceller alone(config);
-  std::vector<double> out(2);
+  CancellerBank bank({{{0, 2}, config}, {{1, 2}, other}}, 4, 3);
+  NoiseCanceller alone(config), alone_other(other);
   for (std::size_t i = 0; i < a.size(); ++i) {
-    const std::vector<double> frame{a[i], b[i], 0.5 * a[i]};
-    bank.process(frame, out);
-    ASSERT_EQ(out[0], alone.process(a[i], 0.5 * a[i]).dnf);
+    const double trigger = i % 100 == 0 ? 1.0 : 0.0;
+    const std::vector<double> frame{a[i], b[i], 0.5 * a[i], trigger};
+    const auto out = bank.process(frame);
+    ASSERT_EQ(out.size(), 2u);
+    const auto want = alone.process(a[i], 0.5 * a[i], trigger);
+    ASSERT_EQ(out[0].dnf, want.dnf);
+    ASSERT_EQ(out[0].lms, want.lms);
+    ASSERT_EQ(out[0].trigger, want.trigger);  // delayed by chain 0's D
+    ASSERT_EQ(out[1].dnf, alone_other.process(b[i], 0.5 * a[i], trigger).dnf);
   }
-  EXPECT_THROW(CancellerBank(config, {{0, 3}}, 3), std::invalid_argument);
-  std::vector<double> wrong(1);
-  EXPECT_THROW(bank.process(std::vector<double>(3, 0.0), wrong), std::invalid_argument);
+  EXPECT_EQ(bank.chain(1).delay(), 15u);
+  EXPECT_THROW(CancellerBank({{{0, 3}, config}}, 3), std::invalid_argument);
+  EXPECT_THROW(CancellerBank({{{0, 1}, config}}, 3, 3), std::invalid_argument);  // trigger outside the frame
+  EXPECT_THROW(CancellerBank({}, 3), std::invalid_argument);
+  EXPECT_THROW(bank.process(std::vector<double>(3, 0.0)), std::invalid_argument);
+}
+
+// Baselines cost only where they are used, and turning them off changes
+// nothing else: the DNF's output is the same bit for bit.
+TEST(NoiseCanceller, BaselinesAreOptionalAndIndependentOfTheDnf) {
+  const auto rec = datasets::simulate({.seconds = 20.0, .seed = 14});
+  auto config = CancellerConfig::defaults_for(rec.fs);
+  auto bare = config;
+  bare.baselines = BaselineSet::none();
+  NoiseCanceller full(config), lean(bare);
+  bool lms_moved = false;
+  for (std::size_t i = 0; i < rec.inner.size(); ++i) {
+    const auto f = full.process(rec.inner[i], rec.outer[i]);
+    const auto l = lean.process(rec.inner[i], rec.outer[i]);
+    ASSERT_EQ(f.dnf, l.dnf) << "sample " << i;
+    ASSERT_EQ(l.lms, 0.0);
+    ASSERT_EQ(l.laplace, 0.0);
+    lms_moved = lms_moved || f.lms != f.signal;
+  }
+  EXPECT_TRUE(lms_moved);
+  EXPECT_EQ(dnf::computed_columns(bare.baselines).size(), 5u);  // signal dnf remover trigger reference
+  EXPECT_EQ(dnf::computed_columns(config.baselines).size(), dnf::output_columns.size());
+}
+
+// The warm-up waits for the slowest configured high-pass to settle, not for
+// a hard-coded 0.5 Hz one, and is just the taps without pre-filters.
+TEST(CancellerConfig, WarmupFollowsTheConfiguredHighPass) {
+  auto c = CancellerConfig::defaults_for(250.0);
+  EXPECT_EQ(c.dnf.warmup, 1500u + 50u);  // 3 fs / 0.5 + taps
+  c.prefilter.signal_highpass = 1.0;
+  EXPECT_EQ(c.default_warmup(), 750u + 50u);
+  c.prefilter.reference_highpass = 0.25;  // now the slowest
+  EXPECT_EQ(c.default_warmup(), 3000u + 50u);
+  c.prefilter.enabled = false;
+  EXPECT_EQ(c.default_warmup(), 50u);
 }
 
 TEST(NoiseCanceller, NonFiniteSamplesDoNotPoisonTheChain) {

@@ -4,22 +4,25 @@
 // output column lines up with the DNF output.
 //
 //   signal    -> 0.5 Hz high-pass -> mains band-stop -> s
-//   reference -> 5 Hz high-pass   -> mains band-stop -> r
+//   reference -> 20 Hz high-pass  -> mains band-stop -> r
 //   dnf     = s[n-D] - DNF remover(r[n..n-N+1])
 //   lms     = s[n-D] - LMS(r),  nlms = s[n-D] - NLMS(r)
 //   laplace = s[n-D] - r[n-D]
 //   trigger = trigger[n-D], reference = r[n-D]
 // with D the DNF's signal delay.
 
+#include <array>
 #include <cstddef>
 #include <optional>
 #include <span>
+#include <string_view>
 #include <vector>
 
 #include "dnfkit/dnf/deep_neuronal_filter.hpp"
 #include "dnfkit/dsp/biquad.hpp"
 #include "dnfkit/dsp/delay_line.hpp"
 #include "dnfkit/dsp/lms.hpp"
+#include "dnfkit/dsp/running_power.hpp"
 
 namespace dnfkit::dnf {
 
@@ -33,6 +36,20 @@ struct PrefilterConfig {
   double reference_highpass = 20.0;
   double mains = 50.0;               ///< Hz; 0 = no band-stop
   double mains_width = 2.5;          ///< Hz, the width of the band-stop
+
+  bool operator==(const PrefilterConfig&) const = default;
+  /// Samples until the pre-filters' start-up transient has died out: three
+  /// time constants of the slowest high-pass (3 fs / f), 0 when off.
+  [[nodiscard]] std::size_t settling_samples(double fs) const;
+};
+
+/// The baselines a chain computes besides the DNF. Each costs as much as
+/// its column is worth: a user that emits only the DNF turns them off.
+struct BaselineSet {
+  bool lms = true, nlms = true, laplace = true;
+  bool operator==(const BaselineSet&) const = default;
+  [[nodiscard]] bool any() const noexcept { return lms || nlms || laplace; }
+  [[nodiscard]] static BaselineSet none() noexcept { return {false, false, false}; }
 };
 
 struct CancellerConfig {
@@ -43,23 +60,22 @@ struct CancellerConfig {
   /// their running RMS, as the DNF does, so one step suits any recording.
   double lms_step = 2e-4;   ///< LMS: w += step e x (unit-RMS inputs)
   double nlms_step = 0.05;  ///< NLMS: w += step e x / (x.x)
-  bool baselines = true;
+  BaselineSet baselines;
 
+  bool operator==(const CancellerConfig&) const = default;
   void validate() const;
   /// Defaults from the sampling rate: taps = fs / 5 (the paper), delay
-  /// taps / 2, learning off for the pre-filters' settling time
-  /// (3 fs / 0.5 + taps samples), running RMS over 10 s.
+  /// taps / 2, the default warm-up, running RMS over 10 s.
   static CancellerConfig defaults_for(double fs);
-  /// Sets the taps and the warm-up that depends on them (the pre-filters'
-  /// settling time 3 fs / 0.5 plus the taps).
-  void set_taps(std::size_t taps);
+  /// Learning starts once the pre-filters have settled and the delay line
+  /// holds filtered samples only: settling_samples(fs) + taps.
+  [[nodiscard]] std::size_t default_warmup() const;
 };
 
 /// The sections of one pre-filter: high-pass at `highpass` Hz, then the
 /// mains band-stop. Empty when pre-filtering is off.
 std::vector<dsp::SecondOrderSection> prefilter_sections(const PrefilterConfig& p, double fs, double highpass);
 
-struct CancellerConfig;
 /// A known clean signal as the chain's outputs carry it: through the signal
 /// pre-filter and delayed by D, for scoring outputs against ground truth.
 std::vector<double> clean_as_output(std::span<const double> clean, const CancellerConfig& config);
@@ -74,6 +90,37 @@ struct CleanedSample {
   double trigger = 0;  ///< delayed by D
   double reference = 0;  ///< the pre-filtered reference, delayed by D (laplace = signal - reference)
 };
+
+/// The chain's outputs, named once: every tool, file and stream that carries
+/// a cleaned sample labels and orders its columns by this table.
+enum class Output { signal, dnf, remover, lms, nlms, laplace, trigger, reference };
+
+struct OutputColumn {
+  Output output;
+  std::string_view label;
+  double CleanedSample::*field;
+};
+
+inline constexpr std::array<OutputColumn, 8> output_columns{{
+    {Output::signal, "signal", &CleanedSample::signal},
+    {Output::dnf, "dnf", &CleanedSample::dnf},
+    {Output::remover, "remover", &CleanedSample::remover},
+    {Output::lms, "lms", &CleanedSample::lms},
+    {Output::nlms, "nlms", &CleanedSample::nlms},
+    {Output::laplace, "laplace", &CleanedSample::laplace},
+    {Output::trigger, "trigger", &CleanedSample::trigger},
+    {Output::reference, "reference", &CleanedSample::reference},
+}};
+
+[[nodiscard]] constexpr const OutputColumn& column_of(Output o) noexcept {
+  return output_columns[static_cast<std::size_t>(o)];
+}
+[[nodiscard]] constexpr std::string_view label_of(Output o) noexcept { return column_of(o).label; }
+/// The columns a chain with these baselines computes, in table order.
+[[nodiscard]] std::vector<OutputColumn> computed_columns(const BaselineSet& baselines);
+/// What the analyses compare, in this order: the input, the DNF and the
+/// baselines that subtract a prediction (NLMS is LMS's twin and left out).
+inline constexpr std::array<Output, 4> compared_outputs{Output::signal, Output::dnf, Output::lms, Output::laplace};
 
 /// T is the DNF net's arithmetic (double, or float for speed); everything
 /// else runs in double.
@@ -90,13 +137,27 @@ class BasicNoiseCanceller {
   [[nodiscard]] const CancellerConfig& config() const noexcept { return config_; }
   /// Non-finite samples seen by the pre-filters.
   [[nodiscard]] std::size_t nonfinite_events() const noexcept;
+  [[nodiscard]] const dsp::LmsFilter<double>& lms() const noexcept { return lms_; }
+  [[nodiscard]] const dsp::LmsFilter<double>& nlms() const noexcept { return nlms_; }
+
+  /// Continues from a trained DNF and baseline weights (a saved chain).
+  /// Throws std::invalid_argument, saying what differs, when they were made
+  /// with other settings than this chain's.
+  void restore(BasicDeepNeuronalFilter<T> dnf, std::span<const double> lms_weights,
+               std::span<const double> nlms_weights);
 
  private:
+  void run_baselines(double s, double r, CleanedSample& out);
+
   CancellerConfig config_;
   std::optional<dsp::BiquadCascade<double>> signal_prefilter_, reference_prefilter_;
   BasicDeepNeuronalFilter<T> dnf_;
   dsp::DelayLine<double> reference_delay_, trigger_delay_;
   dsp::LmsFilter<double> lms_, nlms_;
+  // The baselines' unit-RMS scaling, as the DNF's normalisation, but their
+  // own: the DNF need not track powers it does not use.
+  dsp::RunningPower reference_power_, signal_power_;
+  std::size_t samples_ = 0;  // since the last restart, for the warm-up
 };
 
 using NoiseCanceller = BasicNoiseCanceller<double>;
@@ -104,28 +165,40 @@ using NoiseCancellerFloat = BasicNoiseCanceller<float>;
 extern template class BasicNoiseCanceller<double>;
 extern template class BasicNoiseCanceller<float>;
 
-/// One DNF chain per signal channel of an interleaved frame. Each channel
-/// names its reference channel; several may share one.
+/// Where one chain of a bank takes its inputs in an interleaved frame
+/// (0-based). Several chains may share a reference.
 struct ChannelRoute {
   std::size_t signal = 0;
   std::size_t reference = 1;
 };
 
+struct BankChannel {
+  ChannelRoute route;
+  CancellerConfig config;
+};
+
+/// One chain per cleaned channel of an interleaved frame, each with its own
+/// settings, and an optional trigger channel that every chain delays.
 class CancellerBank {
  public:
-  CancellerBank(const CancellerConfig& config, std::vector<ChannelRoute> routes, std::size_t frame_width);
+  CancellerBank(std::vector<BankChannel> channels, std::size_t frame_width,
+                std::optional<std::size_t> trigger = std::nullopt);
 
-  /// frame: frame_width samples of one instant; out: one cleaned (DNF)
-  /// sample per route.
-  void process(std::span<const double> frame, std::span<double> out);
+  /// frame: frame_width samples of one instant. Returns one cleaned sample
+  /// per chain, valid until the next call.
+  std::span<const CleanedSample> process(std::span<const double> frame);
 
   [[nodiscard]] std::size_t size() const noexcept { return chains_.size(); }
   [[nodiscard]] const NoiseCanceller& chain(std::size_t i) const { return chains_.at(i); }
+  [[nodiscard]] const ChannelRoute& route(std::size_t i) const { return routes_.at(i); }
+  [[nodiscard]] std::optional<std::size_t> trigger() const noexcept { return trigger_; }
 
  private:
   std::vector<ChannelRoute> routes_;
   std::size_t frame_width_;
+  std::optional<std::size_t> trigger_;
   std::vector<NoiseCanceller> chains_;
+  std::vector<CleanedSample> out_;
 };
 
 }  // namespace dnfkit::dnf

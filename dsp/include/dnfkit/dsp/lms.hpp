@@ -88,6 +88,14 @@ class LmsFilter : public NonFiniteCounter {
   }
 
   [[nodiscard]] std::span<const T> weights() const noexcept { return weights_; }
+  /// Continues from learned weights (a saved filter); the input history stays.
+  void set_weights(std::span<const T> w) {
+    if (w.size() != weights_.size()) {
+      throw std::invalid_argument("LMS: " + std::to_string(w.size()) + " weights for a filter of " +
+                                  std::to_string(weights_.size()) + " taps");
+    }
+    weights_.assign(w.begin(), w.end());
+  }
   [[nodiscard]] const LmsConfig& config() const noexcept { return config_; }
 
  private:

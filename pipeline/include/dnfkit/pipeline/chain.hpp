@@ -1,0 +1,69 @@
+#pragma once
+// The cleaning chain as tools use it on whole recordings: built from a
+// ChainConfig (either arithmetic of the net), run over a recording into
+// columns named by dnf::output_columns, saved and loaded whole.
+//
+// A saved chain is a TOML file: [chain] (format, fs), the complete [dnf],
+// [prefilter] and [baselines] sections, and [state] with the trained DNF (its
+// own text format, dnf/README.md) and the LMS and NLMS weights. Loading it
+// restores settings and weights together, so that nothing can be sized for
+// other settings; the pre-filters and delay lines start from rest, since a
+// loaded chain starts on a new recording.
+
+#include <cstddef>
+#include <filesystem>
+#include <functional>
+#include <span>
+#include <string>
+#include <variant>
+#include <vector>
+
+#include "dnfkit/dnf/noise_canceller.hpp"
+#include "dnfkit/io/recording.hpp"
+#include "dnfkit/pipeline/chain_settings.hpp"
+
+namespace dnfkit::pipeline {
+
+struct CleanedRecording {
+  /// Columns "time" and then the chain's computed columns (every one aligned
+  /// with the DNF output); events at the trigger's rising edges.
+  io::Recording output;
+  std::vector<double> distance_times;          ///< s, 10 per second
+  std::vector<std::vector<double>> distances;  ///< [layer][time]
+  std::size_t delay = 0, divergences = 0, nonfinite = 0;
+};
+
+using ProgressCallback = std::function<void(std::size_t done, std::size_t total)>;
+
+class Chain {
+ public:
+  explicit Chain(const ChainConfig& config);
+  /// The chain saved in `file`, settings and weights (throws naming the file).
+  static Chain load(const std::filesystem::path& file);
+
+  /// Runs over inputs of equal length; the chain keeps its state, so a
+  /// second call continues where the first ended.
+  CleanedRecording run(std::span<const double> signal, std::span<const double> reference,
+                       std::span<const double> trigger, const ProgressCallback& progress = {});
+  /// Writes the whole chain atomically.
+  void save(const std::filesystem::path& file) const;
+
+  [[nodiscard]] const ChainConfig& config() const noexcept { return config_; }
+  [[nodiscard]] std::size_t delay() const noexcept { return config_.canceller.dnf.delay(); }
+
+ private:
+  ChainConfig config_;
+  std::variant<dnf::NoiseCanceller, dnf::NoiseCancellerFloat> chain_;
+};
+
+/// A fresh chain with `config` over a whole recording.
+CleanedRecording clean(const ChainConfig& config, std::span<const double> signal, std::span<const double> reference,
+                       std::span<const double> trigger);
+
+/// The column of a cleaned recording (throws if absent).
+const std::vector<double>& column(const io::Recording& output, std::string_view label);
+const std::vector<double>& column(const io::Recording& output, dnf::Output which);
+/// The labels of these outputs, in order.
+std::vector<std::string> labels_of(std::span<const dnf::Output> outputs);
+
+}  // namespace dnfkit::pipeline

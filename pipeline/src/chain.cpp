@@ -1,0 +1,168 @@
+#include "dnfkit/pipeline/chain.hpp"
+
+#include <algorithm>
+#include <sstream>
+#include <stdexcept>
+
+#include "dnfkit/io/atomic_file.hpp"
+
+namespace dnfkit::pipeline {
+namespace {
+
+constexpr std::int64_t chain_format = 1;
+
+std::variant<dnf::NoiseCanceller, dnf::NoiseCancellerFloat> make(const ChainConfig& c) {
+  if (c.single_precision) return std::variant<dnf::NoiseCanceller, dnf::NoiseCancellerFloat>(std::in_place_index<1>, c.canceller);
+  return std::variant<dnf::NoiseCanceller, dnf::NoiseCancellerFloat>(std::in_place_index<0>, c.canceller);
+}
+
+template <class T>
+CleanedRecording run_chain(dnf::BasicNoiseCanceller<T>& chain, std::span<const double> signal,
+                           std::span<const double> reference, std::span<const double> trigger,
+                           const ProgressCallback& progress) {
+  const std::size_t n = signal.size(), layers = chain.dnf().network().size();
+  if (reference.size() != n || trigger.size() != n) {
+    throw std::invalid_argument("clean: signal, reference and trigger differ in length");
+  }
+  const double fs = chain.config().fs;
+  const auto columns = dnf::computed_columns(chain.config().baselines);
+  CleanedRecording r;
+  auto& out = r.output;
+  out.fs = fs;
+  out.labels = {"time"};
+  for (const auto& c : columns) out.labels.emplace_back(c.label);
+  out.channels.assign(out.labels.size(), std::vector<double>(n));
+  r.distances.resize(layers);
+  const auto distance_step = std::max<std::size_t>(1, static_cast<std::size_t>(fs / 10));
+  double previous_trigger = 0.0;
+  for (std::size_t i = 0; i < n; ++i) {
+    const auto s = chain.process(signal[i], reference[i], trigger[i]);
+    out.channels[0][i] = static_cast<double>(i) / fs;
+    for (std::size_t c = 0; c < columns.size(); ++c) out.channels[c + 1][i] = s.*columns[c].field;
+    if (s.trigger > 0.5 && (i == 0 || previous_trigger <= 0.5)) out.events.push_back({i, "trigger"});
+    previous_trigger = s.trigger;
+    if (i % distance_step == 0) {
+      r.distance_times.push_back(static_cast<double>(i) / fs);
+      for (std::size_t l = 0; l < layers; ++l) r.distances[l].push_back(chain.dnf().network().weight_distance(l));
+    }
+    if (progress && ((i & 1023) == 0 || i + 1 == n)) progress(i + 1, n);
+  }
+  r.delay = chain.delay();
+  r.divergences = chain.dnf().divergence_events();
+  r.nonfinite = chain.dnf().nonfinite_events() + chain.nonfinite_events();
+  return r;
+}
+
+toml::array weights_array(std::span<const double> w) {
+  toml::array a;
+  for (const double v : w) a.push_back(v);
+  return a;
+}
+
+std::vector<double> read_weights(const toml::table& state, const TomlReader& reader, const char* key) {
+  const auto* a = state.get_as<toml::array>(key);
+  if (!a) reader.fail(state.get(key), std::string("state.") + key, "missing: an array of weights");
+  std::vector<double> w;
+  for (const auto& v : *a) {
+    const auto* f = v.as_floating_point();
+    if (!f) reader.fail(&v, std::string("state.") + key, "expected numbers, got " + describe(v));
+    w.push_back(f->get());
+  }
+  return w;
+}
+
+}  // namespace
+
+Chain::Chain(const ChainConfig& config) : config_(config), chain_(make(config)) {}
+
+CleanedRecording Chain::run(std::span<const double> signal, std::span<const double> reference,
+                            std::span<const double> trigger, const ProgressCallback& progress) {
+  return std::visit([&](auto& c) { return run_chain(c, signal, reference, trigger, progress); }, chain_);
+}
+
+void Chain::save(const std::filesystem::path& file) const {
+  auto root = chain_table(config_);
+  root.insert_or_assign("chain", toml::table{{"format", chain_format}, {"fs", config_.canceller.fs}});
+  std::visit(
+      [&](const auto& c) {
+        std::ostringstream dnf_text;
+        c.dnf().save(dnf_text);
+        root.insert_or_assign("state", toml::table{{"dnf", dnf_text.str()},
+                                                   {"lms", weights_array(c.lms().weights())},
+                                                   {"nlms", weights_array(c.nlms().weights())}});
+      },
+      chain_);
+  io::AtomicFile out(file);
+  out.stream() << "# dnfkit chain: the settings that ran, the trained DNF and the baselines' weights\n"
+               << toml::toml_formatter(root) << '\n';
+  out.commit();
+}
+
+Chain Chain::load(const std::filesystem::path& file) {
+  const auto root = TomlReader::parse_file(file);
+  const TomlReader reader(file.string());
+  reader.only(root, "", {"chain", "dnf", "prefilter", "baselines", "state"});
+  const auto* head = reader.table(root, "", "chain");
+  if (!head) reader.fail(nullptr, "chain", "missing: not a dnfkit chain file (saved by `dnfkit clean --save-chain`)");
+  reader.only(*head, "chain.", {"format", "fs"});
+  if (reader.count(*head, "chain.", "format") != static_cast<std::uint64_t>(chain_format)) {
+    reader.fail(head->get("format"), "chain.format", "expected " + std::to_string(chain_format));
+  }
+  const auto fs = reader.number(*head, "chain.", "fs");
+  if (!fs) reader.fail(head, "chain.fs", "missing (the sampling rate the chain ran at)");
+  ChainSettings settings;
+  settings.read(root, reader);
+  ChainConfig config;
+  try {
+    config = settings.resolve(*fs);
+  } catch (const std::exception& e) {
+    throw std::runtime_error(file.string() + ": " + e.what());
+  }
+  const auto* state = reader.table(root, "", "state");
+  if (!state) reader.fail(nullptr, "state", "missing (the trained DNF and the baselines' weights)");
+  reader.only(*state, "state.", {"dnf", "lms", "nlms"});
+  const auto dnf_text = reader.string(*state, "state.", "dnf");
+  if (!dnf_text) reader.fail(state, "state.dnf", "missing (the trained DNF)");
+  const auto lms = read_weights(*state, reader, "lms"), nlms = read_weights(*state, reader, "nlms");
+  Chain chain(config);
+  std::visit(
+      [&](auto& c) {
+        using Filter = std::decay_t<decltype(c.dnf())>;
+        std::istringstream in(*dnf_text);
+        try {
+          auto dnf = Filter::load(in);
+          if (!(dnf.config() == config.canceller.dnf)) {
+            throw std::runtime_error("the saved DNF's settings differ from the file's [dnf] section");
+          }
+          c.restore(std::move(dnf), lms, nlms);
+        } catch (const std::exception& e) {
+          throw std::runtime_error(file.string() + ": state: " + e.what());
+        }
+      },
+      chain.chain_);
+  return chain;
+}
+
+CleanedRecording clean(const ChainConfig& config, std::span<const double> signal, std::span<const double> reference,
+                       std::span<const double> trigger) {
+  Chain chain(config);
+  return chain.run(signal, reference, trigger);
+}
+
+const std::vector<double>& column(const io::Recording& output, std::string_view label) {
+  const auto it = std::find(output.labels.begin(), output.labels.end(), label);
+  if (it == output.labels.end()) throw std::runtime_error("no column '" + std::string(label) + "'");
+  return output.channels[static_cast<std::size_t>(it - output.labels.begin())];
+}
+
+const std::vector<double>& column(const io::Recording& output, dnf::Output which) {
+  return column(output, dnf::label_of(which));
+}
+
+std::vector<std::string> labels_of(std::span<const dnf::Output> outputs) {
+  std::vector<std::string> labels;
+  for (const auto o : outputs) labels.emplace_back(dnf::label_of(o));
+  return labels;
+}
+
+}  // namespace dnfkit::pipeline

@@ -1,0 +1,239 @@
+#include "dnfkit/pipeline/chain_settings.hpp"
+
+#include <algorithm>
+#include <stdexcept>
+
+#include "dnfkit/dnf/activation.hpp"
+#include "dnfkit/dsp/format.hpp"
+
+namespace dnfkit::pipeline {
+namespace {
+
+using dnf::CancellerConfig;
+
+double number_of(const SettingValue& v) {
+  if (const auto* u = std::get_if<std::uint64_t>(&v)) return static_cast<double>(*u);
+  return std::get<double>(v);
+}
+std::uint64_t count_of(const SettingValue& v) { return std::get<std::uint64_t>(v); }
+bool bool_of(const SettingValue& v) { return std::get<bool>(v); }
+dnf::Activation activation_of(const SettingValue& v) { return dnf::parse_activation(std::get<std::string>(v)); }
+std::size_t size_of(const SettingValue& v) { return static_cast<std::size_t>(count_of(v)); }
+
+// Field accessors as plain functions, so the table below is a constant.
+#define DNFKIT_FIELD(field, convert)                                                      \
+  [](ChainConfig& c, const SettingValue& v) { c.field = convert(v); },                     \
+      [](const ChainConfig& c) -> SettingValue { return c.field; }
+#define DNFKIT_COUNT_FIELD(field)                                                                              \
+  [](ChainConfig& c, const SettingValue& v) { c.field = static_cast<decltype(c.field)>(count_of(v)); },        \
+      [](const ChainConfig& c) -> SettingValue { return static_cast<std::uint64_t>(c.field); }
+
+const Setting schema[] = {
+    {"dnf", "taps", SettingType::count, 1, "delay-line taps (default fs/5)", DNFKIT_COUNT_FIELD(canceller.dnf.taps)},
+    {"dnf", "layers", SettingType::count, 1, "layers including the output neuron (default 3)",
+     DNFKIT_COUNT_FIELD(canceller.dnf.layers)},
+    {"dnf", "delay", SettingType::count, 0, "signal delay in samples (default taps/2)",
+     [](ChainConfig& c, const SettingValue& v) { c.canceller.dnf.signal_delay = size_of(v); },
+     [](const ChainConfig& c) -> SettingValue { return static_cast<std::uint64_t>(c.canceller.dnf.delay()); }},
+    {"dnf", "warmup", SettingType::count, 0, "samples without learning (default: pre-filter settling + taps)",
+     DNFKIT_COUNT_FIELD(canceller.dnf.warmup)},
+    {"dnf", "learning_rate", SettingType::number, 0, "DNF learning rate (default 0.01)",
+     DNFKIT_FIELD(canceller.dnf.learning_rate, number_of)},
+    {"dnf", "activation", SettingType::activation, 0, "hidden activation: tanh, shifted_logistic, relu, linear",
+     [](ChainConfig& c, const SettingValue& v) { c.canceller.dnf.activation = activation_of(v); },
+     [](const ChainConfig& c) -> SettingValue { return std::string(dnf::to_string(c.canceller.dnf.activation)); }},
+    {"dnf", "output_activation", SettingType::activation, 0, "output activation (default linear)",
+     [](ChainConfig& c, const SettingValue& v) { c.canceller.dnf.output_activation = activation_of(v); },
+     [](const ChainConfig& c) -> SettingValue {
+       return std::string(dnf::to_string(c.canceller.dnf.output_activation));
+     }},
+    {"dnf", "seed", SettingType::count, 0, "seed of the initial weights", DNFKIT_COUNT_FIELD(canceller.dnf.seed)},
+    {"dnf", "normalise", SettingType::boolean, 0, "unit-RMS inputs to the net (false: the published raw form)",
+     DNFKIT_FIELD(canceller.dnf.normalise, bool_of)},
+    {"dnf", "power_seconds", SettingType::number, 0, "time constant of the running RMS (default 10 s)",
+     [](ChainConfig& c, const SettingValue& v) { c.canceller.dnf.power_time_constant = number_of(v) * c.canceller.fs; },
+     [](const ChainConfig& c) -> SettingValue { return c.canceller.dnf.power_time_constant / c.canceller.fs; }},
+    {"dnf", "float", SettingType::boolean, 0, "the net computes in single precision (faster)",
+     DNFKIT_FIELD(single_precision, bool_of)},
+    {"dnf", "bias", SettingType::boolean, 0, "neurons with a bias (off: the signals are DC-free)",
+     DNFKIT_FIELD(canceller.dnf.bias, bool_of)},
+    {"dnf", "input_gain", SettingType::number, 0, "multiplies the net's inputs when not normalising",
+     DNFKIT_FIELD(canceller.dnf.input_gain, number_of)},
+    {"dnf", "divergence_bound", SettingType::number, 0, "net output beyond which the net is reset (default 1000)",
+     DNFKIT_FIELD(canceller.dnf.divergence_bound, number_of)},
+    {"dnf", "random_output_weights", SettingType::boolean, 0, "start the output neuron from random weights",
+     [](ChainConfig& c, const SettingValue& v) { c.canceller.dnf.zero_output_weights = !bool_of(v); },
+     [](const ChainConfig& c) -> SettingValue { return !c.canceller.dnf.zero_output_weights; }},
+    {"prefilter", "enabled", SettingType::boolean, 0, "high-pass and mains band-stop before the DNF",
+     DNFKIT_FIELD(canceller.prefilter.enabled, bool_of)},
+    {"prefilter", "order", SettingType::count, 1, "Butterworth order of each pre-filter (default 2)",
+     DNFKIT_COUNT_FIELD(canceller.prefilter.order)},
+    {"prefilter", "mains", SettingType::number, 0, "mains frequency in Hz: 50, 60, or 0 for no band-stop",
+     DNFKIT_FIELD(canceller.prefilter.mains, number_of)},
+    {"prefilter", "signal_highpass", SettingType::number, 0, "signal high-pass in Hz (default 0.5)",
+     DNFKIT_FIELD(canceller.prefilter.signal_highpass, number_of)},
+    {"prefilter", "reference_highpass", SettingType::number, 0, "reference high-pass in Hz (default 20)",
+     DNFKIT_FIELD(canceller.prefilter.reference_highpass, number_of)},
+    {"prefilter", "mains_width", SettingType::number, 0, "band-stop width in Hz (default 2.5)",
+     DNFKIT_FIELD(canceller.prefilter.mains_width, number_of)},
+    {"baselines", "lms", SettingType::boolean, 0, "compute the LMS baseline", DNFKIT_FIELD(canceller.baselines.lms, bool_of)},
+    {"baselines", "nlms", SettingType::boolean, 0, "compute the NLMS baseline",
+     DNFKIT_FIELD(canceller.baselines.nlms, bool_of)},
+    {"baselines", "laplace", SettingType::boolean, 0, "compute the Laplace difference",
+     DNFKIT_FIELD(canceller.baselines.laplace, bool_of)},
+    {"baselines", "lms_step", SettingType::number, 0, "LMS step (unit-RMS inputs, default 2e-4)",
+     DNFKIT_FIELD(canceller.lms_step, number_of)},
+    {"baselines", "nlms_step", SettingType::number, 0, "NLMS step (default 0.05)",
+     DNFKIT_FIELD(canceller.nlms_step, number_of)},
+};
+#undef DNFKIT_FIELD
+#undef DNFKIT_COUNT_FIELD
+
+std::string dotted(const Setting& s) { return std::string(s.section) + "." + std::string(s.key); }
+
+std::string expected(const Setting& s) {
+  switch (s.type) {
+    case SettingType::boolean: return "true or false";
+    case SettingType::count: return "a whole number >= " + std::to_string(s.minimum);
+    case SettingType::number: return "a number";
+    case SettingType::activation: return "one of \"tanh\", \"shifted_logistic\", \"relu\", \"linear\"";
+  }
+  return "";
+}
+
+// The value if it has the setting's type, else nullopt.
+std::optional<SettingValue> typed(const Setting& s, const SettingValue& v) {
+  switch (s.type) {
+    case SettingType::boolean:
+      if (std::holds_alternative<bool>(v)) return v;
+      break;
+    case SettingType::count:
+      if (const auto* u = std::get_if<std::uint64_t>(&v); u && *u >= s.minimum) return v;
+      break;
+    case SettingType::number:
+      if (std::holds_alternative<double>(v)) return v;
+      if (const auto* u = std::get_if<std::uint64_t>(&v)) return static_cast<double>(*u);
+      break;
+    case SettingType::activation:
+      if (const auto* str = std::get_if<std::string>(&v)) {
+        try {
+          (void)dnf::parse_activation(*str);
+          return v;
+        } catch (const std::exception&) {
+        }
+      }
+      break;
+  }
+  return std::nullopt;
+}
+
+}  // namespace
+
+std::span<const Setting> chain_schema() { return schema; }
+
+const Setting& chain_setting(std::string_view key) {
+  for (const auto& s : schema) {
+    if (dotted(s) == key) return s;
+  }
+  throw std::invalid_argument("no chain setting " + std::string(key));
+}
+
+std::string format_value(const SettingValue& v) {
+  if (const auto* b = std::get_if<bool>(&v)) return *b ? "true" : "false";
+  if (const auto* u = std::get_if<std::uint64_t>(&v)) return std::to_string(*u);
+  if (const auto* d = std::get_if<double>(&v)) return dsp::format_number(*d);
+  return "\"" + std::get<std::string>(v) + "\"";
+}
+
+bool ChainSettings::has(const Setting& s) const noexcept {
+  return std::any_of(entries_.begin(), entries_.end(), [&](const Entry& e) { return e.setting == &s; });
+}
+
+void ChainSettings::set(std::string_view key, SettingValue value, std::string origin) {
+  const auto& s = chain_setting(key);
+  const auto v = typed(s, value);
+  if (!v) throw std::invalid_argument(origin + ": " + dotted(s) + ": expected " + expected(s) + ", got " + format_value(value));
+  if (!has(s)) entries_.push_back({&s, *v, std::move(origin)});
+}
+
+void ChainSettings::read(const toml::table& root, const TomlReader& reader, std::string_view where) {
+  for (const auto section : chain_sections) {
+    const auto* table = reader.table(root, where, section);
+    if (!table) continue;
+    const std::string prefix = std::string(where) + std::string(section) + ".";
+    for (const auto& [key, node] : *table) {
+      const auto it = std::find_if(std::begin(schema), std::end(schema),
+                                   [&](const Setting& s) { return s.section == section && s.key == key.str(); });
+      if (it == std::end(schema)) reader.fail(&node, prefix + std::string(key.str()), "unknown key");
+      std::optional<SettingValue> value;
+      if (const auto* b = node.as_boolean()) value = b->get();
+      if (const auto* i = node.as_integer(); i && i->get() >= 0) value = static_cast<std::uint64_t>(i->get());
+      if (const auto* f = node.as_floating_point()) value = f->get();
+      if (const auto* str = node.as_string()) value = str->get();
+      const auto v = value ? typed(*it, *value) : std::nullopt;
+      if (!v) reader.fail(&node, prefix + std::string(key.str()), "expected " + expected(*it) + ", got " + describe(node));
+      if (!has(*it)) {
+        entries_.push_back({&*it, *v, reader.file() + ":" + std::to_string(node.source().begin.line)});
+      }
+    }
+  }
+}
+
+ChainConfig ChainSettings::resolve(double fs) const {
+  ChainConfig c{dnf::CancellerConfig::defaults_for(fs)};
+  bool warmup_given = false;
+  for (const auto& s : schema) {  // schema order: fs-dependent keys see fs
+    for (const auto& e : entries_) {
+      if (e.setting != &s) continue;
+      s.apply(c, e.value);
+      warmup_given = warmup_given || s.key == "warmup";
+    }
+  }
+  if (!warmup_given) c.canceller.dnf.warmup = c.canceller.default_warmup();
+  c.canceller.validate();
+  return c;
+}
+
+void ChainSettings::check_matches(const ChainConfig& loaded, std::string_view loaded_from) const {
+  std::string differences;
+  for (const auto& e : entries_) {
+    ChainConfig probe = loaded;
+    e.setting->apply(probe, e.value);
+    const auto theirs = e.setting->get(loaded);
+    if (e.setting->get(probe) != theirs) {
+      differences += "\n  " + e.origin + ": " + dotted(*e.setting) + " = " + format_value(e.value) +
+                     ", the loaded chain has " + format_value(theirs);
+    }
+  }
+  if (!differences.empty()) {
+    throw std::runtime_error(std::string(loaded_from) +
+                             ": a loaded chain brings its own settings, and these differ from them:" + differences +
+                             "\n(drop those settings, or give the loaded chain's values)");
+  }
+}
+
+toml::table chain_table(const ChainConfig& config) {
+  toml::table root;
+  for (const auto section : chain_sections) root.insert_or_assign(section, toml::table{});
+  for (const auto& s : schema) {
+    auto& t = *root[s.section].as_table();
+    std::visit(
+        [&](const auto& v) {
+          using V = std::decay_t<decltype(v)>;
+          if constexpr (std::is_same_v<V, std::uint64_t>) {
+            t.insert_or_assign(s.key, static_cast<std::int64_t>(v));
+          } else {
+            t.insert_or_assign(s.key, v);
+          }
+        },
+        s.get(config));
+  }
+  return root;
+}
+
+std::string channel_label(const toml::table& channel, const TomlReader& reader, std::string_view where) {
+  if (auto label = reader.string(channel, where, "label")) return *label;
+  return reader.string(channel, where, "signal").value_or("") + "_dnf";
+}
+
+}  // namespace dnfkit::pipeline

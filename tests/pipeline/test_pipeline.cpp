@@ -1,0 +1,214 @@
+#include <gtest/gtest.h>
+
+#include <filesystem>
+#include <fstream>
+#include <sstream>
+#include <string>
+
+#include "dnfkit/datasets/simulator.hpp"
+#include "dnfkit/pipeline/chain.hpp"
+#include "dnfkit/pipeline/chain_settings.hpp"
+
+using namespace dnfkit;
+using namespace dnfkit::pipeline;
+namespace fs = std::filesystem;
+
+namespace {
+
+// A scratch folder per test, removed afterwards.
+class Scratch {
+ public:
+  Scratch() : path_(fs::temp_directory_path() / ("dnfkit-pipeline-" + std::to_string(::testing::UnitTest::GetInstance()->random_seed()) + "-" +
+                                                 ::testing::UnitTest::GetInstance()->current_test_info()->name())) {
+    fs::remove_all(path_);
+    fs::create_directories(path_);
+  }
+  ~Scratch() { fs::remove_all(path_); }
+  Scratch(const Scratch&) = delete;
+  Scratch& operator=(const Scratch&) = delete;
+  [[nodiscard]] fs::path file(const std::string& name) const { return path_ / name; }
+  fs::path write(const std::string& name, const std::string& text) const {
+    std::ofstream(file(name)) << text;
+    return file(name);
+  }
+
+ private:
+  fs::path path_;
+};
+
+ChainSettings read_text(const std::string& text, const std::string& name = "chain.toml") {
+  const auto root = toml::parse(text);
+  ChainSettings s;
+  s.read(root, TomlReader(name));
+  return s;
+}
+
+std::string error_of(const std::function<void()>& f) {
+  try {
+    f();
+  } catch (const std::exception& e) {
+    return e.what();
+  }
+  return "(no error)";
+}
+
+std::string slurp(const fs::path& p) {
+  std::ifstream in(p);
+  return {std::istreambuf_iterator<char>(in), {}};
+}
+
+}  // namespace
+
+// Types are strict, and a problem names the file, the line, the key and
+// what was expected: `clean` once took normalise = 3 and enabled = "no".
+TEST(ChainSettings, WrongTypesAreErrorsNamingFileLineAndKey) {
+  EXPECT_EQ(error_of([] { read_text("[dnf]\ntaps = 20\nnormalise = 3\n"); }),
+            "chain.toml:3: dnf.normalise: expected true or false, got the integer 3");
+  EXPECT_EQ(error_of([] { read_text("[prefilter]\nenabled = \"no\"\n"); }),
+            "chain.toml:2: prefilter.enabled: expected true or false, got the string \"no\"");
+  EXPECT_EQ(error_of([] { read_text("[dnf]\ntaps = 0\n"); }),
+            "chain.toml:2: dnf.taps: expected a whole number >= 1, got the integer 0");
+  EXPECT_EQ(error_of([] { read_text("[dnf]\ntaps = 2.5\n"); }),
+            "chain.toml:2: dnf.taps: expected a whole number >= 1, got the number 2.5");
+  EXPECT_EQ(error_of([] { read_text("[dnf]\nactivation = \"sigmoid\"\n"); }),
+            "chain.toml:2: dnf.activation: expected one of \"tanh\", \"shifted_logistic\", \"relu\", \"linear\", got the "
+            "string \"sigmoid\"");
+  EXPECT_EQ(error_of([] { read_text("[baselines]\nrls = true\n"); }), "chain.toml:2: baselines.rls: unknown key");
+  EXPECT_EQ(error_of([] { read_text("dnf = 3\n"); }), "chain.toml:1: dnf: expected a table, got the integer 3");
+  // An integer is a number: mains = 60 means 60 Hz.
+  EXPECT_EQ(read_text("[prefilter]\nmains = 60\n").resolve(250.0).canceller.prefilter.mains, 60.0);
+  ChainSettings flags;
+  EXPECT_THROW(flags.set("dnf.normalise", std::uint64_t{3}, "--x"), std::invalid_argument);
+  EXPECT_THROW(flags.set("dnf.nonsense", true, "--x"), std::invalid_argument);
+}
+
+// What was given first wins: flags over a channel's tables over the file.
+TEST(ChainSettings, EarlierLayersWinAndTheRestAreDefaults) {
+  ChainSettings s;
+  s.set("dnf.learning_rate", 0.5, "--eta");
+  s.read(toml::parse("[dnf]\nlearning_rate = 0.02\nlayers = 4\n"), TomlReader("own.toml"));
+  s.read(toml::parse("[dnf]\nlayers = 6\ntaps = 100\n"), TomlReader("file.toml"));
+  const auto c = s.resolve(500.0).canceller;
+  EXPECT_EQ(c.dnf.learning_rate, 0.5);
+  EXPECT_EQ(c.dnf.layers, 4u);
+  EXPECT_EQ(c.dnf.taps, 100u);
+  EXPECT_EQ(c.dnf.delay(), 50u);
+  EXPECT_EQ(c.dnf.power_time_constant, 5000.0);  // the default 10 s at 500 Hz
+  // The warm-up follows the given taps (3 fs / 0.5 + taps) ...
+  EXPECT_EQ(c.dnf.warmup, 3000u + 100u);
+  // ... and the given high-pass; a given warm-up stays as given.
+  EXPECT_EQ(read_text("[prefilter]\nsignal_highpass = 1.0\n").resolve(500.0).canceller.dnf.warmup, 1500u + 100u);
+  EXPECT_EQ(read_text("[dnf]\nwarmup = 7\ntaps = 10\n").resolve(500.0).canceller.dnf.warmup, 7u);
+  EXPECT_EQ(ChainSettings{}.resolve(250.0).canceller, dnf::CancellerConfig::defaults_for(250.0));
+}
+
+// The schema covers the whole configuration: a non-default configuration,
+// written as TOML and read back, resolves to itself.
+TEST(ChainSettings, EveryFieldRoundTripsThroughTheSchema) {
+  ChainConfig c{dnf::CancellerConfig::defaults_for(1000.0)};
+  auto& k = c.canceller;
+  k.dnf.taps = 77;
+  k.dnf.layers = 5;
+  k.dnf.signal_delay = 12;
+  k.dnf.warmup = 999;
+  k.dnf.learning_rate = 0.123;
+  k.dnf.activation = dnf::Activation::relu;
+  k.dnf.output_activation = dnf::Activation::tanh;
+  k.dnf.seed = 42;
+  k.dnf.normalise = false;
+  k.dnf.power_time_constant = 3000.0;
+  k.dnf.bias = true;
+  k.dnf.input_gain = 3.5;
+  k.dnf.divergence_bound = 50.0;
+  k.dnf.zero_output_weights = false;
+  k.prefilter = {.enabled = true, .order = 4, .signal_highpass = 1.5, .reference_highpass = 30.0, .mains = 60.0,
+                 .mains_width = 4.0};
+  k.baselines = {.lms = false, .nlms = true, .laplace = false};
+  k.lms_step = 1e-3;
+  k.nlms_step = 0.2;
+  c.single_precision = true;
+  std::ostringstream text;
+  text << toml::toml_formatter(chain_table(c));
+  EXPECT_EQ(read_text(text.str()).resolve(1000.0), c) << text.str();
+}
+
+TEST(ChainSettings, ALoadedChainRefusesSettingsThatDifferFromIt) {
+  const auto loaded = read_text("[dnf]\ntaps = 150\n").resolve(250.0);
+  ChainSettings same;
+  same.set("dnf.taps", std::uint64_t{150}, "--taps");
+  EXPECT_NO_THROW(same.check_matches(loaded, "saved.toml"));
+  ChainSettings other;
+  other.set("dnf.learning_rate", 0.0, "--eta");
+  other.read(toml::parse("[dnf]\ntaps = 50\n"), TomlReader("c.toml"));
+  const auto message = error_of([&] { other.check_matches(loaded, "saved.toml"); });
+  EXPECT_NE(message.find("saved.toml: a loaded chain brings its own settings"), std::string::npos) << message;
+  EXPECT_NE(message.find("--eta: dnf.learning_rate = 0, the loaded chain has 0.01"), std::string::npos) << message;
+  EXPECT_NE(message.find("c.toml:2: dnf.taps = 50, the loaded chain has 150"), std::string::npos) << message;
+}
+
+// Save, load and save again: the same file, so settings and every weight
+// survive exactly; a loaded chain is sized by its own settings, so the
+// trigger keeps its onsets (it used to be read out of bounds).
+TEST(Chain, SavedChainsLoadWholeWithTheirOwnSizes) {
+  const Scratch dir;
+  const auto rec = datasets::simulate({.seconds = 30.0, .seed = 21});
+  for (const bool single : {false, true}) {
+    auto settings = read_text("[dnf]\ntaps = 150\n");
+    settings.set("dnf.float", single, "--float");
+    Chain trained(settings.resolve(rec.fs));
+    const auto first = trained.run(rec.inner, rec.outer, rec.trigger);
+    trained.save(dir.file("a.toml"));
+    auto loaded = Chain::load(dir.file("a.toml"));
+    EXPECT_EQ(loaded.config(), trained.config());
+    EXPECT_EQ(loaded.delay(), 75u);
+    loaded.save(dir.file("b.toml"));
+    EXPECT_EQ(slurp(dir.file("a.toml")), slurp(dir.file("b.toml")));
+
+    const auto again = loaded.run(rec.inner, rec.outer, rec.trigger);
+    EXPECT_EQ(again.output.events.size(), first.output.events.size());
+    EXPECT_GT(first.output.events.size(), 0u);
+    EXPECT_EQ(again.output.labels, first.output.labels);
+    // Trained weights make a difference once learning starts.
+    const auto& d1 = column(first.output, dnf::Output::dnf);
+    const auto& d2 = column(again.output, dnf::Output::dnf);
+    const std::size_t late = d1.size() - 100;
+    EXPECT_NE(d1[late], d2[late]);
+    // The same file loads to the same chain.
+    EXPECT_EQ(column(Chain::load(dir.file("a.toml")).run(rec.inner, rec.outer, rec.trigger).output, dnf::Output::dnf), d2);
+  }
+}
+
+TEST(Chain, BrokenChainFilesAreRefusedWithTheirName) {
+  const Scratch dir;
+  const auto rec = datasets::simulate({.seconds = 5.0, .seed = 22});
+  Chain chain(ChainSettings{}.resolve(rec.fs));
+  chain.save(dir.file("c.toml"));
+  std::string text = slurp(dir.file("c.toml"));
+  // The settings no longer fit the saved net.
+  auto edited = text;
+  edited.replace(edited.find("taps = 50"), 9, "taps = 60");
+  const auto bad = dir.write("bad.toml", edited);
+  auto message = error_of([&] { (void)Chain::load(bad); });
+  EXPECT_NE(message.find(bad.string() + ": state: "), std::string::npos) << message;
+  // A DNF-only file of an older dnfkit, or anything else.
+  const auto old = dir.write("old.toml", "[dnf]\ntaps = 50\n");
+  message = error_of([&] { (void)Chain::load(old); });
+  EXPECT_NE(message.find("chain: missing: not a dnfkit chain file"), std::string::npos) << message;
+  const auto garbage = dir.write("garbage.toml", "dnfkit-dnf 1\ntaps 50\n");
+  message = error_of([&] { (void)Chain::load(garbage); });
+  EXPECT_EQ(message.rfind(garbage.string() + ":", 0), 0u) << message;
+}
+
+// Output columns follow the schema and the chosen baselines.
+TEST(Chain, ColumnsAreTheSchemasForTheComputedOutputs) {
+  const auto rec = datasets::simulate({.seconds = 5.0, .seed = 23});
+  const auto all = clean(ChainSettings{}.resolve(rec.fs), rec.inner, rec.outer, rec.trigger);
+  std::vector<std::string> expected{"time"};
+  for (const auto& c : dnf::output_columns) expected.emplace_back(c.label);
+  EXPECT_EQ(all.output.labels, expected);
+  const auto lean = clean(read_text("[baselines]\nlms = false\nnlms = false\nlaplace = false\n").resolve(rec.fs),
+                          rec.inner, rec.outer, rec.trigger);
+  EXPECT_EQ(lean.output.labels, (std::vector<std::string>{"time", "signal", "dnf", "remover", "trigger", "reference"}));
+  EXPECT_EQ(column(lean.output, dnf::Output::dnf), column(all.output, dnf::Output::dnf));
+  EXPECT_THROW((void)column(lean.output, dnf::Output::lms), std::runtime_error);
+}
