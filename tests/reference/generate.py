@@ -216,6 +216,59 @@ def stats_cases():
     return cases
 
 
+def synthetic_ecg(n, fs):
+    """Gaussian beats every 0.8 s (1 mV, 12 ms wide) under splitmix64 noise:
+    an input column and a 'cleaned' one with less noise and 90 % of the beat."""
+    i = np.arange(n)
+    ecg = np.zeros(n)
+    for t in range(37, n, int(0.8 * fs)):
+        ecg += 1e-3 * np.exp(-((i - t) / 3.0) ** 2)
+    noise = 4e-4 * splitmix64(99, n)
+    return ecg + noise, 0.9 * ecg + 0.5 * noise
+
+
+def beat_snr_reference(inp, col, fs):
+    """The beat-locked SNR of the benchmark notes, in numpy/scipy."""
+    det = sig.sosfiltfilt(sig.butter(2, [5, 20], "band", fs=fs, output="sos"), inp)
+    if np.percentile(-det, 99.5) > np.percentile(det, 99.5):
+        det = -det
+    peaks, _ = sig.find_peaks(det, height=0.4 * np.percentile(det, 99), distance=0.33 * fs)
+    bp = sig.butter(2, [0.5, 45], "band", fs=fs, output="sos")
+    before, after, first = int(np.floor(0.25 * fs)), int(np.floor(0.45 * fs)), int(np.ceil(30 * fs))
+
+    def epochs(x):
+        y = sig.sosfiltfilt(bp, x)
+        return np.array([y[p - before:p + after + 1] for p in peaks
+                         if p >= before and p - before >= first and p + after < len(y)])
+    e = epochs(col)
+    t = e.mean(0)
+    t_in = epochs(inp).mean(0)
+    return {"peaks": peaks.tolist(), "snr_db": float(10 * np.log10(np.mean((t - t.mean()) ** 2) / np.mean((e - t) ** 2))),
+            "beat_kept": float(t @ t_in / (t_in @ t_in)), "beats": int(len(e))}
+
+
+def zero_phase_cases():
+    n = 5000
+    x = splitmix64(777, n) + 0.3
+    filtfilt = []
+    for order, btype, fs, wn in ((2, "bandpass", 250.0, (5.0, 20.0)), (2, "bandpass", 250.0, (0.5, 45.0)),
+                                 (4, "lowpass", 250.0, 30.0), (1, "highpass", 500.0, 2.0)):
+        y = sig.sosfiltfilt(sig.butter(order, wn, btype, fs=fs, output="sos"), x)
+        idx = list(range(0, n, 37)) + [n - 1]
+        filtfilt.append({"order": order, "btype": btype, "fs": fs, "wn": list(wn) if isinstance(wn, tuple) else wn,
+                         "seed": 777, "offset": 0.3, "length": n, "index": idx, "output": y[idx].tolist()})
+    noise = splitmix64(778, 2000)
+    peaks = [{"seed": 778, "length": 2000, "height": 0.5, "distance": 7.5,
+              "peaks": sig.find_peaks(noise, height=0.5, distance=7.5)[0].tolist()},
+             {"values": [0, 1, 1, 1, 0, 2, 2, 0, 3, 0, 3, 3, 3, 3, 1], "height": 0.0, "distance": 1.0,
+              "peaks": sig.find_peaks([0, 1, 1, 1, 0, 2, 2, 0, 3, 0, 3, 3, 3, 3, 1], height=0.0)[0].tolist()}]
+    fs = 250.0
+    inp, col = synthetic_ecg(int(60 * fs), fs)
+    return {"sosfiltfilt": filtfilt, "find_peaks": peaks,
+            "beat_snr": {"fs": fs, "seconds": 60, "input": beat_snr_reference(inp, inp, fs),
+                         "column": beat_snr_reference(inp, col, fs)}}
+
+
 def generate():
     have = os.path.isdir(DATASETS)
     meta = {"scipy": scipy.__version__, "numpy": np.__version__}
@@ -227,6 +280,7 @@ def generate():
         "welch.json": {"meta": meta, "cases": welch_cases(have)},
         "epochs.json": epochs_cases(),
         "stats.json": {"meta": meta, "cases": stats_cases()},
+        "zero_phase.json": {"meta": meta, **zero_phase_cases()},
     }
 
 
