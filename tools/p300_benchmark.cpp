@@ -116,8 +116,9 @@ int run_benchmark(const BenchmarkOptions& o) {
           "waveform through the pre-filter):\n";
   std::snprintf(line, sizeof line, "%-32s", "recording");
   text += line;
-  for (const auto o : kCompared) {
-    std::snprintf(line, sizeof line, " %8s", o == dnf::Output::signal ? "inner" : std::string(dnf::label_of(o)).c_str());
+  for (const auto output : kCompared) {
+    std::snprintf(line, sizeof line, " %8s",
+                  output == dnf::Output::signal ? "inner" : std::string(dnf::label_of(output)).c_str());
     text += line;
   }
   std::snprintf(line, sizeof line, "\n");

@@ -70,9 +70,9 @@ TEST(ChainSettings, WrongTypesAreErrorsNamingFileLineAndKey) {
             "chain.toml:2: dnf.taps: expected a whole number >= 1, got the integer 0");
   EXPECT_EQ(error_of([] { read_text("[dnf]\ntaps = 2.5\n"); }),
             "chain.toml:2: dnf.taps: expected a whole number >= 1, got the number 2.5");
-  EXPECT_EQ(error_of([] { read_text("[dnf]\nactivation = \"sigmoid\"\n"); }),
+  EXPECT_EQ(error_of([] { read_text("[dnf]\nactivation = \"softmax\"\n"); }),
             "chain.toml:2: dnf.activation: expected one of \"tanh\", \"shifted_logistic\", \"relu\", \"linear\", got the "
-            "string \"sigmoid\"");
+            "string \"softmax\"");
   EXPECT_EQ(error_of([] { read_text("[baselines]\nrls = true\n"); }), "chain.toml:2: baselines.rls: unknown key");
   EXPECT_EQ(error_of([] { read_text("dnf = 3\n"); }), "chain.toml:1: dnf: expected a table, got the integer 3");
   // An integer is a number: mains = 60 means 60 Hz.

@@ -1,8 +1,10 @@
 #!/usr/bin/env bash
 # End-to-end checks of `dnfkit clean` and `dnfkit sim` as a user runs them.
-# usage: clean_cli.sh DNFKIT SHARED_DATASETS PYTHON
+# usage: clean_cli.sh DNFKIT SHARED_DATASETS [PYTHON [REQUIRE_MNE]]
+# PYTHON: a python3 with MNE for the EDF check; REQUIRE_MNE=1 makes its
+# absence a failure (CI), otherwise the check is skipped, saying so.
 set -u
-dnfkit=$1 datasets=$2 python=${3:-}
+dnfkit=$1 datasets=$2 python=${3:-} require_mne=${4:-0}
 work=$(mktemp -d)
 trap 'rm -rf "$work"' EXIT
 failures=0
@@ -30,7 +32,7 @@ fi
 "$dnfkit" clean sim.tsv -o x.tsv --fs 250 --signal-column 9 >/dev/null 2>&1 && fail "missing column accepted" || pass "missing column rejected"
 printf '[dnf]\ntaps = 20\nbogus = 1\n' > bad.toml
 out=$("$dnfkit" clean sim.tsv -o x.tsv --fs 250 --config bad.toml 2>&1) && fail "bad config accepted" \
-  || { grep -q "unknown key dnf.bogus" <<<"$out" && pass "config key named" || fail "config: $out"; }
+  || { grep -q "bad.toml:3: dnf.bogus: unknown key" <<<"$out" && pass "config key named" || fail "config: $out"; }
 printf '[dnf]\ntaps = 20\nlearning_rate = 0.02\n[input]\nfs = 250.0\n' > good.toml
 out=$("$dnfkit" clean sim.tsv -o cfg.tsv --config good.toml 2>&1) && grep -q "20 taps" <<<"$out" \
   && pass "config file" || fail "config file: $out"
@@ -60,6 +62,10 @@ assert raw.info["sfreq"] == 250.0, raw.info["sfreq"]
 assert raw.ch_names[:2] == ["signal", "dnf"], raw.ch_names
 assert len(raw.annotations) > 0
 PY
+elif [ "$require_mne" = 1 ]; then
+  fail "MNE check required, but '${python:-no python}' cannot import mne"
+else
+  echo "skip: '${python:-no python}' cannot import mne, the EDF is not checked with MNE"
 fi
 
 # A Glasgow-layout participant folder, cleaned with that layout's columns.

@@ -14,6 +14,7 @@
 #include <cstdint>
 #include <iosfwd>
 #include <optional>
+#include <tuple>
 #include <vector>
 
 #include "dnfkit/dnf/network.hpp"
@@ -53,6 +54,14 @@ struct DnfConfig {
   /// RMS when normalising) or anything turns non-finite.
   double divergence_bound = 1e3;
 
+  /// Equal when they make the same filter: an unset delay equals taps / 2.
+  bool operator==(const DnfConfig& o) const {
+    const auto fields = [](const DnfConfig& c) {
+      return std::tie(c.taps, c.layers, c.learning_rate, c.warmup, c.activation, c.output_activation, c.normalise,
+                      c.power_time_constant, c.input_gain, c.bias, c.seed, c.zero_output_weights, c.divergence_bound);
+    };
+    return delay() == o.delay() && fields(*this) == fields(o);
+  }
   void validate() const;
   [[nodiscard]] std::size_t delay() const noexcept { return signal_delay.value_or(taps / 2); }
   /// n_l = ceil(taps / b^l), b = exp(ln(taps) / (L - 1)), l = 0 .. L-1; last = 1.
@@ -80,7 +89,8 @@ class BasicDeepNeuronalFilter {
   [[nodiscard]] std::size_t nonfinite_events() const noexcept { return nonfinite_; }
   /// Samples since construction or the last reset.
   [[nodiscard]] std::size_t samples() const noexcept { return samples_; }
-  /// Running mean squares of the inputs (after the last filter() call).
+  /// Running mean squares of the inputs (after the last filter() call);
+  /// tracked only when normalising, 0 otherwise.
   [[nodiscard]] double reference_power() const noexcept { return reference_power_.value(); }
   [[nodiscard]] double signal_power() const noexcept { return signal_power_.value(); }
   [[nodiscard]] const BasicNetwork<T>& network() const noexcept { return net_; }
