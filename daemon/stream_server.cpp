@@ -7,6 +7,7 @@
 #include <list>
 #include <mutex>
 #include <nlohmann/json.hpp>
+#include <optional>
 
 namespace dnfkit::daemon {
 namespace {
@@ -24,9 +25,29 @@ void put_le32(std::string& s, std::uint32_t v) {
   for (int shift = 0; shift < 32; shift += 8) s += static_cast<char>(v >> shift & 0xff);
 }
 
+// The 32-byte preamble of the stream protocol, each data client's first bytes.
+Frame make_preamble(double fs, std::size_t channels) {
+  std::string p;
+  put_be32(p, 1);
+  put_be32(p, 1);
+  put_le32(p, static_cast<std::uint32_t>(std::lround(fs)));
+  put_le32(p, static_cast<std::uint32_t>(channels));
+  put_le32(p, 1);
+  p.append(12, '\0');
+  return std::make_shared<const std::string>(std::move(p));
+}
+
+// The first n bytes in `buffer` (a line that async_read_until found).
+std::string first_bytes(const asio::streambuf& buffer, std::size_t n) {
+  return {asio::buffers_begin(buffer.data()), asio::buffers_begin(buffer.data()) + static_cast<std::ptrdiff_t>(n)};
+}
+
 }  // namespace
 
 struct StreamServer::Impl {
+  struct DataClient;
+  struct MetadataSession;
+
   DaemonConfig config;
   double fs;
   std::size_t channels;
@@ -37,180 +58,211 @@ struct StreamServer::Impl {
   std::size_t queue_limit;
   std::atomic<std::uint64_t> dropped{0};
   std::uint64_t next_id = 1;
-
-  struct Client : std::enable_shared_from_this<Client> {
-    Impl* server;
-    tcp::socket socket;
-    std::uint64_t id;
-    std::string peer;
-    std::deque<Frame> queue;
-    bool writing = false, ready = false, closed = false;
-    std::uint64_t sent = 0, dropped = 0;
-    asio::streambuf handshake;
-    Client(Impl* s, tcp::socket sock, std::uint64_t i) : server(s), socket(std::move(sock)), id(i) {
-      boost::system::error_code e;
-      const auto ep = socket.remote_endpoint(e);
-      peer = e ? "?" : ep.address().to_string() + ":" + std::to_string(ep.port());
-    }
-    void close() {
-      if (closed) return;
-      closed = true;
-      boost::system::error_code ignored;
-      socket.shutdown(tcp::socket::shutdown_both, ignored);
-      socket.close(ignored);
-      server->clients.remove(shared_from_this());
-    }
-    void start() {
-      socket.set_option(tcp::no_delay(true));
-      // A small kernel buffer (about 0.1 s of frames): the bounded queue,
-      // not the kernel, decides what a slow reader loses.
-      const auto frame_bytes = 8 * (server->channels + 1);
-      socket.set_option(asio::socket_base::send_buffer_size(
-          static_cast<int>(std::max<std::size_t>(4096, static_cast<std::size_t>(0.1 * server->fs) * frame_bytes))));
-      if (server->needs_token()) {
-        auto self = shared_from_this();
-        asio::async_read_until(socket, handshake, '\n', [self](const boost::system::error_code& e, std::size_t n) {
-          if (e || n > kMaxRequest) return self->close();
-          std::string line(asio::buffers_begin(self->handshake.data()), asio::buffers_begin(self->handshake.data()) + static_cast<std::ptrdiff_t>(n));
-          while (!line.empty() && (line.back() == '\n' || line.back() == '\r')) line.pop_back();
-          if (line != self->server->config.token) return self->close();
-          self->begin_stream();
-        });
-      } else {
-        begin_stream();
-      }
-    }
-    void begin_stream() {
-      ready = true;
-      queue.push_front(server->preamble());
-      pump();
-    }
-    void push(const Frame& f) {
-      if (!ready || closed) return;
-      if (queue.size() >= server->queue_limit) {
-        if (server->config.slow_client == SlowClientPolicy::disconnect) return close();
-        // Drop the oldest frame not already being written.
-        queue.erase(queue.begin() + (writing ? 1 : 0));
-        ++dropped;
-        ++server->dropped;
-      }
-      queue.push_back(f);
-      pump();
-    }
-    void pump() {
-      if (writing || queue.empty() || closed) return;
-      writing = true;
-      auto self = shared_from_this();
-      const Frame f = queue.front();
-      asio::async_write(socket, asio::buffer(*f), [self, f](const boost::system::error_code& e, std::size_t) {
-        self->writing = false;
-        if (e) return self->close();
-        self->queue.pop_front();
-        ++self->sent;
-        self->pump();
-      });
-    }
-  };
-  std::list<std::shared_ptr<Client>> clients;
+  std::list<std::shared_ptr<DataClient>> clients;
 
   Impl(const DaemonConfig& c, double rate, std::size_t n, std::function<std::string()> m)
       : config(c), fs(rate), channels(n), metadata(std::move(m)),
         queue_limit(std::max<std::size_t>(16, static_cast<std::size_t>(c.queue_seconds * rate))) {}
 
   [[nodiscard]] bool needs_token() const { return !is_loopback(config.address) || !config.token.empty(); }
+  [[nodiscard]] Frame preamble() const { return make_preamble(fs, channels); }
+  void listen(tcp::acceptor& a, unsigned short port);
+  void accept_data();
+  void accept_meta();
+};
 
-  Frame preamble() const {
-    std::string p;
-    put_be32(p, 1);
-    put_be32(p, 1);
-    put_le32(p, static_cast<std::uint32_t>(std::lround(fs)));
-    put_le32(p, static_cast<std::uint32_t>(channels));
-    put_le32(p, 1);
-    p.append(12, '\0');
-    return std::make_shared<const std::string>(std::move(p));
+// One client of the data port: the token line where one is needed, then
+// the preamble and the frames, through a bounded queue.
+struct StreamServer::Impl::DataClient : std::enable_shared_from_this<DataClient> {
+  Impl* server;
+  tcp::socket socket;
+  std::uint64_t id;
+  std::string peer;
+  std::deque<Frame> queue;
+  bool writing = false, ready = false, closed = false;
+  std::uint64_t sent = 0, dropped = 0;
+  asio::streambuf handshake;
+
+  DataClient(Impl* s, tcp::socket sock, std::uint64_t i) : server(s), socket(std::move(sock)), id(i) {
+    boost::system::error_code e;
+    const auto ep = socket.remote_endpoint(e);
+    peer = e ? "?" : ep.address().to_string() + ":" + std::to_string(ep.port());
   }
 
-  void listen(tcp::acceptor& a, unsigned short port) {
-    const tcp::endpoint ep(asio::ip::make_address(config.address), port);
-    a.open(ep.protocol());
-    a.set_option(tcp::acceptor::reuse_address(true));
-    a.bind(ep);
-    a.listen();
+  void start() {
+    socket.set_option(tcp::no_delay(true));
+    limit_kernel_buffer();
+    if (server->needs_token()) {
+      read_token();
+    } else {
+      begin_stream();
+    }
   }
 
-  void accept_data() {
-    data_acceptor.async_accept([this](const boost::system::error_code& e, tcp::socket s) {
-      if (e) return;
-      if (clients.size() >= config.max_clients) {
-        boost::system::error_code ignored;
-        s.close(ignored);  // over the limit: refused
-      } else {
-        auto c = std::make_shared<Client>(this, std::move(s), next_id++);
-        clients.push_back(c);
-        c->start();
-      }
-      accept_data();
+  void close() {
+    if (closed) return;
+    closed = true;
+    boost::system::error_code ignored;
+    socket.shutdown(tcp::socket::shutdown_both, ignored);
+    socket.close(ignored);
+    server->clients.remove(shared_from_this());
+  }
+
+  /// Queues a frame; a full queue drops its oldest or the client, as configured.
+  void push(const Frame& f) {
+    if (!ready || closed) return;
+    if (queue.size() >= server->queue_limit) {
+      if (server->config.slow_client == SlowClientPolicy::disconnect) return close();
+      drop_oldest();
+    }
+    queue.push_back(f);
+    pump();
+  }
+
+ private:
+  // A small kernel buffer (about 0.1 s of frames): the bounded queue, not
+  // the kernel, decides what a slow reader loses.
+  void limit_kernel_buffer() {
+    const auto frame_bytes = 8 * (server->channels + 1);
+    socket.set_option(asio::socket_base::send_buffer_size(
+        static_cast<int>(std::max<std::size_t>(4096, static_cast<std::size_t>(0.1 * server->fs) * frame_bytes))));
+  }
+
+  // The first line must be the token; anything else closes the connection.
+  void read_token() {
+    auto self = shared_from_this();
+    asio::async_read_until(socket, handshake, '\n', [self](const boost::system::error_code& e, std::size_t n) {
+      if (e || n > kMaxRequest) return self->close();
+      std::string line = first_bytes(self->handshake, n);
+      while (!line.empty() && (line.back() == '\n' || line.back() == '\r')) line.pop_back();
+      if (line != self->server->config.token) return self->close();
+      self->begin_stream();
     });
   }
 
-  struct MetaSession : std::enable_shared_from_this<MetaSession> {
-    Impl* server;
-    tcp::socket socket;
-    asio::streambuf buffer{kMaxRequest};
-    bool authorised;
-    MetaSession(Impl* s, tcp::socket sock) : server(s), socket(std::move(sock)), authorised(!s->needs_token()) {}
-    void read() {
-      auto self = shared_from_this();
-      asio::async_read_until(socket, buffer, '\n', [self](const boost::system::error_code& e, std::size_t n) {
-        if (e) {
-          if (e == asio::error::not_found) self->reply_and_close("request line longer than 4096 bytes");
-          return;
-        }
-        std::string line(asio::buffers_begin(self->buffer.data()), asio::buffers_begin(self->buffer.data()) + static_cast<std::ptrdiff_t>(n));
-        self->buffer.consume(n);
-        self->answer(line);
-      });
-    }
-    void reply_and_close(const std::string& error) {
-      auto self = shared_from_this();
-      auto text = std::make_shared<std::string>(nlohmann::json{{"error", error}}.dump() + "\n");
-      asio::async_write(socket, asio::buffer(*text), [self, text](const boost::system::error_code&, std::size_t) {
-        boost::system::error_code ignored;
-        self->socket.close(ignored);
-      });
-    }
-    void answer(const std::string& line) {
-      nlohmann::json request;
-      try {
-        request = nlohmann::json::parse(line);
-      } catch (const std::exception&) {
-        return reply_and_close("not a JSON object");
-      }
-      if (!request.is_object() || !request.contains("request") || !request["request"].is_string()) {
-        return reply_and_close("expected {\"request\": \"metadata\"} or {\"request\": \"status\"}");
-      }
-      if (!authorised) {
-        if (!request.contains("token") || request["token"] != server->config.token) return reply_and_close("token required");
-        authorised = true;
-      }
-      const auto what = request["request"].get<std::string>();
-      if (what != "metadata" && what != "status") return reply_and_close("unknown request '" + what + "'");
-      auto self = shared_from_this();
-      auto text = std::make_shared<std::string>(server->metadata() + "\n");
-      asio::async_write(socket, asio::buffer(*text), [self, text](const boost::system::error_code& e, std::size_t) {
-        if (!e) self->read();
-      });
-    }
-  };
+  void begin_stream() {
+    ready = true;
+    queue.push_front(server->preamble());
+    pump();
+  }
 
-  void accept_meta() {
-    meta_acceptor.async_accept([this](const boost::system::error_code& e, tcp::socket s) {
-      if (e) return;
-      std::make_shared<MetaSession>(this, std::move(s))->read();
-      accept_meta();
+  // The oldest frame not already being written.
+  void drop_oldest() {
+    queue.erase(queue.begin() + (writing ? 1 : 0));
+    ++dropped;
+    ++server->dropped;
+  }
+
+  // Writes the queue's front, one frame at a time.
+  void pump() {
+    if (writing || queue.empty() || closed) return;
+    writing = true;
+    auto self = shared_from_this();
+    const Frame f = queue.front();
+    asio::async_write(socket, asio::buffer(*f), [self, f](const boost::system::error_code& e, std::size_t) {
+      self->writing = false;
+      if (e) return self->close();
+      self->queue.pop_front();
+      ++self->sent;
+      self->pump();
     });
   }
 };
+
+// One client of the metadata port: a JSON request per line, a reply per
+// line; an error reply closes the connection.
+struct StreamServer::Impl::MetadataSession : std::enable_shared_from_this<MetadataSession> {
+  Impl* server;
+  tcp::socket socket;
+  asio::streambuf buffer{kMaxRequest};
+  bool authorised;
+
+  MetadataSession(Impl* s, tcp::socket sock) : server(s), socket(std::move(sock)), authorised(!s->needs_token()) {}
+
+  void read() {
+    auto self = shared_from_this();
+    asio::async_read_until(socket, buffer, '\n', [self](const boost::system::error_code& e, std::size_t n) {
+      if (e) {
+        if (e == asio::error::not_found) self->reply_and_close("request line longer than 4096 bytes");
+        return;
+      }
+      const std::string line = first_bytes(self->buffer, n);
+      self->buffer.consume(n);
+      self->answer(line);
+    });
+  }
+
+ private:
+  void answer(const std::string& line) {
+    nlohmann::json request;
+    try {
+      request = nlohmann::json::parse(line);
+    } catch (const std::exception&) {
+      return reply_and_close("not a JSON object");
+    }
+    if (const auto refusal = refusal_of(request)) return reply_and_close(*refusal);
+    auto self = shared_from_this();
+    auto text = std::make_shared<std::string>(server->metadata() + "\n");
+    asio::async_write(socket, asio::buffer(*text), [self, text](const boost::system::error_code& e, std::size_t) {
+      if (!e) self->read();
+    });
+  }
+
+  // Why `request` is refused, or nothing; its correct token authorises the
+  // session for the requests after it.
+  std::optional<std::string> refusal_of(const nlohmann::json& request) {
+    if (!request.is_object() || !request.contains("request") || !request["request"].is_string()) {
+      return "expected {\"request\": \"metadata\"} or {\"request\": \"status\"}";
+    }
+    if (!authorised) {
+      if (!request.contains("token") || request["token"] != server->config.token) return "token required";
+      authorised = true;
+    }
+    const auto what = request["request"].get<std::string>();
+    if (what != "metadata" && what != "status") return "unknown request '" + what + "'";
+    return std::nullopt;
+  }
+
+  void reply_and_close(const std::string& error) {
+    auto self = shared_from_this();
+    auto text = std::make_shared<std::string>(nlohmann::json{{"error", error}}.dump() + "\n");
+    asio::async_write(socket, asio::buffer(*text), [self, text](const boost::system::error_code&, std::size_t) {
+      boost::system::error_code ignored;
+      self->socket.close(ignored);
+    });
+  }
+};
+
+void StreamServer::Impl::listen(tcp::acceptor& a, unsigned short port) {
+  const tcp::endpoint ep(asio::ip::make_address(config.address), port);
+  a.open(ep.protocol());
+  a.set_option(tcp::acceptor::reuse_address(true));
+  a.bind(ep);
+  a.listen();
+}
+
+void StreamServer::Impl::accept_data() {
+  data_acceptor.async_accept([this](const boost::system::error_code& e, tcp::socket s) {
+    if (e) return;
+    if (clients.size() >= config.max_clients) {
+      boost::system::error_code ignored;
+      s.close(ignored);  // over the limit: refused
+    } else {
+      auto c = std::make_shared<DataClient>(this, std::move(s), next_id++);
+      clients.push_back(c);
+      c->start();
+    }
+    accept_data();
+  });
+}
+
+void StreamServer::Impl::accept_meta() {
+  meta_acceptor.async_accept([this](const boost::system::error_code& e, tcp::socket s) {
+    if (e) return;
+    std::make_shared<MetadataSession>(this, std::move(s))->read();
+    accept_meta();
+  });
+}
 
 StreamServer::StreamServer(const DaemonConfig& config, double fs, std::size_t channels, std::function<std::string()> metadata)
     : impl_(std::make_unique<Impl>(config, fs, channels, std::move(metadata))) {

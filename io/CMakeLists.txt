@@ -1,7 +1,8 @@
-# dnfkit::io -- sources and sinks: files (text tables, audio, EDF).
+# dnfkit::io -- sources and sinks: files (text tables, audio, EDF/BDF), the
+# Attys amplifier and its emulator, the live BDF+ recorder. It uses neither
+# dsp nor dnf, and no public header includes a dependency: all are PRIVATE.
 pkg_check_modules(SNDFILE REQUIRED IMPORTED_TARGET sndfile)
 dnfkit_library(io
   SOURCES src/atomic_file.cpp src/attys_emulator.cpp src/attys_protocol.cpp src/attys_source.cpp src/live_recorder.cpp src/recording.cpp src/replay_source.cpp
           src/table.cpp
-  PUBLIC dnfkit::dsp dnfkit::dnf
   PRIVATE PkgConfig::SNDFILE edf bluetooth Boost::headers Threads::Threads)

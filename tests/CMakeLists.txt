@@ -10,28 +10,42 @@ get_filename_component(DNFKIT_SHARED_DATASETS ${PROJECT_SOURCE_DIR}/../shared/da
 function(dnfkit_test name)
   cmake_parse_arguments(ARG "" "" "SOURCES;LINK" ${ARGN})
   add_executable(${name} ${ARG_SOURCES} support/reference.cpp)
-  # The support code reads recordings with io::read_table.
+  # The support code reads recordings with io::read_table and designs
+  # filters with dsp (support/reference.hpp).
   target_include_directories(${name} PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
   target_compile_definitions(${name} PRIVATE
     DNFKIT_REFERENCE_DIR="${DNFKIT_REFERENCE_DIR}"
     DNFKIT_SHARED_DATASETS="${DNFKIT_SHARED_DATASETS}")
-  target_link_libraries(${name} PRIVATE ${ARG_LINK} dnfkit::io GTest::gtest_main nlohmann_json::nlohmann_json dnfkit_build_flags)
+  target_link_libraries(${name} PRIVATE ${ARG_LINK} dnfkit::io dnfkit::dsp GTest::gtest_main nlohmann_json::nlohmann_json dnfkit_build_flags)
   gtest_discover_tests(${name} DISCOVERY_TIMEOUT 60)
 endfunction()
 
 dnfkit_test(dnfkit_dsp_tests
   SOURCES dsp/test_biquad.cpp dsp/test_butterworth.cpp dsp/test_delay_line.cpp dsp/test_epochs.cpp
-          dsp/test_fir.cpp dsp/test_lms.cpp dsp/test_stats.cpp dsp/test_welch.cpp
+          dsp/test_fir.cpp dsp/test_lms.cpp dsp/test_stats.cpp dsp/test_welch.cpp dsp/test_zero_phase.cpp
   LINK dnfkit::dsp)
 dnfkit_test(dnfkit_dnf_tests SOURCES dnf/test_network.cpp dnf/test_controller.cpp dnf/test_dnf.cpp dnf/test_learning_rules.cpp LINK dnfkit::dnf dnfkit::datasets)
 dnfkit_test(dnfkit_no_allocation_tests SOURCES dnf/test_no_allocation.cpp LINK dnfkit::dnf)
 dnfkit_test(dnfkit_datasets_tests SOURCES datasets/test_datasets.cpp datasets/test_line_world.cpp LINK dnfkit::datasets)
-dnfkit_test(dnfkit_io_tests SOURCES io/test_attys.cpp io/test_attys_link.cpp io/test_table.cpp LINK dnfkit::io)
+dnfkit_test(dnfkit_io_tests SOURCES io/test_atomic_file.cpp io/test_attys.cpp io/test_attys_link.cpp io/test_live_recorder.cpp io/test_table.cpp
+  LINK dnfkit::io)
+dnfkit_test(dnfkit_pipeline_tests SOURCES pipeline/test_pipeline.cpp LINK dnfkit::pipeline dnfkit::datasets)
+
+# Debian's python3 with scipy, numpy and MNE: the golden-vector generator
+# and the checks against scipy/MNE below (dnfkit_clean_cli among them, so
+# found before any test names it).
+find_program(DNFKIT_REFERENCE_PYTHON NAMES python3 PATHS /usr/bin NO_DEFAULT_PATH)
+if(DNFKIT_REFERENCE_PYTHON)
+  execute_process(COMMAND ${DNFKIT_REFERENCE_PYTHON} -c "import scipy, numpy, mne"
+                  RESULT_VARIABLE _dnfkit_reference_missing OUTPUT_QUIET ERROR_QUIET)
+endif()
 
 if(DNFKIT_BUILD_TOOLS)
+  # The last argument makes a missing MNE a failure, not a skip.
   add_test(NAME dnfkit_clean_cli
            COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/tools/clean_cli.sh $<TARGET_FILE:dnfkit>
-                   ${DNFKIT_SHARED_DATASETS} "${DNFKIT_REFERENCE_PYTHON}")
+                   ${DNFKIT_SHARED_DATASETS} "${DNFKIT_REFERENCE_PYTHON}" $<BOOL:${DNFKIT_REQUIRE_REFERENCE_TOOLS}>)
+  add_test(NAME dnfkit_pipeline_cli COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/tools/pipeline_cli.sh $<TARGET_FILE:dnfkit>)
   # Python's standard library only: the report check needs no scipy.
   find_program(DNFKIT_PYTHON NAMES python3 REQUIRED)
   add_test(NAME dnfkit_report_renders COMMAND ${DNFKIT_PYTHON} ${CMAKE_CURRENT_SOURCE_DIR}/tools/check_report.py
@@ -60,11 +74,6 @@ endif()
 
 # The committed golden vectors must be what the generator script produces
 # with Debian's scipy and MNE (guards against stale or hand-edited files).
-find_program(DNFKIT_REFERENCE_PYTHON NAMES python3 PATHS /usr/bin NO_DEFAULT_PATH)
-if(DNFKIT_REFERENCE_PYTHON)
-  execute_process(COMMAND ${DNFKIT_REFERENCE_PYTHON} -c "import scipy, numpy, mne"
-                  RESULT_VARIABLE _dnfkit_reference_missing OUTPUT_QUIET ERROR_QUIET)
-endif()
 if(DNFKIT_SANITIZE)
   # Python and a downstream build gain nothing from sanitizers; the release
   # build runs them. The daemon's quick end-to-end part does: it exercises

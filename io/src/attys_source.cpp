@@ -90,6 +90,145 @@ std::vector<ChannelInfo> attys_channels(const attys::Settings& s) {
           {"mag_x", "T", 4800e-6}, {"mag_y", "T", 4800e-6}, {"mag_z", "T", 4800e-6}};
 }
 
+std::chrono::milliseconds milliseconds(double seconds) {
+  return std::chrono::duration_cast<std::chrono::milliseconds>(std::chrono::duration<double>(seconds));
+}
+
+// The sample counter, kept across connections, and the wall clock that
+// places a reconnection in it.
+struct SampleClock {
+  Clock::time_point started;
+  double rate;
+  std::uint64_t next_sample = 0;  // the counter of the next sample to deliver
+};
+
+// The reference host's start-up sequence: clear the device's buffer, then
+// send each command until it is acknowledged with OK (data lines may come
+// first), and start the stream. Throws if a command is never acknowledged
+// (or a stop was requested meanwhile).
+void start_streaming(Link& link, const AttysSourceConfig& config, const std::stop_token& stop) {
+  const auto ok_timeout = milliseconds(config.ok_timeout_seconds);
+  char chunk[4096];
+  link.write("\n\n\n\n\r");
+  for (const auto& command : attys::startup_commands(config.settings)) {
+    bool acknowledged = false;
+    for (int attempt = 0; attempt < config.command_retries && !acknowledged && !stop.stop_requested(); ++attempt) {
+      link.write(command + "\n");
+      std::string reply;
+      const auto deadline = Clock::now() + ok_timeout;
+      while (Clock::now() < deadline && reply.find("OK") == std::string::npos) {
+        const auto n = link.read(chunk, sizeof chunk, std::chrono::duration_cast<std::chrono::milliseconds>(deadline - Clock::now()) + std::chrono::milliseconds(1));
+        reply.append(chunk, n);
+      }
+      acknowledged = reply.find("OK") != std::string::npos;
+    }
+    if (!acknowledged) throw std::runtime_error("no OK for '" + command + "'");
+  }
+  link.write("x=1\n");
+}
+
+// After a reconnection the count continues from the wall clock, so that
+// the time without a connection shows as a gap.
+void report_reconnection_gap(SampleClock& clock, SourceListener& listener, SourceCounters& counters) {
+  const auto due = static_cast<std::uint64_t>(std::chrono::duration<double>(Clock::now() - clock.started).count() * clock.rate);
+  if (due > clock.next_sample) {
+    listener.on_gap({clock.next_sample, due - clock.next_sample, "reconnected to the amplifier"});
+    counters.lost += due - clock.next_sample;
+    clock.next_sample = due;
+  }
+}
+
+// One connection's byte stream to frames: splits lines, decodes them,
+// finds lost samples (timestamps, or arrival timing at 500 Hz) and hands
+// frames and gaps to the listener.
+class FrameReader {
+ public:
+  FrameReader(const attys::Settings& settings, SampleClock& clock, SourceListener& listener, SourceCounters& counters)
+      : settings_(settings), high_speed_(settings.rate == attys::Rate::hz500), clock_(clock), listener_(listener),
+        counters_(counters), arrivals_(2.0 / clock.rate), values_(kChannels) {}
+
+  void add(const char* bytes, std::size_t size, Clock::time_point arrival) {
+    pending_.append(bytes, size);
+    std::size_t start = 0;
+    for (std::size_t lf; (lf = pending_.find('\n', start)) != std::string::npos; start = lf + 1) {
+      handle_line(std::string_view(pending_.data() + start, lf - start), arrival);
+    }
+    pending_.erase(0, start);
+    if (pending_.size() > 4096) {
+      // No line end in 4 kB: garbage; resynchronise on the next line.
+      ++counters_.malformed;
+      pending_.clear();
+    }
+  }
+
+ private:
+  static constexpr std::size_t kChannels = 9;  // as attys_channels() lists them
+
+  void handle_line(std::string_view line, Clock::time_point arrival) {
+    // A frame line ends in CR LF; anything else is a reception error.
+    const bool crlf = !line.empty() && line.back() == '\r';
+    if (crlf) line.remove_suffix(1);
+    if (line.empty() || line == "OK") return;
+    const auto decoded = crlf ? attys::decode_base64(line, settings_, high_speed_) : std::nullopt;
+    if (!decoded) {
+      ++counters_.malformed;
+      return;
+    }
+    report_lost_samples(lost_before(*decoded, arrival));
+    deliver(*decoded, arrival);
+  }
+
+  std::size_t lost_before(const attys::Decoded& decoded, Clock::time_point arrival) {
+    if (high_speed_) return 2 * arrivals_.update(std::chrono::duration<double>(arrival - clock_.started).count());
+    return timestamps_.update(decoded.samples[0].timestamp);
+  }
+
+  void report_lost_samples(std::size_t lost) {
+    if (lost == 0) return;
+    listener_.on_gap({clock_.next_sample, lost, "samples lost on the link"});
+    counters_.lost += lost;
+    clock_.next_sample += lost;
+  }
+
+  void deliver(const attys::Decoded& decoded, Clock::time_point arrival) {
+    for (std::size_t k = 0; k < decoded.count; ++k) {
+      const auto& s = decoded.samples[k];
+      values_ = {s.ch1, s.ch2, (s.din0 ? 1.0 : 0.0) + (s.din1 ? 2.0 : 0.0), s.accel[0], s.accel[1], s.accel[2],
+                 s.mag[0], s.mag[1], s.mag[2]};
+      listener_.on_frame({clock_.next_sample++, arrival, values_});
+      ++counters_.received;
+    }
+  }
+
+  const attys::Settings& settings_;
+  const bool high_speed_;
+  SampleClock& clock_;
+  SourceListener& listener_;
+  SourceCounters& counters_;
+  attys::TimestampTracker timestamps_;
+  attys::ArrivalTracker arrivals_;
+  std::string pending_;  // bytes after the last line end
+  std::vector<double> values_;
+};
+
+// Feeds the link's bytes to `reader` until a stop; throws when the link
+// fails or stays silent for longer than the watchdog.
+void read_frames(Link& link, FrameReader& reader, double watchdog_seconds, const std::stop_token& stop) {
+  const auto watchdog = milliseconds(watchdog_seconds);
+  char chunk[4096];
+  auto last_bytes = Clock::now();
+  while (!stop.stop_requested()) {
+    const auto n = link.read(chunk, sizeof chunk, std::chrono::milliseconds(100));
+    const auto now = Clock::now();
+    if (n == 0) {
+      if (now - last_bytes > watchdog) throw std::runtime_error("no data for " + std::to_string(watchdog_seconds) + " s");
+      continue;
+    }
+    last_bytes = now;
+    reader.add(chunk, n, now);
+  }
+}
+
 }  // namespace
 
 bool is_bluetooth_address(const std::string& device) {
@@ -114,15 +253,8 @@ AttysSource::AttysSource(const AttysSourceConfig& config) : config_(config), cha
 double AttysSource::fs() const { return attys::rate_hz(config_.settings.rate); }
 
 void AttysSource::run(SourceListener& listener, std::stop_token stop) {
-  const bool high_speed = config_.settings.rate == attys::Rate::hz500;
-  const double rate = fs();
-  const auto started = Clock::now();
-  std::uint64_t next_sample = 0;  // the counter of the next sample to deliver
-  std::vector<double> values(channels_.size());
-  const auto watchdog = std::chrono::duration_cast<std::chrono::milliseconds>(std::chrono::duration<double>(config_.watchdog_seconds));
-  const auto ok_timeout = std::chrono::duration_cast<std::chrono::milliseconds>(std::chrono::duration<double>(config_.ok_timeout_seconds));
+  SampleClock clock{.started = Clock::now(), .rate = fs()};
   bool first_connection = true;
-
   while (!stop.stop_requested()) {
     std::unique_ptr<Link> link;
     try {
@@ -132,90 +264,16 @@ void AttysSource::run(SourceListener& listener, std::stop_token stop) {
       std::this_thread::sleep_for(std::chrono::duration<double>(config_.reconnect_seconds));
       continue;
     }
-    attys::TimestampTracker timestamps;
-    attys::ArrivalTracker arrivals(2.0 / rate);
-    std::string pending;
-    char chunk[4096];
     try {
-      // The start-up sequence: clear the device's buffer, then each command
-      // until it is acknowledged (data lines may come first).
-      link->write("\n\n\n\n\r");
-      for (const auto& command : attys::startup_commands(config_.settings)) {
-        bool acknowledged = false;
-        for (int attempt = 0; attempt < config_.command_retries && !acknowledged && !stop.stop_requested(); ++attempt) {
-          link->write(command + "\n");
-          std::string reply;
-          const auto deadline = Clock::now() + ok_timeout;
-          while (Clock::now() < deadline && reply.find("OK") == std::string::npos) {
-            const auto n = link->read(chunk, sizeof chunk, std::chrono::duration_cast<std::chrono::milliseconds>(deadline - Clock::now()) + std::chrono::milliseconds(1));
-            reply.append(chunk, n);
-          }
-          acknowledged = reply.find("OK") != std::string::npos;
-        }
-        if (!acknowledged) throw std::runtime_error("no OK for '" + command + "'");
-      }
-      link->write("x=1\n");
+      start_streaming(*link, config_, stop);
       if (!first_connection) {
-        // Continue the count from the wall clock so that the gap shows.
-        const auto due = static_cast<std::uint64_t>(std::chrono::duration<double>(Clock::now() - started).count() * rate);
-        if (due > next_sample) {
-          listener.on_gap({next_sample, due - next_sample, "reconnected to the amplifier"});
-          counters_.lost += due - next_sample;
-          next_sample = due;
-        }
+        report_reconnection_gap(clock, listener, counters_);
         ++counters_.reconnects;
       }
       listener.on_status("Attys: streaming from " + config_.device);
       first_connection = false;
-
-      auto last_bytes = Clock::now();
-      while (!stop.stop_requested()) {
-        const auto n = link->read(chunk, sizeof chunk, std::chrono::milliseconds(100));
-        const auto now = Clock::now();
-        if (n == 0) {
-          if (now - last_bytes > watchdog) throw std::runtime_error("no data for " + std::to_string(config_.watchdog_seconds) + " s");
-          continue;
-        }
-        last_bytes = now;
-        pending.append(chunk, n);
-        std::size_t start = 0;
-        for (std::size_t lf; (lf = pending.find('\n', start)) != std::string::npos; start = lf + 1) {
-          std::string_view line(pending.data() + start, lf - start);
-          // A frame line ends in CR LF; anything else is a reception error.
-          const bool crlf = !line.empty() && line.back() == '\r';
-          if (crlf) line.remove_suffix(1);
-          if (line.empty() || line == "OK") continue;
-          const auto decoded = crlf ? attys::decode_base64(line, config_.settings, high_speed) : std::nullopt;
-          if (!decoded) {
-            ++counters_.malformed;
-            continue;
-          }
-          std::size_t lost = 0;
-          if (high_speed) {
-            lost = 2 * arrivals.update(std::chrono::duration<double>(now - started).count());
-          } else {
-            lost = timestamps.update(decoded->samples[0].timestamp);
-          }
-          if (lost > 0) {
-            listener.on_gap({next_sample, lost, "samples lost on the link"});
-            counters_.lost += lost;
-            next_sample += lost;
-          }
-          for (std::size_t k = 0; k < decoded->count; ++k) {
-            const auto& s = decoded->samples[k];
-            values = {s.ch1, s.ch2, (s.din0 ? 1.0 : 0.0) + (s.din1 ? 2.0 : 0.0), s.accel[0], s.accel[1], s.accel[2],
-                      s.mag[0], s.mag[1], s.mag[2]};
-            listener.on_frame({next_sample++, now, values});
-            ++counters_.received;
-          }
-        }
-        pending.erase(0, start);
-        if (pending.size() > 4096) {
-          // No line end in 4 kB: garbage; resynchronise on the next line.
-          ++counters_.malformed;
-          pending.clear();
-        }
-      }
+      FrameReader reader(config_.settings, clock, listener, counters_);
+      read_frames(*link, reader, config_.watchdog_seconds, stop);
     } catch (const std::exception& e) {
       if (stop.stop_requested()) break;
       listener.on_status(std::string("Attys: ") + e.what() + "; reconnecting");

@@ -9,6 +9,7 @@
 #include <cstring>
 #include <ctime>
 #include <stdexcept>
+#include <utility>
 
 namespace dnfkit::io {
 namespace {
@@ -45,6 +46,27 @@ void write_all(int fd, const void* data, std::size_t size, off_t at) {
 }
 
 }  // namespace
+
+RecorderChannel recorder_channel(const ChannelInfo& source_channel) {
+  if (source_channel.unit.empty()) return {source_channel.label, "", kDigitalMin, kDigitalMax};
+  constexpr double kHeadroom = 1.0001;
+  constexpr double kLargestBound = 1e7;  // 7 digits: the 8-character field with the sign
+  const double full_scale = (source_channel.full_scale > 0 ? source_channel.full_scale : 1.0) * kHeadroom;
+  std::string unit = source_channel.unit;
+  double per_unit = 1.0;  // recorded units per source unit
+  if (source_channel.unit == "V") {
+    // The finest unit whose bound fits; V even if it does not (then the header check reports it).
+    for (const auto& [candidate, factor] : {std::pair{"uV", 1e6}, std::pair{"mV", 1e3}, std::pair{"V", 1.0}}) {
+      unit = candidate;
+      per_unit = factor;
+      if (std::ceil(full_scale * factor) < kLargestBound) break;
+    }
+  }
+  const double bound = std::ceil(full_scale * per_unit);
+  return {source_channel.label, unit, -bound, bound};
+}
+
+RecorderChannel cleaned_recorder_channel(const std::string& label) { return {label, "uV", -100000, 100000}; }
 
 void RecorderConfig::validate() const {
   if (file.empty()) throw std::invalid_argument("recorder: no file");

@@ -20,6 +20,8 @@
 #include <string>
 #include <vector>
 
+#include "dnfkit/io/source.hpp"
+
 namespace dnfkit::io {
 
 struct RecorderChannel {
@@ -27,6 +29,16 @@ struct RecorderChannel {
   std::string unit = "uV";  ///< "uV" or "mV" (values given in volts), or a unit taken as is
   double physical_min = -100000, physical_max = 100000;  ///< in `unit`; integers keep the mapping exact
 };
+
+/// How a raw source channel is recorded. Volts go in as uV, mV or V,
+/// whichever keeps the bound an integer of at most 7 digits (the header's 8
+/// characters with the sign), at the full scale plus 0.01 % headroom (1 V
+/// when unknown); other units are kept as is, bounds likewise. Digital
+/// inputs (no unit) record physical = digital, -8388608..8388607, so that
+/// integers stay exact.
+RecorderChannel recorder_channel(const ChannelInfo& source_channel);
+/// How a cleaned (DNF output) channel is recorded: volts as uV, +-100000.
+RecorderChannel cleaned_recorder_channel(const std::string& label);
 
 struct RecorderConfig {
   std::filesystem::path file;
