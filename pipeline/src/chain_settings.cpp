@@ -27,6 +27,9 @@ std::size_t size_of(const SettingValue& v) { return static_cast<std::size_t>(cou
 #define DNFKIT_COUNT_FIELD(field)                                                                              \
   [](ChainConfig& c, const SettingValue& v) { c.field = static_cast<decltype(c.field)>(count_of(v)); },        \
       [](const ChainConfig& c) -> SettingValue { return static_cast<std::uint64_t>(c.field); }
+#define DNFKIT_ACTIVATION_FIELD(field)                                                 \
+  [](ChainConfig& c, const SettingValue& v) { c.field = activation_of(v); },            \
+      [](const ChainConfig& c) -> SettingValue { return std::string(dnf::to_string(c.field)); }
 
 const Setting schema[] = {
     {"dnf", "taps", SettingType::count, 1, "delay-line taps (default fs/5)", DNFKIT_COUNT_FIELD(canceller.dnf.taps)},
@@ -40,13 +43,9 @@ const Setting schema[] = {
     {"dnf", "learning_rate", SettingType::number, 0, "DNF learning rate (default 0.01)",
      DNFKIT_FIELD(canceller.dnf.learning_rate, number_of)},
     {"dnf", "activation", SettingType::activation, 0, "hidden activation: tanh, shifted_logistic, relu, linear",
-     [](ChainConfig& c, const SettingValue& v) { c.canceller.dnf.activation = activation_of(v); },
-     [](const ChainConfig& c) -> SettingValue { return std::string(dnf::to_string(c.canceller.dnf.activation)); }},
+     DNFKIT_ACTIVATION_FIELD(canceller.dnf.activation)},
     {"dnf", "output_activation", SettingType::activation, 0, "output activation (default linear)",
-     [](ChainConfig& c, const SettingValue& v) { c.canceller.dnf.output_activation = activation_of(v); },
-     [](const ChainConfig& c) -> SettingValue {
-       return std::string(dnf::to_string(c.canceller.dnf.output_activation));
-     }},
+     DNFKIT_ACTIVATION_FIELD(canceller.dnf.output_activation)},
     {"dnf", "seed", SettingType::count, 0, "seed of the initial weights", DNFKIT_COUNT_FIELD(canceller.dnf.seed)},
     {"dnf", "normalise", SettingType::boolean, 0, "unit-RMS inputs to the net (false: the published raw form)",
      DNFKIT_FIELD(canceller.dnf.normalise, bool_of)},
@@ -88,6 +87,7 @@ const Setting schema[] = {
 };
 #undef DNFKIT_FIELD
 #undef DNFKIT_COUNT_FIELD
+#undef DNFKIT_ACTIVATION_FIELD
 
 std::string dotted(const Setting& s) { return std::string(s.section) + "." + std::string(s.key); }
 

@@ -14,12 +14,6 @@ using dnfkit::test::near_relative;
 
 namespace {
 
-std::vector<SecondOrderSection> design(const nlohmann::json& c) {
-  const auto type = dnfkit::test::band_type(c["btype"]);
-  if (c["wn"].is_array()) return butterworth(c["order"], type, c["fs"], c["wn"][0], c["wn"][1]);
-  return butterworth(c["order"], type, c["fs"], c["wn"].get<double>());
-}
-
 double power_db(std::complex<double> h) { return 10.0 * std::log10(std::norm(h)); }
 
 }  // namespace
@@ -34,7 +28,7 @@ TEST(Butterworth, SectionsEqualScipy) {
   for (const auto& c : ref["cases"]) {
     SCOPED_TRACE(c["btype"].get<std::string>() + " order " + std::to_string(c["order"].get<int>()) +
                  " fs " + std::to_string(c["fs"].get<double>()) + " wn " + c["wn"].dump());
-    const auto sos = design(c);
+    const auto sos = dnfkit::test::butterworth_case(c);
     ASSERT_EQ(sos.size(), c["sos"].size());
     for (std::size_t s = 0; s < sos.size(); ++s) {
       const auto& row = c["sos"][s];
@@ -62,7 +56,7 @@ TEST(Butterworth, FilteringEqualsSosfilt) {
   for (const auto& c : ref["cases"]) {
     SCOPED_TRACE(c["btype"].get<std::string>() + " order " + std::to_string(c["order"].get<int>()));
     const auto x = dnfkit::test::splitmix64_uniform(c["seed"], c["length"]);
-    BiquadCascade<double> f(design(c));
+    BiquadCascade<double> f(dnfkit::test::butterworth_case(c));
     std::vector<double> y(x.size());
     f.filter(std::span<const double>(x), std::span<double>(y));
     double rms = 0.0;

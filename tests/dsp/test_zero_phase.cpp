@@ -13,12 +13,6 @@ using dnfkit::test::near_relative;
 
 namespace {
 
-std::vector<SecondOrderSection> design(const nlohmann::json& c) {
-  const auto type = dnfkit::test::band_type(c["btype"]);
-  if (c["wn"].is_array()) return butterworth(c["order"], type, c["fs"], c["wn"][0], c["wn"][1]);
-  return butterworth(c["order"], type, c["fs"], c["wn"].get<double>());
-}
-
 // The synthetic ECG of tests/reference/generate.py: Gaussian beats every
 // 0.8 s under splitmix64 noise, and a "cleaned" column with less noise and
 // 90 % of the beat.
@@ -50,7 +44,7 @@ TEST(ZeroPhase, SosfiltfiltEqualsScipy) {
     SCOPED_TRACE(c["btype"].get<std::string>() + " order " + std::to_string(c["order"].get<int>()));
     auto x = dnfkit::test::splitmix64_uniform(c["seed"], c["length"]);
     for (auto& v : x) v += c["offset"].get<double>();
-    const auto y = sosfiltfilt(design(c), x);
+    const auto y = sosfiltfilt(dnfkit::test::butterworth_case(c), x);
     ASSERT_EQ(y.size(), x.size());
     double rms = 0.0;
     for (const auto& v : c["output"]) rms += v.get<double>() * v.get<double>();

@@ -10,27 +10,14 @@
 #include <string>
 
 #include "dnfkit/io/atomic_file.hpp"
+#include "support/reference.hpp"
 
 using namespace dnfkit::io;
 namespace fs = std::filesystem;
 
 namespace {
 
-fs::path scratch_dir() { return fs::temp_directory_path() / ("dnfkit-atomic-test-" + std::to_string(::getpid())); }
-
-struct RemoveScratchAtExit {
-  ~RemoveScratchAtExit() {
-    std::error_code ignored;
-    fs::remove_all(scratch_dir(), ignored);
-  }
-} remove_scratch_at_exit;
-
-fs::path scratch(const std::string& name) {
-  const auto dir = scratch_dir();
-  fs::create_directories(dir);
-  fs::remove(dir / name);
-  return dir / name;
-}
+using dnfkit::test::scratch_file;
 
 // Sets the process umask for one test, restoring the previous one.
 class ScopedUmask {
@@ -62,7 +49,8 @@ std::string mode_of(const fs::path& file) {
 TEST(AtomicFile, NewFileGetsTheModeOfAPlainOpen) {
   for (const mode_t mask : {mode_t{022}, mode_t{077}, mode_t{002}, mode_t{027}}) {
     ScopedUmask umask(mask);
-    const auto target = scratch("stream.txt");
+    const auto target = scratch_file("stream.txt");
+    fs::remove(target);  // a new file each time: an existing one keeps its mode
     {
       AtomicFile f(target);
       f.stream() << "through the stream";
@@ -75,7 +63,8 @@ TEST(AtomicFile, NewFileGetsTheModeOfAPlainOpen) {
 TEST(AtomicFile, FileWrittenByNameGetsTheModeOfAPlainOpen) {
   // As EDFlib and libsndfile do: open temporary_path() themselves.
   ScopedUmask umask(022);
-  const auto target = scratch("by-name.edf");
+  const auto target = scratch_file("by-name.edf");
+  fs::remove(target);
   {
     AtomicFile f(target);
     std::FILE* out = std::fopen(f.temporary_path().c_str(), "wb");
@@ -89,7 +78,7 @@ TEST(AtomicFile, FileWrittenByNameGetsTheModeOfAPlainOpen) {
 
 TEST(AtomicFile, ReplacedFileKeepsItsMode) {
   ScopedUmask umask(022);
-  const auto target = scratch("existing.txt");
+  const auto target = scratch_file("existing.txt");
   std::ofstream(target) << "old";
   fs::permissions(target, static_cast<fs::perms>(0640), fs::perm_options::replace);
   {

@@ -7,30 +7,17 @@
 #include "dnfkit/io/atomic_file.hpp"
 #include "dnfkit/io/recording.hpp"
 #include "dnfkit/io/table.hpp"
+#include "support/reference.hpp"
 
 using namespace dnfkit::io;
 namespace fs = std::filesystem;
 
 namespace {
 
-fs::path scratch_dir() { return fs::temp_directory_path() / ("dnfkit-io-test-" + std::to_string(::getpid())); }
-
-// ctest runs each test in a process of its own: each removes its folder.
-struct RemoveScratchAtExit {
-  ~RemoveScratchAtExit() {
-    std::error_code ignored;
-    fs::remove_all(scratch_dir(), ignored);
-  }
-} remove_scratch_at_exit;
-
-fs::path scratch(const std::string& name) {
-  const auto dir = scratch_dir();
-  fs::create_directories(dir);
-  return dir / name;
-}
+using dnfkit::test::scratch_file;
 
 fs::path write_file(const std::string& name, const std::string& content) {
-  const auto p = scratch(name);
+  const auto p = scratch_file(name);
   std::ofstream(p, std::ios::binary) << content;
   return p;
 }
@@ -68,11 +55,11 @@ TEST(Table, ErrorsNameFileLineColumnAndText) {
     EXPECT_NE(std::string(e.what()).find("ragged.tsv:2: 1 columns"), std::string::npos) << e.what();
   }
   EXPECT_THROW((void)read_table(write_file("empty.tsv", "# nothing\n")), std::runtime_error);
-  EXPECT_THROW((void)read_table(scratch("missing.tsv")), std::runtime_error);
+  EXPECT_THROW((void)read_table(scratch_file("missing.tsv")), std::runtime_error);
 }
 
 TEST(AtomicFile, NothingAppearsWithoutCommit) {
-  const auto target = scratch("atomic.txt");
+  const auto target = scratch_file("atomic.txt");
   fs::remove(target);
   {
     AtomicFile f(target);
@@ -111,7 +98,7 @@ TEST(Recording, RoundTripsThroughEveryFormat) {
   for (const auto& [name, tolerance] : {std::pair{"r.tsv", 0.0}, std::pair{"r.wav", 0.0}, std::pair{"r.edf", 2 * 40e-6 / 65535 + 40e-12},
                                         std::pair{"r.bdf", 2 * 40e-6 / 16777215 + 40e-12}, std::pair{"r.flac", 1.0 / 8388607}}) {
     SCOPED_TRACE(name);
-    const auto p = scratch(name);
+    const auto p = scratch_file(name);
     write_recording(p, r);
     const auto back = read_recording(p);
     if (file_kind(p) != FileKind::text) {

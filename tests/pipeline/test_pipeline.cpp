@@ -8,6 +8,7 @@
 #include "dnfkit/datasets/simulator.hpp"
 #include "dnfkit/pipeline/chain.hpp"
 #include "dnfkit/pipeline/chain_settings.hpp"
+#include "support/reference.hpp"
 
 using namespace dnfkit;
 using namespace dnfkit::pipeline;
@@ -15,26 +16,13 @@ namespace fs = std::filesystem;
 
 namespace {
 
-// A scratch folder per test, removed afterwards.
-class Scratch {
- public:
-  Scratch() : path_(fs::temp_directory_path() / ("dnfkit-pipeline-" + std::to_string(::testing::UnitTest::GetInstance()->random_seed()) + "-" +
-                                                 ::testing::UnitTest::GetInstance()->current_test_info()->name())) {
-    fs::remove_all(path_);
-    fs::create_directories(path_);
-  }
-  ~Scratch() { fs::remove_all(path_); }
-  Scratch(const Scratch&) = delete;
-  Scratch& operator=(const Scratch&) = delete;
-  [[nodiscard]] fs::path file(const std::string& name) const { return path_ / name; }
-  fs::path write(const std::string& name, const std::string& text) const {
-    std::ofstream(file(name)) << text;
-    return file(name);
-  }
+using dnfkit::test::scratch_file;
 
- private:
-  fs::path path_;
-};
+fs::path write_file(const std::string& name, const std::string& text) {
+  const auto p = scratch_file(name);
+  std::ofstream(p) << text;
+  return p;
+}
 
 ChainSettings read_text(const std::string& text, const std::string& name = "chain.toml") {
   const auto root = toml::parse(text);
@@ -150,19 +138,18 @@ TEST(ChainSettings, ALoadedChainRefusesSettingsThatDifferFromIt) {
 // survive exactly; a loaded chain is sized by its own settings, so the
 // trigger keeps its onsets (it used to be read out of bounds).
 TEST(Chain, SavedChainsLoadWholeWithTheirOwnSizes) {
-  const Scratch dir;
   const auto rec = datasets::simulate({.seconds = 30.0, .seed = 21});
   for (const bool single : {false, true}) {
     auto settings = read_text("[dnf]\ntaps = 150\n");
     settings.set("dnf.float", single, "--float");
     Chain trained(settings.resolve(rec.fs));
     const auto first = trained.run(rec.inner, rec.outer, rec.trigger);
-    trained.save(dir.file("a.toml"));
-    auto loaded = Chain::load(dir.file("a.toml"));
+    trained.save(scratch_file("a.toml"));
+    auto loaded = Chain::load(scratch_file("a.toml"));
     EXPECT_EQ(loaded.config(), trained.config());
     EXPECT_EQ(loaded.delay(), 75u);
-    loaded.save(dir.file("b.toml"));
-    EXPECT_EQ(slurp(dir.file("a.toml")), slurp(dir.file("b.toml")));
+    loaded.save(scratch_file("b.toml"));
+    EXPECT_EQ(slurp(scratch_file("a.toml")), slurp(scratch_file("b.toml")));
 
     const auto again = loaded.run(rec.inner, rec.outer, rec.trigger);
     EXPECT_EQ(again.output.events.size(), first.output.events.size());
@@ -174,27 +161,26 @@ TEST(Chain, SavedChainsLoadWholeWithTheirOwnSizes) {
     const std::size_t late = d1.size() - 100;
     EXPECT_NE(d1[late], d2[late]);
     // The same file loads to the same chain.
-    EXPECT_EQ(column(Chain::load(dir.file("a.toml")).run(rec.inner, rec.outer, rec.trigger).output, dnf::Output::dnf), d2);
+    EXPECT_EQ(column(Chain::load(scratch_file("a.toml")).run(rec.inner, rec.outer, rec.trigger).output, dnf::Output::dnf), d2);
   }
 }
 
 TEST(Chain, BrokenChainFilesAreRefusedWithTheirName) {
-  const Scratch dir;
   const auto rec = datasets::simulate({.seconds = 5.0, .seed = 22});
   Chain chain(ChainSettings{}.resolve(rec.fs));
-  chain.save(dir.file("c.toml"));
-  std::string text = slurp(dir.file("c.toml"));
+  chain.save(scratch_file("c.toml"));
+  std::string text = slurp(scratch_file("c.toml"));
   // The settings no longer fit the saved net.
   auto edited = text;
   edited.replace(edited.find("taps = 50"), 9, "taps = 60");
-  const auto bad = dir.write("bad.toml", edited);
+  const auto bad = write_file("bad.toml", edited);
   auto message = error_of([&] { (void)Chain::load(bad); });
   EXPECT_NE(message.find(bad.string() + ": state: "), std::string::npos) << message;
   // A DNF-only file of an older dnfkit, or anything else.
-  const auto old = dir.write("old.toml", "[dnf]\ntaps = 50\n");
+  const auto old = write_file("old.toml", "[dnf]\ntaps = 50\n");
   message = error_of([&] { (void)Chain::load(old); });
   EXPECT_NE(message.find("chain: missing: not a dnfkit chain file"), std::string::npos) << message;
-  const auto garbage = dir.write("garbage.toml", "dnfkit-dnf 1\ntaps 50\n");
+  const auto garbage = write_file("garbage.toml", "dnfkit-dnf 1\ntaps 50\n");
   message = error_of([&] { (void)Chain::load(garbage); });
   EXPECT_EQ(message.rfind(garbage.string() + ":", 0), 0u) << message;
 }

@@ -2,6 +2,8 @@
 
 #include "dnfkit/io/table.hpp"
 
+#include <unistd.h>
+
 #include <cmath>
 #include <fstream>
 #include <stdexcept>
@@ -49,6 +51,30 @@ dsp::BandType band_type(const std::string& name) {
 
 bool near_relative(double actual, double expected, double rel, double floor) {
   return std::abs(actual - expected) <= rel * std::max(std::abs(expected), floor);
+}
+
+std::vector<dsp::SecondOrderSection> butterworth_case(const nlohmann::json& c) {
+  const auto type = band_type(c["btype"]);
+  if (c["wn"].is_array()) return dsp::butterworth(c["order"], type, c["fs"], c["wn"][0], c["wn"][1]);
+  return dsp::butterworth(c["order"], type, c["fs"], c["wn"].get<double>());
+}
+
+namespace {
+std::filesystem::path scratch_dir() {
+  return std::filesystem::temp_directory_path() / ("dnfkit-test-" + std::to_string(::getpid()));
+}
+struct RemoveScratchAtExit {
+  ~RemoveScratchAtExit() {
+    std::error_code ignored;
+    std::filesystem::remove_all(scratch_dir(), ignored);
+  }
+} remove_scratch_at_exit;
+}  // namespace
+
+std::filesystem::path scratch_file(const std::string& name) {
+  const auto dir = scratch_dir();
+  std::filesystem::create_directories(dir);
+  return dir / name;
 }
 
 }  // namespace dnfkit::test

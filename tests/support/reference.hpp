@@ -27,6 +27,12 @@ std::vector<double> read_column(const std::filesystem::path& file, std::size_t c
 
 /// scipy's btype names.
 dsp::BandType band_type(const std::string& name);
+/// The Butterworth design a golden-vector case names (order, btype, fs, wn).
+std::vector<dsp::SecondOrderSection> butterworth_case(const nlohmann::json& c);
+
+/// NAME in a scratch folder of this test process (ctest runs each test in a
+/// process of its own), removed when the process exits.
+std::filesystem::path scratch_file(const std::string& name);
 
 /// |actual - expected| <= rel * max(|expected|, floor): relative, with an
 /// absolute floor for coefficients that are ~0.
