@@ -20,8 +20,9 @@ struct LoadedRecording {
   double fs = 0.0;
 };
 
-/// fs: the command line's --fs; required for text tables, and must agree
-/// with the rate of files that carry one.
+/// fs: the command line's --fs; must agree with the rate of files that
+/// carry one (EDF, audio). Text tables take --fs, else the rate of their
+/// "time" column (seconds, uniform steps; throws FILE:LINE where not).
 LoadedRecording load_recording(const std::filesystem::path& file, std::optional<double> fs);
 
 /// spec: a label of the file ("dnf") or a 1-based column number ("3").

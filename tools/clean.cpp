@@ -169,7 +169,7 @@ pipeline::Chain make_chain(const CleanOptions& o, double fs) {
 
 void write_weight_distances(const std::string& file, const pipeline::CleanedRecording& cleaned) {
   io::AtomicFile side(file);
-  std::vector<std::string> header{"time"};
+  std::vector<std::string> header{std::string(pipeline::time_label)};
   std::vector<const std::vector<double>*> columns{&cleaned.distance_times};
   for (std::size_t l = 0; l < cleaned.distances.size(); ++l) {
     header.push_back("layer" + std::to_string(l + 1));

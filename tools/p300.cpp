@@ -132,7 +132,7 @@ Action add_p300_command(CLI::App& app) {
   cmd->add_option("--column", o->column, "Column label or 1-based number")->required();
   cmd->add_option("--trigger-column", o->trigger_column,
                   "Trigger column label or number (default: 'trigger', else the file's events)");
-  cmd->add_option("--fs", o->fs, "Sampling rate in Hz (required for text files)")->check(CLI::PositiveNumber);
+  cmd->add_option("--fs", o->fs, "Sampling rate in Hz (text files without a time column)")->check(CLI::PositiveNumber);
   cmd->add_option("--mode", o->mode, "paper: 1 s windows from every trigger sample > 0.5, no baseline; "
                                      "mne: MNE Epochs on the trigger's rising edges")
       ->check(CLI::IsMember({"paper", "mne"}));

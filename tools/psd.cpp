@@ -74,7 +74,7 @@ Action add_psd_command(CLI::App& app) {
   auto* cmd = app.add_subcommand("psd", "Welch power spectral density of one column (scipy.signal.welch's numbers)");
   cmd->add_option("file", o->file, "Recording (text, audio, EDF/BDF)")->required()->check(CLI::ExistingFile);
   cmd->add_option("--column", o->column, "Column label or 1-based number")->required();
-  cmd->add_option("--fs", o->fs, "Sampling rate in Hz (required for text files)")->check(CLI::PositiveNumber);
+  cmd->add_option("--fs", o->fs, "Sampling rate in Hz (text files without a time column)")->check(CLI::PositiveNumber);
   cmd->add_option("--nperseg", o->nperseg, "Segment length (default 256)")->check(CLI::PositiveNumber);
   cmd->add_option("--noverlap", o->noverlap, "Overlap (default nperseg/2)");
   cmd->add_option("--nfft", o->nfft, "FFT length >= nperseg (default nperseg)")->check(CLI::PositiveNumber);

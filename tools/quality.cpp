@@ -1,11 +1,15 @@
-// `dnfkit quality`: the quality benchmark. Simulated recordings (both
+// `dnfkit quality`: the quality benchmark. Simulated recordings (four
 // models, several seeds): SNR against the clean signal, scale-invariant
-// SNR, best-fit signal gain and noise-band residual power for the inner
-// signal, DNF, LMS, NLMS and Laplace. Real recordings (shared/datasets
-// ring-eeg): noise-band power and DNF divergence events. One table.
+// SNR, best-fit signal gain and noise-band residual power, and issue 10's
+// SI-SNR and gain in 1-40 Hz, for the inner signal, DNF, LMS, NLMS and
+// Laplace. Semi-synthetic EEG with real EMG (datasets/eeg_emg.hpp): SI-SNR
+// and gain in 1-40 Hz against the recording. Real recordings: the ECG
+// beat-locked SNR (ecg-emg), and noise-band power and DNF divergence events
+// (ring-eeg, ecg-emg). Every table says whether it is signal-aware.
 
 #include <algorithm>
 #include <cmath>
+#include <cstdint>
 #include <cstdio>
 #include <filesystem>
 #include <iterator>
@@ -15,10 +19,13 @@
 #include <vector>
 
 #include "commands.hpp"
+#include "dnfkit/datasets/eeg_emg.hpp"
 #include "dnfkit/datasets/simulator.hpp"
 #include "dnfkit/dnf/noise_canceller.hpp"
 #include "dnfkit/dsp/beat_snr.hpp"
+#include "dnfkit/dsp/butterworth.hpp"
 #include "dnfkit/dsp/quality.hpp"
+#include "dnfkit/dsp/zero_phase.hpp"
 #include "dnfkit/io/recording.hpp"
 #include "dnfkit/pipeline/chain.hpp"
 
@@ -31,6 +38,7 @@ struct QualityOptions {
   unsigned seeds = 5;
   double seconds = 120.0;
   std::string datasets = "../shared/datasets";
+  std::uint64_t mix_seed = 1;  ///< of the semi-synthetic EEG with real EMG
   std::string config_file;  ///< chain settings to score instead of the defaults
   pipeline::ChainSettings settings;
 
@@ -57,17 +65,43 @@ Outputs run_chain(const dnf::CancellerConfig& config, const std::vector<double>&
   return o;
 }
 
-void simulated(datasets::SimModel model, const QualityOptions& o) {
-  double sum[kOutputs][4] = {};
+// Issue 10's signal-aware score: output and truth (already through the
+// pre-filter and delay) band-passed 1-40 Hz (2nd-order Butterworth, zero
+// phase) over the whole recording, then from `from` on: SI-SNR in dB and the
+// least-squares gain of the output on the truth (1 = all the signal kept).
+// NaN where the output is not finite.
+struct InBand {
+  double si_snr_db = 0, gain = 0;
+};
+
+InBand in_band(std::span<const double> output, std::span<const double> truth, double fs, std::size_t from) {
+  const auto band = dsp::butterworth_bandpass(2, fs, 1.0, 40.0);
+  if (!std::all_of(output.begin(), output.end(), [](double v) { return std::isfinite(v); })) {
+    return {std::nan(""), std::nan("")};
+  }
+  const auto y = dsp::sosfiltfilt(band, output), c = dsp::sosfiltfilt(band, truth);
+  const auto ys = std::span<const double>(y).subspan(from), cs = std::span<const double>(c).subspan(from);
+  return {dsp::scale_invariant_snr_db(ys, cs), dsp::best_fit_gain(ys, cs)};
+}
+
+// Scored on the last 60 s (or the second half if shorter): after learning.
+std::size_t scored_from(std::size_t n, double fs) {
+  return n - std::min(n / 2, static_cast<std::size_t>(60 * fs));
+}
+
+void simulated(const char* title, const datasets::SimConfig& model, const QualityOptions& o) {
+  double sum[kOutputs][6] = {};
   double fs = 0;
   for (unsigned seed = 1; seed <= o.seeds; ++seed) {
-    const auto rec = datasets::simulate({.model = model, .seconds = o.seconds, .seed = seed});
+    auto sim = model;
+    sim.seconds = o.seconds;
+    sim.seed = seed;
+    const auto rec = datasets::simulate(sim);
     fs = rec.fs;
     const auto config = o.chain(rec.fs);
     const auto out = run_chain(config, rec.inner, rec.outer);
     const auto clean = dnf::clean_as_output(rec.clean, config);
-    // Scored on the last 60 s (or the second half if shorter): after learning.
-    const std::size_t from = rec.inner.size() - std::min(rec.inner.size() / 2, static_cast<std::size_t>(60 * rec.fs));
+    const std::size_t from = scored_from(rec.inner.size(), rec.fs);
     const auto c = std::span<const double>(clean).subspan(from);
     for (std::size_t k = 0; k < kOutputs; ++k) {
       const auto y = std::span<const double>(out.column[k]).subspan(from);
@@ -77,19 +111,78 @@ void simulated(datasets::SimModel model, const QualityOptions& o) {
       sum[k][1] += dsp::scale_invariant_snr_db(y, c);
       sum[k][2] += dsp::best_fit_gain(y, c);
       sum[k][3] += dsp::noise_band_power(residual, rec.fs);
+      const auto aware = in_band(out.column[k], clean, rec.fs, from);
+      sum[k][4] += aware.si_snr_db;
+      sum[k][5] += aware.gain;
     }
   }
-  std::printf("\nsimulation, %s model (fs %g Hz, %u seeds x %g s, scored on the last 60 s; means)\n",
-              model == datasets::SimModel::published ? "published" : "ring (default)", fs, o.seeds, o.seconds);
-  std::printf("  %-8s %9s %9s %7s %16s\n", "output", "SNR dB", "SI-SNR dB", "gain", "residual 5-125Hz");
+  std::printf("\nsimulation, %s (fs %g Hz, %u seeds x %g s, scored on the last 60 s; means) [signal-aware: truth known]\n",
+              title, fs, o.seeds, o.seconds);
+  std::printf("  %-8s %9s %9s %7s %16s %10s %9s\n", "output", "SNR dB", "SI-SNR dB", "gain", "residual 5-125Hz",
+              "SI 1-40 dB", "kept 1-40");
   for (std::size_t k = 0; k < kOutputs; ++k) {
-    std::printf("  %-8s %9.2f %9.2f %7.2f %16.3e\n", kScored[k].second, sum[k][0] / o.seeds, sum[k][1] / o.seeds,
-                sum[k][2] / o.seeds, sum[k][3] / o.seeds);
+    const double n = o.seeds;
+    std::printf("  %-8s %9.2f %9.2f %7.2f %16.3e %10.2f %9.3f\n", kScored[k].second, sum[k][0] / n, sum[k][1] / n,
+                sum[k][2] / n, sum[k][3] / n, sum[k][4] / n, sum[k][5] / n);
   }
-  if (model == datasets::SimModel::published) {
+  if (model.model == datasets::SimModel::published) {
     // The published implementation on this model, as its authors' code scores it.
-    std::printf("  %-8s %9.2f %9.2f %7.2f %16s   (published DNF, for comparison)\n", "paper", 3.0, 0.0, 0.49, "-");
+    std::printf("  %-8s %9.2f %9.2f %7.2f %16s %10s %9s   (published DNF, for comparison)\n", "paper", 3.0, 0.0, 0.49,
+                "-", "-", "-");
   }
+}
+
+// Semi-synthetic EEG with real muscle noise (datasets/eeg_emg.hpp, the mix
+// described there): SI-SNR and gain in 1-40 Hz of every output against the
+// recorded inner channel through the same pre-filter and delay.
+void eeg_with_real_emg(const QualityOptions& o) {
+  const fs::path root(o.datasets);
+  if (!fs::is_directory(root / "ring-eeg") || !fs::is_directory(root / "ecg-emg")) {
+    std::printf("\nsemi-synthetic EEG with real EMG: %s needs ring-eeg/ and ecg-emg/, not found, skipped\n",
+                root.string().c_str());
+    return;
+  }
+  const datasets::EegEmgConfig mix{.seed = o.mix_seed};
+  const auto set = datasets::load_eeg_emg(root, mix);
+  std::printf("\nsemi-synthetic EEG with real EMG [signal-aware: truth known], %s: ring-eeg recordings (truth = the\n"
+              "  recorded inner channel) + ecg-emg reference EMG (%g Hz high-pass, 1 s windows in the top quartile of\n"
+              "  power); inner SNR %g dB in 1-40 Hz; inner path 90 Hz low-pass + tanh knee %g RMS; ring path %zu samples\n"
+              "  later, 60 Hz low-pass, x%g; %g of the EEG leaks into the ring; seed %llu (file k: seed + k).\n"
+              "  SI-SNR in 1-40 Hz (dB) and gain kept, last 60 s, vs the truth through the pre-filter and delay\n  %-26s",
+              root.string().c_str(), mix.emg_highpass, mix.input_snr_db, mix.knee, mix.ring_delay, mix.ring_gain,
+              mix.leak, static_cast<unsigned long long>(mix.seed), "file");
+  for (const auto& scored : kScored) std::printf(" %14s", scored.second);
+  std::printf("\n");
+  double sum[kOutputs][2] = {}, change[kOutputs] = {}, worst_gain[kOutputs], worst_change[kOutputs];
+  std::fill(std::begin(worst_gain), std::end(worst_gain), 1e300);
+  std::fill(std::begin(worst_change), std::end(worst_change), 1e300);
+  for (const auto& rec : set) {
+    const auto config = o.chain(rec.fs);
+    const auto out = run_chain(config, rec.inner, rec.outer);
+    const auto truth = dnf::clean_as_output(rec.truth, config);
+    const std::size_t from = scored_from(rec.inner.size(), rec.fs);
+    std::printf("  %-26s", rec.name.c_str());
+    double base = 0;
+    for (std::size_t k = 0; k < kOutputs; ++k) {
+      const auto s = in_band(out.column[k], truth, rec.fs, from);
+      if (k == 0) base = s.si_snr_db;
+      sum[k][0] += s.si_snr_db;
+      sum[k][1] += s.gain;
+      change[k] += s.si_snr_db - base;
+      worst_change[k] = std::min(worst_change[k], s.si_snr_db - base);
+      worst_gain[k] = std::min(worst_gain[k], s.gain);
+      std::printf("   %6.2f %5.3f", s.si_snr_db, s.gain);
+    }
+    std::printf("\n");
+  }
+  const double n = static_cast<double>(set.size());
+  std::printf("  %-26s", "mean");
+  for (std::size_t k = 0; k < kOutputs; ++k) std::printf("   %6.2f %5.3f", sum[k][0] / n, sum[k][1] / n);
+  std::printf("\n  %-26s", "mean change vs inner, dB");
+  for (std::size_t k = 0; k < kOutputs; ++k) std::printf(" %14.2f", change[k] / n);
+  std::printf("\n  %-26s", "worst change, lowest gain");
+  for (std::size_t k = 0; k < kOutputs; ++k) std::printf("   %+6.2f %5.3f", worst_change[k], worst_gain[k]);
+  std::printf("\n");
 }
 
 void real(const QualityOptions& o, const char* name, const char* what) {
@@ -104,7 +197,7 @@ void real(const QualityOptions& o, const char* name, const char* what) {
   }
   std::sort(files.begin(), files.end());
   std::printf("\nreal recordings, %s (%s, fs 250 Hz): noise-band 5-125 Hz power after the warm-up, in V^2\n"
-              "  (power only: removing the signal lowers it too, so lower is not better cleaning)\n",
+              "  [NOT signal-aware: power only; removing the signal lowers it too, so lower is not better cleaning]\n",
               folder.string().c_str(), what);
   std::printf("  %-28s", "file");
   for (const auto& scored : kScored) std::printf(" %11s", scored.second);
@@ -143,7 +236,8 @@ void ecg_beats(const QualityOptions& o) {
   }
   std::sort(files.begin(), files.end());
   const double fs = 250.0;  // the data set's rate (its README)
-  std::printf("\nECG beat-locked SNR, %s (R-peaks on the delayed input; epochs -0.25..0.45 s after 30 s, 0.5-45 Hz):\n"
+  std::printf("\nECG beat-locked SNR [signal-aware], %s (R-peaks on the delayed input; epochs -0.25..0.45 s after 30 s,\n"
+              "  0.5-45 Hz):\n"
               "  SNR in dB, change vs inner in dB, and the beat kept (1 = intact)\n  %-18s", folder.string().c_str(), "file");
   for (const auto& scored : kScored) std::printf(" %22s", scored.second);
   std::printf("\n");
@@ -174,8 +268,20 @@ int run_quality(QualityOptions& o) {
   }
   std::printf("dnfkit quality benchmark (%s)\n",
               o.config_file.empty() ? "default settings of `dnfkit clean`" : ("settings of " + o.config_file).c_str());
-  simulated(datasets::SimModel::published, o);
-  simulated(datasets::SimModel::ring, o);
+  std::printf("signal-aware figures (they see the signal: cancelling it counts against) are marked [signal-aware];\n"
+              "noise-band power alone is marked [NOT signal-aware]\n");
+  // The crosstalk and nonlinear-path models of issue 10 (datasets/simulator.hpp).
+  constexpr double kCrosstalk = 0.15, kKnee = 3.0;
+  char crosstalk[96], nonlinear[160];
+  std::snprintf(crosstalk, sizeof crosstalk, "ring model with crosstalk %g (default ring: 0.1)", kCrosstalk);
+  std::snprintf(nonlinear, sizeof nonlinear,
+                "ring model with crosstalk %g + nonlinear inner noise path (tanh, knee %g x background RMS)", kCrosstalk,
+                kKnee);
+  simulated("published model", {.model = datasets::SimModel::published}, o);
+  simulated("ring (default) model", {.model = datasets::SimModel::ring}, o);
+  simulated(crosstalk, {.model = datasets::SimModel::ring, .crosstalk = kCrosstalk}, o);
+  simulated(nonlinear, {.model = datasets::SimModel::ring, .crosstalk = kCrosstalk, .nonlinear_knee = kKnee}, o);
+  eeg_with_real_emg(o);
   ecg_beats(o);
   real(o, "ring-eeg", "EEG, inner vs ring electrode");
   real(o, "ecg-emg", "ECG with muscle noise vs an EMG reference");
@@ -190,6 +296,7 @@ Action add_quality_command(CLI::App& app) {
   cmd->add_option("--seeds", o->seeds, "Simulated recordings per model")->check(CLI::Range(1u, 100u));
   cmd->add_option("--seconds", o->seconds, "Length of each simulation in s")->check(CLI::Range(20.0, 3600.0));
   cmd->add_option("--datasets", o->datasets, "Folder of the shared data sets");
+  cmd->add_option("--mix-seed", o->mix_seed, "Seed of the semi-synthetic EEG with real EMG");
   cmd->add_option("--config", o->config_file, "Chain settings ([dnf], [prefilter], [baselines]) instead of the defaults")
       ->check(CLI::ExistingFile);
   return [o] { return run_quality(*o); };

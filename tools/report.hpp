@@ -6,7 +6,7 @@
 #include <string>
 #include <vector>
 
-#include "cleaning.hpp"
+#include "dnfkit/pipeline/chain.hpp"
 
 namespace dnfkit::tools {
 

@@ -74,14 +74,22 @@ int run_robot(const RobotOptions& options) {
                   {.columns = 1, .width = 1100, .height = 450});
   }
   const auto success = result.success_step ? nlohmann::json(*result.success_step) : nlohmann::json(nullptr);
+  const double eta = config.controller.rule.eta;
   if (options.json) {
-    const nlohmann::json j{{"learner", o.learner}, {"seed", o.seed},           {"eta", o.eta},
-                           {"steps", result.steps}, {"success_step", success},  {"error_integral", result.error_integral},
-                           {"max_error", result.max_error}, {"laps", result.laps}, {"lost", result.lost}};
+    const nlohmann::json j{{"learner", o.learner},
+                           {"seed", o.seed},
+                           {"eta", eta},
+                           {"steps", result.steps},
+                           {"success_step", success},
+                           {"error_integral", result.error_integral},
+                           {"final_error_integral", result.final_error_integral},
+                           {"max_error", result.max_error},
+                           {"laps", result.laps},
+                           {"lost", result.lost}};
     std::printf("%s\n", j.dump().c_str());
   } else {
     std::printf("learner %s, seed %llu, eta %g: %zu steps, %.2f laps%s; success %s; error integral %.1f (max |E| %.2f)\n",
-                o.learner.c_str(), static_cast<unsigned long long>(o.seed), o.eta, result.steps, result.laps,
+                o.learner.c_str(), static_cast<unsigned long long>(o.seed), eta, result.steps, result.laps,
                 result.lost ? ", LOST the path" : "",
                 result.success_step ? ("at step " + std::to_string(*result.success_step)).c_str() : "never",
                 result.error_integral, result.max_error);
@@ -123,7 +131,7 @@ datasets::TrialConfig trial_config(const RobotTrialOptions& o) {
   c.controller.learner = dnf::parse_learner(o.learner);
   c.controller.hidden = parse_layers(o.layers);
   c.controller.outputs = o.outputs;
-  c.controller.rule.eta = o.eta;
+  c.controller.rule.eta = o.eta.value_or(datasets::default_learning_rate(c.controller.learner));
   c.controller.rule.sar_sign_at_update = o.published;
   if (o.published) c.controller.rule.fcl_normalisation = dnf::ForwardNormalisation::previous_layer;
   c.published_pam_cue = o.published;
@@ -133,12 +141,25 @@ datasets::TrialConfig trial_config(const RobotTrialOptions& o) {
   return c;
 }
 
+std::string default_rates_text() {
+  std::string text;
+  for (const auto learner : {dnf::Learner::cldl, dnf::Learner::sar, dnf::Learner::pam, dnf::Learner::fcl,
+                             dnf::Learner::echo, dnf::Learner::ico}) {
+    // The defaults are powers of e, as the thesis quotes its rates.
+    char exponent[16];
+    std::snprintf(exponent, sizeof exponent, "%g", std::log(datasets::default_learning_rate(learner)));
+    text += (text.empty() ? "" : ", ") + dnf::to_string(learner) + " e^" + exponent;
+  }
+  return text;
+}
+
 Action add_robot_command(CLI::App& app) {
   auto o = std::make_shared<RobotOptions>();
   auto* cmd = app.add_subcommand("robot", "One trial of the headless line-following robot with a closed-loop learner");
   cmd->add_option("--learner", o->trial.learner, "cldl, sar, pam, fcl, echo, ico or none (reflex only)")
       ->check(CLI::IsMember({"cldl", "sar", "pam", "fcl", "echo", "ico", "none"}));
-  cmd->add_option("--eta", o->trial.eta, "Learning rate (default e^-1)")->check(CLI::NonNegativeNumber);
+  cmd->add_option("--eta", o->trial.eta, "Learning rate (default: the learner's own, " + default_rates_text() + ")")
+      ->check(CLI::NonNegativeNumber);
   cmd->add_option("--seed", o->trial.seed, "Seed of the weights and the motor noise");
   cmd->add_option("--steps", o->trial.steps, "Steps of 30 ms (default 5000)")->check(CLI::Range(std::size_t{1}, std::size_t{10000000}));
   cmd->add_option("--layers", o->trial.layers, "Hidden layer sizes, e.g. 11,11 (default) or none");

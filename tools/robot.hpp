@@ -2,6 +2,7 @@
 // What `dnfkit robot` and `dnfkit robot-experiments` share.
 
 #include <cstdint>
+#include <optional>
 #include <string>
 #include <vector>
 
@@ -11,7 +12,9 @@ namespace dnfkit::tools {
 
 struct RobotTrialOptions {
   std::string learner = "cldl", track = "c-loop", layers = "11,11";
-  double eta = 0.36787944117144233, noise = 0.0, gain = 10.0;
+  /// Unset: the learner's own default (datasets::default_learning_rate).
+  std::optional<double> eta;
+  double noise = 0.0, gain = 10.0;
   std::uint64_t seed = 1;
   std::size_t steps = 5000, outputs = 3;
   bool published = false;
@@ -20,5 +23,7 @@ struct RobotTrialOptions {
 /// "11,11" -> {11, 11}; "none" or "" -> no hidden layer.
 std::vector<std::size_t> parse_layers(const std::string& text);
 datasets::TrialConfig trial_config(const RobotTrialOptions& options);
+/// "cldl e^-1, sar e^-2, ...": the default rates, for help texts.
+std::string default_rates_text();
 
 }  // namespace dnfkit::tools

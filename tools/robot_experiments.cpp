@@ -1,7 +1,8 @@
 // `dnfkit robot-experiments`: the thesis' closed-loop experiments in the
-// headless world, as tables: reflex only vs each learner at two learning
-// rates, a depth sweep of CLDL and SaR, and a learning-rate sweep. Trials
-// run on every core; each is deterministic for its seed.
+// headless world, as tables: reflex only vs each learner at its default
+// rate and at two common ones, a depth sweep of CLDL and SaR, and a
+// learning-rate sweep. Trials run on every core; each is deterministic for
+// its seed.
 
 #include <algorithm>
 #include <atomic>
@@ -110,10 +111,16 @@ int run_experiments(const ExperimentOptions& o) {
   const bool all = o.which == "all";
   if (all || o.which == "learners") {
     std::vector<Cell> cells{{"reflex only", {.learner = "none"}}};
+    for (const char* l : kLearners) {
+      const double eta = datasets::default_learning_rate(dnf::parse_learner(l));
+      char label[64];
+      std::snprintf(label, sizeof label, "%s, default eta e^%g", l, std::log(eta));
+      cells.push_back({label, {.learner = l}});
+    }
     for (const int e : {-1, -5}) {
       for (const char* l : kLearners) cells.push_back({std::string(l) + ", " + eta_label(e), {.learner = l, .eta = std::exp(e)}});
     }
-    table("Reflex only vs each learner (thesis forms)", cells, o);
+    table("Reflex only vs each learner (thesis forms) at its default rate, e^-1 and e^-5", cells, o);
   }
   if (all || o.which == "depth") {
     std::vector<Cell> cells;

@@ -63,7 +63,7 @@ Action add_snr_command(CLI::App& app) {
   auto o = std::make_shared<SnrOptions>();
   auto* cmd = app.add_subcommand("snr", "SNR of the DNF paper (eq. 7.19) per recording and output column, with paired tests");
   cmd->add_option("files", o->files, "Cleaned recordings (as `dnfkit clean` writes them)")->required()->check(CLI::ExistingFile);
-  cmd->add_option("--fs", o->fs, "Sampling rate in Hz (required for text files)")->check(CLI::PositiveNumber);
+  cmd->add_option("--fs", o->fs, "Sampling rate in Hz (text files without a time column)")->check(CLI::PositiveNumber);
   cmd->add_option("--columns", o->columns, "Columns to score; the first is the baseline (default signal dnf lms laplace)")
       ->delimiter(',');
   cmd->add_option("--trigger-column", o->trigger_column, "Trigger column (default 'trigger', else the file's events)");

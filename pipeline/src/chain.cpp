@@ -29,7 +29,7 @@ CleanedRecording run_chain(dnf::BasicNoiseCanceller<T>& chain, std::span<const d
   CleanedRecording r;
   auto& out = r.output;
   out.fs = fs;
-  out.labels = {"time"};
+  out.labels = {std::string(time_label)};
   for (const auto& c : columns) out.labels.emplace_back(c.label);
   out.channels.assign(out.labels.size(), std::vector<double>(n));
   r.distances.resize(layers);

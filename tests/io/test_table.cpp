@@ -16,11 +16,7 @@ namespace {
 
 using dnfkit::test::scratch_file;
 
-fs::path write_file(const std::string& name, const std::string& content) {
-  const auto p = scratch_file(name);
-  std::ofstream(p, std::ios::binary) << content;
-  return p;
-}
+const auto& write_file = dnfkit::test::write_scratch_file;
 
 }  // namespace
 

@@ -18,11 +18,7 @@ namespace {
 
 using dnfkit::test::scratch_file;
 
-fs::path write_file(const std::string& name, const std::string& text) {
-  const auto p = scratch_file(name);
-  std::ofstream(p) << text;
-  return p;
-}
+const auto& write_file = dnfkit::test::write_scratch_file;
 
 ChainSettings read_text(const std::string& text, const std::string& name = "chain.toml") {
   const auto root = toml::parse(text);

@@ -77,4 +77,10 @@ std::filesystem::path scratch_file(const std::string& name) {
   return dir / name;
 }
 
+std::filesystem::path write_scratch_file(const std::string& name, const std::string& content) {
+  const auto p = scratch_file(name);
+  std::ofstream(p, std::ios::binary) << content;
+  return p;
+}
+
 }  // namespace dnfkit::test

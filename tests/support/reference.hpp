@@ -33,6 +33,8 @@ std::vector<dsp::SecondOrderSection> butterworth_case(const nlohmann::json& c);
 /// NAME in a scratch folder of this test process (ctest runs each test in a
 /// process of its own), removed when the process exits.
 std::filesystem::path scratch_file(const std::string& name);
+/// scratch_file(name) holding exactly `content`.
+std::filesystem::path write_scratch_file(const std::string& name, const std::string& content);
 
 /// |actual - expected| <= rel * max(|expected|, floor): relative, with an
 /// absolute floor for coefficients that are ~0.

@@ -1,10 +1,13 @@
 """Renders `dnfkit report` for a simulated recording and for cleaned files,
 then checks the folder: every image the page shows exists and is a valid
 PNG/SVG of plausible size, the page references only files that exist and
-nothing on the network.
+nothing on the network. Also: the sampling rate comes from a cleaned file's
+time column, and the axes (axes.json) of a recording with a start-up
+transient are scaled on the data after the warm-up, with units.
 
 usage: check_report.py DNFKIT
 """
+import json
 import os
 import re
 import struct
@@ -92,5 +95,85 @@ check(p.returncode != 0 and "not an earlier dnfkit report" in p.stderr and os.li
 p = run("report", "bad", "--from", "s1.tsv", "--fs", 250)
 check(p.returncode != 0 and "no report column" in p.stderr and not os.path.exists("bad"),
       f"raw (uncleaned) input is refused: {p.stderr.strip()}")
+
+# The sampling rate of a file `dnfkit clean` wrote comes from its time column.
+p = run("report", "inferred", "--from", "s1-clean.tsv")
+check(p.returncode == 0, f"report --from a cleaned file without --fs: {p.stderr.strip()}")
+p = run("psd", "s1-clean.tsv", "--column", "dnf", "--json")
+fs = json.loads(p.stdout).get("fs") if p.returncode == 0 else None
+check(fs is not None and abs(fs - 250) < 1e-6, f"psd of a cleaned file without --fs: fs {fs} {p.stderr.strip()}")
+lines = open("s1-clean.tsv").read().splitlines()
+bad_line = 101  # 1-based, the header is line 1
+fields = lines[bad_line - 1].split("\t")
+fields[0] = repr(float(fields[0]) + 0.5)
+lines[bad_line - 1] = "\t".join(fields)
+open("gap.tsv", "w").write("\n".join(lines) + "\n")
+p = run("report", "gap", "--from", "gap.tsv")
+check(p.returncode != 0 and f"gap.tsv:{bad_line}:" in p.stderr and "not uniform" in p.stderr
+      and not os.path.exists("gap"), f"a non-uniform time column is refused at its line: {p.stderr.strip()}")
+p = run("report", "gap", "--from", "gap.tsv", "--fs", 250)
+check(p.returncode == 0, f"--fs wins over a non-uniform time column: {p.stderr.strip()}")
+
+# A DC offset, as real amplifiers have, makes the pre-filters ring for the
+# first seconds: tens of mV against tens of uV after.
+rows = [l.split("\t") for l in open("s1.tsv").read().splitlines()]
+header = rows[0]
+inner, outer = header.index("inner"), header.index("outer")
+with open("offset.tsv", "w") as f:
+    f.write("\t".join(header) + "\n")
+    for r in rows[1:]:
+        r[inner] = repr(float(r[inner]) + 0.05)
+        r[outer] = repr(float(r[outer]) - 0.03)
+        f.write("\t".join(r) + "\n")
+p = run("clean", "offset.tsv", "-o", "offset-clean.tsv", "--fs", 250, "-q",
+        "--weight-distances", "offset-clean.weights.tsv")
+check(p.returncode == 0, f"clean a recording with a DC offset: {p.stderr.strip()}")
+p = run("report", "offset", "--from", "offset-clean.tsv")
+check(p.returncode == 0, f"report of a recording with a DC offset: {p.stderr.strip()}")
+axes = {}
+if p.returncode == 0:
+    check_folder("offset", 8, "DC offset")
+    axes = {f["figure"]: f["panels"] for f in json.load(open("offset/axes.json"))}
+columns = {}
+cleaned = [l.split("\t") for l in open("offset-clean.tsv").read().splitlines()]
+for k, label in enumerate(cleaned[0]):
+    columns[label] = [float(r[k]) for r in cleaned[1:]]
+volts = {"mV": 1e-3, "uV": 1e-6, "nV": 1e-9}
+warmup = 7.0  # s, `dnfkit clean`'s default warm-up at 250 Hz, rounded up
+traces = axes.get("r1-traces", [])
+check(len(traces) == 4, f"DC offset: the whole-run traces have 4 panels ({len(traces)})")
+for panel, label in zip(traces, ("signal", "reference", "remover", "dnf")):
+    unit = volts.get(panel["y_label"])
+    check(unit is not None, f"DC offset: traces '{panel['title']}' has a voltage unit ({panel['y_label']!r})")
+    if unit is None:
+        continue
+    x, t = columns[label], columns["time"]
+    settled = sorted(abs(v) for v, ti in zip(x, t) if ti >= warmup)
+    transient = max(abs(v) for v, ti in zip(x, t) if ti < warmup)
+    lo, hi = (v * unit for v in panel["y"])
+    # The axis covers the settled run (its 99th percentile at least) and is
+    # not stretched by the transient.
+    typical = settled[int(0.99 * len(settled))]
+    check(hi - lo < 10 * max(settled) and max(abs(lo), abs(hi)) >= typical,
+          f"DC offset: traces '{label}' y range {lo:.3g}..{hi:.3g} V fits the settled run "
+          f"(99 % below {typical:.3g} V, all below {max(settled):.3g} V)")
+    if label != "remover":  # the DNF does not learn in the warm-up: no transient
+        check(transient > max(abs(lo), abs(hi)),
+              f"DC offset: traces '{label}' transient {transient:.3g} V lies outside {lo:.3g}..{hi:.3g} V")
+    check(panel["shade"] == [0, warmup], f"DC offset: traces '{label}' shades the warm-up ({panel['shade']})")
+zoom = axes.get("r1-zoom", [])
+check(zoom and zoom[0]["x"][0] >= warmup, f"DC offset: the zoom lies after the warm-up ({zoom and zoom[0]['x']})")
+for name, panels in axes.items():
+    for panel in panels:
+        check(panel["y_label"].strip() != "", f"DC offset: {name} '{panel['title']}' labels its y axis")
+
+# The P300 panels draw their amplitudes in a voltage unit.
+if os.path.exists("simulated/axes.json"):
+    p300 = {f["figure"]: f["panels"] for f in json.load(open("simulated/axes.json"))}.get("r1-p300", [])
+    check(len(p300) == 4 and all(p["y_label"] in volts for p in p300),
+          f"simulation: the P300 panels have units {[p['y_label'] for p in p300]}")
+else:
+    check(False, "simulation: the report has axes.json")
+
 check(not [n for n in os.listdir(".") if ".tmp-" in n], "no staging folder left behind")
 check.finish()

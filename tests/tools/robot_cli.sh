@@ -29,6 +29,21 @@ a=$("$dnfkit" robot --learner sar --eta 0.0067 --seed 3 --steps 400 --noise 0.05
 b=$("$dnfkit" robot --learner sar --eta 0.0067 --seed 3 --steps 400 --noise 0.05 --json)
 [ -n "$a" ] && [ "$a" = "$b" ] && pass "deterministic for a seed" || fail "not deterministic: $a / $b"
 "$dnfkit" robot --learner none --steps 1500 --json | grep -q '"success_step":null' && pass "reflex only" || fail "reflex only"
+# Every learner succeeds at its default rate (no --eta) in the default
+# world, and keeps the error down afterwards: its |E| over the last 1000
+# steps is below a tenth of the reflex's alone. (A rule that diverges after
+# an early success sits at or above the reflex's; one that learned, near 0.)
+reflex=$("$dnfkit" robot --learner none --json)
+for learner in cldl sar pam fcl echo ico; do
+  out=$("$dnfkit" robot --learner "$learner" --json)
+  "$python" - "$out" "$reflex" <<'PY' && pass "$learner succeeds at its default rate" || fail "$learner at its default rate: $out"
+import json, sys
+j, reflex = json.loads(sys.argv[1]), json.loads(sys.argv[2])
+assert j["success_step"] is not None and not j["lost"], j
+assert j["final_error_integral"] < 0.1 * reflex["final_error_integral"], (j, reflex)
+PY
+done
+"$dnfkit" robot --help | grep -q "sar e^" && pass "help names the default rates" || fail "help lacks the default rates"
 "$dnfkit" robot --layers 11,x >/dev/null 2>&1 && fail "bad --layers accepted" || pass "bad --layers rejected"
 "$dnfkit" robot --learner hebb >/dev/null 2>&1 && fail "unknown learner accepted" || pass "unknown learner rejected"
 out=$("$dnfkit" robot-experiments --which learners --seeds 2 --steps 300 2>&1) && grep -q "reflex only" <<<"$out" \

@@ -24,6 +24,10 @@
 
 namespace dnfkit::pipeline {
 
+/// The label of the first column of a cleaned recording: seconds from its
+/// first output sample (index / fs), from which readers infer the rate.
+inline constexpr std::string_view time_label = "time";
+
 struct CleanedRecording {
   /// Columns "time" and then the chain's computed columns (every one aligned
   /// with the DNF output); events at the trigger's rising edges.
