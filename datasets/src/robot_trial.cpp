@@ -15,6 +15,19 @@ double line_follower_modulation(const LineWorld& world, double error, double pre
   return dnf::pam_modulation(e, de, cue);
 }
 
+double default_learning_rate(dnf::Learner learner) {
+  switch (learner) {
+    case dnf::Learner::none: return 0.0;
+    case dnf::Learner::cldl: return std::exp(-1.0);
+    case dnf::Learner::sar: return std::exp(-2.0);
+    case dnf::Learner::pam: return std::exp(-6.5);
+    case dnf::Learner::fcl: return std::exp(-1.0);
+    case dnf::Learner::echo: return std::exp(-3.0);
+    case dnf::Learner::ico: return std::exp(-2.0);
+  }
+  return 0.0;
+}
+
 dnf::ControllerConfig controller_for(const LineWorld& world, dnf::ControllerConfig controller) {
   controller.predictors = world.predictor_count();
   return controller;

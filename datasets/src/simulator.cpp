@@ -22,6 +22,23 @@ double burst_envelope(const SimConfig& c, double t) {
   return t >= c.burst_period && phase < c.burst_length ? c.burst_gain : 1.0;
 }
 
+// The nonlinear path of the inner electrode (SimConfig::nonlinear_knee):
+// k tanh(x / k), k = knee times the RMS of x outside the bursts.
+void compress_inner_noise(const SimConfig& c, double fs, std::vector<double>& x) {
+  double sum = 0.0;
+  std::size_t count = 0;
+  for (std::size_t i = 0; i < x.size(); ++i) {
+    if (burst_envelope(c, static_cast<double>(i) / fs) == 1.0) {
+      sum += x[i] * x[i];
+      ++count;
+    }
+  }
+  const double rms = count > 0 ? std::sqrt(sum / static_cast<double>(count)) : 0.0;
+  const double knee = c.nonlinear_knee * rms;
+  if (!(knee > 0.0)) return;
+  for (double& v : x) v = knee * std::tanh(v / knee);
+}
+
 SimRecording published(const SimConfig& c) {
   SimRecording r;
   r.fs = 500.0;
@@ -29,15 +46,24 @@ SimRecording published(const SimConfig& c) {
   Gaussian noise_source(c.seed), signal_source(c.seed ^ 0x5DEECE66DULL);
   BiquadCascade<double> noise_filter(dsp::butterworth_bandpass(2, r.fs, 15.0, 85.0));
   BiquadCascade<double> signal_filter(dsp::butterworth_lowpass(2, r.fs, 17.0));
+  std::vector<double> noise(n), signal(n);
   for (std::size_t i = 0; i < n; ++i) {
     const double t = static_cast<double>(i) / r.fs;
-    const double noise = noise_filter.filter(noise_source(15e-6)) * burst_envelope(c, t);
-    const double signal = signal_filter.filter(signal_source(35e-6));
-    r.inner.push_back(noise + signal);
-    r.outer.push_back(noise + 0.4 * signal);
+    noise[i] = noise_filter.filter(noise_source(15e-6)) * burst_envelope(c, t);
+    signal[i] = signal_filter.filter(signal_source(35e-6));
+  }
+  std::vector<double> noise_inner = noise;
+  if (c.nonlinear_knee > 0.0) {
+    dsp::FirFilter<double> to_inner({0.9, 0.35, -0.1});
+    for (auto& v : noise_inner) v = to_inner.filter(v);
+    compress_inner_noise(c, r.fs, noise_inner);
+  }
+  for (std::size_t i = 0; i < n; ++i) {
+    r.inner.push_back(noise_inner[i] + signal[i]);
+    r.outer.push_back(noise[i] + c.published_crosstalk * signal[i]);
     r.trigger.push_back(0.0);
-    r.clean.push_back(signal);
-    r.noise.push_back(noise);
+    r.clean.push_back(signal[i]);
+    r.noise.push_back(noise_inner[i]);
   }
   return r;
 }
@@ -65,15 +91,20 @@ SimRecording ring(const SimConfig& c) {
     for (std::size_t i = 0; i < ep_len && at + i < n; ++i) ep[at + i] += evoked[i];
   }
 
+  std::vector<double> eeg(n), noise_inner(n), noise_ring(n);
   for (std::size_t i = 0; i < n; ++i) {
     const double t = static_cast<double>(i) / c.fs;
-    const double eeg = background.filter(g(60e-6)) + g(1.5e-6) + alpha.filter(g(12e-6)) + ep[i];
+    eeg[i] = background.filter(g(60e-6)) + g(1.5e-6) + alpha.filter(g(12e-6)) + ep[i];
     const double muscle = emg.filter(g(15e-6)) * burst_envelope(c, t);
-    const double noise_inner = to_inner.filter(muscle), noise_ring = to_ring.filter(muscle);
-    r.inner.push_back(eeg + noise_inner);
-    r.outer.push_back(noise_ring + c.crosstalk * eeg);
-    r.clean.push_back(eeg);
-    r.noise.push_back(noise_inner);
+    noise_inner[i] = to_inner.filter(muscle);
+    noise_ring[i] = to_ring.filter(muscle);
+  }
+  if (c.nonlinear_knee > 0.0) compress_inner_noise(c, c.fs, noise_inner);
+  for (std::size_t i = 0; i < n; ++i) {
+    r.inner.push_back(eeg[i] + noise_inner[i]);
+    r.outer.push_back(noise_ring[i] + c.crosstalk * eeg[i]);
+    r.clean.push_back(eeg[i]);
+    r.noise.push_back(noise_inner[i]);
   }
   return r;
 }
@@ -90,6 +121,12 @@ void SimConfig::validate() const {
   }
   if (!std::isfinite(crosstalk) || std::abs(crosstalk) > 10.0) {
     throw std::invalid_argument("sim: crosstalk " + format_number(crosstalk) + " is implausible");
+  }
+  if (!std::isfinite(published_crosstalk) || std::abs(published_crosstalk) > 10.0) {
+    throw std::invalid_argument("sim: published crosstalk " + format_number(published_crosstalk) + " is implausible");
+  }
+  if (!std::isfinite(nonlinear_knee) || nonlinear_knee < 0.0) {
+    throw std::invalid_argument("sim: nonlinear knee " + format_number(nonlinear_knee) + " must be 0 (off) or positive");
   }
   if (!(burst_period > burst_length) || !(burst_length >= 0.0)) {
     throw std::invalid_argument("sim: burst length must be shorter than the burst period");

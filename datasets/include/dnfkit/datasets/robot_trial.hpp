@@ -55,6 +55,15 @@ using TrialLog = std::function<void(const TrialStep&)>;
 /// With a log, distances are filled every step (costs a pass over the weights).
 TrialResult run_trial(const TrialConfig& config, const TrialLog& log = {});
 
+/// The learning rate at which `learner` meets the success condition in the
+/// default trial (C-loop, hidden layers 11,11, 3 outputs, gain 10), on
+/// every seed tried, and keeps the error near zero afterwards, with and
+/// without +-5 % motor noise; the measurements are in dnf/README.md. The
+/// rules differ by orders of magnitude (SaR, PaM and Echo change the weights
+/// far more per unit error than CLDL), so one rate cannot serve them all.
+/// none: 0 (nothing learns).
+double default_learning_rate(dnf::Learner learner);
+
 /// The controller configuration for a world: predictors from the world.
 dnf::ControllerConfig controller_for(const LineWorld& world, dnf::ControllerConfig controller);
 
