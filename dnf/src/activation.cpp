@@ -9,8 +9,7 @@ Activation parse_activation(const std::string& name) {
   if (name == "tanh") return Activation::tanh;
   if (name == "linear") return Activation::linear;
   if (name == "relu") return Activation::relu;
-  throw std::invalid_argument("unknown activation '" + name +
-                              "' (expected shifted_logistic, tanh, linear or relu)");
+  throw std::invalid_argument("unknown activation '" + name + "' (expected " + std::string(activation_names) + ")");
 }
 
 std::string to_string(Activation a) {

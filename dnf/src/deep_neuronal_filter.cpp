@@ -8,6 +8,7 @@
 #include <string>
 
 #include "dnfkit/dnf/backprop.hpp"
+#include "dnfkit/dnf/text_format.hpp"
 #include "dnfkit/dsp/format.hpp"
 
 namespace dnfkit::dnf {
@@ -99,15 +100,12 @@ double BasicDeepNeuronalFilter<T>::filter(double signal, double reference) {
   signal_line_.push(signal);
   delayed_signal_ = signal_line_[config_.delay()];
 
-  // Tracked even when not normalising: the chain's baselines use them too.
-  const double reference_power = reference_power_.push(reference);
-  const double signal_power = signal_power_.push(signal);
   double in_scale = config_.input_gain, out_scale = 1.0;
   if (config_.normalise) {
     // Unit-RMS reference, divided by the number of taps as in the published
     // filter, keeps the first layer's sums O(1) for any taps.
-    in_scale = dsp::inverse_rms(reference_power) / static_cast<double>(config_.taps);
-    out_scale = std::sqrt(signal_power);
+    in_scale = dsp::inverse_rms(reference_power_.push(reference)) / static_cast<double>(config_.taps);
+    out_scale = std::sqrt(signal_power_.push(signal));
   }
   const auto window = reference_line_.newest_first();
   for (std::size_t k = 0; k < net_input_.size(); ++k) net_input_[k] = static_cast<T>(window[k] * in_scale);
@@ -151,62 +149,54 @@ void BasicDeepNeuronalFilter<T>::reset() {
 }
 
 template <class T>
-void BasicDeepNeuronalFilter<T>::save(std::ostream& out) const {
-  const auto old_precision = out.precision(std::numeric_limits<double>::max_digits10);
+void BasicDeepNeuronalFilter<T>::save(std::ostream& stream) const {
   const auto& c = config_;
-  out << "dnfkit-dnf 1\n"
-      << "taps " << c.taps << "\nlayers " << c.layers << "\nsignal_delay " << c.delay()
-      << "\nlearning_rate " << c.learning_rate << "\nwarmup " << c.warmup
-      << "\nactivation " << to_string(c.activation) << "\noutput_activation " << to_string(c.output_activation)
-      << "\nnormalise " << (c.normalise ? 1 : 0) << "\npower_time_constant " << c.power_time_constant
-      << "\ninput_gain " << c.input_gain << "\nbias " << (c.bias ? 1 : 0) << "\nseed " << c.seed
-      << "\ndivergence_bound " << c.divergence_bound << "\nzero_output_weights " << (c.zero_output_weights ? 1 : 0)
-      << '\n';
-  out.precision(old_precision);
-  net_.save(out);
+  TextWriter out(stream);
+  out.line("dnfkit-dnf", 1)
+      .line("taps", c.taps)
+      .line("layers", c.layers)
+      .line("signal_delay", c.delay())
+      .line("learning_rate", c.learning_rate)
+      .line("warmup", c.warmup)
+      .line("activation", to_string(c.activation))
+      .line("output_activation", to_string(c.output_activation))
+      .line("normalise", c.normalise)
+      .line("power_time_constant", c.power_time_constant)
+      .line("input_gain", c.input_gain)
+      .line("bias", c.bias)
+      .line("seed", c.seed)
+      .line("divergence_bound", c.divergence_bound)
+      .line("zero_output_weights", c.zero_output_weights);
+  net_.save(stream);
 }
 
 template <class T>
-BasicDeepNeuronalFilter<T> BasicDeepNeuronalFilter<T>::load(std::istream& in) {
-  std::string key;
-  int version = 0;
-  if (!(in >> key >> version) || key != "dnfkit-dnf" || version != 1) {
-    throw std::runtime_error("DNF file: not a dnfkit-dnf version 1 file");
-  }
-  DnfConfig c;
-  const auto read = [&](const char* name, auto& value) {
-    if (!(in >> key) || key != name || !(in >> value)) {
-      throw std::runtime_error(std::string("DNF file: expected ") + name + ", found '" + key + "'");
-    }
+BasicDeepNeuronalFilter<T> BasicDeepNeuronalFilter<T>::load(std::istream& stream) {
+  TextReader in(stream, "DNF file");
+  in.header("dnfkit-dnf", 1);
+  const auto activation = [&](const char* key) {
+    in.expect(key);
+    return in.parsed("an activation (" + std::string(activation_names) + ")", parse_activation);
   };
-  std::size_t delay = 0;
-  int normalise = 0, bias = 0;
-  std::string activation, output_activation;
-  read("taps", c.taps);
-  read("layers", c.layers);
-  read("signal_delay", delay);
-  read("learning_rate", c.learning_rate);
-  read("warmup", c.warmup);
-  read("activation", activation);
-  read("output_activation", output_activation);
-  read("normalise", normalise);
-  read("power_time_constant", c.power_time_constant);
-  read("input_gain", c.input_gain);
-  read("bias", bias);
-  read("seed", c.seed);
-  read("divergence_bound", c.divergence_bound);
-  int zero_output = 1;
-  read("zero_output_weights", zero_output);
-  c.zero_output_weights = zero_output != 0;
-  c.signal_delay = delay;
-  c.activation = parse_activation(activation);
-  c.output_activation = parse_activation(output_activation);
-  c.normalise = normalise != 0;
-  c.bias = bias != 0;
+  DnfConfig c;
+  c.taps = in.field<std::size_t>("taps");
+  c.layers = in.field<std::size_t>("layers");
+  c.signal_delay = in.field<std::size_t>("signal_delay");
+  c.learning_rate = in.field<double>("learning_rate");
+  c.warmup = in.field<std::size_t>("warmup");
+  c.activation = activation("activation");
+  c.output_activation = activation("output_activation");
+  c.normalise = in.field<bool>("normalise");
+  c.power_time_constant = in.field<double>("power_time_constant");
+  c.input_gain = in.field<double>("input_gain");
+  c.bias = in.field<bool>("bias");
+  c.seed = in.field<std::uint64_t>("seed");
+  c.divergence_bound = in.field<double>("divergence_bound");
+  c.zero_output_weights = in.field<bool>("zero_output_weights");
   BasicDeepNeuronalFilter f(c);
-  BasicNetwork<T> net = BasicNetwork<T>::load(in);
+  BasicNetwork<T> net = BasicNetwork<T>::load(stream);
   if (net.inputs() != f.net_.inputs() || net.size() != f.net_.size()) {
-    throw std::runtime_error("DNF file: the network does not match the settings");
+    throw in.error("the network does not match the settings");
   }
   f.net_ = std::move(net);
   return f;

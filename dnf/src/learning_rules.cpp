@@ -25,6 +25,20 @@ std::string to_string(LearningRule rule) {
   return "?";
 }
 
+ForwardNormalisation parse_forward_normalisation(const std::string& name) {
+  if (name == "mean_weight") return ForwardNormalisation::mean_weight;
+  if (name == "previous_layer") return ForwardNormalisation::previous_layer;
+  throw std::invalid_argument("unknown forward normalisation '" + name + "' (expected mean_weight or previous_layer)");
+}
+
+std::string to_string(ForwardNormalisation normalisation) {
+  switch (normalisation) {
+    case ForwardNormalisation::mean_weight: return "mean_weight";
+    case ForwardNormalisation::previous_layer: return "previous_layer";
+  }
+  return "?";
+}
+
 void RuleConfig::validate() const {
   if (!std::isfinite(eta) || eta < 0) throw std::invalid_argument("learning rule: eta must be finite and >= 0");
   if (!(echo_epsilon > 0)) throw std::invalid_argument("learning rule: echo epsilon must be positive");
@@ -54,29 +68,38 @@ void prime_with_sign(BasicNetwork<T>& net, double factor) {
   }
 }
 
-// SaR: delta_l = S_l R_l. delta holds the travelling term (thesis: the
-// sign; published: the raw delta), scratch the relevance R.
+// SaR's final delta of layer l, from the travelling term T_l it holds:
+// S_l R_l = sign(T_l) |f'(v_l) sum_k w_lk E|, the sum over the next layer's
+// neurons (at the output, R = |f'(v) E|). Since f' >= 0 for every
+// activation, it is sign(T_l) |sum_k w_lk E| scaled by f' in place: no
+// per-layer store of R is needed, the rule keeps nothing in the layer.
+template <class T>
+void sar_finalise(BasicNetwork<T>& net, std::size_t l, double error) {
+  auto& layer = net.layer(l);
+  const T e = static_cast<T>(error);
+  if (l + 1 == net.size()) {
+    layer.delta = layer.delta.array().sign() * std::abs(e);
+  } else {
+    layer.delta = layer.delta.array().sign() * (net.layer(l + 1).weights.colwise().sum().transpose().array() * e).abs();
+  }
+  scale_by_derivative(layer.activation, layer.sum, layer.output, layer.delta);
+}
+
+// SaR: delta holds the travelling term (thesis: the sign; published: the
+// raw delta) until the layer below has used it, then S R.
 template <class T>
 void sar_deltas(BasicNetwork<T>& net, double error, bool sign_at_update) {
   const std::size_t top = net.size() - 1;
   inject_output(net, error);
-  auto& out = net.layer(top);
-  out.scratch = out.delta.array().abs();  // R_out = |f'(v) E|
   for (std::size_t l = top; l-- > 0;) {
     auto& layer = net.layer(l);
     auto& next = net.layer(l + 1);
     if (!sign_at_update) next.delta = next.delta.array().sign();
     layer.delta.noalias() = next.weights.transpose() * next.delta;
     scale_by_derivative(layer.activation, layer.sum, layer.output, layer.delta);
-    // Relevance |f'(v_j) sum_k w_jk E|: E itself, one layer only.
-    layer.scratch = next.weights.colwise().sum().transpose() * static_cast<T>(error);
-    scale_by_derivative(layer.activation, layer.sum, layer.output, layer.scratch);
-    layer.scratch = layer.scratch.array().abs();
+    sar_finalise(net, l + 1, error);
   }
-  for (std::size_t l = 0; l <= top; ++l) {
-    auto& layer = net.layer(l);
-    layer.delta = layer.delta.array().sign() * layer.scratch.array();
-  }
+  sar_finalise(net, 0, error);
 }
 
 // delta_l = f'(v_l) (W_l delta_{l-1}) normalised, for l in [first, last], first >= 1.
@@ -86,8 +109,8 @@ void forward_from(BasicNetwork<T>& net, std::size_t first, std::size_t last, For
 template <class T>
 void normalise_forward(BasicLayer<T>& layer, ForwardNormalisation n) {
   if (n == ForwardNormalisation::mean_weight) {
-    layer.scratch = layer.weights.cwiseAbs().rowwise().mean();
-    layer.delta.array() /= layer.scratch.array().max(T(1e-30));
+    // Each neuron's mean |w| is formed as it is used (no stored copy).
+    layer.delta.array() /= layer.weights.cwiseAbs().rowwise().mean().array().max(T(1e-30));
   } else {
     layer.delta *= static_cast<T>(layer.inputs());
   }

@@ -1,17 +1,16 @@
 #include "dnfkit/dnf/network.hpp"
 
 #include <cmath>
-#include <istream>
-#include <limits>
-#include <ostream>
 #include <random>
 #include <stdexcept>
 #include <string>
 
+#include "dnfkit/dnf/text_format.hpp"
+
 namespace dnfkit::dnf {
 namespace {
 
-constexpr const char* kMagic = "dnfkit-network";
+constexpr std::string_view kMagic = "dnfkit-network";
 constexpr int kFormatVersion = 1;
 
 // Uniform in [-0.5, 0.5) from the top 53 bits: the same on every platform
@@ -20,37 +19,24 @@ double uniform_weight(std::mt19937_64& rng) {  // then rounded to the net's type
   return static_cast<double>(rng() >> 11) * (1.0 / 9007199254740992.0) - 0.5;
 }
 
-void expect_word(std::istream& in, const std::string& word) {
-  std::string got;
-  if (!(in >> got) || got != word) {
-    throw std::runtime_error("network file: expected '" + word + "', found '" + got + "'");
-  }
-}
-
-template <class T>
-T read_value(std::istream& in, const char* what) {
-  T v{};
-  if (!(in >> v)) throw std::runtime_error(std::string("network file: cannot read ") + what);
-  return v;
-}
-
 template <class M>
-void write_matrix(std::ostream& out, const char* name, const M& m) {
-  out << name << '\n';
+void write_matrix(TextWriter& out, const char* name, const M& m) {
+  out.line(name);
   for (Eigen::Index r = 0; r < m.rows(); ++r) {
-    for (Eigen::Index c = 0; c < m.cols(); ++c) out << (c ? " " : "") << m(r, c);
-    out << '\n';
-  }
-}
-
-template <class M>
-void read_matrix(std::istream& in, const char* name, M& m) {
-  expect_word(in, name);
-  for (Eigen::Index r = 0; r < m.rows(); ++r) {
+    auto& line = out.stream();
     for (Eigen::Index c = 0; c < m.cols(); ++c) {
-      m(r, c) = static_cast<typename M::Scalar>(read_value<double>(in, name));
-      if (!std::isfinite(m(r, c))) throw std::runtime_error(std::string("network file: non-finite ") + name);
+      if (c) line << ' ';
+      line << m(r, c);
     }
+    line << '\n';
+  }
+}
+
+template <class M>
+void read_matrix(TextReader& in, const char* name, M& m) {
+  in.expect(name);
+  for (Eigen::Index r = 0; r < m.rows(); ++r) {
+    for (Eigen::Index c = 0; c < m.cols(); ++c) m(r, c) = static_cast<typename M::Scalar>(in.finite(name));
   }
 }
 
@@ -85,7 +71,6 @@ BasicNetwork<T>::BasicNetwork(const NetworkConfig& config) : config_(config) {
     }
     layer.initial_weights = layer.weights;
     layer.initial_bias = layer.bias;
-    layer.scratch = VectorT<T>::Zero(n);
     layers_.push_back(std::move(layer));
     previous = spec.neurons;
   }
@@ -145,51 +130,44 @@ std::size_t BasicNetwork<T>::connections() const noexcept {
 }
 
 template <class T>
-void BasicNetwork<T>::save(std::ostream& out) const {
-  const auto old_precision = out.precision(std::numeric_limits<double>::max_digits10);
-  out << kMagic << ' ' << kFormatVersion << '\n'
-      << "inputs " << config_.inputs << '\n'
-      << "bias " << (config_.bias ? 1 : 0) << '\n'
-      << "seed " << config_.seed << '\n'
-      << "layers " << layers_.size() << '\n';
+void BasicNetwork<T>::save(std::ostream& stream) const {
+  TextWriter out(stream);
+  out.line(kMagic, kFormatVersion)
+      .line("inputs", config_.inputs)
+      .line("bias", config_.bias)
+      .line("seed", config_.seed)
+      .line("layers", layers_.size());
   for (const auto& layer : layers_) {
-    out << "layer " << layer.neurons() << ' ' << to_string(layer.activation) << '\n';
+    out.line("layer", layer.neurons(), to_string(layer.activation));
     write_matrix(out, "weights", layer.weights);
     write_matrix(out, "initial", layer.initial_weights);
     if (config_.bias) {
-      write_matrix(out, "bias", MatrixT<T>(layer.bias.transpose()));
-      write_matrix(out, "initial_bias", MatrixT<T>(layer.initial_bias.transpose()));
+      write_matrix(out, "bias", layer.bias.transpose());
+      write_matrix(out, "initial_bias", layer.initial_bias.transpose());
     }
   }
-  out.precision(old_precision);
 }
 
 template <class T>
-BasicNetwork<T> BasicNetwork<T>::load(std::istream& in) {
-  expect_word(in, kMagic);
-  const int version = read_value<int>(in, "format version");
-  if (version != kFormatVersion) {
-    throw std::runtime_error("network file: format version " + std::to_string(version) + " is not supported");
-  }
+BasicNetwork<T> BasicNetwork<T>::load(std::istream& stream) {
+  TextReader in(stream, "network file");
+  in.header(kMagic, kFormatVersion);
   NetworkConfig config;
-  expect_word(in, "inputs");
-  config.inputs = read_value<std::size_t>(in, "inputs");
-  expect_word(in, "bias");
-  config.bias = read_value<int>(in, "bias") != 0;
-  expect_word(in, "seed");
-  config.seed = read_value<std::uint64_t>(in, "seed");
-  expect_word(in, "layers");
-  const auto count = read_value<std::size_t>(in, "layer count");
-  if (count == 0 || count > 10000) throw std::runtime_error("network file: implausible layer count");
+  config.inputs = in.field<std::size_t>("inputs");
+  config.bias = in.field<bool>("bias");
+  config.seed = in.field<std::uint64_t>("seed");
+  const auto count = in.field<std::size_t>("layers");
+  // A corrupted count would otherwise allocate without bound.
+  if (count == 0 || count > 10000) throw in.error("layers (1 to 10000)", std::to_string(count));
   struct Stored {
     MatrixT<T> weights, initial, bias, initial_bias;
   };
   std::vector<Stored> stored;
   for (std::size_t l = 0; l < count; ++l) {
-    expect_word(in, "layer");
+    in.expect("layer");
     LayerSpec spec;
-    spec.neurons = read_value<std::size_t>(in, "neurons");
-    spec.activation = parse_activation(read_value<std::string>(in, "activation"));
+    spec.neurons = in.value<std::size_t>("neurons");
+    spec.activation = in.parsed("an activation (" + std::string(activation_names) + ")", parse_activation);
     const auto rows = static_cast<Eigen::Index>(spec.neurons);
     const auto cols = static_cast<Eigen::Index>(l == 0 ? config.inputs : config.layers.back().neurons);
     config.layers.push_back(spec);

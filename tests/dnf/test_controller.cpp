@@ -2,6 +2,7 @@
 
 #include <cmath>
 #include <sstream>
+#include <string>
 #include <vector>
 
 #include "dnfkit/dnf/closed_loop_controller.hpp"
@@ -119,7 +120,8 @@ TEST(ClosedLoopController, NonFiniteErrorDoesNotLearnOrPoison) {
   auto p = predictors_at(51);
   p[2] = INFINITY;
   EXPECT_TRUE(std::isfinite(c.step(p, 0.5)));
-  EXPECT_TRUE(c.network().finite());
+  ASSERT_NE(c.network(), nullptr);
+  EXPECT_TRUE(c.network()->finite());
   EXPECT_THROW((void)c.step(std::vector<double>(3), 0.1), std::invalid_argument);
   EXPECT_THROW(dnf::ClosedLoopController({.predictors = 6, .outputs = 2, .output_weights = {1, 2, 3}}), std::invalid_argument);
   EXPECT_THROW((void)dnf::parse_learner("hebbian"), std::invalid_argument);
@@ -147,4 +149,71 @@ TEST(ClosedLoopController, IcoFollowsTheDifferentialHebbianRule) {
   }
   EXPECT_NEAR(ico.weight_distances().front(), std::abs(w), 1e-15);
   EXPECT_GT(w, 0.0);  // a predictor that leads the reflex gains a positive weight
+}
+
+namespace {
+
+// A saved controller whose value after `key` (the next token) is `value`.
+std::string with_value(const std::string& saved, const std::string& key, const std::string& value) {
+  const auto at = saved.find("\n" + key + " ");
+  if (at == std::string::npos) {
+    ADD_FAILURE() << "no '" << key << "' in the saved text";
+    return saved;
+  }
+  const auto start = at + key.size() + 2, end = saved.find_first_of(" \n", start);
+  return saved.substr(0, start) + value + saved.substr(end);
+}
+
+std::string load_error(const std::string& text) {
+  std::istringstream in(text);
+  try {
+    (void)dnf::ClosedLoopController::load(in);
+  } catch (const std::runtime_error& e) {
+    return e.what();
+  }
+  return "";
+}
+
+}  // namespace
+
+// A corrupted activation used to become an out-of-range enum value (and a
+// net that computes nothing defined); now it, and every other bad value,
+// is an error that names the key and what was found.
+TEST(ClosedLoopController, CorruptedFileIsAClearError) {
+  dnf::ClosedLoopController c(small(dnf::Learner::cldl));
+  for (int k = 0; k < 20; ++k) (void)c.step(predictors_at(k), error_at(k));
+  std::stringstream file;
+  c.save(file);
+  const std::string saved = file.str();
+  EXPECT_EQ(load_error(saved), "");
+  const std::string activation = load_error(with_value(saved, "activation", "7"));
+  EXPECT_NE(activation.find("controller file: expected an activation"), std::string::npos) << activation;
+  EXPECT_NE(activation.find("found '7'"), std::string::npos) << activation;
+  EXPECT_EQ(load_error(with_value(saved, "rule", "fast")), "controller file: expected eta (a number), found 'fast'");
+  EXPECT_EQ(load_error(with_value(saved, "learner", "hebb")),
+            "controller file: expected a learner (none, cldl, sar, pam, fcl, echo or ico), found 'hebb'");
+  EXPECT_EQ(load_error(with_value(saved, "filter_bank", "comb")),
+            "controller file: expected a filter bank type (resonator or delay), found 'comb'");
+  EXPECT_EQ(load_error(with_value(saved, "predictors", "-6")),
+            "controller file: expected predictors (an integer), found '-6'");
+  EXPECT_EQ(load_error(saved.substr(0, saved.find("\nsteps"))),
+            "controller file: expected 'steps', found the end of the file");
+}
+
+// ICO is a learner of its own behind the same step(): no network, one
+// layer of weights; copies of either kind continue identically.
+TEST(ClosedLoopController, IcoIsItsOwnLearner) {
+  dnf::ClosedLoopController ico(small(dnf::Learner::ico)), cldl(small(dnf::Learner::cldl));
+  EXPECT_NE(dynamic_cast<const dnf::IcoLearner*>(&ico.learner()), nullptr);
+  EXPECT_EQ(ico.network(), nullptr);
+  EXPECT_NE(dynamic_cast<const dnf::NetworkLearner*>(&cldl.learner()), nullptr);
+  ASSERT_NE(cldl.network(), nullptr);
+  EXPECT_EQ(cldl.network()->size(), 3u);
+  for (auto* c : {&ico, &cldl}) {
+    for (int k = 0; k < 100; ++k) (void)c->step(predictors_at(k), error_at(k));
+    auto copy = *c;
+    for (int k = 100; k < 200; ++k) ASSERT_EQ(copy.step(predictors_at(k), error_at(k)), c->step(predictors_at(k), error_at(k)));
+  }
+  EXPECT_EQ(ico.weight_distances().size(), 1u);
+  EXPECT_EQ(cldl.weight_distances().size(), 3u);
 }

@@ -1,10 +1,15 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <functional>
+#include <limits>
 #include <sstream>
+#include <string>
 
 #include "dnfkit/dnf/backprop.hpp"
+#include "dnfkit/dnf/deep_neuronal_filter.hpp"
 #include "dnfkit/dnf/network.hpp"
+#include "dnfkit/dnf/text_format.hpp"
 
 using namespace dnfkit::dnf;
 
@@ -12,6 +17,25 @@ namespace {
 
 Network small_net(Activation hidden, Activation out, bool bias = false, std::uint64_t seed = 3) {
   return Network({.inputs = 5, .layers = {{4, hidden}, {3, hidden}, {1, out}}, .bias = bias, .seed = seed});
+}
+
+// The message of the std::runtime_error that loading `text` throws ("" if none).
+std::string load_error(const std::function<void(std::istream&)>& load, const std::string& text) {
+  std::istringstream in(text);
+  try {
+    load(in);
+  } catch (const std::runtime_error& e) {
+    return e.what();
+  }
+  return "";
+}
+
+// `text` with the first occurrence of `from` replaced by `to`.
+std::string replaced(std::string text, const std::string& from, const std::string& to) {
+  const auto at = text.find(from);
+  if (at == std::string::npos) ADD_FAILURE() << "'" << from << "' not in the saved text";
+  else text.replace(at, from.size(), to);
+  return text;
 }
 
 }  // namespace
@@ -136,4 +160,63 @@ TEST(Network, RejectsBadShapes) {
   EXPECT_THROW(Network({.inputs = 3, .layers = {{0, Activation::tanh}}}), std::invalid_argument);
   Network net = small_net(Activation::tanh, Activation::linear);
   EXPECT_THROW(net.forward(std::vector<double>(4, 0.0)), std::invalid_argument);
+}
+
+// The layer holds what every rule needs; a rule's own working space (SaR's
+// relevance, FCL's mean weights) is not part of it.
+template <class L>
+concept HasScratch = requires(L layer) { layer.scratch; };
+TEST(Network, LayerCarriesNoRuleScratchSpace) { EXPECT_FALSE(HasScratch<Layer>); }
+
+// One key/value format for the network, DNF and controller files: a bad
+// file names the file kind, the expected key or value and what was found.
+TEST(TextFormat, NetworkAndDnfErrorsNameTheExpectedKeyAndWhatWasFound) {
+  std::stringstream net_file;
+  small_net(Activation::tanh, Activation::linear).save(net_file);
+  const auto net = [](std::istream& in) { (void)Network::load(in); };
+  EXPECT_EQ(load_error(net, replaced(net_file.str(), "inputs 5", "inputs five")),
+            "network file: expected inputs (an integer), found 'five'");
+  EXPECT_EQ(load_error(net, replaced(net_file.str(), "seed", "sead")), "network file: expected 'seed', found 'sead'");
+  EXPECT_EQ(load_error(net, replaced(net_file.str(), "layer 4 tanh", "layer 4 tanhh")),
+            "network file: expected an activation (shifted_logistic, tanh, linear or relu), found 'tanhh'");
+  EXPECT_EQ(load_error(net, net_file.str().substr(0, net_file.str().size() / 2)).rfind("network file: expected ", 0), 0u);
+  EXPECT_EQ(load_error(net, replaced(net_file.str(), "dnfkit-network 1", "dnfkit-network 9")),
+            "network file: format version 9 is not supported (expected 1)");
+
+  std::stringstream dnf_file;
+  DeepNeuronalFilter({.taps = 6}).save(dnf_file);
+  const auto dnf = [](std::istream& in) { (void)DeepNeuronalFilter::load(in); };
+  EXPECT_EQ(load_error(dnf, replaced(dnf_file.str(), "learning_rate 0.01", "learning_rate fast")),
+            "DNF file: expected learning_rate (a number), found 'fast'");
+  EXPECT_EQ(load_error(dnf, replaced(dnf_file.str(), "warmup", "warm_up")), "DNF file: expected 'warmup', found 'warm_up'");
+  EXPECT_EQ(load_error(dnf, replaced(dnf_file.str(), "normalise 1", "normalise 2")),
+            "DNF file: expected normalise (0 or 1), found '2'");
+  EXPECT_EQ(load_error(dnf, "dnfkit-dnf 1\ntaps 6\n"), "DNF file: expected 'layers', found the end of the file");
+}
+
+TEST(TextFormat, NumbersRoundTripExactlyAndThePrecisionIsRestored) {
+  const double third = 1.0 / 3.0, tiny = std::numeric_limits<double>::denorm_min();
+  const float f = std::nextafter(0.1f, 1.0f);
+  std::stringstream file;
+  file.precision(3);
+  {
+    TextWriter out(file);
+    out.line("values", third, tiny, f, -7, std::size_t{42}, true).sequence("list", std::vector<double>{0.1, 0.2});
+  }
+  EXPECT_EQ(file.precision(), 3);
+  TextReader in(file, "test file");
+  in.expect("values");
+  EXPECT_EQ(in.value<double>("third"), third);
+  EXPECT_EQ(in.value<double>("tiny"), tiny);
+  EXPECT_EQ(static_cast<float>(in.value<double>("f")), f);
+  EXPECT_EQ(in.value<int>("int"), -7);
+  EXPECT_EQ(in.value<std::size_t>("size"), 42u);
+  EXPECT_TRUE(in.value<bool>("flag"));
+  EXPECT_EQ(in.field<double>("list"), 0.1);
+  EXPECT_EQ(in.value<double>("second"), 0.2);
+  std::stringstream bad("-3 12x inf");
+  TextReader b(bad, "test file");
+  EXPECT_THROW((void)b.value<std::size_t>("count"), std::runtime_error);  // no wrap-around of -3
+  EXPECT_THROW((void)b.value<int>("count"), std::runtime_error);          // trailing characters
+  EXPECT_THROW((void)b.finite("weight"), std::runtime_error);
 }

@@ -6,6 +6,7 @@
 #include <Eigen/Core>
 
 #include <string>
+#include <string_view>
 
 namespace dnfkit::dnf {
 
@@ -45,6 +46,9 @@ void scale_by_derivative(Activation a, const VectorT<T>& v, const VectorT<T>& y,
   }
 }
 
+/// What parse_activation accepts, for messages.
+inline constexpr std::string_view activation_names = "shifted_logistic, tanh, linear or relu";
+/// By name (also logistic, sigmoid); an unknown name is std::invalid_argument.
 Activation parse_activation(const std::string& name);
 std::string to_string(Activation a);
 

@@ -27,6 +27,9 @@ enum class ForwardNormalisation {
   mean_weight,     ///< divide by mean_i |w_ij| of the neuron (thesis)
   previous_layer,  ///< multiply by the previous layer's size (later published code)
 };
+/// mean_weight or previous_layer; anything else is std::invalid_argument.
+ForwardNormalisation parse_forward_normalisation(const std::string& name);
+std::string to_string(ForwardNormalisation normalisation);
 
 struct RuleConfig {
   LearningRule rule = LearningRule::cldl;

@@ -1,8 +1,9 @@
 #pragma once
 // Fully connected feed-forward network. It holds weights and the per-sample
-// state a learning rule needs (inputs, weighted sums, outputs, deltas); the
-// rules themselves live apart (backprop.hpp, and the closed-loop learners),
-// so that every rule works on the same layers.
+// state every learning rule needs (inputs, weighted sums, outputs, deltas);
+// the rules themselves, and whatever else they compute, live apart
+// (backprop.hpp, learning_rules.hpp), so that every rule works on the same
+// layers.
 
 #include <Eigen/Core>
 
@@ -46,7 +47,6 @@ struct BasicLayer {
   VectorT<T> sum;     ///< v, the weighted sums of the last forward pass
   VectorT<T> output;  ///< y = f(v)
   VectorT<T> delta;   ///< the error signal a rule placed here
-  VectorT<T> scratch;  ///< per-neuron working space of the rules (no per-step allocation)
 
   [[nodiscard]] std::size_t neurons() const noexcept { return static_cast<std::size_t>(weights.rows()); }
   [[nodiscard]] std::size_t inputs() const noexcept { return static_cast<std::size_t>(weights.cols()); }
