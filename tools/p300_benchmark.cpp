@@ -22,6 +22,7 @@
 #include <vector>
 
 #include "analysis.hpp"
+#include "dnfkit/io/recording.hpp"
 #include "dnfkit/pipeline/chain.hpp"
 #include "commands.hpp"
 #include "dnfkit/datasets/semi_synthetic.hpp"
@@ -63,11 +64,7 @@ int run_benchmark(const BenchmarkOptions& o) {
   if (!fs::is_directory(folder)) {
     throw std::runtime_error(folder.string() + " not found: the benchmark needs the real recordings (see the README)");
   }
-  std::vector<fs::path> files;
-  for (const auto& e : fs::directory_iterator(folder)) {
-    if (e.path().extension() == ".tsv") files.push_back(e.path());
-  }
-  std::sort(files.begin(), files.end());
+  const auto files = io::files_in(folder, ".tsv");
   if (files.empty()) throw std::runtime_error(folder.string() + ": no .tsv recordings");
 
   const double fs = 250.0;  // the data set's rate (its README)

@@ -191,11 +191,7 @@ void real(const QualityOptions& o, const char* name, const char* what) {
     std::printf("\nreal recordings: %s not found, skipped\n", folder.string().c_str());
     return;
   }
-  std::vector<fs::path> files;
-  for (const auto& e : fs::directory_iterator(folder)) {
-    if (e.path().extension() == ".tsv") files.push_back(e.path());
-  }
-  std::sort(files.begin(), files.end());
+  const auto files = io::files_in(folder, ".tsv");
   std::printf("\nreal recordings, %s (%s, fs 250 Hz): noise-band 5-125 Hz power after the warm-up, in V^2\n"
               "  [NOT signal-aware: power only; removing the signal lowers it too, so lower is not better cleaning]\n",
               folder.string().c_str(), what);
@@ -230,11 +226,7 @@ void ecg_beats(const QualityOptions& o) {
     std::printf("\nECG beat-locked SNR: %s not found, skipped\n", folder.string().c_str());
     return;
   }
-  std::vector<fs::path> files;
-  for (const auto& e : fs::directory_iterator(folder)) {
-    if (e.path().extension() == ".tsv") files.push_back(e.path());
-  }
-  std::sort(files.begin(), files.end());
+  const auto files = io::files_in(folder, ".tsv");
   const double fs = 250.0;  // the data set's rate (its README)
   std::printf("\nECG beat-locked SNR [signal-aware], %s (R-peaks on the delayed input; epochs -0.25..0.45 s after 30 s,\n"
               "  0.5-45 Hz):\n"

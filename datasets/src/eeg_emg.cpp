@@ -10,6 +10,7 @@
 #include "dnfkit/dsp/biquad.hpp"
 #include "dnfkit/dsp/butterworth.hpp"
 #include "dnfkit/dsp/format.hpp"
+#include "dnfkit/io/recording.hpp"
 #include "dnfkit/dsp/zero_phase.hpp"
 #include "dnfkit/io/table.hpp"
 
@@ -47,12 +48,8 @@ std::vector<fs::path> tsv_files(const fs::path& folder) {
     throw std::runtime_error("semi-synthetic EEG with real EMG: folder " + folder.string() +
                              " not found (the shared data sets, ../shared/datasets, hold ring-eeg/ and ecg-emg/)");
   }
-  std::vector<fs::path> files;
-  for (const auto& e : fs::directory_iterator(folder)) {
-    if (e.path().extension() == ".tsv") files.push_back(e.path());
-  }
+  auto files = io::files_in(folder, ".tsv");
   if (files.empty()) throw std::runtime_error("semi-synthetic EEG with real EMG: no .tsv file in " + folder.string());
-  std::sort(files.begin(), files.end());
   return files;
 }
 

@@ -220,4 +220,13 @@ void write_recording(const std::filesystem::path& file, const Recording& r) {
   out.commit();
 }
 
+std::vector<std::filesystem::path> files_in(const std::filesystem::path& folder, const std::string& extension) {
+  std::vector<std::filesystem::path> files;
+  for (const auto& e : std::filesystem::directory_iterator(folder)) {
+    if (e.path().extension() == extension) files.push_back(e.path());
+  }
+  std::sort(files.begin(), files.end());
+  return files;
+}
+
 }  // namespace dnfkit::io

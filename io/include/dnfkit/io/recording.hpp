@@ -37,6 +37,10 @@ FileKind file_kind(const std::filesystem::path& file);
 
 Recording read_recording(const std::filesystem::path& file);
 
+/// The files in `folder` whose names end in `extension` (".tsv"), sorted by
+/// name; empty when there are none. Throws when the folder cannot be read.
+std::vector<std::filesystem::path> files_in(const std::filesystem::path& folder, const std::string& extension);
+
 /// Writes atomically (temporary file, then rename). EDF/BDF store the
 /// channels in uV with the events as annotations; audio stores doubles in
 /// WAV (exact) and 24-bit integers in FLAC (full scale 1 V); text stores a
