@@ -1,11 +1,13 @@
 #include "dnfkit/dnf/closed_loop_controller.hpp"
 
+#include <array>
 #include <cmath>
 #include <istream>
 #include <ostream>
 #include <stdexcept>
 
 #include "dnfkit/dnf/text_format.hpp"
+#include "dnfkit/dsp/enum_names.hpp"
 
 namespace dnfkit::dnf {
 namespace {
@@ -57,24 +59,18 @@ const char* to_string(dsp::FilterBankType type) {
 
 }  // namespace
 
-Learner parse_learner(const std::string& name) {
-  if (name == "none") return Learner::none;
-  if (name == "ico") return Learner::ico;
-  if (name == "cldl") return Learner::cldl;
-  if (name == "sar") return Learner::sar;
-  if (name == "pam") return Learner::pam;
-  if (name == "fcl") return Learner::fcl;
-  if (name == "echo") return Learner::echo;
-  throw std::invalid_argument("unknown learner '" + name + "' (expected none, cldl, sar, pam, fcl, echo or ico)");
-}
+namespace {
+constexpr std::array<dsp::EnumName<Learner>, 7> learner_names{{{Learner::none, "none"},
+                                                               {Learner::cldl, "cldl"},
+                                                               {Learner::sar, "sar"},
+                                                               {Learner::pam, "pam"},
+                                                               {Learner::fcl, "fcl"},
+                                                               {Learner::echo, "echo"},
+                                                               {Learner::ico, "ico"}}};
+}  // namespace
 
-std::string to_string(Learner learner) {
-  switch (learner) {
-    case Learner::none: return "none";
-    case Learner::ico: return "ico";
-    default: return to_string(rule_of(learner));
-  }
-}
+Learner parse_learner(const std::string& name) { return dsp::from_name(learner_names, name, "learner"); }
+std::string to_string(Learner learner) { return dsp::name_of(learner_names, learner); }
 
 void ControllerConfig::validate() const {
   if (predictors == 0) throw std::invalid_argument("controller: needs at least one predictor");

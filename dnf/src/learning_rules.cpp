@@ -1,43 +1,30 @@
 #include "dnfkit/dnf/learning_rules.hpp"
 
+#include <array>
 #include <cmath>
 #include <stdexcept>
 
+#include "dnfkit/dsp/enum_names.hpp"
+
 namespace dnfkit::dnf {
 
-LearningRule parse_learning_rule(const std::string& name) {
-  if (name == "cldl") return LearningRule::cldl;
-  if (name == "sar") return LearningRule::sar;
-  if (name == "pam") return LearningRule::pam;
-  if (name == "fcl") return LearningRule::fcl;
-  if (name == "echo") return LearningRule::echo;
-  throw std::invalid_argument("unknown learning rule '" + name + "' (expected cldl, sar, pam, fcl or echo)");
-}
+namespace {
+constexpr std::array<dsp::EnumName<LearningRule>, 5> rule_names{{{LearningRule::cldl, "cldl"},
+                                                                 {LearningRule::sar, "sar"},
+                                                                 {LearningRule::pam, "pam"},
+                                                                 {LearningRule::fcl, "fcl"},
+                                                                 {LearningRule::echo, "echo"}}};
+constexpr std::array<dsp::EnumName<ForwardNormalisation>, 2> normalisation_names{
+    {{ForwardNormalisation::mean_weight, "mean_weight"}, {ForwardNormalisation::previous_layer, "previous_layer"}}};
+}  // namespace
 
-std::string to_string(LearningRule rule) {
-  switch (rule) {
-    case LearningRule::cldl: return "cldl";
-    case LearningRule::sar: return "sar";
-    case LearningRule::pam: return "pam";
-    case LearningRule::fcl: return "fcl";
-    case LearningRule::echo: return "echo";
-  }
-  return "?";
-}
+LearningRule parse_learning_rule(const std::string& name) { return dsp::from_name(rule_names, name, "learning rule"); }
+std::string to_string(LearningRule rule) { return dsp::name_of(rule_names, rule); }
 
 ForwardNormalisation parse_forward_normalisation(const std::string& name) {
-  if (name == "mean_weight") return ForwardNormalisation::mean_weight;
-  if (name == "previous_layer") return ForwardNormalisation::previous_layer;
-  throw std::invalid_argument("unknown forward normalisation '" + name + "' (expected mean_weight or previous_layer)");
+  return dsp::from_name(normalisation_names, name, "forward normalisation");
 }
-
-std::string to_string(ForwardNormalisation normalisation) {
-  switch (normalisation) {
-    case ForwardNormalisation::mean_weight: return "mean_weight";
-    case ForwardNormalisation::previous_layer: return "previous_layer";
-  }
-  return "?";
-}
+std::string to_string(ForwardNormalisation normalisation) { return dsp::name_of(normalisation_names, normalisation); }
 
 void RuleConfig::validate() const {
   if (!std::isfinite(eta) || eta < 0) throw std::invalid_argument("learning rule: eta must be finite and >= 0");
