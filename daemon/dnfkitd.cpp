@@ -54,9 +54,7 @@ std::vector<dnf::BankChannel> bank_channels(const DaemonConfig& config, const io
 std::vector<dnf::OutputColumn> streamed_columns(const dnf::CancellerConfig& c) {
   std::vector<dnf::OutputColumn> columns{dnf::column_of(dnf::Output::dnf)};
   for (const auto& col : dnf::computed_columns(c.baselines)) {
-    if (col.output == dnf::Output::lms || col.output == dnf::Output::nlms || col.output == dnf::Output::laplace) {
-      columns.push_back(col);
-    }
+    if (dnf::is_baseline(col.output)) columns.push_back(col);
   }
   return columns;
 }

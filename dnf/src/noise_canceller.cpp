@@ -69,11 +69,7 @@ std::vector<double> clean_as_output(std::span<const double> clean, const Cancell
 std::vector<OutputColumn> computed_columns(const BaselineSet& b) {
   std::vector<OutputColumn> columns;
   for (const auto& c : output_columns) {
-    if ((c.output == Output::lms && !b.lms) || (c.output == Output::nlms && !b.nlms) ||
-        (c.output == Output::laplace && !b.laplace)) {
-      continue;
-    }
-    columns.push_back(c);
+    if (computes(b, c.output)) columns.push_back(c);
   }
   return columns;
 }

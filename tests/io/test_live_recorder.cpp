@@ -2,44 +2,46 @@
 // fits the header the recorder writes.
 
 #include <gtest/gtest.h>
-#include <unistd.h>
 
-#include <filesystem>
 #include <string>
 #include <vector>
 
 #include "dnfkit/io/live_recorder.hpp"
+#include "support/reference.hpp"
 
 using namespace dnfkit::io;
-namespace fs = std::filesystem;
 
 namespace {
 
-void expect_channel(const RecorderChannel& got, const std::string& label, const std::string& unit, double bound) {
-  EXPECT_EQ(got.label, label);
-  EXPECT_EQ(got.unit, unit) << label;
-  EXPECT_EQ(got.physical_min, -bound) << label;
-  EXPECT_EQ(got.physical_max, bound) << label;
+// The channel is `label` in `unit`, with physical bounds -bound .. bound.
+::testing::AssertionResult is_channel(const RecorderChannel& got, const std::string& label, const std::string& unit,
+                                      double bound) {
+  if (got.label == label && got.unit == unit && got.physical_min == -bound && got.physical_max == bound) {
+    return ::testing::AssertionSuccess();
+  }
+  return ::testing::AssertionFailure() << "got " << got.label << " in '" << got.unit << "' " << got.physical_min
+                                       << " .. " << got.physical_max << ", expected " << label << " in '" << unit
+                                       << "' +-" << bound;
 }
 
 }  // namespace
 
 TEST(RecorderChannel, VoltsInTheFinestUnitWhoseBoundHasSevenDigits) {
   // Full scale plus 0.01 %, rounded up: 0.4 V (an Attys at gain 6) is 403374 uV.
-  expect_channel(recorder_channel({"ch1", "V", 2.42 / 6}), "ch1", "uV", 403374);
-  expect_channel(recorder_channel({"a", "V", 0.123456789}), "a", "uV", 123470);
-  expect_channel(recorder_channel({"b", "V", 9.998}), "b", "uV", 9999000);     // 9999000 uV: still 7 digits
-  expect_channel(recorder_channel({"c", "V", 9.9999}), "c", "mV", 10001);      // 10000900 uV would be 8
-  expect_channel(recorder_channel({"d", "V", 12345.6789}), "d", "V", 12347);  // 12346914 mV would be 8
+  EXPECT_TRUE(is_channel(recorder_channel({"ch1", "V", 2.42 / 6}), "ch1", "uV", 403374));
+  EXPECT_TRUE(is_channel(recorder_channel({"a", "V", 0.123456789}), "a", "uV", 123470));
+  EXPECT_TRUE(is_channel(recorder_channel({"b", "V", 9.998}), "b", "uV", 9999000));     // 9999000 uV: still 7 digits
+  EXPECT_TRUE(is_channel(recorder_channel({"c", "V", 9.9999}), "c", "mV", 10001));      // 10000900 uV would be 8
+  EXPECT_TRUE(is_channel(recorder_channel({"d", "V", 12345.6789}), "d", "V", 12347));  // 12346914 mV would be 8
 }
 
 TEST(RecorderChannel, UnknownFullScaleIsOneVolt) {
-  expect_channel(recorder_channel({"ch", "V", 0}), "ch", "uV", 1000100);
+  EXPECT_TRUE(is_channel(recorder_channel({"ch", "V", 0}), "ch", "uV", 1000100));
 }
 
 TEST(RecorderChannel, OtherUnitsAreKeptAsIs) {
-  expect_channel(recorder_channel({"accel_x", "m/s^2", 2 * 9.80665}), "accel_x", "m/s^2", 20);
-  expect_channel(recorder_channel({"mag_x", "T", 4800e-6}), "mag_x", "T", 1);
+  EXPECT_TRUE(is_channel(recorder_channel({"accel_x", "m/s^2", 2 * 9.80665}), "accel_x", "m/s^2", 20));
+  EXPECT_TRUE(is_channel(recorder_channel({"mag_x", "T", 4800e-6}), "mag_x", "T", 1));
 }
 
 TEST(RecorderChannel, DigitalInputsRecordTheDigitalValues) {
@@ -51,11 +53,11 @@ TEST(RecorderChannel, DigitalInputsRecordTheDigitalValues) {
 }
 
 TEST(RecorderChannel, CleanedChannelsAreMicrovoltsWithinATenthOfAVolt) {
-  expect_channel(cleaned_recorder_channel("clean1"), "clean1", "uV", 100000);
+  EXPECT_TRUE(is_channel(cleaned_recorder_channel("clean1"), "clean1", "uV", 100000));
 }
 
 TEST(RecorderChannel, EveryKindFitsTheRecordersHeaderAndKeepsIntegersExact) {
-  const auto file = fs::temp_directory_path() / ("dnfkit-recorder-channel-" + std::to_string(::getpid()) + ".bdf");
+  const auto file = dnfkit::test::scratch_file("recorder-channel.bdf");
   {
     LiveRecorder recorder({.file = file,
                            .channels = {recorder_channel({"ch1", "V", 9.998}), recorder_channel({"ch2", "V", 12345.6789}),
@@ -64,5 +66,4 @@ TEST(RecorderChannel, EveryKindFitsTheRecordersHeaderAndKeepsIntegersExact) {
     EXPECT_EQ(recorder.quantise(2, 3.0), 3.0);  // a digital value comes back exactly
     recorder.close();
   }
-  fs::remove(file);
 }

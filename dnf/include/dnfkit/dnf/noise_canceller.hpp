@@ -48,7 +48,6 @@ struct PrefilterConfig {
 struct BaselineSet {
   bool lms = true, nlms = true, laplace = true;
   bool operator==(const BaselineSet&) const = default;
-  [[nodiscard]] bool any() const noexcept { return lms || nlms || laplace; }
   [[nodiscard]] static BaselineSet none() noexcept { return {false, false, false}; }
 };
 
@@ -116,6 +115,13 @@ inline constexpr std::array<OutputColumn, 8> output_columns{{
   return output_columns[static_cast<std::size_t>(o)];
 }
 [[nodiscard]] constexpr std::string_view label_of(Output o) noexcept { return column_of(o).label; }
+[[nodiscard]] constexpr bool is_baseline(Output o) noexcept {
+  return o == Output::lms || o == Output::nlms || o == Output::laplace;
+}
+/// Whether a chain with these baselines computes `o` (the rest always).
+[[nodiscard]] constexpr bool computes(const BaselineSet& b, Output o) noexcept {
+  return o == Output::lms ? b.lms : o == Output::nlms ? b.nlms : o == Output::laplace ? b.laplace : true;
+}
 /// The columns a chain with these baselines computes, in table order.
 [[nodiscard]] std::vector<OutputColumn> computed_columns(const BaselineSet& baselines);
 /// What the analyses compare, in this order: the input, the DNF and the
