@@ -150,6 +150,18 @@ class Pipeline final : public io::SourceListener {
     for (std::size_t i = 0; i < bank_.size(); ++i) {
       j["divergence_events"][config_.channels[i].label] = bank_.chain(i).dnf().divergence_events();
     }
+    // The do-no-harm indicator (dnf::SignalLossMonitor): output over input
+    // power below half the reference high-pass, where a noise remover can
+    // take little out; a drop means the DNF is probably removing signal.
+    j["signal_loss"] = nlohmann::json::object();
+    for (std::size_t i = 0; i < bank_.size(); ++i) {
+      if (const auto& m = bank_.chain(i).signal_loss()) {
+        j["signal_loss"][config_.channels[i].label] = {{"band_hz", {m->low(), m->high()}},
+                                                       {"recent_change_db", m->recent_change_db()},
+                                                       {"overall_change_db", m->overall_change_db()},
+                                                       {"warning", m->recent_loss()}};
+      }
+    }
     if (recorder_) j["recorded_seconds"] = recorder_->records();
     return j;
   }

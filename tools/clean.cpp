@@ -216,15 +216,25 @@ std::string clean_one(const CleanOptions& o, const fs::path& input, const fs::pa
   if (!o.save_chain.empty()) chain.save(o.save_chain);
 
   const double seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+  std::string harm = " Signal check: none (no pre-filter band below the reference high-pass).";
+  if (const auto& m = cleaned.signal_loss) {
+    char line[400];
+    std::snprintf(line, sizeof line, " Signal check: %.3g-%.3g Hz power %+.1f dB after the DNF%s", m->low(), m->high(),
+                  m->overall_change_db(),
+                  m->overall_loss() ? ". WARNING: the DNF probably removes signal: the reference carries little "
+                                      "noise in this band (see dnf/README.md, \"Signal preservation\")."
+                                    : " (ok).");
+    harm = line;
+  }
   char text[1200];
   std::snprintf(text, sizeof text,
                 "%s -> %s: %zu samples (%.1f s at %g Hz), DNF %zu taps, %zu layers, delay %zu samples%s%s. "
                 "Noise-band (5-%g Hz) power after the warm-up: %.3e before, %.3e after the DNF (%+.1f dB). "
-                "Divergence events %zu, non-finite samples %zu. %.2f s wall time, %.0f samples/s.",
+                "Divergence events %zu, non-finite samples %zu.%s %.2f s wall time, %.0f samples/s.",
                 input.string().c_str(), output.string().c_str(), n, static_cast<double>(n) / fs, fs, config.dnf.taps,
                 config.dnf.layers, cleaned.delay, o.load_chain.empty() ? "" : ", settings and weights from ",
                 o.load_chain.c_str(), std::min(125.0, fs / 2), before, after, 10 * std::log10(after / before),
-                cleaned.divergences, cleaned.nonfinite, seconds, static_cast<double>(n) / seconds);
+                cleaned.divergences, cleaned.nonfinite, harm.c_str(), seconds, static_cast<double>(n) / seconds);
   return text;
 }
 
@@ -337,6 +347,10 @@ Action add_clean_command(CLI::App& app) {
   add_setting_option<std::string>(cmd, o, "--output-activation", "dnf.output_activation");
   add_setting_option<std::uint64_t>(cmd, o, "--seed", "dnf.seed");
   add_setting_option<double>(cmd, o, "--power-seconds", "dnf.power_seconds");
+  add_setting_option<double>(cmd, o, "--burst-exponent", "dnf.burst_exponent");
+  add_setting_option<double>(cmd, o, "--burst-seconds", "dnf.burst_seconds");
+  add_setting_option<double>(cmd, o, "--burst-weight-max", "dnf.burst_weight_max");
+  add_setting_option<double>(cmd, o, "--linear-rate", "dnf.linear_rate");
   add_setting_flag(cmd, o, "--no-normalise", "dnf.normalise", false, "Feed raw values to the net (the published form)");
   add_setting_flag(cmd, o, "--no-prefilter", "prefilter.enabled", false, "Skip the high-pass and mains band-stop pre-filters");
   add_setting_flag(cmd, o, "--float", "dnf.float", true, "Run the DNF's net in single precision (faster)");

@@ -1,5 +1,6 @@
 #include "dnfkit/dnf/deep_neuronal_filter.hpp"
 
+#include <algorithm>
 #include <cmath>
 #include <istream>
 #include <limits>
@@ -49,6 +50,20 @@ void DnfConfig::validate() const {
   if (!std::isfinite(input_gain) || input_gain == 0.0) {
     throw std::invalid_argument("DNF: input gain " + format_number(input_gain) + " must be finite and non-zero");
   }
+  if (!std::isfinite(burst_exponent) || burst_exponent < 0.0 || burst_exponent > 16.0) {
+    throw std::invalid_argument("DNF: burst exponent " + format_number(burst_exponent) + " must lie in 0..16");
+  }
+  if (!std::isfinite(burst_time_constant) || burst_time_constant < 1.0) {
+    throw std::invalid_argument("DNF: burst time constant " + format_number(burst_time_constant) +
+                                " samples must be at least 1");
+  }
+  if (!(burst_weight_max >= 1.0) || !std::isfinite(burst_weight_max)) {
+    throw std::invalid_argument("DNF: burst weight limit " + format_number(burst_weight_max) +
+                                " must be finite and at least 1");
+  }
+  if (!std::isfinite(linear_rate) || linear_rate < 0.0 || linear_rate >= 1.0) {
+    throw std::invalid_argument("DNF: linear path step " + format_number(linear_rate) + " must lie in [0, 1)");
+  }
   if (!(divergence_bound > 0.0)) {
     throw std::invalid_argument("DNF: divergence bound " + format_number(divergence_bound) + " must be positive");
   }
@@ -75,7 +90,10 @@ BasicDeepNeuronalFilter<T>::BasicDeepNeuronalFilter(const DnfConfig& config)
       signal_line_(config.delay() + 1),
       reference_power_(config.power_time_constant),
       signal_power_(config.power_time_constant),
-      net_input_(config.taps, 0.0) {
+      burst_power_(config.burst_time_constant),
+      burst_mean_(config.power_time_constant),
+      net_input_(config.taps, 0.0),
+      linear_(config.linear_rate > 0.0 ? config.taps : 0, T(0)) {
   if (config_.zero_output_weights) {
     // A random output layer makes the untrained remover a random filter of
     // the reference, added to the output until learning undoes it; from zero
@@ -101,16 +119,28 @@ double BasicDeepNeuronalFilter<T>::filter(double signal, double reference) {
   delayed_signal_ = signal_line_[config_.delay()];
 
   double in_scale = config_.input_gain, out_scale = 1.0;
+  // The long-term reference power is needed to normalise and to weigh bursts.
+  const double reference_power =
+      config_.normalise || config_.burst_exponent > 0.0 ? reference_power_.push(reference) : 0.0;
   if (config_.normalise) {
     // Unit-RMS reference, divided by the number of taps as in the published
     // filter, keeps the first layer's sums O(1) for any taps.
-    in_scale = dsp::inverse_rms(reference_power_.push(reference)) / static_cast<double>(config_.taps);
+    in_scale = dsp::inverse_rms(reference_power) / static_cast<double>(config_.taps);
     out_scale = std::sqrt(signal_power_.push(signal));
   }
   const auto window = reference_line_.newest_first();
   for (std::size_t k = 0; k < net_input_.size(); ++k) net_input_[k] = static_cast<T>(window[k] * in_scale);
 
-  const double y = static_cast<double>(net_.forward(net_input_)(0));
+  double y = static_cast<double>(net_.forward(net_input_)(0));
+  T input_energy = 0;
+  if (!linear_.empty()) {
+    T linear_output = 0;
+    for (std::size_t k = 0; k < linear_.size(); ++k) {
+      linear_output += linear_[k] * net_input_[k];
+      input_energy += net_input_[k] * net_input_[k];
+    }
+    y += static_cast<double>(linear_output);
+  }
   // The untrained net's output is arbitrary: subtract it only once the
   // net learns, so that the warm-up passes the signal through unchanged.
   const bool learning = samples_ > config_.warmup && config_.learning_rate > 0.0;
@@ -120,10 +150,16 @@ double BasicDeepNeuronalFilter<T>::filter(double signal, double reference) {
     diverged();
     return error_;
   }
+  adaptation_weight_ = config_.burst_exponent > 0.0 ? next_adaptation_weight(reference_power) : 1.0;
   if (learning) {
     // The error in the net's units: signal RMS when normalising.
     const double net_error = config_.normalise ? (out_scale > 0.0 ? error_ / out_scale : 0.0) : error_;
-    backprop(net_, net_error, config_.learning_rate);
+    backprop(net_, net_error, config_.learning_rate * adaptation_weight_);
+    if (!linear_.empty() && input_energy > T(0)) {
+      // NLMS: the step is a fraction of the error, whatever the input's size.
+      const T step = static_cast<T>(config_.linear_rate * adaptation_weight_ * net_error) / input_energy;
+      for (std::size_t k = 0; k < linear_.size(); ++k) linear_[k] += step * net_input_[k];
+    }
     // A cheap periodic scan catches weights that overflowed without (yet)
     // reaching the output.
     if (samples_ % 1024 == 0 && !net_.finite()) diverged();
@@ -132,9 +168,21 @@ double BasicDeepNeuronalFilter<T>::filter(double signal, double reference) {
 }
 
 template <class T>
+double BasicDeepNeuronalFilter<T>::next_adaptation_weight(double long_power) {
+  const double short_power = burst_power_.push(reference_line_[0]);
+  const double q = long_power > 0.0 ? std::pow(short_power / long_power, config_.burst_exponent) : 0.0;
+  const double mean = burst_mean_.push(q);
+  if (!(mean > 0.0) || !(short_power > 0.0)) return 0.0;
+  // Divided by the burst's own power ratio, as NLMS divides by the input's
+  // energy: a loud stretch already makes the gradient that much larger.
+  return std::min(config_.burst_weight_max, q / mean) * (long_power / short_power);
+}
+
+template <class T>
 void BasicDeepNeuronalFilter<T>::diverged() {
   ++divergences_;
   net_.reset_weights();
+  std::fill(linear_.begin(), linear_.end(), T(0));
   remover_ = 0.0;
   error_ = delayed_signal_;
 }
@@ -145,6 +193,8 @@ void BasicDeepNeuronalFilter<T>::reset() {
   signal_line_.reset();
   reference_power_.reset();
   signal_power_.reset();
+  burst_power_.reset();
+  burst_mean_.reset();
   samples_ = 0;
 }
 
@@ -152,7 +202,7 @@ template <class T>
 void BasicDeepNeuronalFilter<T>::save(std::ostream& stream) const {
   const auto& c = config_;
   TextWriter out(stream);
-  out.line("dnfkit-dnf", 1)
+  out.line("dnfkit-dnf", 2)
       .line("taps", c.taps)
       .line("layers", c.layers)
       .line("signal_delay", c.delay())
@@ -166,14 +216,20 @@ void BasicDeepNeuronalFilter<T>::save(std::ostream& stream) const {
       .line("bias", c.bias)
       .line("seed", c.seed)
       .line("divergence_bound", c.divergence_bound)
-      .line("zero_output_weights", c.zero_output_weights);
+      .line("zero_output_weights", c.zero_output_weights)
+      .line("burst_exponent", c.burst_exponent)
+      .line("burst_time_constant", c.burst_time_constant)
+      .line("burst_weight_max", c.burst_weight_max)
+      .line("linear_rate", c.linear_rate);
   net_.save(stream);
+  out.sequence("linear", linear_);
 }
 
 template <class T>
 BasicDeepNeuronalFilter<T> BasicDeepNeuronalFilter<T>::load(std::istream& stream) {
   TextReader in(stream, "DNF file");
-  in.header("dnfkit-dnf", 1);
+  // Version 1 had neither adaptation mode control nor the linear path.
+  const int version = in.header("dnfkit-dnf", 1, 2);
   const auto activation = [&](const char* key) {
     in.expect(key);
     return in.parsed("an activation (" + std::string(activation_names) + ")", parse_activation);
@@ -193,12 +249,22 @@ BasicDeepNeuronalFilter<T> BasicDeepNeuronalFilter<T>::load(std::istream& stream
   c.seed = in.field<std::uint64_t>("seed");
   c.divergence_bound = in.field<double>("divergence_bound");
   c.zero_output_weights = in.field<bool>("zero_output_weights");
+  if (version >= 2) {
+    c.burst_exponent = in.field<double>("burst_exponent");
+    c.burst_time_constant = in.field<double>("burst_time_constant");
+    c.burst_weight_max = in.field<double>("burst_weight_max");
+    c.linear_rate = in.field<double>("linear_rate");
+  }
   BasicDeepNeuronalFilter f(c);
   BasicNetwork<T> net = BasicNetwork<T>::load(stream);
   if (net.inputs() != f.net_.inputs() || net.size() != f.net_.size()) {
     throw in.error("the network does not match the settings");
   }
   f.net_ = std::move(net);
+  if (version >= 2) {
+    in.expect("linear");
+    for (auto& w : f.linear_) w = static_cast<T>(in.finite("a linear path weight"));
+  }
   return f;
 }
 

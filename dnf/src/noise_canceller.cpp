@@ -104,10 +104,55 @@ CancellerConfig CancellerConfig::defaults_for(double fs) {
   c.dnf.taps = std::max<std::size_t>(2, static_cast<std::size_t>(std::lround(fs / 5.0)));
   c.dnf.warmup = c.default_warmup();
   c.dnf.power_time_constant = 10.0 * fs;
+  c.dnf.burst_time_constant = fs;
+  c.dnf.burst_exponent = 3.0;
   return c;
 }
 
 std::size_t CancellerConfig::default_warmup() const { return prefilter.settling_samples(fs) + dnf.taps; }
+
+SignalLossMonitor::SignalLossMonitor(double fs, double low, double high, double time_constant)
+    : low_(low),
+      high_(high),
+      input_band_(dsp::butterworth_bandpass(2, fs, low, high)),
+      output_band_(dsp::butterworth_bandpass(2, fs, low, high)),
+      input_recent_(time_constant),
+      output_recent_(time_constant) {}
+
+std::optional<std::array<double, 2>> SignalLossMonitor::band_for(const PrefilterConfig& p, double fs) {
+  if (!p.enabled) return std::nullopt;
+  const double low = std::max(1.0, 2.0 * p.signal_highpass), high = std::min(p.reference_highpass / 2.0, 0.45 * fs);
+  if (!(high >= 2.0 * low)) return std::nullopt;
+  return std::array<double, 2>{low, high};
+}
+
+void SignalLossMonitor::push(double input, double output) {
+  if (!std::isfinite(input) || !std::isfinite(output)) return;
+  const double i = input_band_.filter(input), o = output_band_.filter(output);
+  input_recent_.push(i);
+  output_recent_.push(o);
+  input_sum_ += i * i;
+  output_sum_ += o * o;
+}
+
+namespace {
+double change_db(double output, double input) {
+  return input > 0.0 && output > 0.0 ? 10.0 * std::log10(output / input) : 0.0;
+}
+}  // namespace
+
+double SignalLossMonitor::recent_change_db() const noexcept {
+  return change_db(output_recent_.value(), input_recent_.value());
+}
+double SignalLossMonitor::overall_change_db() const noexcept { return change_db(output_sum_, input_sum_); }
+
+void SignalLossMonitor::reset() {
+  input_band_.reset();
+  output_band_.reset();
+  input_recent_.reset();
+  output_recent_.reset();
+  input_sum_ = output_sum_ = 0.0;
+}
 
 template <class T>
 BasicNoiseCanceller<T>::BasicNoiseCanceller(const CancellerConfig& config)
@@ -120,7 +165,11 @@ BasicNoiseCanceller<T>::BasicNoiseCanceller(const CancellerConfig& config)
       lms_({.taps = config.dnf.taps, .step = config.lms_step}),
       nlms_({.taps = config.dnf.taps, .step = config.nlms_step, .normalised = true}),
       reference_power_(config.dnf.power_time_constant),
-      signal_power_(config.dnf.power_time_constant) {}
+      signal_power_(config.dnf.power_time_constant) {
+  if (const auto band = SignalLossMonitor::band_for(config_.prefilter, config_.fs)) {
+    signal_loss_.emplace(config_.fs, (*band)[0], (*band)[1], config_.dnf.power_time_constant);
+  }
+}
 
 template <class T>
 std::size_t BasicNoiseCanceller<T>::nonfinite_events() const noexcept {
@@ -157,6 +206,8 @@ CleanedSample BasicNoiseCanceller<T>::process(double signal, double reference, d
   reference_delay_.push(r);
   out.reference = reference_delay_[delay()];
   if (config_.baselines.laplace) out.laplace = out.signal - out.reference;
+  // From the end of the warm-up on: before it the output is the input.
+  if (signal_loss_ && dnf_.samples() > config_.dnf.warmup) signal_loss_->push(out.signal, out.dnf);
   if (config_.baselines.lms || config_.baselines.nlms) run_baselines(s, r, out);
   return out;
 }

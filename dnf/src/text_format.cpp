@@ -33,13 +33,17 @@ std::string TextReader::next() {
   return token;
 }
 
-void TextReader::header(std::string_view magic, int version) {
+void TextReader::header(std::string_view magic, int version) { header(magic, version, version); }
+
+int TextReader::header(std::string_view magic, int oldest, int newest) {
   expect(magic);
   const int found = value<int>("format version");
-  if (found != version) {
-    throw error("format version " + std::to_string(found) + " is not supported (expected " + std::to_string(version) +
+  if (found < oldest || found > newest) {
+    throw error("format version " + std::to_string(found) + " is not supported (expected " +
+                (oldest == newest ? std::to_string(oldest) : std::to_string(oldest) + " to " + std::to_string(newest)) +
                 ")");
   }
+  return found;
 }
 
 void TextReader::expect(std::string_view key) {

@@ -50,6 +50,7 @@ CleanedRecording run_chain(dnf::BasicNoiseCanceller<T>& chain, std::span<const d
   r.delay = chain.delay();
   r.divergences = chain.dnf().divergence_events();
   r.nonfinite = chain.dnf().nonfinite_events() + chain.nonfinite_events();
+  r.signal_loss = chain.signal_loss();
   return r;
 }
 

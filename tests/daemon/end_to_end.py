@@ -167,6 +167,10 @@ check(m["stream_id"].startswith("dnfkit-") and m["fs"] == 250
       and m["channels"][0]["filter"]["baselines"] == ["lms"], f"metadata: id, rate, labels, units, filter {m['channels']}")
 check(m["counters"]["samples_lost"] == 0 and m["counters"]["lines_malformed"] == 0 and len(m["clients"]) == 1,
       "metadata: counters and clients")
+# The do-no-harm indicator: reference high-pass 15 Hz -> band 1-7.5 Hz.
+loss = m["counters"].get("signal_loss", {}).get("Cz", {})
+check(loss.get("band_hz") == [1.0, 7.5] and isinstance(loss.get("warning"), bool)
+      and isinstance(loss.get("recent_change_db"), float), f"metadata: signal-loss indicator {loss}")
 ref = clean_recording("rec.bdf", "d.toml")
 check(ref is not None, "dnfkit clean reads the daemon's recording with the daemon's configuration")
 if ref is not None and frames:

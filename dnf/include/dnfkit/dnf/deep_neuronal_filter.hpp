@@ -53,12 +53,28 @@ struct DnfConfig {
   /// Divergence when |net output| exceeds this (in the net's units: signal
   /// RMS when normalising) or anything turns non-finite.
   double divergence_bound = 1e3;
+  /// Adaptation mode control: "adapt where the noise dominates". Each step
+  /// is scaled by q / mean(q), q = (P_short / P_long)^burst_exponent of the
+  /// reference (short: burst_time_constant, long: power_time_constant
+  /// samples), clipped at burst_weight_max. The filter then fits the loud
+  /// stretches of noise, where a trace of the signal in the reference matters
+  /// least, instead of the quiet ones, where cancelling the signal through
+  /// that trace is all that is left to gain (dnf/README.md). 0 = off.
+  double burst_exponent = 0.0;
+  double burst_time_constant = 250.0;
+  double burst_weight_max = 20.0;
+  /// A linear FIR path beside the net, on the same inputs and error, with
+  /// this NLMS step (0 = none). A deep net starting from zero output
+  /// weights learns a linear map slowly; the path gives the DNF the linear
+  /// canceller's speed, and the net learns what is left.
+  double linear_rate = 0.0;
 
   /// Equal when they make the same filter: an unset delay equals taps / 2.
   bool operator==(const DnfConfig& o) const {
     const auto fields = [](const DnfConfig& c) {
       return std::tie(c.taps, c.layers, c.learning_rate, c.warmup, c.activation, c.output_activation, c.normalise,
-                      c.power_time_constant, c.input_gain, c.bias, c.seed, c.zero_output_weights, c.divergence_bound);
+                      c.power_time_constant, c.input_gain, c.bias, c.seed, c.zero_output_weights, c.divergence_bound, c.burst_exponent,
+                      c.burst_time_constant, c.burst_weight_max, c.linear_rate);
     };
     return delay() == o.delay() && fields(*this) == fields(o);
   }
@@ -94,6 +110,10 @@ class BasicDeepNeuronalFilter {
   [[nodiscard]] double reference_power() const noexcept { return reference_power_.value(); }
   [[nodiscard]] double signal_power() const noexcept { return signal_power_.value(); }
   [[nodiscard]] const BasicNetwork<T>& network() const noexcept { return net_; }
+  /// The linear path's weights (empty without one), newest tap first.
+  [[nodiscard]] const std::vector<T>& linear_weights() const noexcept { return linear_; }
+  /// The step scale of the last sample (1 without adaptation mode control).
+  [[nodiscard]] double adaptation_weight() const noexcept { return adaptation_weight_; }
   [[nodiscard]] const DnfConfig& config() const noexcept { return config_; }
 
   /// Clears the delay lines, running powers and sample count; keeps weights.
@@ -106,6 +126,7 @@ class BasicDeepNeuronalFilter {
 
  private:
   void diverged();
+  double next_adaptation_weight(double reference);
 
   DnfConfig config_;
   BasicNetwork<T> net_;
@@ -113,7 +134,11 @@ class BasicDeepNeuronalFilter {
   dsp::DelayLine<double> signal_line_;
   dsp::RunningPower reference_power_;
   dsp::RunningPower signal_power_;
+  dsp::RunningPower burst_power_;
+  dsp::RunningMean burst_mean_;
   std::vector<T> net_input_;
+  std::vector<T> linear_;
+  double adaptation_weight_ = 1.0;
   double remover_ = 0.0, delayed_signal_ = 0.0, error_ = 0.0;
   std::size_t samples_ = 0, divergences_ = 0, nonfinite_ = 0;
 };

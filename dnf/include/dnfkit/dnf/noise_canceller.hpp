@@ -30,10 +30,13 @@ struct PrefilterConfig {
   bool enabled = true;
   int order = 2;                     ///< Butterworth order of each filter
   double signal_highpass = 0.5;      ///< Hz
-  /// Hz. The paper uses 5; 20 keeps more of the EEG out of the reference,
-  /// so less of it is cancelled with the noise (signal gain 0.33 -> 0.62 on
-  /// the published simulation) while EMG (mostly above 20 Hz) stays in.
-  double reference_highpass = 20.0;
+  /// Hz. The paper uses 5. Wherever the reference carries a trace of the
+  /// signal (ECG in an EMG lead, EEG in the ring), the canceller's minimum
+  /// output power is reached by cancelling the signal through that trace;
+  /// EEG and the ECG's QRS lie mostly below 40 Hz and muscle noise mostly
+  /// above, so 40 keeps the trace out (ECG recording 3: -8.3 dB at 20 Hz,
+  /// +0.3 dB at 40 Hz; dnf/README.md "Signal preservation").
+  double reference_highpass = 40.0;
   double mains = 50.0;               ///< Hz; 0 = no band-stop
   double mains_width = 2.5;          ///< Hz, the width of the band-stop
 
@@ -64,7 +67,8 @@ struct CancellerConfig {
   bool operator==(const CancellerConfig&) const = default;
   void validate() const;
   /// Defaults from the sampling rate: taps = fs / 5 (the paper), delay
-  /// taps / 2, the default warm-up, running RMS over 10 s.
+  /// taps / 2, the default warm-up, running RMS over 10 s, adaptation mode
+  /// control with exponent 3 over 1 s windows.
   static CancellerConfig defaults_for(double fs);
   /// Learning starts once the pre-filters have settled and the delay line
   /// holds filtered samples only: settling_samples(fs) + taps.
@@ -128,6 +132,45 @@ inline constexpr std::array<OutputColumn, 8> output_columns{{
 /// baselines that subtract a prediction (NLMS is LMS's twin and left out).
 inline constexpr std::array<Output, 4> compared_outputs{Output::signal, Output::dnf, Output::lms, Output::laplace};
 
+/// The do-no-harm indicator, which needs no ground truth. The remover is
+/// made from the pre-filtered reference, which carries at least 12 dB less
+/// than its input below half the reference high-pass; a noise remover can
+/// therefore take little power out of that band. When the output loses
+/// power there, the filter is probably cancelling the signal through a trace
+/// of it in the reference. The band is [max(1 Hz, 2 x signal high-pass),
+/// reference high-pass / 2], and the monitor compares the output's power in
+/// it with the delayed input's, from the end of the warm-up on: over the
+/// last power_time_constant samples (for a live stream) and overall.
+class SignalLossMonitor {
+ public:
+  /// A drop beyond this (dB) is reported as probable signal loss. On the
+  /// ring simulation a chain that keeps 0.89 of the signal shows -0.8 dB and
+  /// one that keeps it all -0.2 dB (tests/dnf/test_signal_preservation.cpp).
+  static constexpr double threshold_db = -0.5;
+
+  /// Band edges in Hz; throws std::invalid_argument for an empty band.
+  SignalLossMonitor(double fs, double low, double high, double time_constant);
+  /// The band for a chain's pre-filter, or nothing when it has none (the
+  /// pre-filter is off, or the band would be narrower than an octave).
+  static std::optional<std::array<double, 2>> band_for(const PrefilterConfig& p, double fs);
+
+  void push(double input, double output);
+  [[nodiscard]] double low() const noexcept { return low_; }
+  [[nodiscard]] double high() const noexcept { return high_; }
+  /// Output over input power in the band, in dB (0 before any sample).
+  [[nodiscard]] double recent_change_db() const noexcept;
+  [[nodiscard]] double overall_change_db() const noexcept;
+  [[nodiscard]] bool recent_loss() const noexcept { return recent_change_db() < threshold_db; }
+  [[nodiscard]] bool overall_loss() const noexcept { return overall_change_db() < threshold_db; }
+  void reset();
+
+ private:
+  double low_, high_;
+  dsp::BiquadCascade<double> input_band_, output_band_;
+  dsp::RunningPower input_recent_, output_recent_;
+  double input_sum_ = 0.0, output_sum_ = 0.0;
+};
+
 /// T is the DNF net's arithmetic (double, or float for speed); everything
 /// else runs in double.
 template <class T>
@@ -145,6 +188,8 @@ class BasicNoiseCanceller {
   [[nodiscard]] std::size_t nonfinite_events() const noexcept;
   [[nodiscard]] const dsp::LmsFilter<double>& lms() const noexcept { return lms_; }
   [[nodiscard]] const dsp::LmsFilter<double>& nlms() const noexcept { return nlms_; }
+  /// The do-no-harm indicator on the DNF output; none without pre-filter.
+  [[nodiscard]] const std::optional<SignalLossMonitor>& signal_loss() const noexcept { return signal_loss_; }
 
   /// Continues from a trained DNF and baseline weights (a saved chain).
   /// Throws std::invalid_argument, saying what differs, when they were made
@@ -164,6 +209,7 @@ class BasicNoiseCanceller {
   // own: the DNF need not track powers it does not use.
   dsp::RunningPower reference_power_, signal_power_;
   std::size_t samples_ = 0;  // since the last restart, for the warm-up
+  std::optional<SignalLossMonitor> signal_loss_;
 };
 
 using NoiseCanceller = BasicNoiseCanceller<double>;

@@ -74,6 +74,8 @@ class TextReader {
 
   /// The `magic version` header; a different magic or version is an error.
   void header(std::string_view magic, int version);
+  /// The same for a format read in versions oldest..newest; returns the version found.
+  int header(std::string_view magic, int oldest, int newest);
   /// The next token must be `key`.
   void expect(std::string_view key);
   /// The next token as a T (an integer, a floating-point number, a bool

@@ -15,23 +15,25 @@ namespace dnfkit::dsp {
 /// 1 / sqrt(power), or 0 for a silent (zero-power) input.
 [[nodiscard]] inline double inverse_rms(double power) noexcept { return power > 0.0 ? 1.0 / std::sqrt(power) : 0.0; }
 
-class RunningPower {
+/// Running mean: exponential average with a time constant in samples,
+/// bias-corrected so that it is valid from the first sample.
+class RunningMean {
  public:
-  explicit RunningPower(double time_constant_samples) : alpha_(1.0 / time_constant_samples) {
+  explicit RunningMean(double time_constant_samples) : alpha_(1.0 / time_constant_samples) {
     if (!std::isfinite(time_constant_samples) || time_constant_samples < 1.0) {
-      throw std::invalid_argument("RunningPower: time constant " + format_number(time_constant_samples) +
+      throw std::invalid_argument("running average: time constant " + format_number(time_constant_samples) +
                                   " samples must be at least 1");
     }
   }
 
-  /// Adds a finite sample; returns the updated estimate.
+  /// Adds a finite value; returns the updated mean.
   double push(double x) noexcept {
-    sum_ += alpha_ * (x * x - sum_);
+    sum_ += alpha_ * (x - sum_);
     decay_ *= 1.0 - alpha_;
     return value();
   }
 
-  /// Mean square so far; 0 before the first sample.
+  /// Mean so far; 0 before the first value.
   [[nodiscard]] double value() const noexcept { return decay_ < 1.0 ? sum_ / (1.0 - decay_) : 0.0; }
 
   void reset() noexcept {
@@ -43,6 +45,21 @@ class RunningPower {
   double alpha_;
   double sum_ = 0.0;
   double decay_ = 1.0;  // (1 - alpha)^n
+};
+
+/// Running mean square of a signal.
+class RunningPower {
+ public:
+  explicit RunningPower(double time_constant_samples) : mean_(time_constant_samples) {}
+
+  /// Adds a finite sample; returns the updated estimate.
+  double push(double x) noexcept { return mean_.push(x * x); }
+  /// Mean square so far; 0 before the first sample.
+  [[nodiscard]] double value() const noexcept { return mean_.value(); }
+  void reset() noexcept { mean_.reset(); }
+
+ private:
+  RunningMean mean_;
 };
 
 }  // namespace dnfkit::dsp

@@ -13,6 +13,7 @@
 #include <cstddef>
 #include <filesystem>
 #include <functional>
+#include <optional>
 #include <span>
 #include <string>
 #include <variant>
@@ -35,6 +36,8 @@ struct CleanedRecording {
   std::vector<double> distance_times;          ///< s, 10 per second
   std::vector<std::vector<double>> distances;  ///< [layer][time]
   std::size_t delay = 0, divergences = 0, nonfinite = 0;
+  /// The do-no-harm indicator after the run (none without a pre-filter).
+  std::optional<dnf::SignalLossMonitor> signal_loss;
 };
 
 using ProgressCallback = std::function<void(std::size_t done, std::size_t total)>;
