@@ -9,6 +9,7 @@ option(DNFKIT_BUILD_BENCHMARKS "Build the Google Benchmark programs"            
 option(DNFKIT_BUILD_TOOLS      "Build the dnfkit command line"                  ${PROJECT_IS_TOP_LEVEL})
 option(DNFKIT_NATIVE           "Tune for this CPU (-march=native); benchmarks only, never for release builds" OFF)
 option(DNFKIT_SANITIZE         "Build with AddressSanitizer + UndefinedBehaviorSanitizer" OFF)
+option(DNFKIT_FUZZ             "Build the libFuzzer targets (clang; instruments every library)" OFF)
 option(DNFKIT_REQUIRE_REFERENCE_TOOLS
        "Fail configuration when python3 with scipy and MNE (the golden-vector generators) is missing" OFF)
 
@@ -89,6 +90,9 @@ endif()
 if(DNFKIT_BUILD_TESTS)
   enable_testing()
   add_subdirectory(tests)
+endif()
+if(DNFKIT_FUZZ)
+  add_subdirectory(tests/fuzz)
 endif()
 
 # Installation and the CMake package ------------------------------------------

@@ -10,6 +10,9 @@ packages=(
   libfftw3-dev libeigen3-dev libsndfile1-dev libedf-dev libtomlplusplus-dev
   libcli11-dev nlohmann-json3-dev libboost-dev libbluetooth-dev libplplot-dev plplot-driver-cairo
   libgtest-dev libgmock-dev libbenchmark-dev
+  # clang with libFuzzer and its sanitizer runtimes (libclang-rt is only a
+  # recommendation of clang-14): the fuzz targets, tests/fuzz/
+  clang-14 libclang-rt-14-dev
   python3 python3-numpy python3-scipy python3-mne
 )
 

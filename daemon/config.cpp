@@ -50,8 +50,13 @@ void read_replay(const toml::table& source, const TomlReader& r, const std::file
 void read_source(const toml::table& t, const TomlReader& r, const std::filesystem::path& file, DaemonConfig& c) {
   const auto* source = r.table(t, "", "source");
   if (!source) r.fail(nullptr, "source", "missing: the [source] table (type = \"attys\" or \"replay\")");
-  r.only(*source, "source.", {"type", "device", "rate", "gain", "accel_range", "file", "fs", "real_time", "loop"});
+  r.only(*source, "source.",
+         {"type", "device", "rate", "gain", "accel_range", "file", "fs", "real_time", "loop", "bridge_seconds"});
   c.source_type = r.string(*source, "source.", "type").value_or("");
+  c.bridge_seconds = r.number(*source, "source.", "bridge_seconds").value_or(c.bridge_seconds);
+  if (!(c.bridge_seconds >= 0.0 && c.bridge_seconds <= 60.0)) {
+    r.fail(source->get("bridge_seconds"), "source.bridge_seconds", "must lie in 0..60 s");
+  }
   if (c.source_type == "attys") {
     read_attys(*source, r, c);
   } else if (c.source_type == "replay") {

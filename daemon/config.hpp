@@ -31,6 +31,9 @@ struct DaemonConfig {
   std::string source_type;  ///< "attys" or "replay"
   io::AttysSourceConfig attys;
   io::ReplayConfig replay;
+  /// Gaps up to this long are bridged (the last samples held, no learning);
+  /// longer ones restart the chains (dnf::BasicNoiseCanceller::bridge/restart).
+  double bridge_seconds = 0.5;
   std::vector<ChannelSpec> channels;
   std::string trigger;  ///< source channel appended to the stream (empty: none)
   std::string address = "127.0.0.1";

@@ -110,20 +110,40 @@ class Pipeline final : public io::SourceListener {
     std::lock_guard lock(mutex_);
     // What is cleaned is what is recorded: the values a reader of the file gets.
     for (std::size_t c = 0; c < raw_.size(); ++c) raw_[c] = recorder_ ? recorder_->quantise(c, f.values[c]) : f.values[c];
-    process(f.sample, raw_, false);
+    emit(f.sample, bank_.process(raw_));
+    if (server_) server_->publish(f.sample, out_);
   }
 
+  // The gap policy of dnf::BasicNoiseCanceller, applied alike by `dnfkit
+  // clean` to the recording (from its gap annotations): a short gap is
+  // bridged (the recording's rows hold the last samples, the chains hold
+  // them too and do not learn on them), a long one restarts the chains (its
+  // rows hold the last samples, the cleaned channels nothing). The stream
+  // gets the bridged frames, or for a restart NaN frames when it has no
+  // counters (so that frame counting stays aligned); either way as one
+  // burst that no client's queue bound holds against it.
   void on_gap(const io::SourceGap& g) override {
     std::lock_guard lock(mutex_);
     gaps_.push_back(g);
-    if (gaps_.size() > 100) gaps_.erase(gaps_.begin());
-    if (recorder_) recorder_->annotate(g.first, "gap " + std::to_string(g.count) + " samples (" + g.reason + ")");
-    // The chains restart their state (NaN input); the recording holds zeros
-    // there, annotated. The stream: with sample counters the jump in the
-    // counter is the gap; without, every lost instant gets a NaN frame so
-    // that readers that count frames stay aligned in time.
-    std::fill(raw_.begin(), raw_.end(), std::nan(""));
-    for (std::uint64_t k = 0; k < g.count; ++k) process(g.first + k, raw_, true, !config_.counter);
+    if (gaps_.size() > kGapsKept) gaps_.erase(gaps_.begin());
+    const bool bridged = static_cast<double>(g.count) <= config_.bridge_seconds * source_.fs();
+    if (recorder_) recorder_->annotate(g.first, io::gap_annotation(g.count, g.reason, bridged));
+    burst_.clear();
+    if (bridged) {
+      for (std::uint64_t k = 0; k < g.count; ++k) {
+        emit(g.first + k, bank_.bridge());
+        burst_.insert(burst_.end(), out_.begin(), out_.end());
+      }
+    } else {
+      bank_.restart();
+      std::fill(out_.begin(), out_.end(), std::nan(""));
+      for (std::uint64_t k = 0; k < g.count; ++k) {
+        record(out_);
+        if (!config_.counter) burst_.insert(burst_.end(), out_.begin(), out_.end());
+      }
+      last_sample_ = g.first + g.count - 1;
+    }
+    if (server_ && !burst_.empty()) server_->publish_burst(g.first, burst_);
   }
 
   void on_status(std::string_view message) override {
@@ -171,26 +191,33 @@ class Pipeline final : public io::SourceListener {
   [[nodiscard]] std::size_t frame_width() const { return out_.size(); }
 
  private:
-  void process(std::uint64_t sample, const std::vector<double>& raw, bool gap, bool publish = true) {
-    const auto cleaned = bank_.process(raw);
+  // The cleaned values of one instant into out_ (frame order), and its row
+  // into the recording.
+  void emit(std::uint64_t sample, std::span<const dnf::CleanedSample> cleaned) {
     for (std::size_t k = 0; k < streamed_.size(); ++k) out_[k] = cleaned[streamed_[k].chain].*streamed_[k].field;
     if (bank_.trigger()) out_.back() = cleaned[0].trigger;
-    if (recorder_) {
-      for (std::size_t c = 0; c < raw.size(); ++c) row_[c] = gap ? 0.0 : raw[c];
-      std::copy(out_.begin(), out_.begin() + static_cast<std::ptrdiff_t>(streamed_.size()),
-                row_.begin() + static_cast<std::ptrdiff_t>(raw.size()));
-      recorder_->write(row_);
-    }
+    record(out_);
     last_sample_ = sample;
-    if (server_ && publish) server_->publish(sample, out_);
   }
+
+  // raw_ (the last samples: held over a gap) and the cleaned values.
+  void record(const std::vector<double>& cleaned) {
+    if (!recorder_) return;
+    std::copy(raw_.begin(), raw_.end(), row_.begin());
+    std::copy(cleaned.begin(), cleaned.begin() + static_cast<std::ptrdiff_t>(streamed_.size()),
+              row_.begin() + static_cast<std::ptrdiff_t>(raw_.size()));
+    recorder_->write(row_);
+  }
+
+  // The metadata lists the latest gaps only (the counters count them all).
+  static constexpr std::size_t kGapsKept = 100;
 
   const DaemonConfig& config_;
   io::Source& source_;
   dnf::CancellerBank bank_;
   std::vector<StreamedChannel> streamed_;
   std::optional<io::LiveRecorder> recorder_;
-  std::vector<double> raw_, row_, out_;
+  std::vector<double> raw_, row_, out_, burst_;
   std::vector<io::SourceGap> gaps_;
   std::uint64_t last_sample_ = 0;
   StreamServer* server_ = nullptr;

@@ -81,6 +81,7 @@ struct StreamServer::Impl::DataClient : std::enable_shared_from_this<DataClient>
   std::deque<Frame> queue;
   bool writing = false, ready = false, closed = false;
   std::uint64_t sent = 0, dropped = 0;
+  std::size_t burst_queued = 0;  // frames of bursts not yet sent
   asio::streambuf handshake;
 
   DataClient(Impl* s, tcp::socket sock, std::uint64_t i) : server(s), socket(std::move(sock)), id(i) {
@@ -108,10 +109,14 @@ struct StreamServer::Impl::DataClient : std::enable_shared_from_this<DataClient>
     server->clients.remove(shared_from_this());
   }
 
-  /// Queues a frame; a full queue drops its oldest or the client, as configured.
-  void push(const Frame& f) {
+  /// Queues a frame; a full queue drops its oldest or the client, as
+  /// configured. A burst's frames count against the bound only once they
+  /// have been sent (burst_queued), so a fast client keeps all of them.
+  void push(const Frame& f, bool burst = false) {
     if (!ready || closed) return;
-    if (queue.size() >= server->queue_limit) {
+    if (burst) {
+      ++burst_queued;
+    } else if (queue.size() >= server->queue_limit + burst_queued) {
       if (server->config.slow_client == SlowClientPolicy::disconnect) return close();
       drop_oldest();
     }
@@ -163,6 +168,7 @@ struct StreamServer::Impl::DataClient : std::enable_shared_from_this<DataClient>
       self->writing = false;
       if (e) return self->close();
       self->queue.pop_front();
+      if (self->burst_queued > 0) --self->burst_queued;
       ++self->sent;
       self->pump();
     });
@@ -279,16 +285,37 @@ StreamServer::StreamServer(const DaemonConfig& config, double fs, std::size_t ch
 
 StreamServer::~StreamServer() = default;
 
-void StreamServer::publish(std::uint64_t sample, std::span<const double> values) {
+namespace {
+std::shared_ptr<const std::string> frame_bytes(bool counter, std::uint64_t sample, std::span<const double> values) {
   std::string bytes;
   bytes.reserve(8 * values.size() + 8);
-  if (impl_->config.counter) bytes.append(reinterpret_cast<const char*>(&sample), 8);  // x86-64/arm64: LE
+  if (counter) bytes.append(reinterpret_cast<const char*>(&sample), 8);  // x86-64/arm64: LE
   bytes.append(reinterpret_cast<const char*>(values.data()), 8 * values.size());
-  auto frame = std::make_shared<const std::string>(std::move(bytes));
+  return std::make_shared<const std::string>(std::move(bytes));
+}
+}  // namespace
+
+void StreamServer::publish(std::uint64_t sample, std::span<const double> values) {
+  auto frame = frame_bytes(impl_->config.counter, sample, values);
   asio::post(impl_->io, [this, frame] {
     // Copy: a push may close (and remove) a client.
     const auto snapshot = impl_->clients;
     for (const auto& c : snapshot) c->push(frame);
+  });
+}
+
+void StreamServer::publish_burst(std::uint64_t first, std::span<const double> values) {
+  const std::size_t width = impl_->channels;
+  if (width == 0 || values.size() % width != 0) throw std::invalid_argument("publish_burst: not whole frames");
+  auto frames = std::make_shared<std::vector<std::shared_ptr<const std::string>>>();
+  for (std::size_t k = 0; k * width < values.size(); ++k) {
+    frames->push_back(frame_bytes(impl_->config.counter, first + k, values.subspan(k * width, width)));
+  }
+  asio::post(impl_->io, [this, frames] {
+    const auto snapshot = impl_->clients;
+    for (const auto& c : snapshot) {
+      for (const auto& f : *frames) c->push(f, true);
+    }
   });
 }
 

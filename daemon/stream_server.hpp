@@ -37,6 +37,10 @@ class StreamServer {
 
   /// Any thread: queues one frame for every client. Never blocks.
   void publish(std::uint64_t sample, std::span<const double> values);
+  /// Consecutive frames from `first` on, values.size() / channels of them,
+  /// produced at once (a gap): every client queues the whole burst on top of
+  /// its bound, so that a fast client loses neither frames nor its link.
+  void publish_burst(std::uint64_t first, std::span<const double> values);
   /// Runs the server (and SIGINT/SIGTERM handling) until stop(); `on_signal`
   /// is called on a signal.
   void run(std::function<void()> on_signal);

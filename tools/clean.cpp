@@ -131,8 +131,14 @@ const std::vector<double>& channel(const io::Recording& r, std::size_t one_based
   return r.channels[one_based - 1];
 }
 
+// After the warm-up, and without the rows a restart over a long gap left
+// NaN (the same rows in every column).
 double noise_band_power(const std::vector<double>& x, double fs, std::size_t skip) {
-  return dsp::noise_band_power(std::span<const double>(x).subspan(std::min(skip, x.size())), fs);
+  std::vector<double> kept;
+  for (std::size_t i = std::min(skip, x.size()); i < x.size(); ++i) {
+    if (std::isfinite(x[i])) kept.push_back(x[i]);
+  }
+  return dsp::noise_band_power(kept, fs);
 }
 
 class Progress {
@@ -192,14 +198,17 @@ std::string clean_one(const CleanOptions& o, const fs::path& input, const fs::pa
     trigger = channel(in, cols.trigger, "trigger", input);
   } else {
     for (const auto& e : in.events) {
-      if (e.sample < trigger.size()) trigger[e.sample] = 1.0;
+      if (e.sample < trigger.size() && !pipeline::is_link_note(e.text)) trigger[e.sample] = 1.0;
     }
   }
+  // A dnfkitd recording: its gaps are bridged or restart the chain as they did live.
+  const auto gaps = pipeline::link_gaps(in);
 
   auto chain = make_chain(o, fs);
   const auto& config = chain.config().canceller;
   Progress progress(show_progress && !o.quiet, input.filename().string());
-  auto cleaned = chain.run(signal, reference, trigger, [&](std::size_t done, std::size_t total) { progress.update(done, total); });
+  auto cleaned = chain.run(
+      signal, reference, trigger, [&](std::size_t done, std::size_t total) { progress.update(done, total); }, gaps);
   const std::size_t n = signal.size();
   // Noise-band figures for the summary, on the signal and DNF columns.
   const std::size_t skip = std::min(n, config.dnf.warmup);

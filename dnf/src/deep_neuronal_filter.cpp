@@ -106,7 +106,7 @@ BasicDeepNeuronalFilter<T>::BasicDeepNeuronalFilter(const DnfConfig& config)
 }
 
 template <class T>
-double BasicDeepNeuronalFilter<T>::filter(double signal, double reference) {
+double BasicDeepNeuronalFilter<T>::filter(double signal, double reference, bool learn) {
   if (!std::isfinite(signal) || !std::isfinite(reference)) {
     ++nonfinite_;
     reset();
@@ -145,13 +145,14 @@ double BasicDeepNeuronalFilter<T>::filter(double signal, double reference) {
   // net learns, so that the warm-up passes the signal through unchanged.
   const bool learning = samples_ > config_.warmup && config_.learning_rate > 0.0;
   remover_ = learning ? y * out_scale : 0.0;
+  const bool update = learning && learn && samples_ > frozen_until_;
   error_ = delayed_signal_ - remover_;
   if (!std::isfinite(y) || std::abs(y) > config_.divergence_bound || !std::isfinite(error_)) {
     diverged();
     return error_;
   }
   adaptation_weight_ = config_.burst_exponent > 0.0 ? next_adaptation_weight(reference_power) : 1.0;
-  if (learning) {
+  if (update) {
     // The error in the net's units: signal RMS when normalising.
     const double net_error = config_.normalise ? (out_scale > 0.0 ? error_ / out_scale : 0.0) : error_;
     backprop(net_, net_error, config_.learning_rate * adaptation_weight_);
@@ -196,6 +197,14 @@ void BasicDeepNeuronalFilter<T>::reset() {
   burst_power_.reset();
   burst_mean_.reset();
   samples_ = 0;
+  frozen_until_ = 0;
+}
+
+template <class T>
+void BasicDeepNeuronalFilter<T>::restart() {
+  reference_line_.reset();
+  signal_line_.reset();
+  frozen_until_ = samples_ + config_.taps + config_.delay();
 }
 
 template <class T>

@@ -7,6 +7,7 @@
 
 #include "dnfkit/dsp/butterworth.hpp"
 #include "dnfkit/dsp/format.hpp"
+#include "dnfkit/dsp/zero_phase.hpp"
 
 namespace dnfkit::dnf {
 namespace {
@@ -169,6 +170,9 @@ BasicNoiseCanceller<T>::BasicNoiseCanceller(const CancellerConfig& config)
   if (const auto band = SignalLossMonitor::band_for(config_.prefilter, config_.fs)) {
     signal_loss_.emplace(config_.fs, (*band)[0], (*band)[1], config_.dnf.power_time_constant);
   }
+  if (signal_prefilter_) signal_rest_ = dsp::sosfilt_zi(signal_prefilter_->sections());
+  if (reference_prefilter_) reference_rest_ = dsp::sosfilt_zi(reference_prefilter_->sections());
+  memory_.resize(std::max(signal_rest_.size(), reference_rest_.size()));
 }
 
 template <class T>
@@ -195,10 +199,48 @@ void BasicNoiseCanceller<T>::restore(BasicDeepNeuronalFilter<T> dnf, std::span<c
 
 template <class T>
 CleanedSample BasicNoiseCanceller<T>::process(double signal, double reference, double trigger) {
+  if (std::isfinite(signal) && std::isfinite(reference)) {
+    if (restart_pending_) {
+      // At rest at this sample's value: a high-pass then starts at 0, not
+      // with the electrode's whole DC offset as a step.
+      const auto start = [&](auto& filter, const std::vector<double>& rest, double x) {
+        if (!filter) return;
+        const std::span<double> m(memory_.data(), rest.size());
+        for (std::size_t k = 0; k < rest.size(); ++k) m[k] = rest[k] * x;
+        filter->set_memory(m);
+      };
+      start(signal_prefilter_, signal_rest_, signal);
+      start(reference_prefilter_, reference_rest_, reference);
+      restart_pending_ = false;
+    }
+    last_signal_ = signal;
+    last_reference_ = reference;
+  }
+  return step(signal, reference, trigger, true);
+}
+
+template <class T>
+CleanedSample BasicNoiseCanceller<T>::bridge(double trigger) {
+  return step(last_signal_, last_reference_, trigger, false);
+}
+
+template <class T>
+void BasicNoiseCanceller<T>::restart() {
+  dnf_.restart();
+  reference_delay_.reset();
+  trigger_delay_.reset();
+  lms_.reset();
+  nlms_.reset();
+  if (signal_loss_) signal_loss_->reset();
+  restart_pending_ = true;
+}
+
+template <class T>
+CleanedSample BasicNoiseCanceller<T>::step(double signal, double reference, double trigger, bool learn) {
   const double s = signal_prefilter_ ? signal_prefilter_->filter(signal) : signal;
   const double r = reference_prefilter_ ? reference_prefilter_->filter(reference) : reference;
   CleanedSample out;
-  out.dnf = dnf_.filter(s, r);
+  out.dnf = dnf_.filter(s, r, learn);
   out.remover = dnf_.remover();
   out.signal = dnf_.delayed_signal();
   trigger_delay_.push(trigger);
@@ -206,14 +248,14 @@ CleanedSample BasicNoiseCanceller<T>::process(double signal, double reference, d
   reference_delay_.push(r);
   out.reference = reference_delay_[delay()];
   if (config_.baselines.laplace) out.laplace = out.signal - out.reference;
+  if (config_.baselines.lms || config_.baselines.nlms) run_baselines(s, r, learn, out);
   // From the end of the warm-up on: before it the output is the input.
-  if (signal_loss_ && dnf_.samples() > config_.dnf.warmup) signal_loss_->push(out.signal, out.dnf);
-  if (config_.baselines.lms || config_.baselines.nlms) run_baselines(s, r, out);
+  if (signal_loss_ && learn && dnf_.samples() > config_.dnf.warmup) signal_loss_->push(out.signal, out.dnf);
   return out;
 }
 
 template <class T>
-void BasicNoiseCanceller<T>::run_baselines(double s, double r, CleanedSample& out) {
+void BasicNoiseCanceller<T>::run_baselines(double s, double r, bool learn_now, CleanedSample& out) {
   if (!std::isfinite(s) || !std::isfinite(r)) {
     // The DNF has already reset itself; the baselines restart their windows.
     lms_.reset();
@@ -229,7 +271,7 @@ void BasicNoiseCanceller<T>::run_baselines(double s, double r, CleanedSample& ou
   const double in_scale = dsp::inverse_rms(reference_power_.push(r));
   const double out_scale = std::sqrt(signal_power_.push(s));
   const double learn_scale = out_scale > 0.0 ? 1.0 / out_scale : 0.0;
-  const bool learn = samples_ > config_.dnf.warmup;
+  const bool learn = learn_now && samples_ > config_.dnf.warmup;
   const auto run = [&](dsp::LmsFilter<double>& f) {
     const double y = f.filter(r * in_scale) * out_scale;
     const double e = out.signal - y;
@@ -269,10 +311,20 @@ std::span<const CleanedSample> CancellerBank::process(std::span<const double> fr
                                 " samples, expected " + std::to_string(frame_width_));
   }
   const double trigger = trigger_ ? frame[*trigger_] : 0.0;
+  if (std::isfinite(trigger)) last_trigger_ = trigger;
   for (std::size_t c = 0; c < chains_.size(); ++c) {
     out_[c] = chains_[c].process(frame[routes_[c].signal], frame[routes_[c].reference], trigger);
   }
   return out_;
+}
+
+std::span<const CleanedSample> CancellerBank::bridge() {
+  for (std::size_t c = 0; c < chains_.size(); ++c) out_[c] = chains_[c].bridge(last_trigger_);
+  return out_;
+}
+
+void CancellerBank::restart() {
+  for (auto& c : chains_) c.restart();
 }
 
 }  // namespace dnfkit::dnf

@@ -11,6 +11,7 @@
 #include <boost/asio.hpp>
 #include <cmath>
 #include <cstring>
+#include <optional>
 #include <regex>
 #include <stdexcept>
 #include <thread>
@@ -100,6 +101,8 @@ struct SampleClock {
   Clock::time_point started;
   double rate;
   std::uint64_t next_sample = 0;  // the counter of the next sample to deliver
+  std::optional<Clock::time_point> last_arrival;  // of the last sample delivered
+  bool reconnected = false;  // the next sample is the first of a new connection
 };
 
 // The reference host's start-up sequence: clear the device's buffer, then
@@ -127,15 +130,22 @@ void start_streaming(Link& link, const AttysSourceConfig& config, const std::sto
   link.write("x=1\n");
 }
 
-// After a reconnection the count continues from the wall clock, so that
-// the time without a connection shows as a gap.
-void report_reconnection_gap(SampleClock& clock, SourceListener& listener, SourceCounters& counters) {
-  const auto due = static_cast<std::uint64_t>(std::chrono::duration<double>(Clock::now() - clock.started).count() * clock.rate);
-  if (due > clock.next_sample) {
-    listener.on_gap({clock.next_sample, due - clock.next_sample, "reconnected to the amplifier"});
-    counters.lost += due - clock.next_sample;
-    clock.next_sample = due;
-  }
+// The samples due between the last one delivered and one arriving now, by
+// the host's clock: what the device sent (or would have) meanwhile.
+Clock::duration samples_time(double samples, double rate) {
+  return std::chrono::duration_cast<Clock::duration>(std::chrono::duration<double>(samples / rate));
+}
+
+// When the last sample counted arrived; before any, as if sample -1 had
+// arrived at the start.
+Clock::time_point last_counted(const SampleClock& clock) {
+  return clock.last_arrival.value_or(clock.started - samples_time(1.0, clock.rate));
+}
+
+std::uint64_t samples_due(const SampleClock& clock, Clock::time_point arrival) {
+  const auto last = last_counted(clock);
+  const double elapsed = std::chrono::duration<double>(arrival - last).count() * clock.rate;
+  return elapsed > 1.0 ? static_cast<std::uint64_t>(std::llround(elapsed - 1.0)) : 0;
 }
 
 // One connection's byte stream to frames: splits lines, decodes them,
@@ -174,18 +184,32 @@ class FrameReader {
       ++counters_.malformed;
       return;
     }
-    report_lost_samples(lost_before(*decoded, arrival));
+    if (clock_.reconnected) {
+      // The first sample of a new connection: the gap is the time without
+      // samples, measured now that they flow again (not at the reconnect,
+      // which comes before the device resumes).
+      clock_.reconnected = false;
+      (void)lost_before(*decoded, arrival);  // synchronises the trackers
+      report_lost_samples(samples_due(clock_, arrival), "reconnected to the amplifier");
+    } else {
+      report_lost_samples(lost_before(*decoded, arrival), "samples lost on the link");
+    }
     deliver(*decoded, arrival);
   }
 
   std::size_t lost_before(const attys::Decoded& decoded, Clock::time_point arrival) {
     if (high_speed_) return 2 * arrivals_.update(std::chrono::duration<double>(arrival - clock_.started).count());
-    return timestamps_.update(decoded.samples[0].timestamp);
+    std::size_t lost = timestamps_.update(decoded.samples[0].timestamp);
+    // The timestamp counts modulo 256 (about 1 s): a longer silence within
+    // a connection wraps it, and the arrival time says how many times.
+    const auto due = samples_due(clock_, arrival);
+    if (due > lost + 128) lost += 256 * static_cast<std::size_t>(std::llround(static_cast<double>(due - lost) / 256.0));
+    return lost;
   }
 
-  void report_lost_samples(std::size_t lost) {
+  void report_lost_samples(std::uint64_t lost, const char* reason) {
     if (lost == 0) return;
-    listener_.on_gap({clock_.next_sample, lost, "samples lost on the link"});
+    listener_.on_gap({clock_.next_sample, lost, reason});
     counters_.lost += lost;
     clock_.next_sample += lost;
   }
@@ -198,7 +222,25 @@ class FrameReader {
       listener_.on_frame({clock_.next_sample++, arrival, values_});
       ++counters_.received;
     }
+    clock_.last_arrival = arrival;
+    ++delivered_lines_;
   }
+
+ public:
+  [[nodiscard]] std::uint64_t delivered_lines() const noexcept { return delivered_lines_; }
+  /// The link has given no valid sample for a while: the samples due until
+  /// now are reported lost already, so that the counters and the sample
+  /// clock keep real time during an outage, and the clock continues from the
+  /// last one counted (the next gap then holds only the rest).
+  void report_silence(Clock::time_point now) {
+    const auto lost = samples_due(clock_, now);
+    if (lost == 0) return;
+    clock_.last_arrival = last_counted(clock_) + samples_time(static_cast<double>(lost), clock_.rate);
+    report_lost_samples(lost, "no valid sample from the amplifier");
+  }
+
+
+ private:
 
   const attys::Settings& settings_;
   const bool high_speed_;
@@ -209,23 +251,38 @@ class FrameReader {
   attys::ArrivalTracker arrivals_;
   std::string pending_;  // bytes after the last line end
   std::vector<double> values_;
+  std::uint64_t delivered_lines_ = 0;
 };
 
 // Feeds the link's bytes to `reader` until a stop; throws when the link
-// fails or stays silent for longer than the watchdog.
-void read_frames(Link& link, FrameReader& reader, double watchdog_seconds, const std::stop_token& stop) {
+// fails or delivers no valid sample for longer than the watchdog (bytes
+// alone do not count: a link of bad lines is as dead as a silent one).
+void read_frames(Link& link, FrameReader& reader, double watchdog_seconds, const SourceCounters& counters,
+                 const std::stop_token& stop) {
   const auto watchdog = milliseconds(watchdog_seconds);
   char chunk[4096];
-  auto last_bytes = Clock::now();
+  auto last_valid = Clock::now();
+  auto delivered = reader.delivered_lines();
+  const auto malformed_before = counters.malformed.load();
+  std::uint64_t bytes = 0;
   while (!stop.stop_requested()) {
     const auto n = link.read(chunk, sizeof chunk, std::chrono::milliseconds(100));
     const auto now = Clock::now();
-    if (n == 0) {
-      if (now - last_bytes > watchdog) throw std::runtime_error("no data for " + std::to_string(watchdog_seconds) + " s");
-      continue;
+    if (n > 0) {
+      bytes += n;
+      reader.add(chunk, n, now);
     }
-    last_bytes = now;
-    reader.add(chunk, n, now);
+    if (reader.delivered_lines() != delivered) {
+      delivered = reader.delivered_lines();
+      last_valid = now;
+      bytes = 0;
+    } else if (now - last_valid > watchdog) {
+      reader.report_silence(now);
+      throw std::runtime_error("no valid sample for " + std::to_string(watchdog_seconds) + " s (" +
+                               std::to_string(bytes) + " bytes, " +
+                               std::to_string(counters.malformed.load() - malformed_before) +
+                               " malformed lines so far on this connection)");
+    }
   }
 }
 
@@ -267,13 +324,13 @@ void AttysSource::run(SourceListener& listener, std::stop_token stop) {
     try {
       start_streaming(*link, config_, stop);
       if (!first_connection) {
-        report_reconnection_gap(clock, listener, counters_);
+        clock.reconnected = true;
         ++counters_.reconnects;
       }
       listener.on_status("Attys: streaming from " + config_.device);
       first_connection = false;
       FrameReader reader(config_.settings, clock, listener, counters_);
-      read_frames(*link, reader, config_.watchdog_seconds, stop);
+      read_frames(*link, reader, config_.watchdog_seconds, counters_, stop);
     } catch (const std::exception& e) {
       if (stop.stop_requested()) break;
       listener.on_status(std::string("Attys: ") + e.what() + "; reconnecting");

@@ -1,5 +1,7 @@
 #include "dnfkit/io/live_recorder.hpp"
 
+#include <charconv>
+
 #include <fcntl.h>
 #include <unistd.h>
 
@@ -124,8 +126,8 @@ LiveRecorder::LiveRecorder(RecorderConfig config) : config_(std::move(config)) {
   each([&](std::size_t s) { return number(is_annotation(s) ? kAnnotationSamples : static_cast<double>(config_.fs), 8); }, 8);
   each([](std::size_t) { return std::string(); }, 32);
 
-  fd_ = ::open(config_.file.c_str(), O_WRONLY | O_CREAT | O_TRUNC | O_CLOEXEC, 0644);
-  if (fd_ < 0) throw std::runtime_error(config_.file.string() + ": cannot create: " + std::strerror(errno));
+  fd_ = ::open(partial_file().c_str(), O_WRONLY | O_CREAT | O_TRUNC | O_CLOEXEC, 0644);
+  if (fd_ < 0) throw std::runtime_error(partial_file().string() + ": cannot create: " + std::strerror(errno));
   write_all(fd_, h.data(), h.size(), 0);
   annotation_bytes_ = 3 * kAnnotationSamples;
   record_.assign(3 * static_cast<std::size_t>(config_.fs) * config_.channels.size() + annotation_bytes_, 0);
@@ -166,6 +168,27 @@ void LiveRecorder::write(std::span<const double> values) {
   if (++filled_ == fs) write_record();
 }
 
+std::filesystem::path LiveRecorder::partial_file() const {
+  auto p = config_.file;
+  p += ".part";
+  return p;
+}
+
+std::string gap_annotation(std::uint64_t count, const std::string& reason, bool bridged) {
+  return "gap " + std::to_string(count) + " samples (" + reason + "), " + (bridged ? "bridged" : "restarted");
+}
+
+std::optional<GapNote> parse_gap_annotation(std::string_view text) {
+  constexpr std::string_view prefix = "gap ";
+  if (!text.starts_with(prefix)) return std::nullopt;
+  GapNote note;
+  const auto* begin = text.data() + prefix.size();
+  const auto [end, ec] = std::from_chars(begin, text.data() + text.size(), note.count);
+  if (ec != std::errc() || end == begin) return std::nullopt;
+  note.bridged = text.ends_with(", bridged");
+  return note;
+}
+
 void LiveRecorder::annotate(std::uint64_t sample, const std::string& text) { annotations_.emplace_back(sample, text); }
 
 void LiveRecorder::write_record() {
@@ -180,8 +203,15 @@ void LiveRecorder::write_record() {
   // Annotations that fit go into this record; the rest wait for the next.
   std::vector<std::pair<std::uint64_t, std::string>> later;
   for (const auto& [sample, what] : annotations_) {
-    char onset[32];
+    char onset[64];
     std::snprintf(onset, sizeof onset, "+%.6f\x14", static_cast<double>(sample) / config_.fs);
+    if (sample == kPaddingMark) {
+      // The padding of the last record: onset and duration (0x15) in seconds.
+      const auto fs_samples = static_cast<std::size_t>(config_.fs);
+      std::snprintf(onset, sizeof onset, "+%.6f\x15%.6f\x14",
+                    static_cast<double>(records_ * fs_samples + padding_from_) / config_.fs,
+                    static_cast<double>(fs_samples - padding_from_) / config_.fs);
+    }
     std::string entry = onset + what.substr(0, 80) + "\x14";
     if (used + entry.size() + 1 <= annotation_bytes_) {
       std::memcpy(tal + used, entry.data(), entry.size());
@@ -196,22 +226,35 @@ void LiveRecorder::write_record() {
   ++records_;
   const std::string count = field(std::to_string(records_), 8);
   write_all(fd_, count.data(), count.size(), 236);
+  if (records_ == 1) {
+    std::error_code error;
+    std::filesystem::rename(partial_file(), config_.file, error);
+    if (error) throw std::runtime_error(config_.file.string() + ": cannot rename the recording into place: " + error.message());
+  }
   filled_ = 0;
   std::fill(record_.begin(), record_.begin() + static_cast<std::ptrdiff_t>(data_bytes), std::uint8_t{0});
 }
 
 void LiveRecorder::close() {
   if (fd_ < 0) return;
-  if (filled_ > 0 || !annotations_.empty()) {
-    // The last, partial second: padded with zeros so that it is a record.
-    while (filled_ > 0 && filled_ < static_cast<std::size_t>(config_.fs)) {
-      ++filled_;
-    }
+  if (filled_ > 0) {
+    // The last, partial second: padded with zeros so that it is a record,
+    // and the padding annotated so that readers know it holds no data.
+    padding_from_ = filled_;
+    annotations_.emplace_back(kPaddingMark, "no data (padding of the last record)");
+    filled_ = static_cast<std::size_t>(config_.fs);
+    write_record();
+  } else if (records_ > 0 && !annotations_.empty()) {
+    // Notes after the last record: a record of padding carries them.
+    padding_from_ = 0;
+    annotations_.emplace_back(kPaddingMark, "no data (padding of the last record)");
     write_record();
   }
   ::fsync(fd_);
   ::close(fd_);
   fd_ = -1;
+  // Nothing recorded: no file at all rather than one without data.
+  if (records_ == 0) std::filesystem::remove(partial_file());
 }
 
 }  // namespace dnfkit::io

@@ -1,10 +1,12 @@
 #include "dnfkit/pipeline/chain.hpp"
 
 #include <algorithm>
+#include <cmath>
 #include <sstream>
 #include <stdexcept>
 
 #include "dnfkit/io/atomic_file.hpp"
+#include "dnfkit/io/live_recorder.hpp"
 
 namespace dnfkit::pipeline {
 namespace {
@@ -19,7 +21,7 @@ std::variant<dnf::NoiseCanceller, dnf::NoiseCancellerFloat> make(const ChainConf
 template <class T>
 CleanedRecording run_chain(dnf::BasicNoiseCanceller<T>& chain, std::span<const double> signal,
                            std::span<const double> reference, std::span<const double> trigger,
-                           const ProgressCallback& progress) {
+                           const ProgressCallback& progress, std::span<const LinkGap> gaps) {
   const std::size_t n = signal.size(), layers = chain.dnf().network().size();
   if (reference.size() != n || trigger.size() != n) {
     throw std::invalid_argument("clean: signal, reference and trigger differ in length");
@@ -35,9 +37,17 @@ CleanedRecording run_chain(dnf::BasicNoiseCanceller<T>& chain, std::span<const d
   r.distances.resize(layers);
   const auto distance_step = std::max<std::size_t>(1, static_cast<std::size_t>(fs / 10));
   double previous_trigger = 0.0;
+  std::size_t next_gap = 0;
   for (std::size_t i = 0; i < n; ++i) {
-    const auto s = chain.process(signal[i], reference[i], trigger[i]);
+    while (next_gap < gaps.size() && gaps[next_gap].first + gaps[next_gap].count <= i) ++next_gap;
+    const LinkGap* gap = next_gap < gaps.size() && gaps[next_gap].first <= i ? &gaps[next_gap] : nullptr;
     out.channels[0][i] = static_cast<double>(i) / fs;
+    if (gap && !gap->bridged) {
+      if (i == gap->first) chain.restart();
+      for (std::size_t c = 0; c < columns.size(); ++c) out.channels[c + 1][i] = std::nan("");
+      continue;
+    }
+    const auto s = gap ? chain.bridge(trigger[i]) : chain.process(signal[i], reference[i], trigger[i]);
     for (std::size_t c = 0; c < columns.size(); ++c) out.channels[c + 1][i] = s.*columns[c].field;
     if (s.trigger > 0.5 && (i == 0 || previous_trigger <= 0.5)) out.events.push_back({i, "trigger"});
     previous_trigger = s.trigger;
@@ -77,8 +87,24 @@ std::vector<double> read_weights(const toml::table& state, const TomlReader& rea
 Chain::Chain(const ChainConfig& config) : config_(config), chain_(make(config)) {}
 
 CleanedRecording Chain::run(std::span<const double> signal, std::span<const double> reference,
-                            std::span<const double> trigger, const ProgressCallback& progress) {
-  return std::visit([&](auto& c) { return run_chain(c, signal, reference, trigger, progress); }, chain_);
+                            std::span<const double> trigger, const ProgressCallback& progress,
+                            std::span<const LinkGap> gaps) {
+  return std::visit([&](auto& c) { return run_chain(c, signal, reference, trigger, progress, gaps); }, chain_);
+}
+
+std::vector<LinkGap> link_gaps(const io::Recording& recording) {
+  std::vector<LinkGap> gaps;
+  for (const auto& e : recording.events) {
+    if (const auto note = io::parse_gap_annotation(e.text)) {
+      gaps.push_back({e.sample, static_cast<std::size_t>(note->count), note->bridged});
+    }
+  }
+  std::sort(gaps.begin(), gaps.end(), [](const LinkGap& a, const LinkGap& b) { return a.first < b.first; });
+  return gaps;
+}
+
+bool is_link_note(std::string_view annotation) {
+  return io::parse_gap_annotation(annotation).has_value() || annotation.starts_with("no data");
 }
 
 void Chain::save(const std::filesystem::path& file) const {

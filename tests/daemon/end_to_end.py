@@ -220,18 +220,31 @@ if not QUICK:
     gaps = k["gaps"]
     check(len(gaps) > 5 and any("reconnect" in g["reason"] for g in gaps), f"gap events ({len(gaps)}), a reconnect among them")
     counters = [f[0] for f in frames]
-    # With sample counters the stream skips lost instants: every jump is a
-    # reported gap, and nothing else is missing.
+    # With sample counters the stream skips the instants of long gaps (the
+    # chains restarted) and carries the bridged ones: every jump is a run of
+    # reported gaps too long to bridge (an outage is reported in parts: when
+    # the watchdog fires, and when samples flow again), and nothing else is
+    # missing.
     jumps = {a + 1: b - a - 1 for a, b in zip(counters, counters[1:]) if b != a + 1}
-    reported = {g["first"]: g["count"] for g in gaps}
-    check(jumps and all(reported.get(first) == n for first, n in jumps.items()),
-          f"every jump in the counters is a reported gap ({len(jumps)} jumps)")
+    restarted = {}
+    bridge_limit = 0.5 * 250  # the default [source] bridge_seconds at 250 Hz
+    for g in sorted((g for g in gaps if g["count"] > bridge_limit), key=lambda g: g["first"]):
+        run = next((f for f, n in restarted.items() if f + n == g["first"]), None)
+        if run is None:
+            restarted[g["first"]] = g["count"]
+        else:
+            restarted[run] += g["count"]
+    check(jumps and jumps == {f: n for f, n in restarted.items() if f > counters[0]},
+          f"every jump in the counters is a run of unbridged gaps ({jumps} against {restarted})")
+    check(any(g["count"] <= bridge_limit for g in gaps), "short gaps were reported (and bridged)")
     check(counters[-1] > 12 * 250 - 100, "streaming recovered after the stall and the disconnect")
     r = subprocess.run([DNFKIT, "clean", "faults.bdf", "-o", "faults.tsv", "--signal-column", "1", "--reference-column", "2",
                         "-q"], capture_output=True, text=True)
     raw = mne.io.read_raw_bdf("faults.bdf", preload=True)
     annotated = sum(int(a["description"].split()[1]) for a in raw.annotations if a["description"].startswith("gap"))
-    check(r.returncode == 0 and raw.n_times >= k["last_sample"] + 1, "the recording has a row for every instant")
+    check(r.returncode == 0 and raw.n_times >= k["last_sample"] + 1,
+          f"the recording has a row for every instant ({raw.n_times} rows, last sample {k['last_sample']}; "
+          f"dnfkit clean: {r.stderr.strip()})")
     check(annotated == k["samples_lost"], f"every lost sample is annotated in the recording ({annotated} of {k['samples_lost']})")
 
     # --- 3. a slow client and nine fast ones ------------------------------------------

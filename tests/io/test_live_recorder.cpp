@@ -6,7 +6,10 @@
 #include <string>
 #include <vector>
 
+#include <filesystem>
+
 #include "dnfkit/io/live_recorder.hpp"
+#include "dnfkit/io/recording.hpp"
 #include "support/reference.hpp"
 
 using namespace dnfkit::io;
@@ -66,4 +69,45 @@ TEST(RecorderChannel, EveryKindFitsTheRecordersHeaderAndKeepsIntegersExact) {
     EXPECT_EQ(recorder.quantise(2, 3.0), 3.0);  // a digital value comes back exactly
     recorder.close();
   }
+}
+
+// Issue 12: no file without data, and the last record's padding annotated.
+TEST(LiveRecorder, NothingRecordedLeavesNoFile) {
+  const auto file = dnfkit::test::scratch_file("recorder-empty.bdf");
+  auto partial = file;
+  partial += ".part";
+  {
+    LiveRecorder recorder({.file = file, .fs = 250, .channels = {cleaned_recorder_channel("c")}});
+    for (int i = 0; i < 100; ++i) recorder.write(std::vector<double>{1e-6});
+    // Not a second yet: only the partial file exists.
+    EXPECT_FALSE(std::filesystem::exists(file));
+    EXPECT_TRUE(std::filesystem::exists(partial));
+  }
+  // Closed with 0.4 s: padded into one record, annotated, and in place.
+  EXPECT_TRUE(std::filesystem::exists(file));
+  EXPECT_FALSE(std::filesystem::exists(partial));
+  const auto back = read_recording(file);
+  ASSERT_EQ(back.samples(), 250u);
+  bool padded = false;
+  for (const auto& e : back.events) padded |= e.sample == 100 && e.text.starts_with("no data");
+  EXPECT_TRUE(padded);
+  std::filesystem::remove(file);
+  {
+    LiveRecorder recorder({.file = file, .fs = 250, .channels = {cleaned_recorder_channel("c")}});
+  }
+  EXPECT_FALSE(std::filesystem::exists(file));
+  EXPECT_FALSE(std::filesystem::exists(partial));
+}
+
+TEST(LiveRecorder, GapNotesRoundTrip) {
+  const auto bridged = parse_gap_annotation(gap_annotation(7, "samples lost on the link", true));
+  ASSERT_TRUE(bridged.has_value());
+  EXPECT_EQ(bridged->count, 7u);
+  EXPECT_TRUE(bridged->bridged);
+  const auto restarted = parse_gap_annotation(gap_annotation(1000, "reconnected", false));
+  ASSERT_TRUE(restarted.has_value());
+  EXPECT_EQ(restarted->count, 1000u);
+  EXPECT_FALSE(restarted->bridged);
+  EXPECT_FALSE(parse_gap_annotation("trigger").has_value());
+  EXPECT_FALSE(parse_gap_annotation("gap x samples").has_value());
 }

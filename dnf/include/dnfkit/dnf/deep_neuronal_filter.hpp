@@ -94,7 +94,10 @@ class BasicDeepNeuronalFilter {
   /// One sample of signal and reference in, the cleaned (delayed) sample out.
   /// A non-finite input gives NaN for this sample, clears the delay lines and
   /// running powers (weights stay) and is counted.
-  double filter(double signal, double reference);
+  double filter(double signal, double reference) { return filter(signal, reference, true); }
+  /// learn = false: the same output, without a learning step (an instant
+  /// bridged over a gap of the link, whose inputs are not measurements).
+  double filter(double signal, double reference, bool learn);
 
   [[nodiscard]] double remover() const noexcept { return remover_; }
   [[nodiscard]] double delayed_signal() const noexcept { return delayed_signal_; }
@@ -118,6 +121,9 @@ class BasicDeepNeuronalFilter {
 
   /// Clears the delay lines, running powers and sample count; keeps weights.
   void reset();
+  /// After a long gap: clears the delay lines only, keeping weights and
+  /// running powers, and learns again once the lines hold new samples only.
+  void restart();
 
   /// Settings and weights, so a trained filter can be resumed (format in
   /// dnf/README.md).
@@ -141,6 +147,7 @@ class BasicDeepNeuronalFilter {
   double adaptation_weight_ = 1.0;
   double remover_ = 0.0, delayed_signal_ = 0.0, error_ = 0.0;
   std::size_t samples_ = 0, divergences_ = 0, nonfinite_ = 0;
+  std::size_t frozen_until_ = 0;  // no learning step up to this sample count (after a restart)
 };
 
 using DeepNeuronalFilter = BasicDeepNeuronalFilter<double>;

@@ -180,6 +180,18 @@ class BasicNoiseCanceller {
 
   CleanedSample process(double signal, double reference, double trigger = 0.0);
 
+  /// Gaps of a live link (the policy lives here so that the daemon and
+  /// `dnfkit clean` on its recording do the same):
+  /// - bridge(): one lost instant of a short gap. The last valid inputs are
+  ///   held and run through the chain with learning frozen (DNF and
+  ///   baselines), so filter state and learning survive the gap. The
+  ///   recording holds the same held values.
+  /// - restart(): a long gap. The pre-filters start again at rest at the
+  ///   next sample's value (no DC step), the delay lines are cleared, and
+  ///   the DNF keeps its weights and learns again once its lines hold new
+  ///   samples only.
+  CleanedSample bridge(double trigger = 0.0);
+  void restart();
   [[nodiscard]] const BasicDeepNeuronalFilter<T>& dnf() const noexcept { return dnf_; }
   [[nodiscard]] BasicDeepNeuronalFilter<T>& dnf() noexcept { return dnf_; }
   [[nodiscard]] std::size_t delay() const noexcept { return dnf_.delay(); }
@@ -198,7 +210,8 @@ class BasicNoiseCanceller {
                std::span<const double> nlms_weights);
 
  private:
-  void run_baselines(double s, double r, CleanedSample& out);
+  CleanedSample step(double signal, double reference, double trigger, bool learn);
+  void run_baselines(double s, double r, bool learn, CleanedSample& out);
 
   CancellerConfig config_;
   std::optional<dsp::BiquadCascade<double>> signal_prefilter_, reference_prefilter_;
@@ -210,6 +223,12 @@ class BasicNoiseCanceller {
   dsp::RunningPower reference_power_, signal_power_;
   std::size_t samples_ = 0;  // since the last restart, for the warm-up
   std::optional<SignalLossMonitor> signal_loss_;
+  // Gap handling: the last valid raw inputs (held by bridge()), the
+  // pre-filters' rest state for a unit input (scipy's sosfilt_zi), and
+  // whether the next sample starts them again.
+  double last_signal_ = 0.0, last_reference_ = 0.0;
+  std::vector<double> signal_rest_, reference_rest_, memory_;
+  bool restart_pending_ = false;
 };
 
 using NoiseCanceller = BasicNoiseCanceller<double>;
@@ -239,6 +258,11 @@ class CancellerBank {
   /// frame: frame_width samples of one instant. Returns one cleaned sample
   /// per chain, valid until the next call.
   std::span<const CleanedSample> process(std::span<const double> frame);
+  /// One lost instant of a short gap in every chain (BasicNoiseCanceller::bridge);
+  /// the trigger is held as well.
+  std::span<const CleanedSample> bridge();
+  /// A long gap: every chain restarts (BasicNoiseCanceller::restart).
+  void restart();
 
   [[nodiscard]] std::size_t size() const noexcept { return chains_.size(); }
   [[nodiscard]] const NoiseCanceller& chain(std::size_t i) const { return chains_.at(i); }
@@ -251,6 +275,7 @@ class CancellerBank {
   std::optional<std::size_t> trigger_;
   std::vector<NoiseCanceller> chains_;
   std::vector<CleanedSample> out_;
+  double last_trigger_ = 0.0;
 };
 
 }  // namespace dnfkit::dnf

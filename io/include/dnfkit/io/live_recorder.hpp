@@ -6,6 +6,9 @@
 // EDFlib, `dnfkit clean` and MNE (`read_raw_bdf`) open. Gaps and triggers
 // go into the "BDF Annotations" signal.
 //
+// Until the first record is complete the file is FILE.part; a crash before
+// then leaves that partial file, never a FILE without data.
+//
 // EDFlib writes the header only when the file is closed, so it cannot give
 // this guarantee; the writer here keeps to the BDF+ layout that EDFlib
 // reads (24-bit samples, "BDF+C", 1 s records).
@@ -16,8 +19,10 @@
 
 #include <cstdint>
 #include <filesystem>
+#include <optional>
 #include <span>
 #include <string>
+#include <string_view>
 #include <vector>
 
 #include "dnfkit/io/source.hpp"
@@ -40,6 +45,18 @@ RecorderChannel recorder_channel(const ChannelInfo& source_channel);
 /// How a cleaned (DNF output) channel is recorded: volts as uV, +-100000.
 RecorderChannel cleaned_recorder_channel(const std::string& label);
 
+/// The recording's note of a gap of the link, as the daemon writes it and
+/// `dnfkit clean` reads it back: "gap N samples (REASON), bridged" for a gap
+/// the chains bridged (the rows hold the last samples), ", restarted" for one
+/// after which they restarted.
+struct GapNote {
+  std::uint64_t count = 0;
+  bool bridged = false;
+};
+std::string gap_annotation(std::uint64_t count, const std::string& reason, bool bridged);
+/// The note in an annotation's text, or nothing for other annotations.
+std::optional<GapNote> parse_gap_annotation(std::string_view text);
+
 struct RecorderConfig {
   std::filesystem::path file;
   int fs = 250;
@@ -61,13 +78,17 @@ class LiveRecorder {
   void write(std::span<const double> values);
   /// An annotation at `sample` (sample counter since the start).
   void annotate(std::uint64_t sample, const std::string& text);
-  /// Pads the last record (repeating nothing: zeros) and closes the file.
+  /// Pads the last record with zeros, annotated "no data" over the padding,
+  /// and closes the file. A recording that never completed a record is
+  /// removed: the file appears (renamed from FILE.part) with its first
+  /// record, so that no reader ever finds a file without data.
   void close();
   [[nodiscard]] std::uint64_t records() const noexcept { return records_; }
   [[nodiscard]] std::uint64_t samples() const noexcept { return samples_; }
 
  private:
   void write_record();
+  [[nodiscard]] std::filesystem::path partial_file() const;
 
   struct Mapping {
     double bitvalue, offset, to_si;
@@ -80,6 +101,9 @@ class LiveRecorder {
   std::uint64_t records_ = 0, samples_ = 0;
   std::vector<std::pair<std::uint64_t, std::string>> annotations_;
   std::size_t annotation_bytes_ = 0;
+  // An annotation at this "sample" is the padding note of the last record.
+  static constexpr std::uint64_t kPaddingMark = ~std::uint64_t{0};
+  std::size_t padding_from_ = 0;  // the first padded sample of the last record
 };
 
 }  // namespace dnfkit::io

@@ -16,6 +16,7 @@
 #include <optional>
 #include <span>
 #include <string>
+#include <string_view>
 #include <variant>
 #include <vector>
 
@@ -42,6 +43,17 @@ struct CleanedRecording {
 
 using ProgressCallback = std::function<void(std::size_t done, std::size_t total)>;
 
+/// A gap of a live link in a recording (rows first .. first + count - 1),
+/// as dnfkitd annotated it: bridged, or followed by a restart of the chains.
+struct LinkGap {
+  std::size_t first = 0, count = 0;
+  bool bridged = false;
+};
+/// The gaps noted in a recording's annotations (io::parse_gap_annotation), in order.
+std::vector<LinkGap> link_gaps(const io::Recording& recording);
+/// Whether an annotation is the daemon's (a gap or padding note), not an event.
+bool is_link_note(std::string_view annotation);
+
 class Chain {
  public:
   explicit Chain(const ChainConfig& config);
@@ -49,9 +61,11 @@ class Chain {
   static Chain load(const std::filesystem::path& file);
 
   /// Runs over inputs of equal length; the chain keeps its state, so a
-  /// second call continues where the first ended.
+  /// second call continues where the first ended. Rows in `gaps` are
+  /// bridged, or restart the chain and come out NaN, as dnfkitd did live.
   CleanedRecording run(std::span<const double> signal, std::span<const double> reference,
-                       std::span<const double> trigger, const ProgressCallback& progress = {});
+                       std::span<const double> trigger, const ProgressCallback& progress = {},
+                       std::span<const LinkGap> gaps = {});
   /// Writes the whole chain atomically.
   void save(const std::filesystem::path& file) const;
 

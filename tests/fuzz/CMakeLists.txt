@@ -1,0 +1,51 @@
+# libFuzzer targets for every parser of outside input (README.md, "Fuzzing").
+# Configure with clang: -DCMAKE_CXX_COMPILER=clang++-14 -DDNFKIT_FUZZ=ON.
+if(NOT CMAKE_CXX_COMPILER_ID STREQUAL "Clang")
+  message(FATAL_ERROR "DNFKIT_FUZZ needs clang's libFuzzer: configure with -DCMAKE_CXX_COMPILER=clang++-14")
+endif()
+
+# Every library of the project is built instrumented too (its targets all
+# link dnfkit_build_flags), so that coverage guides the fuzzer into the
+# parsers and ASan/UBSan check them. -O1 with assertions: fast enough to
+# fuzz, and Eigen's and libstdc++'s bounds checks still fire. The warning
+# set is GCC's; clang does not know -Wno-restrict.
+target_compile_options(dnfkit_build_flags INTERFACE
+  -fsanitize=fuzzer-no-link,address,undefined -fno-sanitize-recover=all -fno-omit-frame-pointer
+  -O1 -g -D_GLIBCXX_ASSERTIONS -Wno-unknown-warning-option)
+target_link_options(dnfkit_build_flags INTERFACE -fsanitize=fuzzer-no-link,address,undefined)
+
+find_package(nlohmann_json REQUIRED)
+
+# `cmake --build B --target dnfkit_fuzzers` builds these and what they link, nothing else.
+add_custom_target(dnfkit_fuzzers)
+
+# dnfkit_fuzzer(NAME [SOURCES ...] LINK ...): the executable fuzz_NAME from fuzz_NAME.cpp.
+function(dnfkit_fuzzer name)
+  cmake_parse_arguments(ARG "" "" "SOURCES;LINK" ${ARGN})
+  add_executable(fuzz_${name} fuzz_${name}.cpp ${ARG_SOURCES})
+  target_include_directories(fuzz_${name} PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
+  target_compile_options(fuzz_${name} PRIVATE -fsanitize=fuzzer,address,undefined)
+  target_link_options(fuzz_${name} PRIVATE -fsanitize=fuzzer,address,undefined)
+  target_link_libraries(fuzz_${name} PRIVATE ${ARG_LINK} dnfkit_build_flags)
+  add_dependencies(dnfkit_fuzzers fuzz_${name})
+endfunction()
+
+dnfkit_fuzzer(table LINK dnfkit::io)
+dnfkit_fuzzer(edf LINK dnfkit::io)
+dnfkit_fuzzer(sndfile LINK dnfkit::io)
+dnfkit_fuzzer(attys_line LINK dnfkit::io)
+dnfkit_fuzzer(chain_config LINK dnfkit::pipeline)
+dnfkit_fuzzer(chain_load LINK dnfkit::pipeline)
+dnfkit_fuzzer(network_load LINK dnfkit::dnf)
+dnfkit_fuzzer(dnf_load LINK dnfkit::dnf)
+dnfkit_fuzzer(controller_load LINK dnfkit::dnf)
+# The daemon's own sources, compiled here unchanged: dnfkitd has no library.
+dnfkit_fuzzer(daemon_config SOURCES ${PROJECT_SOURCE_DIR}/daemon/config.cpp
+              LINK dnfkit::pipeline Boost::headers)
+target_include_directories(fuzz_daemon_config PRIVATE ${PROJECT_SOURCE_DIR}/daemon)
+dnfkit_fuzzer(metadata_request LINK nlohmann_json::nlohmann_json)
+
+# The seed corpora, written by the project's own writers (make_seeds.cpp).
+add_executable(dnfkit_fuzz_seeds make_seeds.cpp)
+target_link_libraries(dnfkit_fuzz_seeds PRIVATE dnfkit::pipeline dnfkit_build_flags)
+add_dependencies(dnfkit_fuzzers dnfkit_fuzz_seeds)

@@ -1,0 +1,16 @@
+// dnfkitd's configuration loader (daemon/config.cpp, compiled into this
+// target unchanged), and the rate it promises.
+
+#include "config.hpp"
+#include "fuzz_support.hpp"
+
+extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size) {
+  using namespace dnfkit;
+  const auto file = fuzz::scratch_file(fuzz::bytes(data, size), ".toml");
+  fuzz::parse_or_reject([&] {
+    const auto config = daemon::load_config(file);
+    fuzz::check(!config.channels.empty(), "a loaded configuration has a channel");
+    fuzz::check(daemon::configured_fs(config) > 0, "a positive sampling rate");
+  });
+  return 0;
+}
