@@ -104,7 +104,7 @@ void read_channels(const toml::table& t, const TomlReader& r, DaemonConfig& c) {
 
 void read_stream(const toml::table& t, const TomlReader& r, DaemonConfig& c) {
   if (const auto* s = r.table(t, "", "stream")) {
-    r.only(*s, "stream.", {"address", "port", "metadata_port", "counter", "max_clients", "queue_seconds", "slow_client",
+    r.only(*s, "stream.", {"address", "port", "metadata_port", "counter", "max_clients", "queue_seconds", "slow_client", "stuck_client_seconds",
                            "token", "trigger", "id"});
     c.address = r.string(*s, "stream.", "address").value_or(c.address);
     boost::system::error_code e;
@@ -124,6 +124,10 @@ void read_stream(const toml::table& t, const TomlReader& r, DaemonConfig& c) {
     c.queue_seconds = r.number(*s, "stream.", "queue_seconds").value_or(c.queue_seconds);
     if (!(c.queue_seconds > 0 && c.queue_seconds <= 600)) {
       r.fail(s->get("queue_seconds"), "stream.queue_seconds", "must be in (0, 600]");
+    }
+    c.stuck_client_seconds = r.number(*s, "stream.", "stuck_client_seconds").value_or(c.stuck_client_seconds);
+    if (!(c.stuck_client_seconds > 0 && c.stuck_client_seconds <= 3600)) {
+      r.fail(s->get("stuck_client_seconds"), "stream.stuck_client_seconds", "must be in (0, 3600]");
     }
     const auto policy = r.string(*s, "stream.", "slow_client").value_or("drop_oldest");
     if (policy == "drop_oldest") {

@@ -42,6 +42,9 @@ struct DaemonConfig {
   std::size_t max_clients = 16;
   double queue_seconds = 2.0;
   SlowClientPolicy slow_client = SlowClientPolicy::drop_oldest;
+  /// A client that takes no byte for this long is disconnected (stuck or
+  /// gone without a word), whatever the slow-client policy.
+  double stuck_client_seconds = 5.0;
   std::string token;
   std::filesystem::path record;  ///< empty: no recording
   std::string stream_id;         ///< default: derived from the source and channel map

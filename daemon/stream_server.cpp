@@ -83,8 +83,10 @@ struct StreamServer::Impl::DataClient : std::enable_shared_from_this<DataClient>
   std::uint64_t sent = 0, dropped = 0;
   std::size_t burst_queued = 0;  // frames of bursts not yet sent
   asio::streambuf handshake;
+  asio::steady_timer write_deadline;  // a write pending this long: the client is stuck
 
-  DataClient(Impl* s, tcp::socket sock, std::uint64_t i) : server(s), socket(std::move(sock)), id(i) {
+  DataClient(Impl* s, tcp::socket sock, std::uint64_t i)
+      : server(s), socket(std::move(sock)), id(i), write_deadline(socket.get_executor()) {
     boost::system::error_code e;
     const auto ep = socket.remote_endpoint(e);
     peer = e ? "?" : ep.address().to_string() + ":" + std::to_string(ep.port());
@@ -103,6 +105,7 @@ struct StreamServer::Impl::DataClient : std::enable_shared_from_this<DataClient>
   void close() {
     if (closed) return;
     closed = true;
+    write_deadline.cancel();
     boost::system::error_code ignored;
     socket.shutdown(tcp::socket::shutdown_both, ignored);
     socket.close(ignored);
@@ -164,8 +167,14 @@ struct StreamServer::Impl::DataClient : std::enable_shared_from_this<DataClient>
     writing = true;
     auto self = shared_from_this();
     const Frame f = queue.front();
+    write_deadline.expires_after(std::chrono::duration_cast<std::chrono::steady_clock::duration>(
+        std::chrono::duration<double>(server->config.stuck_client_seconds)));
+    write_deadline.async_wait([self](const boost::system::error_code& e) {
+      if (!e && self->writing) self->close();
+    });
     asio::async_write(socket, asio::buffer(*f), [self, f](const boost::system::error_code& e, std::size_t) {
       self->writing = false;
+      self->write_deadline.cancel();
       if (e) return self->close();
       self->queue.pop_front();
       if (self->burst_queued > 0) --self->burst_queued;

@@ -101,6 +101,11 @@ elseif(DNFKIT_REFERENCE_PYTHON AND _dnfkit_reference_missing EQUAL 0)
     add_test(NAME dnfkitd_live_gaps
              COMMAND ${DNFKIT_REFERENCE_PYTHON} ${CMAKE_CURRENT_SOURCE_DIR}/daemon/live_gaps.py
                      $<TARGET_FILE:dnfkitd> $<TARGET_FILE:dnfkit> $<TARGET_FILE:attys-emulator>)
+    # The soak and chaos benchmark's short version: 4 rounds, 2 kill -9, about 1 min.
+    add_test(NAME dnfkitd_soak_short
+             COMMAND ${DNFKIT_REFERENCE_PYTHON} ${CMAKE_CURRENT_SOURCE_DIR}/benchmarks/soak.py
+                     $<TARGET_FILE:dnfkitd> $<TARGET_FILE:dnfkit> $<TARGET_FILE:attys-emulator>
+                     --minutes 1 --kills 2)
   endif()
 elseif(DNFKIT_REQUIRE_REFERENCE_TOOLS)
   message(FATAL_ERROR "python3 with scipy, numpy and mne is needed for the golden-vector check "

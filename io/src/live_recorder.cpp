@@ -16,7 +16,10 @@
 namespace dnfkit::io {
 namespace {
 
-constexpr double kDigitalMin = -8388608.0, kDigitalMax = 8388607.0;
+// A symmetric digital range (not down to -8388608) with symmetric physical
+// bounds puts 0 V on a digital step exactly: the offset is 0.
+constexpr double kDigitalMin = -8388607.0, kDigitalMax = 8388607.0;
+constexpr double kAnnotationDigitalMin = -8388608.0;  // BDF+ requires the full range there
 constexpr std::size_t kAnnotationSamples = 400;  // 1200 bytes of TALs per record: ~25 events a second
 
 std::string field(const std::string& text, std::size_t width) {
@@ -120,7 +123,7 @@ LiveRecorder::LiveRecorder(RecorderConfig config) : config_(std::move(config)) {
   each([&](std::size_t s) { return is_annotation(s) ? std::string() : config_.channels[s].unit; }, 8);
   each([&](std::size_t s) { return is_annotation(s) ? number(-1, 8) : number(config_.channels[s].physical_min, 8); }, 8);
   each([&](std::size_t s) { return is_annotation(s) ? number(1, 8) : number(config_.channels[s].physical_max, 8); }, 8);
-  each([](std::size_t) { return number(kDigitalMin, 8); }, 8);
+  each([&](std::size_t s) { return number(is_annotation(s) ? kAnnotationDigitalMin : kDigitalMin, 8); }, 8);
   each([](std::size_t) { return number(kDigitalMax, 8); }, 8);
   each([](std::size_t) { return std::string(); }, 80);
   each([&](std::size_t s) { return number(is_annotation(s) ? kAnnotationSamples : static_cast<double>(config_.fs), 8); }, 8);

@@ -251,7 +251,7 @@ if not QUICK:
     chans = "".join(f'[[channel]]\nlabel = "c{i}"\nsignal = "inner"\nreference = "outer"\n' for i in range(4))
     for policy in ("drop_oldest", "disconnect"):
         port, meta = write_config("s.toml", f'[source]\ntype = "replay"\nfile = "fast.tsv"\nfs = {fs}\n',
-                                  f'queue_seconds = 0.2\nslow_client = "{policy}"', record=None, channels=chans)
+                                  f'queue_seconds = 0.2\nslow_client = "{policy}"\nstuck_client_seconds = 60', record=None, channels=chans)
         d = start([DNFKITD, "--config", "s.toml"], "s.log")
         slow = Client(port, rcvbuf=2048)
         fast = [Client(port) for _ in range(9)]

@@ -12,7 +12,8 @@ Scenarios run two at a time (each is an emulator and a daemon in real time):
    every frame and keeps its connection;
 3. a link that delivers only LF-terminated lines: the watchdog reports it
    (reconnects, lost samples), and no recording without data is left;
-4. SIGTERM: the padding of the last record is annotated.
+4. SIGTERM: the padding of the last record is annotated;
+5. a client that stops reading is disconnected after stuck_client_seconds.
 """
 import os
 import shutil
@@ -145,9 +146,16 @@ def longest_zero_run(x):
 
 
 # --- 1. one line in 50 lost, against a clean link ------------------------------
-clean = Run("clean", [])
+clean = Run("clean", [], stream="stuck_client_seconds = 1.0")
 lossy = Run("lossy", ["--drop", "0.02"])
+# A reader that takes nothing: a small receive buffer, never read.
+stuck = socket.socket()
+stuck.setsockopt(socket.SOL_SOCKET, socket.SO_RCVBUF, 2048)
+stuck.connect(("127.0.0.1", clean.port))
 read_together([clean, lossy], 16.0)
+check(len(clean.meta_all["clients"]) == 1 and clean.meta_all["clients"][0]["sent"] > 3000,
+      f"a client that takes nothing is disconnected after 1 s stuck, the reading one stays ({clean.meta_all['clients']})")
+stuck.close()
 after = lambda run: np.array([f[1] for f in run.frames if f[0] > WARMUP])  # noqa: E731
 rms_clean, rms_lossy = np.sqrt(np.mean(after(clean) ** 2)), np.sqrt(np.mean(after(lossy) ** 2))
 lost = lossy.status["samples_lost"]

@@ -140,7 +140,7 @@ void chain_files() {
 void daemon_configs() {
   const std::string channel = "[[channel]]\nlabel = \"Cz\"\nsignal = \"ch1\"\nreference = \"ch2\"\n";
   write("daemon_config", "attys.toml",
-        "[source]\ntype = \"attys\"\ndevice = \"/dev/null\"\nrate = 250\ngain = [1, 1]\naccel_range = 3\n" + channel +
+        "[source]\ntype = \"attys\"\ndevice = \"/dev/null\"\nrate = 250\nbridge_seconds = 0.5\ngain = [1, 1]\naccel_range = 3\n" + channel +
             "[channel.dnf]\ntaps = 20\n[dnf]\nlearning_rate = 0.01\n[prefilter]\nmains = 50.0\n"
             "[stream]\naddress = \"127.0.0.1\"\nport = 5555\nmetadata_port = 5556\ncounter = true\ntrigger = \"din\"\n"
             "max_clients = 4\nqueue_seconds = 2.0\nslow_client = \"disconnect\"\n");

@@ -42,14 +42,20 @@ for target in "${targets[@]}"; do
   mkdir -p "$work/corpus/$target" "$work/artifacts/$target" "$work/seeds/$target"
   options=(-timeout="$timeout_per_input" -rss_limit_mb=2048 -artifact_prefix="$work/artifacts/$target/")
 
-  regressions=("$here/regressions/$target"/*)
-  if [ -e "${regressions[0]}" ]; then
-    if ! "$exe" "${options[@]}" "${regressions[@]}" >"$log.regressions" 2>&1; then
-      echo "fuzz_$target: FAILED on a regression input (log: $log.regressions)"
-      grep -E "^(Running|SUMMARY|==[0-9]+==ERROR)|runtime error|invariant|terminate" "$log.regressions" | tail -n 8
-      failed+=("$target")
-      continue
+  # One process per regression input, so that every failing one is named.
+  regression_failed=0
+  for input in "$here/regressions/$target"/*; do
+    [ -e "$input" ] || continue
+    replay_log=$work/$target.regression-${input##*/}.log
+    if ! "$exe" "${options[@]}" "$input" >"$replay_log" 2>&1; then
+      echo "fuzz_$target: FAILED on the regression input ${input#"$here"/} (log: $replay_log)"
+      grep -E "^SUMMARY|runtime error|invariant|terminate|ERROR: libFuzzer" "$replay_log" | head -n 3
+      regression_failed=1
     fi
+  done
+  if [ $regression_failed -ne 0 ]; then
+    failed+=("$target")
+    continue
   fi
 
   # New inputs go to corpus/<target>; the seeds are read, never written.

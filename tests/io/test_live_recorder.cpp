@@ -51,7 +51,7 @@ TEST(RecorderChannel, DigitalInputsRecordTheDigitalValues) {
   const auto din = recorder_channel({"din", "", 3});
   EXPECT_EQ(din.label, "din");
   EXPECT_EQ(din.unit, "");
-  EXPECT_EQ(din.physical_min, -8388608);
+  EXPECT_EQ(din.physical_min, -8388607);
   EXPECT_EQ(din.physical_max, 8388607);
 }
 
@@ -67,6 +67,8 @@ TEST(RecorderChannel, EveryKindFitsTheRecordersHeaderAndKeepsIntegersExact) {
                                         recorder_channel({"din", "", 3}), recorder_channel({"accel_x", "m/s^2", 19.6}),
                                         cleaned_recorder_channel("clean")}});
     EXPECT_EQ(recorder.quantise(2, 3.0), 3.0);  // a digital value comes back exactly
+    // 0 V is a digital step of every channel (it was 0.144 uV off on ch1).
+    for (std::size_t c : {0u, 1u, 3u, 4u}) EXPECT_EQ(recorder.quantise(c, 0.0), 0.0) << "channel " << c;
     recorder.close();
   }
 }

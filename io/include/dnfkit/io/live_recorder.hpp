@@ -39,8 +39,9 @@ struct RecorderChannel {
 /// whichever keeps the bound an integer of at most 7 digits (the header's 8
 /// characters with the sign), at the full scale plus 0.01 % headroom (1 V
 /// when unknown); other units are kept as is, bounds likewise. Digital
-/// inputs (no unit) record physical = digital, -8388608..8388607, so that
-/// integers stay exact.
+/// inputs (no unit) record physical = digital, -8388607..8388607, so that
+/// integers stay exact. Every channel's digital range is symmetric, so that
+/// 0 (V or otherwise) is recorded exactly.
 RecorderChannel recorder_channel(const ChannelInfo& source_channel);
 /// How a cleaned (DNF output) channel is recorded: volts as uV, +-100000.
 RecorderChannel cleaned_recorder_channel(const std::string& label);
