@@ -157,8 +157,11 @@ double BasicDeepNeuronalFilter<T>::filter(double signal, double reference, bool 
     const double net_error = config_.normalise ? (out_scale > 0.0 ? error_ / out_scale : 0.0) : error_;
     backprop(net_, net_error, config_.learning_rate * adaptation_weight_);
     if (!linear_.empty() && input_energy > T(0)) {
-      // NLMS: the step is a fraction of the error, whatever the input's size.
-      const T step = static_cast<T>(config_.linear_rate * adaptation_weight_ * net_error) / input_energy;
+      // NLMS: the step is a fraction of the error, whatever the input's size;
+      // the burst weight may raise it, but never past half of the error
+      // (NLMS is stable below 2, and the net learns from the same error).
+      const double fraction = std::min(0.5, config_.linear_rate * adaptation_weight_);
+      const T step = static_cast<T>(fraction * net_error) / input_energy;
       for (std::size_t k = 0; k < linear_.size(); ++k) linear_[k] += step * net_input_[k];
     }
     // A cheap periodic scan catches weights that overflowed without (yet)

@@ -163,3 +163,35 @@ TEST(LinearPath, SaveAndLoadContinueBitForBit) {
 }
 
 }  // namespace
+
+namespace {
+
+// The burst weight (up to 20) times the linear path's step must not make
+// NLMS unstable: the path's step is capped at half the error.
+TEST(LinearPath, BurstWeightNeverMakesItUnstable) {
+  dnf::DnfConfig c;
+  c.taps = 16;
+  c.linear_rate = 0.9;  // any weight above 2.2 would take NLMS past its limit of 2
+  c.burst_exponent = 3.0;
+  c.burst_time_constant = 50.0;
+  c.power_time_constant = 1000.0;
+  dnf::DeepNeuronalFilter f(c);
+  std::uint64_t state = 12345;
+  const auto noise = [&] {  // a small LCG: deterministic, no <random> distribution differences
+    state = state * 6364136223846793005ULL + 1442695040888963407ULL;
+    return static_cast<double>(state >> 11) / 9007199254740992.0 - 0.5;
+  };
+  double worst = 0;
+  for (int i = 0; i < 20000; ++i) {
+    // Moderate, rare bursts: q / mean(q) is large while the power ratio
+    // that divides it is not, so the weight comes near its limit of 20.
+    const double gain = (i / 500) % 10 == 9 ? 1.6 : 1.0;
+    const double r = gain * noise();
+    const double e = f.filter(2.0 * r + 0.01 * noise(), r);
+    if (i > 10000) worst = std::max(worst, std::abs(e));
+  }
+  EXPECT_EQ(f.divergence_events(), 0u);
+  EXPECT_LT(worst, 0.5);  // the signal reaches +-1.6; cancelled, far less
+}
+
+}  // namespace
