@@ -20,7 +20,13 @@ namespace {
 // bounds puts 0 V on a digital step exactly: the offset is 0.
 constexpr double kDigitalMin = -8388607.0, kDigitalMax = 8388607.0;
 constexpr double kAnnotationDigitalMin = -8388608.0;  // BDF+ requires the full range there
-constexpr std::size_t kAnnotationSamples = 400;  // 1200 bytes of TALs per record: ~25 events a second
+// The annotation signal's samples per 1 s record. A gap needs a delivered
+// sample between it and the next, so at most fs / 2 gaps a second, each a
+// note of about 60 bytes: 10 fs samples (30 fs bytes) hold every note of
+// the worst link in the record it belongs to. (400, about 20 notes, lost the
+// notes of a link with 30 % bad lines, and with them the gaps that `dnfkit
+// clean` must bridge to reproduce the stream.)
+std::size_t annotation_samples(int fs) { return std::max<std::size_t>(400, 10 * static_cast<std::size_t>(fs)); }
 
 std::string field(const std::string& text, std::size_t width) {
   std::string f = text.substr(0, width);
@@ -126,13 +132,14 @@ LiveRecorder::LiveRecorder(RecorderConfig config) : config_(std::move(config)) {
   each([&](std::size_t s) { return number(is_annotation(s) ? kAnnotationDigitalMin : kDigitalMin, 8); }, 8);
   each([](std::size_t) { return number(kDigitalMax, 8); }, 8);
   each([](std::size_t) { return std::string(); }, 80);
-  each([&](std::size_t s) { return number(is_annotation(s) ? kAnnotationSamples : static_cast<double>(config_.fs), 8); }, 8);
+  const auto tal_samples = static_cast<double>(annotation_samples(config_.fs));
+  each([&](std::size_t s) { return number(is_annotation(s) ? tal_samples : static_cast<double>(config_.fs), 8); }, 8);
   each([](std::size_t) { return std::string(); }, 32);
 
   fd_ = ::open(partial_file().c_str(), O_WRONLY | O_CREAT | O_TRUNC | O_CLOEXEC, 0644);
   if (fd_ < 0) throw std::runtime_error(partial_file().string() + ": cannot create: " + std::strerror(errno));
   write_all(fd_, h.data(), h.size(), 0);
-  annotation_bytes_ = 3 * kAnnotationSamples;
+  annotation_bytes_ = 3 * annotation_samples(config_.fs);
   record_.assign(3 * static_cast<std::size_t>(config_.fs) * config_.channels.size() + annotation_bytes_, 0);
 }
 
@@ -251,6 +258,12 @@ void LiveRecorder::close() {
     // Notes after the last record: a record of padding carries them.
     padding_from_ = 0;
     annotations_.emplace_back(kPaddingMark, "no data (padding of the last record)");
+    write_record();
+  }
+  // Notes that did not fit (never with the size above, but a note must
+  // not be lost): more padding records carry them.
+  while (!annotations_.empty() && records_ > 0) {
+    padding_from_ = 0;
     write_record();
   }
   ::fsync(fd_);

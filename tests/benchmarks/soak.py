@@ -17,7 +17,8 @@ Pass, in every round:
 - the gaps the recording notes as "samples lost on the link" add up to the
   lines the emulator dropped, truncated, garbled or ended with LF only
   (within 1 % and 3 lines, for lines hit by two faults at once; after a
-  kill -9, at most those);
+  kill -9 at most those; with a stall or a disconnect at most those, and
+  with the outage's gap at least those);
 - both fast clients get every frame: their counters skip only the instants
   of the recorded gaps that restarted the chains;
 - the recording opens in MNE and through EDFlib (`dnfkit clean`), holding at
@@ -161,7 +162,7 @@ for k in range(rounds):
     fast = [Reader(port, length + 5, True) for _ in range(2)]
     for r in fast:
         r.start()
-    others, samples, last = [], [], None
+    others, samples, last, fd_dump = [], [], None, None
     t0 = time.time()
     while time.time() - t0 < length:
         if len([r for r in others if r.is_alive()]) < 4 and rng.random() < 0.05:
@@ -172,6 +173,8 @@ for k in range(rounds):
         if use and time.time() - t0 > 5:
             # Each connected reader holds a descriptor: count them apart.
             samples.append((use[0], use[1] - len([r for r in others if r.is_alive()])))
+            if samples[-1][1] > samples[0][1] + 2 and not fd_dump:
+                fd_dump = sorted(os.readlink(f"/proc/{daemon.pid}/fd/{d}") for d in os.listdir(f"/proc/{daemon.pid}/fd"))
         last = status(meta) or last
         time.sleep(0.5)
     if killed:
@@ -196,7 +199,8 @@ for k in range(rounds):
     fds = [s[1] for s in samples]
     flat = bool(samples) and max(rss) - rss[0] <= 4096 and max(fds) - fds[0] <= 2
     check(flat, f"round {k} ({how}): memory and descriptors flat (RSS {rss[0] if rss else 0}-{max(rss, default=0)} kB, "
-                f"descriptors besides the random readers' {fds[0] if fds else 0}-{max(fds, default=0)})")
+                f"descriptors besides the random readers' {fds[0] if fds else 0}-{max(fds, default=0)}"
+                f"{'; at the most: ' + str(fd_dump) if fd_dump else ''})")
     opened = os.path.exists(rec)
     check(opened, f"round {k}: the recording exists")
     if not opened or last is None:
@@ -204,9 +208,21 @@ for k in range(rounds):
     rows, notes = recording_gaps(rec)
     link_lost = sum(n for _, n, what in notes if "lost on the link" in what)
     # After a kill -9 the emulator went on spoiling lines nobody read, and the
-    # recording lost its last second: the count can only be lower.
-    agrees = link_lost <= bad_lines + 3 if killed else abs(link_lost - bad_lines) <= 0.01 * bad_lines + 3
+    # recording lost its last second: the count can only be lower. Lines it
+    # spoiled during a stall or a disconnect fall into that outage's gap.
+    outage = sum(n for _, n, what in notes if "lost on the link" not in what)
+    if killed:
+        agrees = link_lost <= bad_lines + 3
+    elif outage:
+        agrees = link_lost <= bad_lines + 3 and link_lost + outage >= bad_lines - 3
+    else:
+        agrees = abs(link_lost - bad_lines) <= 0.01 * bad_lines + 3
     check(agrees, f"round {k}: lost on the link {link_lost} samples, the emulator spoiled {bad_lines} lines")
+    # A kill -9 loses the last second of the recording, its notes with it:
+    # the last status's gap list fills in what the file no longer says.
+    noted = {first for first, _, _ in notes}
+    notes += [(g["first"], g["count"], "status: " + ("restarted" if g["count"] > FS / 2 else "bridged"))
+              for g in last["counters"]["gaps"] if g["first"] not in noted]
     restarted = {}
     for first, n, what in sorted(notes):
         if what.endswith("restarted"):

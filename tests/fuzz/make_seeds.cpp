@@ -143,7 +143,7 @@ void daemon_configs() {
         "[source]\ntype = \"attys\"\ndevice = \"/dev/null\"\nrate = 250\nbridge_seconds = 0.5\ngain = [1, 1]\naccel_range = 3\n" + channel +
             "[channel.dnf]\ntaps = 20\n[dnf]\nlearning_rate = 0.01\n[prefilter]\nmains = 50.0\n"
             "[stream]\naddress = \"127.0.0.1\"\nport = 5555\nmetadata_port = 5556\ncounter = true\ntrigger = \"din\"\n"
-            "max_clients = 4\nqueue_seconds = 2.0\nslow_client = \"disconnect\"\n");
+            "max_clients = 4\nqueue_seconds = 2.0\nslow_client = \"disconnect\"\nstuck_client_seconds = 10.0\n");
   // The fuzz target's scratch file is "input.toml": a replay of itself
   // exists, and so does the folder of a relative recording.
   write("daemon_config", "replay.toml",

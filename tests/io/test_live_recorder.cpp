@@ -113,3 +113,21 @@ TEST(LiveRecorder, GapNotesRoundTrip) {
   EXPECT_FALSE(parse_gap_annotation("trigger").has_value());
   EXPECT_FALSE(parse_gap_annotation("gap x samples").has_value());
 }
+
+// The worst link loses every other sample: fs / 2 gap notes a second must
+// all reach the file (400 annotation samples a record held about 20).
+TEST(LiveRecorder, KeepsEveryGapNoteOfTheWorstLink) {
+  const auto file = dnfkit::test::scratch_file("recorder-notes.bdf");
+  {
+    LiveRecorder recorder({.file = file, .fs = 250, .channels = {cleaned_recorder_channel("c")}});
+    for (std::uint64_t i = 0; i < 750; ++i) {
+      if (i % 2 == 1) recorder.annotate(i, gap_annotation(1, "samples lost on the link", true));
+      recorder.write(std::vector<double>{0.0});
+    }
+  }
+  const auto back = read_recording(file);
+  std::size_t notes = 0;
+  for (const auto& e : back.events) notes += parse_gap_annotation(e.text).has_value();
+  EXPECT_EQ(notes, 375u);
+  std::filesystem::remove(file);
+}
