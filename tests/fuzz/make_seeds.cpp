@@ -8,6 +8,7 @@
 #include <cstdio>
 #include <filesystem>
 #include <fstream>
+#include <numbers>
 #include <sstream>
 #include <string>
 #include <vector>
@@ -51,8 +52,8 @@ io::Recording small_recording(double fs, std::size_t samples) {
   r.channels.assign(2, std::vector<double>(samples));
   for (std::size_t i = 0; i < samples; ++i) {
     const double t = static_cast<double>(i) / fs;
-    r.channels[0][i] = 20e-6 * std::sin(2 * M_PI * 3 * t);
-    r.channels[1][i] = 5e-6 * std::cos(2 * M_PI * 7 * t);
+    r.channels[0][i] = 20e-6 * std::sin(2 * std::numbers::pi * 3 * t);
+    r.channels[1][i] = 5e-6 * std::cos(2 * std::numbers::pi * 7 * t);
   }
   r.events = {{3, "trigger"}, {samples / 2, "T1"}};
   return r;

@@ -6,6 +6,7 @@
 #include <string>
 #include <vector>
 
+#include <cmath>
 #include <filesystem>
 
 #include "dnfkit/io/live_recorder.hpp"
@@ -67,8 +68,14 @@ TEST(RecorderChannel, EveryKindFitsTheRecordersHeaderAndKeepsIntegersExact) {
                                         recorder_channel({"din", "", 3}), recorder_channel({"accel_x", "m/s^2", 19.6}),
                                         cleaned_recorder_channel("clean")}});
     EXPECT_EQ(recorder.quantise(2, 3.0), 3.0);  // a digital value comes back exactly
-    // 0 V is a digital step of every channel (it was 0.144 uV off on ch1).
-    for (std::size_t c : {0u, 1u, 3u, 4u}) EXPECT_EQ(recorder.quantise(c, 0.0), 0.0) << "channel " << c;
+    // 0 V is a digital step of every channel: it was 0.144 uV off on ch1.
+    // What remains is EDFlib's own arithmetic (offset = pmax / bitvalue -
+    // dmax), a rounding residue of about 1e-16 of the range, which
+    // quantise() reproduces so that the live chain sees what readers see.
+    const double full_scale[] = {10.0, 12346.0, 3.0, 19.6, 0.1};
+    for (std::size_t c : {0u, 1u, 3u, 4u}) {
+      EXPECT_LT(std::abs(recorder.quantise(c, 0.0)), 1e-12 * full_scale[c]) << "channel " << c;
+    }
     recorder.close();
   }
 }
