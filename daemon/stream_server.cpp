@@ -82,7 +82,7 @@ struct StreamServer::Impl::DataClient : std::enable_shared_from_this<DataClient>
   bool writing = false, ready = false, closed = false;
   std::uint64_t sent = 0, dropped = 0;
   std::size_t burst_queued = 0;  // frames of bursts not yet sent
-  asio::streambuf handshake;
+  asio::streambuf handshake{kMaxRequest};  // bounded: an unauthenticated client must not grow it
   asio::steady_timer write_deadline;  // a write pending this long: the client is stuck
 
   DataClient(Impl* s, tcp::socket sock, std::uint64_t i)

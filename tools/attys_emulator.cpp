@@ -28,7 +28,7 @@ int main(int argc, char** argv) {
   std::uint64_t seed = 1;
   bool fresh_timestamp = false;
   dnfkit::io::AttysFaults faults;
-  double stall_at = -1, disconnect_at = -1;
+  double stall_at = -1, disconnect_at = -1, late_at = -1;
   app.add_option("--link", link, "Symlink to keep pointing at the pty (give the daemon this path)")->required();
   app.add_option("--file", file, "Play this recording (volts) instead of a simulation")->check(CLI::ExistingFile);
   app.add_option("--signal-column", signal_column, "1-based signal column of --file (default 2)");
@@ -45,6 +45,8 @@ int main(int argc, char** argv) {
   app.add_option("--stall-at", stall_at, "Stop sending at this time (s) ...");
   app.add_option("--stall-seconds", faults.stall_seconds, "... for this long (default 3)");
   app.add_option("--disconnect-at", disconnect_at, "Close the pty at this time (s), reopen a new one");
+  app.add_option("--late-at", late_at, "Hold lines back from this time (s) ...");
+  app.add_option("--late-seconds", faults.late_seconds, "... for this long, then send them at once (default 1.5)");
   app.add_option("--emit-log", emit_log, "Write 'sample<TAB>CLOCK_MONOTONIC ns' for each line that sets DIN0 (latency)");
   app.add_flag("--fresh-500hz-timestamp", fresh_timestamp, "Update the 500 Hz timestamp byte (the firmware does not)");
   try {
@@ -56,6 +58,7 @@ int main(int argc, char** argv) {
     faults.seed = seed;
     if (stall_at >= 0) faults.stall_at = stall_at;
     if (disconnect_at >= 0) faults.disconnect_at = disconnect_at;
+    if (late_at >= 0) faults.late_at = late_at;
     std::vector<double> ch1, ch2, din;
     if (!file.empty()) {
       const auto r = dnfkit::io::read_recording(file);

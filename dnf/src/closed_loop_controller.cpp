@@ -75,6 +75,13 @@ std::string to_string(Learner learner) { return dsp::name_of(learner_names, lear
 void ControllerConfig::validate() const {
   if (predictors == 0) throw std::invalid_argument("controller: needs at least one predictor");
   filter_bank.validate();
+  // Bounded before the banks are built (a controller file may say anything).
+  constexpr std::size_t max_inputs = 1'000'000;
+  if (predictors > max_inputs || filter_bank.filters > max_inputs / predictors) {
+    throw std::invalid_argument("controller: " + std::to_string(predictors) + " predictors x " +
+                                std::to_string(filter_bank.filters) + " filters, at most " +
+                                std::to_string(max_inputs) + " inputs");
+  }
   if (outputs == 0) throw std::invalid_argument("controller: needs at least one output neuron");
   if (!output_weights.empty() && output_weights.size() != outputs) {
     throw std::invalid_argument("controller: " + std::to_string(output_weights.size()) + " output weights for " +

@@ -36,6 +36,13 @@ NetworkConfig network_config(const DnfConfig& c) {
 void DnfConfig::validate() const {
   if (taps < 1) throw std::invalid_argument("DNF: taps must be at least 1, got 0");
   if (layers < 1) throw std::invalid_argument("DNF: layers must be at least 1, got 0");
+  // Before layer_sizes() allocates: the net (taps x taps weights in its
+  // first layer) must fit the network's bounds.
+  if (taps > 4000) throw std::invalid_argument("DNF: " + std::to_string(taps) + " taps, at most 4000");
+  if (layers > NetworkConfig::kMaxLayers) {
+    throw std::invalid_argument("DNF: " + std::to_string(layers) + " layers, at most " +
+                                std::to_string(NetworkConfig::kMaxLayers));
+  }
   if (delay() > 10'000'000) {
     throw std::invalid_argument("DNF: signal delay " + std::to_string(delay()) + " samples is implausibly long");
   }
@@ -275,7 +282,7 @@ BasicDeepNeuronalFilter<T> BasicDeepNeuronalFilter<T>::load(std::istream& stream
   f.net_ = std::move(net);
   if (version >= 2) {
     in.expect("linear");
-    for (auto& w : f.linear_) w = static_cast<T>(in.finite("a linear path weight"));
+    for (auto& w : f.linear_) w = in.finite_as<T>("a linear path weight");
   }
   return f;
 }

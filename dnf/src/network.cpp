@@ -36,7 +36,7 @@ template <class M>
 void read_matrix(TextReader& in, const char* name, M& m) {
   in.expect(name);
   for (Eigen::Index r = 0; r < m.rows(); ++r) {
-    for (Eigen::Index c = 0; c < m.cols(); ++c) m(r, c) = static_cast<typename M::Scalar>(in.finite(name));
+    for (Eigen::Index c = 0; c < m.cols(); ++c) m(r, c) = in.finite_as<typename M::Scalar>(name);
   }
 }
 
@@ -45,10 +45,23 @@ void read_matrix(TextReader& in, const char* name, M& m) {
 void NetworkConfig::validate() const {
   if (inputs == 0) throw std::invalid_argument("Network: needs at least one input, got 0");
   if (layers.empty()) throw std::invalid_argument("Network: needs at least one layer, got 0");
+  if (layers.size() > kMaxLayers) {
+    throw std::invalid_argument("Network: " + std::to_string(layers.size()) + " layers, at most " +
+                                std::to_string(kMaxLayers));
+  }
+  // Checked before anything is allocated (a file or a setting may say
+  // anything): the weights and their initial copies must fit in memory.
+  std::size_t previous = inputs, weights = 0;
   for (std::size_t l = 0; l < layers.size(); ++l) {
-    if (layers[l].neurons == 0) {
-      throw std::invalid_argument("Network: layer " + std::to_string(l) + " has 0 neurons");
+    const std::size_t n = layers[l].neurons;
+    if (n == 0) throw std::invalid_argument("Network: layer " + std::to_string(l) + " has 0 neurons");
+    if (n > kMaxWeights || previous > kMaxWeights || n * previous > kMaxWeights - weights) {
+      throw std::invalid_argument("Network: more than " + std::to_string(kMaxWeights) + " weights (" +
+                                  std::to_string(inputs) + " inputs, layer " + std::to_string(l) + " of " +
+                                  std::to_string(n) + " neurons)");
     }
+    weights += n * previous;
+    previous = n;
   }
 }
 
@@ -171,6 +184,12 @@ BasicNetwork<T> BasicNetwork<T>::load(std::istream& stream) {
     const auto rows = static_cast<Eigen::Index>(spec.neurons);
     const auto cols = static_cast<Eigen::Index>(l == 0 ? config.inputs : config.layers.back().neurons);
     config.layers.push_back(spec);
+    // The sizes so far within the bounds, before their weights are allocated.
+    try {
+      config.validate();
+    } catch (const std::invalid_argument& e) {
+      throw in.error(e.what());
+    }
     Stored s{MatrixT<T>(rows, cols), MatrixT<T>(rows, cols), MatrixT<T>(1, rows), MatrixT<T>(1, rows)};
     read_matrix(in, "weights", s.weights);
     read_matrix(in, "initial", s.initial);

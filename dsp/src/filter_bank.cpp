@@ -10,6 +10,9 @@ namespace dnfkit::dsp {
 
 void FilterBankConfig::validate() const {
   if (filters == 0) throw std::invalid_argument("filter bank: needs at least one filter");
+  if (filters > 1'000'000) {
+    throw std::invalid_argument("filter bank: " + std::to_string(filters) + " filters, at most 1000000");
+  }
   if (!std::isfinite(longest_period) || !std::isfinite(shortest_period) || shortest_period < 2.0 ||
       longest_period < shortest_period) {
     throw std::invalid_argument("filter bank: periods " + format_number(longest_period) + " .. " +

@@ -176,6 +176,11 @@ void AttysEmulator::run(std::stop_token stop) {
       continue;
     }
     const bool stalled = faults.stall_at && since >= *faults.stall_at && since < *faults.stall_at + faults.stall_seconds;
+    if (faults.late_at && since >= *faults.late_at && since < *faults.late_at + faults.late_seconds) {
+      // Held back: the samples due meanwhile go out together afterwards.
+      std::this_thread::sleep_for(std::chrono::milliseconds(5));
+      continue;
+    }
     const auto wait = std::chrono::duration_cast<std::chrono::milliseconds>(next - Clock::now());
     pollfd p{master_, POLLIN, 0};
     if (::poll(&p, 1, static_cast<int>(std::max<long>(0, wait.count()))) > 0 && (p.revents & POLLIN) && !stalled) {

@@ -9,6 +9,7 @@
 
 #include <utility>  // before Boost 1.74 Asio, which uses std::exchange without it
 #include <boost/asio.hpp>
+#include <algorithm>
 #include <cmath>
 #include <cstring>
 #include <optional>
@@ -159,9 +160,13 @@ class FrameReader {
 
   void add(const char* bytes, std::size_t size, Clock::time_point arrival) {
     pending_.append(bytes, size);
+    // Lines that waited in the host's buffers (a busy host reads late) all
+    // arrive now: the silence before them was that much shorter.
+    lines_in_chunk_ = static_cast<std::uint64_t>(std::count(pending_.begin(), pending_.end(), '\n'));
     std::size_t start = 0;
     for (std::size_t lf; (lf = pending_.find('\n', start)) != std::string::npos; start = lf + 1) {
       handle_line(std::string_view(pending_.data() + start, lf - start), arrival);
+      if (lines_in_chunk_ > 0) --lines_in_chunk_;
     }
     pending_.erase(0, start);
     if (pending_.size() > 4096) {
@@ -190,7 +195,7 @@ class FrameReader {
       // which comes before the device resumes).
       clock_.reconnected = false;
       (void)lost_before(*decoded, arrival);  // synchronises the trackers
-      report_lost_samples(samples_due(clock_, arrival), "reconnected to the amplifier");
+      report_lost_samples(silence(arrival), "reconnected to the amplifier");
     } else {
       report_lost_samples(lost_before(*decoded, arrival), "samples lost on the link");
     }
@@ -201,10 +206,20 @@ class FrameReader {
     if (high_speed_) return 2 * arrivals_.update(std::chrono::duration<double>(arrival - clock_.started).count());
     std::size_t lost = timestamps_.update(decoded.samples[0].timestamp);
     // The timestamp counts modulo 256 (about 1 s): a longer silence within
-    // a connection wraps it, and the arrival time says how many times.
-    const auto due = samples_due(clock_, arrival);
-    if (due > lost + 128) lost += 256 * static_cast<std::size_t>(std::llround(static_cast<double>(due - lost) / 256.0));
+    // a connection wraps it, and the arrival time says how many times. Only
+    // when no backlog arrives with this line: lines that come in a full
+    // chunk waited in a buffer (the host read late), they were not missing.
+    const auto due = silence(arrival);
+    if (lines_in_chunk_ <= 16 && due > lost + 128) lost += 256 * static_cast<std::size_t>(std::llround(static_cast<double>(due - lost) / 256.0));
     return lost;
+  }
+
+  // Samples due since the last one delivered, less the lines that arrive
+  // in this chunk after this one (they were sent during that time).
+  [[nodiscard]] std::uint64_t silence(Clock::time_point arrival) const {
+    const auto due = samples_due(clock_, arrival);
+    const auto queued = (lines_in_chunk_ > 0 ? lines_in_chunk_ - 1 : 0) * (high_speed_ ? 2 : 1);
+    return due > queued ? due - queued : 0;
   }
 
   void report_lost_samples(std::uint64_t lost, const char* reason) {
@@ -252,6 +267,7 @@ class FrameReader {
   std::string pending_;  // bytes after the last line end
   std::vector<double> values_;
   std::uint64_t delivered_lines_ = 0;
+  std::uint64_t lines_in_chunk_ = 0;  // this line and those after it in the chunk being read
 };
 
 // Feeds the link's bytes to `reader` until a stop; throws when the link

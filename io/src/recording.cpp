@@ -136,17 +136,26 @@ Recording read_audio(const std::filesystem::path& file) {
   SF_INFO info{};
   SNDFILE* sf = sf_open(file.c_str(), SFM_READ, &info);
   if (sf == nullptr) throw std::runtime_error(file.string() + ": " + sf_strerror(nullptr));
-  std::vector<double> frames(static_cast<std::size_t>(info.frames * info.channels));
-  const sf_count_t got = sf_readf_double(sf, frames.data(), info.frames);
-  sf_close(sf);
-  if (got != info.frames) throw std::runtime_error(file.string() + ": truncated audio data");
+  if (info.channels < 1 || info.channels > 1024) {
+    sf_close(sf);
+    throw std::runtime_error(file.string() + ": " + std::to_string(info.channels) + " audio channels (1..1024)");
+  }
+  // In blocks until the data ends: the header's frame count is a claim (a
+  // 42-byte file may announce terabytes), not a size to allocate.
+  const auto nch = static_cast<std::size_t>(info.channels);
   Recording r;
   r.fs = info.samplerate;
-  const auto nch = static_cast<std::size_t>(info.channels);
-  r.channels.assign(nch, std::vector<double>(static_cast<std::size_t>(info.frames)));
-  for (std::size_t i = 0; i < static_cast<std::size_t>(info.frames); ++i) {
-    for (std::size_t c = 0; c < nch; ++c) r.channels[c][i] = frames[i * nch + c];
+  r.channels.assign(nch, {});
+  std::vector<double> block(4096 * nch);
+  sf_count_t total = 0;
+  for (sf_count_t got; (got = sf_readf_double(sf, block.data(), 4096)) > 0;) {
+    total += got;
+    for (std::size_t i = 0; i < static_cast<std::size_t>(got); ++i) {
+      for (std::size_t c = 0; c < nch; ++c) r.channels[c].push_back(block[i * nch + c]);
+    }
   }
+  sf_close(sf);
+  if (total != info.frames) throw std::runtime_error(file.string() + ": truncated audio data");
   for (std::size_t c = 0; c < nch; ++c) r.labels.push_back("channel" + std::to_string(c + 1));
   return r;
 }

@@ -172,8 +172,10 @@ void ChainSettings::read(const toml::table& root, const TomlReader& reader, std:
     if (!table) continue;
     const std::string prefix = std::string(where) + std::string(section) + ".";
     for (const auto& [key, node] : *table) {
+      // A copy: lambdas may not capture structured bindings before clang 16.
+      const std::string_view name = key.str();
       const auto it = std::find_if(std::begin(schema), std::end(schema),
-                                   [&](const Setting& s) { return s.section == section && s.key == key.str(); });
+                                   [&](const Setting& s) { return s.section == section && s.key == name; });
       if (it == std::end(schema)) reader.fail(&node, prefix + std::string(key.str()), "unknown key");
       std::optional<SettingValue> value;
       if (const auto* b = node.as_boolean()) value = b->get();

@@ -13,7 +13,8 @@ time is real time (the Attys emulator plays at the device's pace).
 Pass, in every round:
 - the daemon's resident memory and open file descriptors stay flat (after a
   5 s start-up: RSS within 4 MiB of its level then, descriptors besides the
-  random readers' within 2, for a metadata request in flight);
+  random readers' within 5: the link's pty and I/O context come and go with
+  reconnections, and a metadata request holds one);
 - the gaps the recording notes as "samples lost on the link" add up to the
   lines the emulator dropped, truncated, garbled or ended with LF only
   (within 1 % and 3 lines, for lines hit by two faults at once; after a
@@ -197,7 +198,9 @@ for k in range(rounds):
     bad_lines = sum(int(x) for x in m.groups()[1:]) if m else -1
     rss = [s[0] for s in samples]
     fds = [s[1] for s in samples]
-    flat = bool(samples) and max(rss) - rss[0] <= 4096 and max(fds) - fds[0] <= 2
+    # The link's pty and its I/O context (4 descriptors) come and go with
+    # reconnections, a metadata request holds one: a leak grows past that.
+    flat = bool(samples) and max(rss) - rss[0] <= 4096 and max(fds) - min(fds) <= 5
     check(flat, f"round {k} ({how}): memory and descriptors flat (RSS {rss[0] if rss else 0}-{max(rss, default=0)} kB, "
                 f"descriptors besides the random readers' {fds[0] if fds else 0}-{max(fds, default=0)}"
                 f"{'; at the most: ' + str(fd_dump) if fd_dump else ''})")

@@ -220,3 +220,22 @@ TEST(TextFormat, NumbersRoundTripExactlyAndThePrecisionIsRestored) {
   EXPECT_THROW((void)b.value<int>("count"), std::runtime_error);          // trailing characters
   EXPECT_THROW((void)b.finite("weight"), std::runtime_error);
 }
+
+// Fuzzing findings (issue 12): sizes in a file are checked before anything
+// is allocated, and a float net refuses values beyond single precision.
+TEST(Network, LoadRefusesSizesBeyondItsBoundsBeforeAllocating) {
+  std::istringstream huge("dnfkit-network 1\ninputs 100000000000\nbias 0\nseed 1\nlayers 1\nlayer 1 linear\n");
+  EXPECT_THROW(dnfkit::dnf::Network::load(huge), std::runtime_error);
+  const std::string one_weight = "dnfkit-network 1\ninputs 1\nbias 0\nseed 1\nlayers 1\nlayer 1 linear\nweights\n1e39\ninitial\n0.5\n";
+  std::istringstream as_double(one_weight), as_float(one_weight);
+  EXPECT_EQ(dnfkit::dnf::Network::load(as_double).layer(0).weights(0, 0), 1e39);
+  try {
+    (void)dnfkit::dnf::BasicNetwork<float>::load(as_float);
+    ADD_FAILURE() << "a float net loaded 1e39";
+  } catch (const std::runtime_error& e) {
+    EXPECT_NE(std::string(e.what()).find("single precision"), std::string::npos) << e.what();
+  }
+  dnfkit::dnf::DnfConfig c;
+  c.taps = 100000;
+  EXPECT_THROW(c.validate(), std::invalid_argument);
+}

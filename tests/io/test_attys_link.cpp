@@ -135,3 +135,23 @@ TEST(AttysLink, HighSpeedDropsFoundFromArrivalTiming) {
   EXPECT_GT(lost, 200u);  // about 300 samples stalled at 500 Hz
   EXPECT_LT(lost, 400u);
 }
+
+// Issue 12: a silence within a connection is measured by arrival time, so a
+// stall longer than the timestamp's 256 samples counts in full; a backlog
+// that arrives late (a busy host) is no loss at all.
+TEST(AttysLink, SilencesCountByArrivalTimeAndLateLinesAreNoLoss) {
+  {
+    const auto run = run_for(4.0, {.stall_at = 1.0, .stall_seconds = 1.5});
+    std::uint64_t lost = 0;
+    for (const auto& g : run->got.gaps) lost += g.count;
+    // 1.5 s at 250 Hz = 375 samples; the 8-bit timestamp alone says 119.
+    EXPECT_NEAR(static_cast<double>(lost), 375.0, 13.0);
+    EXPECT_EQ(run->reconnects, 0u);
+  }
+  {
+    const auto run = run_for(4.0, {.late_at = 1.0, .late_seconds = 1.5});
+    EXPECT_TRUE(run->got.gaps.empty()) << run->got.gaps.size() << " gaps, the first of "
+                                       << (run->got.gaps.empty() ? 0 : run->got.gaps[0].count);
+    for (std::size_t i = 1; i < run->got.samples.size(); ++i) ASSERT_EQ(run->got.samples[i], run->got.samples[i - 1] + 1);
+  }
+}

@@ -27,6 +27,11 @@ struct LayerSpec {
 };
 
 struct NetworkConfig {
+  /// Bounds a configuration or a file is checked against before allocating:
+  /// 2e7 weights are 320 MB in double with their initial copies.
+  static constexpr std::size_t kMaxWeights = 20'000'000;
+  static constexpr std::size_t kMaxLayers = 64;
+
   std::size_t inputs = 1;
   std::vector<LayerSpec> layers;  ///< first hidden layer .. output layer
   bool bias = false;              ///< signals are DC-free; off as in the thesis

@@ -6,6 +6,8 @@
 // what was expected and what was found.
 
 #include <charconv>
+#include <cmath>
+#include <limits>
 #include <iosfwd>
 #include <stdexcept>
 #include <string>
@@ -109,6 +111,18 @@ class TextReader {
   }
   /// A finite floating-point value.
   double finite(std::string_view name);
+  /// A finite value that also fits a T (a float file entry beyond 3.4e38
+  /// would become infinite).
+  template <class T>
+  T finite_as(std::string_view name) {
+    const double v = finite(name);
+    if constexpr (std::is_same_v<T, float>) {
+      if (std::abs(v) > static_cast<double>(std::numeric_limits<float>::max())) {
+        throw error(std::string(name) + " (a number within single precision's range)", std::to_string(v));
+      }
+    }
+    return static_cast<T>(v);
+  }
   /// The next token through `parse` (which throws std::invalid_argument for
   /// a bad token, as the parse_* functions of enums do); `what` describes
   /// the valid tokens.

@@ -25,6 +25,10 @@ struct AttysFaults {
   std::optional<double> stall_at;   ///< s after streaming starts: stop sending ...
   double stall_seconds = 3.0;       ///< ... for this long (samples still counted)
   std::optional<double> disconnect_at;  ///< s: close the pty, offer a new one after 0.5 s
+  /// s: from here, for late_seconds, lines are held back and then sent at
+  /// once (a host or link that delivers late: nothing is lost).
+  std::optional<double> late_at;
+  double late_seconds = 1.5;
   std::uint64_t seed = 1;
 };
 
