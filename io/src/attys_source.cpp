@@ -197,7 +197,12 @@ class FrameReader {
       (void)lost_before(*decoded, arrival);  // synchronises the trackers
       report_lost_samples(silence(arrival), "reconnected to the amplifier");
     } else {
-      report_lost_samples(lost_before(*decoded, arrival), "samples lost on the link");
+      // Lost lines among delivered ones, or the link silent for at least
+      // 0.1 s before this line (a stall the watchdog did not end): the
+      // same count, told apart for the log and the recording's notes.
+      const auto lost = lost_before(*decoded, arrival);
+      const bool silent = lost >= static_cast<std::size_t>(clock_.rate / 10) && silence(arrival) + 2 >= lost;
+      report_lost_samples(lost, silent ? "the link was silent" : "samples lost on the link");
     }
     deliver(*decoded, arrival);
   }

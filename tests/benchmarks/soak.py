@@ -19,7 +19,8 @@ Pass, in every round:
   lines the emulator dropped, truncated, garbled or ended with LF only
   (within 1 % and 3 lines, for lines hit by two faults at once; after a
   kill -9 at most those; with a stall or a disconnect at most those, and
-  with the outage's gap at least those);
+  with the outage's gaps -- "the link was silent", a watchdog's or a
+  reconnection's -- at least those);
 - both fast clients get every frame: their counters skip only the instants
   of the recorded gaps that restarted the chains;
 - the recording opens in MNE and through EDFlib (`dnfkit clean`), holding at
