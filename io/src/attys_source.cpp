@@ -209,13 +209,10 @@ class FrameReader {
 
   std::size_t lost_before(const attys::Decoded& decoded, Clock::time_point arrival) {
     if (high_speed_) return 2 * arrivals_.update(std::chrono::duration<double>(arrival - clock_.started).count());
+    // Modulo 256, unambiguous because the watchdog ends any silence before
+    // the timestamp can wrap (AttysSourceConfig::watchdog_seconds); a
+    // backlog that arrives late is then no loss, as it should be.
     std::size_t lost = timestamps_.update(decoded.samples[0].timestamp);
-    // The timestamp counts modulo 256 (about 1 s): a longer silence within
-    // a connection wraps it, and the arrival time says how many times. Only
-    // when no backlog arrives with this line: lines that come in a full
-    // chunk waited in a buffer (the host read late), they were not missing.
-    const auto due = silence(arrival);
-    if (lines_in_chunk_ <= 16 && due > lost + 128) lost += 256 * static_cast<std::size_t>(std::llround(static_cast<double>(due - lost) / 256.0));
     return lost;
   }
 

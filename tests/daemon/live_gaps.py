@@ -176,7 +176,7 @@ lf = Run("lf", ["--lf-only", "1.0"])
 read_together([stall, plain, lf], 12.0)
 gaps = stall.status["gaps"]
 counted = sum(g["count"] for g in gaps)
-# The watchdog (2 s) reports the loss so far, the first sample after the
+# The watchdog (1 s) reports the loss so far, the first sample after the
 # reconnection the rest: together the 4 s the link was silent.
 check(abs(counted - 4 * FS) <= 0.05 * FS, f"a 4 s stall counts as {4 * FS} samples within 50 ms ({counted}: {gaps})")
 elapsed_samples = (time.time() - stall.started) * FS

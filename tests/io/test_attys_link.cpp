@@ -136,20 +136,27 @@ TEST(AttysLink, HighSpeedDropsFoundFromArrivalTiming) {
   EXPECT_LT(lost, 400u);
 }
 
-// Issue 12: a silence within a connection is measured by arrival time, so a
-// stall longer than the timestamp's 256 samples counts in full; a backlog
-// that arrives late (a busy host) is no loss at all.
+// Issue 12: a stall longer than the timestamp's 256 samples ends in the
+// watchdog and counts in full by arrival time; a backlog that arrives late
+// (a busy host, within the watchdog) is no loss at all.
 TEST(AttysLink, SilencesCountByArrivalTimeAndLateLinesAreNoLoss) {
   {
     const auto run = run_for(4.0, {.stall_at = 1.0, .stall_seconds = 1.5});
     std::uint64_t lost = 0;
     for (const auto& g : run->got.gaps) lost += g.count;
-    // 1.5 s at 250 Hz = 375 samples; the 8-bit timestamp alone says 119.
-    EXPECT_NEAR(static_cast<double>(lost), 375.0, 13.0);
-    EXPECT_EQ(run->reconnects, 0u);
+    // 1.5 s at 250 Hz = 375 samples (the 8-bit timestamp alone says 119),
+    // plus what the device sent while the host reconnected (1 s pause and
+    // start-up): more than the stall, less than stall + 1.3 s.
+    EXPECT_GE(lost, 375u - 13u);
+    EXPECT_LE(lost, 375u + 325u);
+    EXPECT_EQ(run->reconnects, 1u);
+    // No silent hole: what came and what was reported lost cover the span.
+    std::uint64_t in_gaps = 0;
+    for (const auto& g : run->got.gaps) in_gaps += g.first > run->got.samples.front() ? g.count : 0;
+    EXPECT_EQ(run->got.samples.size() + in_gaps, run->got.samples.back() - run->got.samples.front() + 1);
   }
   {
-    const auto run = run_for(4.0, {.late_at = 1.0, .late_seconds = 1.5});
+    const auto run = run_for(4.0, {.late_at = 1.0, .late_seconds = 0.8});
     EXPECT_TRUE(run->got.gaps.empty()) << run->got.gaps.size() << " gaps, the first of "
                                        << (run->got.gaps.empty() ? 0 : run->got.gaps[0].count);
     for (std::size_t i = 1; i < run->got.samples.size(); ++i) ASSERT_EQ(run->got.samples[i], run->got.samples[i - 1] + 1);

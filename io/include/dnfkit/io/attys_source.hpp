@@ -20,7 +20,10 @@ struct AttysSourceConfig {
   /// "/dev/rfcomm0", a tty or pty path, or a Bluetooth address "00:06:66:AB:CD:EF".
   std::string device;
   attys::Settings settings;
-  double watchdog_seconds = 2.0;  ///< silence before a reconnect
+  /// Silence (no valid sample) before a reconnect. Shorter than the 8-bit
+  /// timestamp's 256 samples at 250 Hz, so that a silence within a
+  /// connection is counted exactly from it, and a longer one by arrival time.
+  double watchdog_seconds = 1.0;
   double reconnect_seconds = 1.0; ///< between reconnection attempts
   int command_retries = 10;
   double ok_timeout_seconds = 0.1;
