@@ -105,6 +105,7 @@ file(WRITE ${CMAKE_CURRENT_BINARY_DIR}/dnfkitConfig.cmake.in [==[
 include(CMakeFindDependencyMacro)
 find_dependency(PkgConfig)
 pkg_check_modules(FFTW3 REQUIRED IMPORTED_TARGET fftw3)
+pkg_check_modules(SLEEF REQUIRED IMPORTED_TARGET sleef)
 find_dependency(Eigen3 3.3 NO_MODULE)
 find_dependency(Boost 1.74)
 find_dependency(Threads)

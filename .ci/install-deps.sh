@@ -7,7 +7,7 @@ set -euo pipefail
 
 packages=(
   build-essential cmake ninja-build pkg-config
-  libfftw3-dev libeigen3-dev libsndfile1-dev libedf-dev libtomlplusplus-dev
+  libfftw3-dev libeigen3-dev libsleef-dev libsndfile1-dev libedf-dev libtomlplusplus-dev
   libcli11-dev nlohmann-json3-dev libboost-dev libbluetooth-dev libplplot-dev plplot-driver-cairo
   libgtest-dev libgmock-dev libbenchmark-dev
   # clang with libFuzzer and its sanitizer runtimes (libclang-rt is only a

@@ -1,9 +1,24 @@
 # dnfkit::dnf -- networks, learning rules, the Deep Neuronal Filter.
 find_package(Eigen3 3.3 REQUIRED NO_MODULE)
+# SLEEF: vectorised tanh for the kernels (a private dependency of dnf).
+pkg_check_modules(SLEEF REQUIRED IMPORTED_TARGET sleef)
 dnfkit_library(dnf
   SOURCES src/activation.cpp src/backprop.cpp src/closed_loop_controller.cpp src/deep_neuronal_filter.cpp src/learning_rules.cpp src/network.cpp
-          src/noise_canceller.cpp src/text_format.cpp
-  PUBLIC dnfkit::dsp Eigen3::Eigen)
+          src/noise_canceller.cpp src/text_format.cpp src/kernels/dispatch.cpp src/kernels/kernels_baseline.cpp
+  PUBLIC dnfkit::dsp Eigen3::Eigen
+  PRIVATE PkgConfig::SLEEF)
 # Lets tests forbid Eigen heap allocation on the per-sample path (a flag
 # check on Eigen's malloc; defined for every user so all units agree).
 target_compile_definitions(dnfkit_dnf PUBLIC EIGEN_RUNTIME_NO_MALLOC)
+
+# Runtime dispatch (dnfkit/dnf/kernels.hpp): the dense kernels once more for
+# each wider instruction set, with that set's flags on that file only. The
+# FMA sets contract a * b + c into one instruction (the ISO default is off).
+if(CMAKE_SYSTEM_PROCESSOR MATCHES "^(x86_64|AMD64|amd64)$")
+  target_sources(dnfkit_dnf PRIVATE src/kernels/kernels_avx2.cpp src/kernels/kernels_avx512.cpp)
+  set_source_files_properties(src/kernels/kernels_avx2.cpp PROPERTIES COMPILE_OPTIONS "-mavx2;-mfma;-ffp-contract=fast")
+  set_source_files_properties(src/kernels/kernels_avx512.cpp PROPERTIES COMPILE_OPTIONS "-mavx512f;-mfma;-ffp-contract=fast")
+  target_compile_definitions(dnfkit_dnf PRIVATE DNFKIT_X86_KERNELS=1)
+else()
+  target_compile_definitions(dnfkit_dnf PRIVATE DNFKIT_X86_KERNELS=0)
+endif()

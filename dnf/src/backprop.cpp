@@ -1,5 +1,7 @@
 #include "dnfkit/dnf/backprop.hpp"
 
+#include "dnfkit/dnf/kernels.hpp"
+
 namespace dnfkit::dnf {
 
 template <class T>
@@ -22,21 +24,40 @@ void propagate_backward(BasicNetwork<T>& net, std::size_t from, std::size_t to) 
 template <class T>
 void update_weights(BasicNetwork<T>& net, double eta, std::size_t first, std::size_t last) {
   const T rate = static_cast<T>(eta);
+  const auto& kernel = kernels::active<T>();
   for (std::size_t l = first; l <= last; ++l) {
     auto& layer = net.layer(l);
-    layer.weights.noalias() += (rate * layer.delta) * net.layer_input(l).transpose();
+    kernel.update(layer.weights.data(), net.layer_input(l).data(), layer.delta.data(), rate, layer.neurons(),
+                  layer.inputs());
     if (layer.bias.size() > 0) layer.bias.noalias() += rate * layer.delta;
   }
 }
 
+// Backward step and update fused layer by layer, from the output down: each
+// layer's weights are read once for delta_{l-1} = W_l^T delta_l (with the
+// weights before the update, as the rule requires) and written once; the
+// first layer's update is deferred to the next forward pass.
 template <class T>
 void backprop(BasicNetwork<T>& net, double output_error, double eta) {
+  const T rate = static_cast<T>(eta);
+  const auto& kernel = kernels::active<T>();
   const std::size_t out = net.size() - 1;
-  auto& layer = net.layer(out);
-  layer.delta.setConstant(static_cast<T>(output_error));
-  scale_by_derivative(layer.activation, layer.sum, layer.output, layer.delta);
-  propagate_backward(net, out, 0);
-  update_weights(net, eta, 0, out);
+  auto& top = net.layer(out);
+  top.delta.setConstant(static_cast<T>(output_error));
+  scale_by_derivative(top.activation, top.sum, top.output, top.delta);
+  for (std::size_t l = out; l > 0; --l) {
+    auto& layer = net.layer(l);
+    auto& below = net.layer(l - 1);
+    kernel.backward_update(layer.weights.data(), net.layer_input(l).data(), layer.delta.data(), rate,
+                           below.delta.data(), layer.neurons(), layer.inputs());
+    if (layer.bias.size() > 0) layer.bias.noalias() += rate * layer.delta;
+    scale_by_derivative(below.activation, below.sum, below.output, below.delta);
+  }
+  // The first layer needs no backward step: its update waits for the next
+  // forward pass, which does both in one sweep of the weights.
+  auto& first = net.layer(0);
+  if (first.bias.size() > 0) first.bias.noalias() += rate * first.delta;
+  net.defer_first_layer_update(rate);
 }
 
 #define DNFKIT_INSTANTIATE(T)                                                                         \

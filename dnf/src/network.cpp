@@ -5,6 +5,7 @@
 #include <stdexcept>
 #include <string>
 
+#include "dnfkit/dnf/kernels.hpp"
 #include "dnfkit/dnf/text_format.hpp"
 
 namespace dnfkit::dnf {
@@ -87,6 +88,7 @@ BasicNetwork<T>::BasicNetwork(const NetworkConfig& config) : config_(config) {
     layers_.push_back(std::move(layer));
     previous = spec.neurons;
   }
+  deferred_step_ = VectorT<T>::Zero(static_cast<Eigen::Index>(layers_.front().neurons()));
 }
 
 template <class T>
@@ -96,10 +98,21 @@ const VectorT<T>& BasicNetwork<T>::forward(std::span<const T> input) {
     throw std::invalid_argument("Network::forward: " + std::to_string(input.size()) + " inputs for a net of " +
                                 std::to_string(inputs()));
   }
+  const auto& kernel = kernels::active<T>();
+  auto& first = layers_.front();
+  if (deferred_) {
+    kernel.update_forward(first.weights.data(), input_.data(), deferred_step_.data(), input.data(), first.sum.data(),
+                          first.neurons(), first.inputs());
+    deferred_ = false;
+  } else {
+    kernel.forward(first.weights.data(), input.data(), first.sum.data(), first.neurons(), first.inputs());
+  }
   input_ = Eigen::Map<const VectorT<T>>(input.data(), static_cast<Eigen::Index>(input.size()));
   const VectorT<T>* x = &input_;
   for (auto& layer : layers_) {
-    layer.sum.noalias() = layer.weights * *x;
+    if (&layer != &first) {
+      kernel.forward(layer.weights.data(), x->data(), layer.sum.data(), layer.neurons(), layer.inputs());
+    }
     if (layer.bias.size() > 0) layer.sum += layer.bias;
     activate(layer.activation, layer.sum, layer.output);
     x = &layer.output;
@@ -108,7 +121,23 @@ const VectorT<T>& BasicNetwork<T>::forward(std::span<const T> input) {
 }
 
 template <class T>
+void BasicNetwork<T>::defer_first_layer_update(T rate) {
+  apply_deferred_update();
+  deferred_step_.noalias() = rate * layers_.front().delta;
+  deferred_ = true;
+}
+
+template <class T>
+void BasicNetwork<T>::apply_deferred_update_now() const noexcept {
+  auto& first = layers_.front();
+  kernels::active<T>().update(first.weights.data(), input_.data(), deferred_step_.data(), T(1), first.neurons(),
+                              first.inputs());
+  deferred_ = false;
+}
+
+template <class T>
 double BasicNetwork<T>::weight_distance(std::size_t l) const {
+  apply_deferred_update();
   const auto& layer = layers_.at(l);
   double d2 = (layer.weights - layer.initial_weights).template cast<double>().squaredNorm();
   if (layer.bias.size() > 0) d2 += (layer.bias - layer.initial_bias).template cast<double>().squaredNorm();
@@ -117,6 +146,7 @@ double BasicNetwork<T>::weight_distance(std::size_t l) const {
 
 template <class T>
 void BasicNetwork<T>::reset_weights() {
+  deferred_ = false;  // the initial weights replace whatever it would have changed
   input_.setZero();
   for (auto& layer : layers_) {
     layer.weights = layer.initial_weights;
@@ -129,6 +159,7 @@ void BasicNetwork<T>::reset_weights() {
 
 template <class T>
 bool BasicNetwork<T>::finite() const {
+  apply_deferred_update();
   for (const auto& layer : layers_) {
     if (!layer.weights.allFinite() || !layer.bias.allFinite()) return false;
   }
@@ -144,6 +175,7 @@ std::size_t BasicNetwork<T>::connections() const noexcept {
 
 template <class T>
 void BasicNetwork<T>::save(std::ostream& stream) const {
+  apply_deferred_update();
   TextWriter out(stream);
   out.line(kMagic, kFormatVersion)
       .line("inputs", config_.inputs)

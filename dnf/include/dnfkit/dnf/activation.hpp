@@ -5,8 +5,12 @@
 
 #include <Eigen/Core>
 
+#include <cstddef>
+
 #include <string>
 #include <string_view>
+
+#include "dnfkit/dnf/kernels.hpp"
 
 namespace dnfkit::dnf {
 
@@ -20,15 +24,17 @@ enum class Activation {
   relu,              ///< f' = 1 for v > 0, else 0
 };
 
-/// y = f(v). tanh is computed as 1 - 2 / (e^{2v} + 1), which Eigen
-/// vectorises (its tanh is scalar for double); the absolute error stays at
-/// rounding level and it saturates to +-1 without overflow trouble.
+/// y = f(v). tanh is the active kernel set's (SLEEF's vector tanh at the
+/// CPU's width, kernels.hpp): Eigen's own tanh is scalar for double.
 template <class T>
 void activate(Activation a, const VectorT<T>& v, VectorT<T>& y) {
-  const T half(0.5), one(1), two(2);
+  const T half(0.5), one(1);
   switch (a) {
     case Activation::shifted_logistic: y = one / (one + (-v.array()).exp()) - half; return;
-    case Activation::tanh: y = one - two / ((two * v.array()).exp() + one); return;
+    case Activation::tanh:
+      y.resize(v.size());  // allocates only on a change of size
+      kernels::active<T>().tanh(v.data(), y.data(), static_cast<std::size_t>(v.size()));
+      return;
     case Activation::linear: y = v; return;
     case Activation::relu: y = v.array().max(T(0)); return;
   }

@@ -73,9 +73,23 @@ class BasicNetwork {
     return l == 0 ? input_ : layers_[l - 1].output;
   }
   [[nodiscard]] std::size_t size() const noexcept { return layers_.size(); }
-  [[nodiscard]] Layer& layer(std::size_t l) noexcept { return layers_[l]; }
-  [[nodiscard]] const Layer& layer(std::size_t l) const noexcept { return layers_[l]; }
-  [[nodiscard]] const Layer& output_layer() const noexcept { return layers_.back(); }
+  [[nodiscard]] Layer& layer(std::size_t l) noexcept {
+    apply_deferred_update();
+    return layers_[l];
+  }
+  [[nodiscard]] const Layer& layer(std::size_t l) const noexcept {
+    apply_deferred_update();
+    return layers_[l];
+  }
+  [[nodiscard]] const Layer& output_layer() const noexcept { return layer(layers_.size() - 1); }
+
+  /// Defers the first layer's update W_0 += rate delta_0 x_0^T (delta_0 as
+  /// it is now, x_0 the last input) to the next forward pass, which applies
+  /// it in the same pass over the weights that computes W_0 x: the largest
+  /// matrix of a DNF is then read and written once per sample, not three
+  /// times. Every accessor of the weights applies a deferred update first,
+  /// so that nothing outside can see the difference.
+  void defer_first_layer_update(T rate);
   [[nodiscard]] std::size_t inputs() const noexcept { return static_cast<std::size_t>(input_.size()); }
   [[nodiscard]] const NetworkConfig& config() const noexcept { return config_; }
 
@@ -94,9 +108,18 @@ class BasicNetwork {
   static BasicNetwork load(std::istream& in);
 
  private:
+  /// Applies a deferred update now (const: it completes the last step).
+  void apply_deferred_update() const noexcept {
+    if (deferred_) apply_deferred_update_now();
+  }
+  void apply_deferred_update_now() const noexcept;
+
   NetworkConfig config_;
   VectorT<T> input_;
-  std::vector<Layer> layers_;
+  // mutable: a deferred update is part of the last step, completed lazily.
+  mutable std::vector<Layer> layers_;
+  mutable VectorT<T> deferred_step_;  ///< rate * delta_0 of the deferred update
+  mutable bool deferred_ = false;
 };
 
 using Layer = BasicLayer<double>;
