@@ -1,8 +1,8 @@
 #include "dnfkit/io/table.hpp"
 
+#include <algorithm>
 #include <charconv>
 #include <fstream>
-#include <iterator>
 #include <limits>
 #include <sstream>
 #include <stdexcept>
@@ -11,10 +11,11 @@
 namespace dnfkit::io {
 namespace {
 
-std::vector<std::string_view> split(std::string_view line) {
+// Into `fields` (cleared first), so that a whole file reuses one vector.
+void split(std::string_view line, std::vector<std::string_view>& fields) {
   // Tabs or commas separate fields when present (empty fields kept, so a
   // missing value is reported); otherwise runs of blanks do.
-  std::vector<std::string_view> fields;
+  fields.clear();
   const char sep = line.find('\t') != std::string_view::npos ? '\t'
                    : line.find(',') != std::string_view::npos ? ','
                                                                : ' ';
@@ -26,7 +27,7 @@ std::vector<std::string_view> split(std::string_view line) {
       while (i < line.size() && line[i] != ' ') ++i;
       if (i > start) fields.push_back(line.substr(start, i - start));
     }
-    return fields;
+    return;
   }
   std::size_t start = 0;
   for (;;) {
@@ -40,7 +41,6 @@ std::vector<std::string_view> split(std::string_view line) {
   }
   // A trailing separator is not an extra empty column.
   if (fields.size() > 1 && fields.back().empty()) fields.pop_back();
-  return fields;
 }
 
 bool parse_number(std::string_view text, double& value) {
@@ -52,23 +52,58 @@ bool parse_number(std::string_view text, double& value) {
 }  // namespace
 
 Table read_table(const std::filesystem::path& file) {
-  std::ifstream in(file, std::ios::binary);
+  std::ifstream in(file, std::ios::binary | std::ios::ate);
   if (!in) throw std::runtime_error(file.string() + ": cannot open for reading");
-  const std::string text((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+  const auto file_size = static_cast<std::size_t>(std::max<std::streamoff>(0, in.tellg()));
+  in.seekg(0);
+  // Read in blocks of 1 MiB (a line longer than that grows the block): no
+  // copy of the whole file in memory, and its pages are touched only once.
+  std::vector<char> block(std::size_t{1} << 20);
+  std::size_t filled = 0, pos = 0;
+  bool at_end = false;
+  const auto next_line = [&](std::string_view& line) {
+    for (;;) {
+      const std::string_view rest(block.data() + pos, filled - pos);
+      // The line ends at the first LF, CR or CRLF.
+      const std::size_t newline = rest.find('\n');
+      const std::size_t cr = rest.substr(0, newline).find('\r');
+      const std::size_t end = cr != std::string_view::npos ? cr : newline;
+      const bool cr_at_block_end = end == cr && cr + 1 == rest.size() && !at_end;  // may be half a CRLF
+      if (end != std::string_view::npos && !cr_at_block_end) {
+        line = rest.substr(0, end);
+        pos += end + (rest[end] == '\r' && end + 1 < rest.size() && rest[end + 1] == '\n' ? 2 : 1);
+        return true;
+      }
+      if (at_end) {
+        if (rest.empty()) return false;
+        line = rest;  // the last line has no line end
+        pos = filled;
+        return true;
+      }
+      // Keep the unfinished line, then fill the rest of the block.
+      std::copy(block.begin() + static_cast<std::ptrdiff_t>(pos), block.begin() + static_cast<std::ptrdiff_t>(filled),
+                block.begin());
+      filled -= pos;
+      pos = 0;
+      if (filled == block.size()) block.resize(2 * block.size());
+      in.read(block.data() + filled, static_cast<std::streamsize>(block.size() - filled));
+      filled += static_cast<std::size_t>(in.gcount());
+      if (in.bad()) throw std::runtime_error(file.string() + ": cannot read");
+      at_end = in.eof();
+    }
+  };
+
   Table table;
-  std::size_t line_number = 0, pos = 0;
+  std::vector<std::string_view> fields;
+  std::size_t line_number = 0;
   bool first_row = true;
-  while (pos < text.size()) {
-    std::size_t end = text.find_first_of("\r\n", pos);
-    if (end == std::string::npos) end = text.size();
-    std::string_view line(text.data() + pos, end - pos);
+  const auto where = [&] { return file.string() + ":" + std::to_string(line_number) + ": "; };
+  std::string_view line;
+  while (next_line(line)) {
     ++line_number;
-    // CRLF is one line end; a lone CR (classic Mac) or LF is one too.
-    pos = end + ((end + 1 < text.size() && text[end] == '\r' && text[end + 1] == '\n') ? 2 : 1);
     const auto first = line.find_first_not_of(" \t");
     if (first == std::string_view::npos || line[first] == '#' || line[first] == '%') continue;
-    const auto fields = split(line);
-    const std::string where = file.string() + ":" + std::to_string(line_number) + ": ";
+    split(line, fields);
     if (first_row) {
       first_row = false;
       double v = 0;
@@ -81,13 +116,19 @@ Table read_table(const std::filesystem::path& file) {
       }
     }
     if (fields.size() != table.columns.size()) {
-      throw std::runtime_error(where + std::to_string(fields.size()) + " columns, but the file started with " +
+      throw std::runtime_error(where() + std::to_string(fields.size()) + " columns, but the file started with " +
                                std::to_string(table.columns.size()));
+    }
+    if (table.lines.empty()) {
+      // Rows of about the first one's length: the columns rarely reallocate.
+      const std::size_t rows = file_size / (line.size() + 1) + 16;
+      for (auto& column : table.columns) column.reserve(rows);
+      table.lines.reserve(rows);
     }
     for (std::size_t c = 0; c < fields.size(); ++c) {
       double v = 0;
       if (!parse_number(fields[c], v)) {
-        throw std::runtime_error(where + "column " + std::to_string(c + 1) + ": '" + std::string(fields[c]) +
+        throw std::runtime_error(where() + "column " + std::to_string(c + 1) + ": '" + std::string(fields[c]) +
                                  "' is not a number");
       }
       table.columns[c].push_back(v);

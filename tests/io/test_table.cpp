@@ -35,6 +35,44 @@ TEST(Table, ReadsAllLineEndingsCommentsAndHeaders) {
   EXPECT_EQ(spaces.columns[0], (std::vector<double>{1.0, 3.0}));
 }
 
+// The reader works in blocks of 1 MiB: a CRLF split by a block's end, and
+// a line longer than a block, read as anywhere else; a bad value far into
+// the file still names its line.
+TEST(Table, LinesAcrossReadBlocksAreWhole) {
+  constexpr std::size_t kBlock = std::size_t{1} << 20;
+  for (const std::size_t shift : {0u, 1u, 2u}) {
+    std::string text;
+    std::size_t rows = 0;
+    // Rows "r\t0.5\r\n" until the CR of one row lands at kBlock - 1 - shift.
+    while (text.size() + 16 < kBlock) text += std::to_string(rows++) + "\t0.5\r\n";
+    const std::string pad(kBlock - 1 - shift - text.size() - 2, '7');
+    text += pad + "\t1\r\n";
+    ++rows;
+    text += std::to_string(rows++) + "\t2\r\n";
+    SCOPED_TRACE(shift);
+    const auto t = read_table(write_file("blocks.tsv", text));
+    ASSERT_EQ(t.rows(), rows);
+    EXPECT_EQ(t.columns[1][rows - 2], 1.0);
+    EXPECT_EQ(t.columns[1][rows - 1], 2.0);
+    EXPECT_EQ(t.lines.back(), rows);
+  }
+  std::string wide;
+  for (int c = 0; c < 200'000; ++c) wide += (c ? "\t" : "") + std::to_string(c);  // ~1.3 MB in one line
+  const auto t = read_table(write_file("wide.tsv", wide + "\n" + wide + "\n"));
+  ASSERT_EQ(t.columns.size(), 200'000u);
+  EXPECT_EQ(t.rows(), 2u);
+  EXPECT_EQ(t.columns[199'999][1], 199'999.0);
+
+  std::string late;
+  for (int r = 0; r < 200'000; ++r) late += std::to_string(r) + "\t1\n";
+  try {
+    (void)read_table(write_file("late.tsv", late + "1\tnan?\n"));
+    FAIL() << "no exception";
+  } catch (const std::runtime_error& e) {
+    EXPECT_NE(std::string(e.what()).find("late.tsv:200001: column 2: 'nan?'"), std::string::npos) << e.what();
+  }
+}
+
 TEST(Table, ErrorsNameFileLineColumnAndText) {
   const auto p = write_file("bad.tsv", "1\t2\n3\tx7\n");
   try {
