@@ -2,7 +2,8 @@
 # Installs every Debian (bookworm) package that dnfkit needs to build, test
 # and benchmark. Idempotent: prints nothing when everything is present.
 # python3-scipy/-numpy/-mne are test-time only (golden vectors); the library
-# and tools never use Python.
+# and tools never use Python. pybind11 builds the optional Python bindings
+# (python/), python3-pytest runs their tests.
 set -euo pipefail
 
 packages=(
@@ -14,6 +15,8 @@ packages=(
   # recommendation of clang-14): the fuzz targets, tests/fuzz/
   clang-14 libclang-rt-14-dev
   python3 python3-numpy python3-scipy python3-mne
+  # the Python bindings (python/) and their tests (tests/python/)
+  pybind11-dev python3-pybind11 python3-pytest
 )
 
 missing=()

@@ -114,6 +114,23 @@ else()
   message(STATUS "python3 with scipy/numpy/mne not found: the golden-vector reproducibility test is not registered")
 endif()
 
+# The Python bindings (python/, issue 14): pytest with Debian's python3,
+# the package from this build and the dnfkit command line of the same tree
+# (every comparison is against it, never against stored numbers).
+if(TARGET dnfkit_python AND DNFKIT_BUILD_TOOLS)
+  execute_process(COMMAND ${DNFKIT_PYTHON_INTERPRETER} -c "import pytest"
+                  RESULT_VARIABLE _dnfkit_pytest_missing OUTPUT_QUIET ERROR_QUIET)
+  if(_dnfkit_pytest_missing EQUAL 0)
+    add_test(NAME python_bindings
+             COMMAND ${DNFKIT_PYTHON_INTERPRETER} -m pytest -q -p no:cacheprovider ${CMAKE_CURRENT_SOURCE_DIR}/python)
+    set_tests_properties(python_bindings PROPERTIES
+      ENVIRONMENT "PYTHONPATH=${PROJECT_BINARY_DIR}/python;DNFKIT_TOOL=$<TARGET_FILE:dnfkit>;MPLBACKEND=Agg"
+      TIMEOUT 300)
+  else()
+    message(STATUS "python3-pytest not found: the Python binding tests are not registered (run .ci/install-deps.sh)")
+  endif()
+endif()
+
 # The installed package must be usable with find_package(dnfkit).
 if(NOT DNFKIT_SANITIZE)
 add_test(NAME package_install_and_consume
@@ -121,6 +138,7 @@ add_test(NAME package_install_and_consume
                  -DSOURCE_DIR=${PROJECT_SOURCE_DIR} -DBUILD_DIR=${PROJECT_BINARY_DIR}
                  -DWORK_DIR=${CMAKE_CURRENT_BINARY_DIR}/package-test
                  -DCONSUMER_DIR=${CMAKE_CURRENT_SOURCE_DIR}/package
+                 -DPYTHON=$<$<TARGET_EXISTS:dnfkit_python>:${DNFKIT_PYTHON_INTERPRETER}>
                  -P ${CMAKE_CURRENT_SOURCE_DIR}/package/run.cmake)
 endif()
 

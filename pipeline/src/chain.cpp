@@ -21,7 +21,7 @@ std::variant<dnf::NoiseCanceller, dnf::NoiseCancellerFloat> make(const ChainConf
 template <class T>
 CleanedRecording run_chain(dnf::BasicNoiseCanceller<T>& chain, std::span<const double> signal,
                            std::span<const double> reference, std::span<const double> trigger,
-                           const ProgressCallback& progress, std::span<const LinkGap> gaps) {
+                           const ProgressCallback& progress, std::span<const LinkGap> gaps, std::size_t before) {
   const std::size_t n = signal.size(), layers = chain.dnf().network().size();
   if (reference.size() != n || trigger.size() != n) {
     throw std::invalid_argument("clean: signal, reference and trigger differ in length");
@@ -33,7 +33,9 @@ CleanedRecording run_chain(dnf::BasicNoiseCanceller<T>& chain, std::span<const d
   out.fs = fs;
   out.labels = {std::string(time_label)};
   for (const auto& c : columns) out.labels.emplace_back(c.label);
-  out.channels.assign(out.labels.size(), std::vector<double>(n));
+  // Appended row by row: no zero-filled copy of every column first.
+  out.channels.resize(out.labels.size());
+  for (auto& column : out.channels) column.reserve(n);
   r.distances.resize(layers);
   const auto distance_step = std::max<std::size_t>(1, static_cast<std::size_t>(fs / 10));
   double previous_trigger = 0.0;
@@ -41,18 +43,18 @@ CleanedRecording run_chain(dnf::BasicNoiseCanceller<T>& chain, std::span<const d
   for (std::size_t i = 0; i < n; ++i) {
     while (next_gap < gaps.size() && gaps[next_gap].first + gaps[next_gap].count <= i) ++next_gap;
     const LinkGap* gap = next_gap < gaps.size() && gaps[next_gap].first <= i ? &gaps[next_gap] : nullptr;
-    out.channels[0][i] = static_cast<double>(i) / fs;
+    out.channels[0].push_back(static_cast<double>(before + i) / fs);
     if (gap && !gap->bridged) {
       if (i == gap->first) chain.restart();
-      for (std::size_t c = 0; c < columns.size(); ++c) out.channels[c + 1][i] = std::nan("");
+      for (std::size_t c = 0; c < columns.size(); ++c) out.channels[c + 1].push_back(std::nan(""));
       continue;
     }
     const auto s = gap ? chain.bridge(trigger[i]) : chain.process(signal[i], reference[i], trigger[i]);
-    for (std::size_t c = 0; c < columns.size(); ++c) out.channels[c + 1][i] = s.*columns[c].field;
+    for (std::size_t c = 0; c < columns.size(); ++c) out.channels[c + 1].push_back(s.*columns[c].field);
     if (s.trigger > 0.5 && (i == 0 || previous_trigger <= 0.5)) out.events.push_back({i, "trigger"});
     previous_trigger = s.trigger;
-    if (i % distance_step == 0) {
-      r.distance_times.push_back(static_cast<double>(i) / fs);
+    if ((before + i) % distance_step == 0) {
+      r.distance_times.push_back(static_cast<double>(before + i) / fs);
       for (std::size_t l = 0; l < layers; ++l) r.distances[l].push_back(chain.dnf().network().weight_distance(l));
     }
     if (progress && ((i & 1023) == 0 || i + 1 == n)) progress(i + 1, n);
@@ -89,7 +91,9 @@ Chain::Chain(const ChainConfig& config) : config_(config), chain_(make(config)) 
 CleanedRecording Chain::run(std::span<const double> signal, std::span<const double> reference,
                             std::span<const double> trigger, const ProgressCallback& progress,
                             std::span<const LinkGap> gaps) {
-  return std::visit([&](auto& c) { return run_chain(c, signal, reference, trigger, progress, gaps); }, chain_);
+  auto r = std::visit([&](auto& c) { return run_chain(c, signal, reference, trigger, progress, gaps, samples_); }, chain_);
+  samples_ += signal.size();
+  return r;
 }
 
 std::vector<LinkGap> link_gaps(const io::Recording& recording) {

@@ -22,3 +22,15 @@ foreach(program consumer io_only_consumer)
     message(FATAL_ERROR "the ${program} program failed (${rc})")
   endif()
 endforeach()
+
+# The Python package, where it was built: importable from the prefix's
+# lib/python3/dist-packages (Debian's python3 path) with PYTHONPATH.
+set(_python_dir ${WORK_DIR}/prefix/lib/python3/dist-packages)
+if(PYTHON AND EXISTS ${_python_dir}/dnfkit/__init__.py)
+  execute_process(COMMAND ${CMAKE_COMMAND} -E env PYTHONPATH=${_python_dir} ${PYTHON} -c
+                          "import dnfkit, dnfkit.mne; assert dnfkit.__file__.startswith('${_python_dir}'); print(dnfkit.__version__)"
+                  RESULT_VARIABLE rc)
+  if(rc)
+    message(FATAL_ERROR "the installed Python package does not import (${rc})")
+  endif()
+endif()

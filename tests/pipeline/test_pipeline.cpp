@@ -1,7 +1,9 @@
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <filesystem>
 #include <fstream>
+#include <span>
 #include <sstream>
 #include <string>
 
@@ -193,4 +195,36 @@ TEST(Chain, ColumnsAreTheSchemasForTheComputedOutputs) {
   EXPECT_EQ(lean.output.labels, (std::vector<std::string>{"time", "signal", "dnf", "remover", "trigger", "reference"}));
   EXPECT_EQ(column(lean.output, dnf::Output::dnf), column(all.output, dnf::Output::dnf));
   EXPECT_THROW((void)column(lean.output, dnf::Output::lms), std::runtime_error);
+}
+
+// A recording run in chunks gives the numbers of one call: every column,
+// the time axis and the weight-distance samples (the Python bindings
+// stream through this).
+TEST(Chain, ChunkedRunsEqualOneRun) {
+  const auto rec = datasets::simulate({.seconds = 10.0, .seed = 24});
+  const auto config = ChainSettings{}.resolve(rec.fs);
+  const auto whole = clean(config, rec.inner, rec.outer, rec.trigger);
+  Chain chain(config);
+  const std::span<const double> s(rec.inner), r(rec.outer), t(rec.trigger);
+  std::vector<std::vector<double>> columns(whole.output.channels.size());
+  std::vector<double> distance_times;
+  std::vector<std::vector<double>> distances(whole.distances.size());
+  std::size_t done = 0, size = 1;
+  while (done < s.size()) {
+    const std::size_t n = std::min(size, s.size() - done);
+    const auto part = chain.run(s.subspan(done, n), r.subspan(done, n), t.subspan(done, n));
+    for (std::size_t c = 0; c < columns.size(); ++c) {
+      columns[c].insert(columns[c].end(), part.output.channels[c].begin(), part.output.channels[c].end());
+    }
+    distance_times.insert(distance_times.end(), part.distance_times.begin(), part.distance_times.end());
+    for (std::size_t l = 0; l < distances.size(); ++l) {
+      distances[l].insert(distances[l].end(), part.distances[l].begin(), part.distances[l].end());
+    }
+    done += n;
+    size = size * 3 + 1;  // 1, 4, 13, 40, ...: chunks across every boundary
+  }
+  EXPECT_EQ(chain.samples(), s.size());
+  EXPECT_EQ(columns, whole.output.channels);
+  EXPECT_EQ(distance_times, whole.distance_times);
+  EXPECT_EQ(distances, whole.distances);
 }

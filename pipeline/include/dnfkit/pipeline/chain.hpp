@@ -61,7 +61,10 @@ class Chain {
   static Chain load(const std::filesystem::path& file);
 
   /// Runs over inputs of equal length; the chain keeps its state, so a
-  /// second call continues where the first ended. Rows in `gaps` are
+  /// second call continues where the first ended: its time column and the
+  /// weight-distance samples go on from the samples already run, so that a
+  /// recording run in chunks gives the numbers of one call (rows, events
+  /// and gaps count from this call's first sample). Rows in `gaps` are
   /// bridged, or restart the chain and come out NaN, as dnfkitd did live.
   CleanedRecording run(std::span<const double> signal, std::span<const double> reference,
                        std::span<const double> trigger, const ProgressCallback& progress = {},
@@ -71,9 +74,12 @@ class Chain {
 
   [[nodiscard]] const ChainConfig& config() const noexcept { return config_; }
   [[nodiscard]] std::size_t delay() const noexcept { return config_.canceller.dnf.delay(); }
+  /// Samples run so far (over every call).
+  [[nodiscard]] std::size_t samples() const noexcept { return samples_; }
 
  private:
   ChainConfig config_;
+  std::size_t samples_ = 0;
   std::variant<dnf::NoiseCanceller, dnf::NoiseCancellerFloat> chain_;
 };
 

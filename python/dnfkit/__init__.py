@@ -1,0 +1,232 @@
+"""dnfkit: the Deep Neuronal Filter and its cleaning chain for EEG, with numpy arrays.
+
+The C++ library of the dnfkit project (``_dnfkit``, built with pybind11) with:
+
+- :class:`DeepNeuronalFilter`: the bare DNF, streaming (``filter(signal, reference)``);
+- :class:`Chain` and :func:`clean`: the whole cleaning chain of ``dnfkit clean`` and ``dnfkitd``
+  (pre-filters, DNF, LMS/NLMS/Laplace baselines), with the TOML keys as keyword arguments;
+- dsp blocks: :func:`butter` (scipy ``sos`` arrays), :func:`sosfilt` and :class:`SosFilter`,
+  :class:`LmsFilter`, :func:`welch`, :func:`average_epochs`, :func:`paper_evoked`, :func:`paper_snr`,
+  :func:`find_r_peaks`, :func:`beat_locked_snr`;
+- recordings: :func:`read_recording`, :func:`write_recording`, :func:`simulate`;
+- :mod:`dnfkit.mne`: :func:`dnfkit.mne.clean_raw` on an ``mne.io.Raw``.
+
+Streaming objects keep their state: a recording processed in chunks of any size gives bit for bit
+the result of one call. Arrays are float64 (float32 where a block offers ``dtype=numpy.float32``);
+another dtype is a TypeError, not a silent cast; non-contiguous arrays are copied. The GIL is
+released while C++ runs.
+"""
+
+from __future__ import annotations
+
+import os as _os
+from typing import Any, Dict, Mapping, Optional
+
+import numpy as _np
+
+from . import _dnfkit
+from ._dnfkit import (  # noqa: F401  (re-exported)
+    DeepNeuronalFilter,
+    LmsFilter,
+    SosFilter,
+    average_epochs,
+    beat_locked_snr,
+    best_fit_gain,
+    butter,
+    chain_schema,
+    evoked_signal_power,
+    find_r_peaks,
+    noise_band_power,
+    paper_evoked,
+    paper_snr,
+    read_recording,
+    scale_invariant_snr_db,
+    simulate,
+    snr_db,
+    sosfilt,
+    sosfilt_zi,
+    sosfiltfilt,
+    welch,
+    write_recording,
+)
+
+__version__ = _dnfkit.__version__
+
+__all__ = [
+    "Chain", "CleanResult", "DeepNeuronalFilter", "LmsFilter", "SosFilter", "average_epochs",
+    "beat_locked_snr", "best_fit_gain", "butter", "chain_schema", "clean", "evoked_signal_power",
+    "find_r_peaks", "noise_band_power", "output_columns", "paper_evoked", "paper_snr", "read_recording",
+    "resolve_settings", "scale_invariant_snr_db", "simulate", "snr_db", "sosfilt", "sosfilt_zi",
+    "sosfiltfilt", "welch", "write_recording",
+]
+
+#: The columns of a cleaned recording, in order (``dnf::output_columns``; the baselines only when computed).
+output_columns = ("time", "signal", "dnf", "remover", "lms", "nlms", "laplace", "trigger", "reference")
+
+
+def _settings_help() -> str:
+    lines = []
+    for section in ("dnf", "prefilter", "baselines"):
+        lines.append(f"  [{section}]")
+        for s in chain_schema():
+            if s["section"] == section:
+                lines.append(f"    {s['key']} ({s['type']}): {s['help']}")
+    return "\n".join(lines)
+
+
+_SETTINGS_DOC = """
+    Settings are the TOML keys of ``dnfkit clean --config`` (one schema,
+    pipeline/chain_settings.hpp), given as keyword arguments by their key
+    (``taps=50``, ``mains=60.0``, ``lms=False``: every key is unique across
+    the sections), by their dotted name (``**{"dnf.taps": 50}``) or as
+    section dictionaries (``dnf={"taps": 50}, prefilter={"mains": 60.0}``).
+    Types are strict as in TOML (a count takes an int, a number an int or a
+    float, a switch a bool); a wrong type is a TypeError, a bad value a
+    ValueError, both with the C++ message. What is not given comes from the
+    defaults for fs (taps = fs/5, delay = taps/2, warm-up = the pre-filters'
+    settling time + taps, ...), as in ``dnfkit clean``.
+
+    The keys:
+""" 
+
+
+class CleanResult(dict):
+    """The columns of a cleaned recording, as ``dnfkit clean`` writes them: a dict {name: float64 array}.
+
+    Keys in order: ``time`` (seconds of each output sample, counted over every call of a chain),
+    ``signal`` (the pre-filtered signal delayed by ``delay``), ``dnf``, ``remover``, the baselines
+    computed (``lms``, ``nlms``, ``laplace``), ``trigger`` (delayed by ``delay``) and ``reference``
+    (the pre-filtered reference, delayed). Every column is aligned with the DNF output.
+
+    Attributes: ``fs``; ``delay`` (samples); ``divergences`` and ``nonfinite`` (counts so far);
+    ``events`` (rows of this call where the delayed trigger rises through 0.5);
+    ``distance_times`` and ``distances`` (per-layer weight distances, 10 per second:
+    ``dnfkit clean --weight-distances``); ``signal_change_db`` and ``signal_band`` (the do-no-harm
+    check: the output's power change in that band, None without pre-filter); ``samples`` (run so far).
+    """
+
+    fs: float
+    delay: int
+    divergences: int
+    nonfinite: int
+    events: _np.ndarray
+    distance_times: _np.ndarray
+    distances: _np.ndarray
+    signal_change_db: Optional[float]
+    signal_band: Optional[tuple]
+    samples: int
+
+    def __init__(self, columns: Mapping[str, _np.ndarray], info: Mapping[str, Any]):
+        super().__init__(columns)
+        for k, v in info.items():
+            setattr(self, k, v)
+
+    def to_structured(self) -> _np.ndarray:
+        """The columns as one numpy structured array (one float64 field per column)."""
+        n = len(next(iter(self.values()))) if self else 0
+        out = _np.empty(n, dtype=[(k, _np.float64) for k in self])
+        for k, v in self.items():
+            out[k] = v
+        return out
+
+    @property
+    def signal_loss(self) -> Optional[bool]:
+        """True when the DNF probably removes signal (change below -0.5 dB), None without the check."""
+        if self.signal_change_db is None:
+            return None
+        return self.signal_change_db < -0.5
+
+
+class Chain:
+    """The whole cleaning chain of ``dnfkit clean`` and ``dnfkitd``, streaming.
+
+    ``Chain(fs, config=None, **settings)``: pre-filters (0.5 Hz signal and 40 Hz reference
+    high-pass, mains band-stop), the DNF, and the LMS, NLMS and Laplace baselines on the same delay.
+    ``config`` is a TOML file whose [dnf], [prefilter] and [baselines] sections apply where no
+    keyword gives the key (keywords win, as flags do on the command line).
+
+    ``run(signal, reference, trigger=None)`` cleans equal-length float64 arrays and returns a
+    :class:`CleanResult`; the chain keeps its state, so running a recording in chunks gives the
+    numbers of one call, the time column included. ``save(path)`` writes the trained chain
+    (``--save-chain``); ``Chain.load(path, **settings)`` continues from one (``--load-chain``:
+    settings given must agree with the file's).
+    """
+
+    __doc__ = (__doc__ or "") + _SETTINGS_DOC + _settings_help()
+
+    def __init__(self, fs: float, config: Optional[str] = None, **settings: Any):
+        self._chain = _dnfkit.Chain(fs, config=config, **settings)
+
+    @classmethod
+    def load(cls, path: "str | _os.PathLike[str]", **settings: Any) -> "Chain":
+        """The chain saved in ``path`` (by :meth:`save` or ``dnfkit clean --save-chain``), settings and weights.
+
+        Settings given must agree with the file's (ValueError naming both values otherwise). The
+        pre-filters and delay lines start from rest; learning waits for the warm-up.
+        """
+        self = cls.__new__(cls)
+        self._chain = _dnfkit.Chain.load(path, **settings)
+        return self
+
+    def run(self, signal: Any, reference: Any, trigger: Any = None) -> CleanResult:
+        """Cleans equal-length float64 arrays (trigger: optional, zeros when None); see :class:`CleanResult`."""
+        columns, info = self._chain.run(signal, reference, trigger)
+        return CleanResult(columns, info)
+
+    def save(self, path: "str | _os.PathLike[str]") -> None:
+        """Writes the whole trained chain as TOML (settings, DNF, LMS/NLMS weights), atomically."""
+        self._chain.save(path)
+
+    @property
+    def fs(self) -> float:
+        """Sampling rate in Hz."""
+        return self._chain.fs
+
+    @property
+    def delay(self) -> int:
+        """The DNF's signal delay D in samples: every output column lags the input by D."""
+        return self._chain.delay
+
+    @property
+    def samples(self) -> int:
+        """Samples run so far."""
+        return self._chain.samples
+
+    @property
+    def settings(self) -> Dict[str, Any]:
+        """Every setting that runs, {'section.key': value}: ``Chain(fs, **chain.settings)`` builds the same chain."""
+        return self._chain.settings
+
+    def __repr__(self) -> str:
+        s = self.settings
+        return (f"dnfkit.Chain(fs={self.fs:g}, taps={s['dnf.taps']}, layers={s['dnf.layers']}, "
+                f"delay={self.delay}, samples={self.samples})")
+
+
+def resolve_settings(fs: float, **settings: Any) -> Dict[str, Any]:
+    """The whole chain configuration that these settings give at ``fs``, as {'section.key': value}."""
+    return _dnfkit.resolve_settings(fs, **settings)
+
+
+def clean(signal: Any, reference: Any, fs: float, trigger: Any = None, *, config: Optional[str] = None,
+          load_chain: "Optional[str | _os.PathLike[str]]" = None, **settings: Any) -> CleanResult:
+    """Cleans a whole recording as ``dnfkit clean`` does and returns its columns.
+
+    signal, reference (and trigger): equal-length float64 arrays; fs: Hz. Returns a
+    :class:`CleanResult`, a dict {column: array} with the columns of ``dnfkit clean``'s TSV (time
+    signal dnf remover lms nlms laplace trigger reference; baselines as computed), the same numbers
+    bit for bit. ``load_chain`` starts from a saved chain (its settings apply, and settings given
+    must agree); ``config`` reads a TOML file's chain sections (keywords win).
+    """
+    if load_chain is not None:
+        if config is not None:
+            raise ValueError("clean: give config or load_chain, not both (a loaded chain brings its settings)")
+        chain = Chain.load(load_chain, **settings)
+        if chain.fs != fs:
+            raise ValueError(f"{_os.fspath(load_chain)}: the chain ran at {chain.fs:.10g} Hz, the recording is at {fs:.10g} Hz")
+    else:
+        chain = Chain(fs, config=config, **settings)
+    return chain.run(signal, reference, trigger)
+
+
+clean.__doc__ = (clean.__doc__ or "") + _SETTINGS_DOC + _settings_help()

@@ -1,0 +1,133 @@
+"""dnfkit.clean and dnfkit.Chain against `dnfkit clean` of the same build, bit for bit."""
+
+import numpy as np
+import pytest
+
+import dnfkit
+from conftest import identical, read_tsv, run_tool
+
+
+def cli_clean(tool, sim_path, out, *flags):
+    run_tool(tool, "clean", sim_path, "-o", out, "--fs", 250, "-q", *flags)
+    return read_tsv(out)
+
+
+@pytest.mark.parametrize(
+    "flags, settings",
+    [
+        ((), {}),
+        (("--float",), {"float": True}),
+        (("--taps", 30, "--layers", 4, "--mains", 60, "--baselines", "lms,laplace", "--eta", 0.02),
+         {"taps": 30, "layers": 4, "mains": 60.0, "lms": True, "nlms": False, "laplace": True, "learning_rate": 0.02}),
+        (("--no-prefilter", "--baselines", "none", "--linear-rate", 0.1),
+         {"prefilter": {"enabled": False}, "baselines": {"lms": False, "nlms": False, "laplace": False},
+          "dnf": {"linear_rate": 0.1}}),
+    ],
+    ids=["defaults", "float", "settings", "sections"],
+)
+def test_clean_equals_the_cli_bit_for_bit(tool, sim, tmp_path, flags, settings):
+    path, rec = sim
+    expected = cli_clean(tool, path, tmp_path / "out.tsv", *flags)
+    got = dnfkit.clean(rec["inner"], rec["outer"], 250.0, rec["trigger"], **settings)
+    assert list(got) == list(expected)  # the same columns in the same order
+    for name in expected:
+        assert identical(got[name], expected[name]), name
+    assert got.delay == dnfkit.resolve_settings(250.0, **settings)["dnf.delay"]
+
+
+def test_weight_distances_equal_the_cli(tool, sim, tmp_path):
+    path, rec = sim
+    run_tool(tool, "clean", path, "-o", tmp_path / "o.tsv", "--fs", 250, "-q", "--weight-distances", tmp_path / "w.tsv")
+    expected = read_tsv(tmp_path / "w.tsv")
+    got = dnfkit.clean(rec["inner"], rec["outer"], 250.0, rec["trigger"])
+    assert identical(got.distance_times, expected["time"])
+    for layer in range(got.distances.shape[0]):
+        assert identical(got.distances[layer], expected[f"layer{layer + 1}"])
+
+
+@pytest.mark.parametrize("single", [False, True], ids=["double", "float"])
+def test_chunked_runs_equal_one_run(sim, single):
+    _, rec = sim
+    n = 4000
+    s, r, t = rec["inner"][:n], rec["outer"][:n], rec["trigger"][:n]
+    whole = dnfkit.Chain(250.0, float=single).run(s, r, t)
+    for sizes in ([1], [32], [1024], [1, 7, 100, 3, 999]):
+        chain = dnfkit.Chain(250.0, float=single)
+        parts, i, k = [], 0, 0
+        while i < n:
+            m = sizes[k % len(sizes)]
+            parts.append(chain.run(s[i:i + m], r[i:i + m], t[i:i + m]))
+            i, k = i + m, k + 1
+        assert chain.samples == n
+        for name in whole:
+            assert identical(np.concatenate([p[name] for p in parts]), whole[name]), (sizes, name)
+        assert identical(np.concatenate([p.distance_times for p in parts]), whole.distance_times)
+        assert identical(np.concatenate([p.distances for p in parts], axis=1), whole.distances)
+
+
+def test_saved_chains_are_the_clis(tool, sim, tmp_path):
+    path, rec = sim
+    # The same trained chain saved by both sides is the same file.
+    run_tool(tool, "clean", path, "-o", tmp_path / "a.tsv", "--fs", 250, "-q", "--taps", 40, "--save-chain", tmp_path / "cli.toml")
+    chain = dnfkit.Chain(250.0, taps=40)
+    chain.run(rec["inner"], rec["outer"], rec["trigger"])
+    chain.save(tmp_path / "py.toml")
+    assert (tmp_path / "py.toml").read_text() == (tmp_path / "cli.toml").read_text()
+    # Continuing from it: the CLI's --load-chain and Chain.load / clean(load_chain=...).
+    expected = cli_clean(tool, path, tmp_path / "b.tsv", "--load-chain", tmp_path / "cli.toml")
+    loaded = dnfkit.Chain.load(tmp_path / "py.toml")
+    assert loaded.settings == chain.settings and loaded.delay == 20
+    got = loaded.run(rec["inner"], rec["outer"], rec["trigger"])
+    again = dnfkit.clean(rec["inner"], rec["outer"], 250.0, rec["trigger"], load_chain=str(tmp_path / "cli.toml"), taps=40)
+    for name in expected:
+        assert identical(got[name], expected[name]), name
+        assert identical(again[name], expected[name]), name
+
+
+def test_config_files_apply_under_keywords(tool, sim, tmp_path):
+    path, rec = sim
+    config = tmp_path / "c.toml"
+    config.write_text("[dnf]\ntaps = 30\nlearning_rate = 0.05\n[prefilter]\nmains = 60.0\n")
+    expected = cli_clean(tool, path, tmp_path / "o.tsv", "--config", config, "--taps", 20)
+    got = dnfkit.clean(rec["inner"], rec["outer"], 250.0, rec["trigger"], config=str(config), taps=20)
+    for name in expected:
+        assert identical(got[name], expected[name]), name
+
+
+def test_settings_round_trip_and_result_extras(sim):
+    _, rec = sim
+    chain = dnfkit.Chain(250.0, taps=24, mains=60.0)
+    s = chain.settings
+    assert s["dnf.taps"] == 24 and s["prefilter.mains"] == 60.0 and s["dnf.delay"] == 12
+    assert dnfkit.Chain(250.0, **s).settings == s
+    assert {f"{d['section']}.{d['key']}" for d in dnfkit.chain_schema()} == set(s)
+    res = chain.run(rec["inner"][:2000], rec["outer"][:2000], rec["trigger"][:2000])
+    table = res.to_structured()
+    assert table.dtype.names == tuple(res)
+    assert identical(table["dnf"], res["dnf"])
+    assert res.signal_band is not None and isinstance(res.signal_change_db, float)
+    # Events: rows where the delayed trigger rises through 0.5.
+    t = res["trigger"]
+    rising = np.flatnonzero((t > 0.5) & (np.concatenate([[0.0], t[:-1]]) <= 0.5))
+    assert np.array_equal(res.events, rising)
+
+
+def test_help_shows_the_signatures_and_keys():
+    assert "taps" in dnfkit.clean.__doc__ and "reference_highpass" in dnfkit.clean.__doc__
+    assert "learning_rate" in dnfkit.Chain.__doc__
+    assert "filter" in dnfkit.DeepNeuronalFilter.filter.__doc__
+    for name in dnfkit.__all__:
+        assert getattr(dnfkit, name).__doc__, name
+
+
+def test_the_stubs_cover_the_package():
+    import ast
+    from pathlib import Path
+
+    tree = ast.parse((Path(dnfkit.__file__).parent / "__init__.pyi").read_text())
+    names = {n.name for n in tree.body if isinstance(n, (ast.FunctionDef, ast.ClassDef))}
+    names |= {t.id for n in tree.body if isinstance(n, ast.AnnAssign) for t in [n.target] if isinstance(t, ast.Name)}
+    assert set(dnfkit.__all__) <= names, set(dnfkit.__all__) - names
+    stub = next(n for n in tree.body if isinstance(n, ast.ClassDef) and n.name == "DeepNeuronalFilter")
+    init = next(n for n in stub.body if isinstance(n, ast.FunctionDef) and n.name == "__init__")
+    assert [a.arg for a in init.args.kwonlyargs] == list(dnfkit.DeepNeuronalFilter().config)

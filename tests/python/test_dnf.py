@@ -1,0 +1,131 @@
+"""dnfkit.DeepNeuronalFilter: the DNF of `dnfkit clean --no-prefilter`, streaming, saved and loaded."""
+
+import pickle
+import threading
+import time
+
+import numpy as np
+import pytest
+
+import dnfkit
+from conftest import identical, read_tsv, run_tool
+
+
+@pytest.mark.parametrize("single", [False, True], ids=["double", "float"])
+def test_dnf_equals_the_clis_dnf_column(tool, sim, tmp_path, single):
+    path, rec = sim
+    flags = ["--no-prefilter", "--baselines", "none", "--taps", 40, "--layers", 4] + (["--float"] if single else [])
+    run_tool(tool, "clean", path, "-o", tmp_path / "o.tsv", "--fs", 250, "-q", *flags)
+    expected = read_tsv(tmp_path / "o.tsv")
+    # The same settings spelled out as DnfConfig fields ...
+    f = dnfkit.DeepNeuronalFilter(taps=40, layers=4, warmup=40, power_time_constant=2500.0, burst_exponent=3.0,
+                                  burst_time_constant=250.0, float=single)
+    # ... and as the chain's TOML keys.
+    g = dnfkit.DeepNeuronalFilter.for_chain(250.0, enabled=False, taps=40, layers=4, float=single)
+    assert f.config == g.config
+    out = f.filter(rec["inner"], rec["outer"])
+    assert identical(out, expected["dnf"])
+    assert identical(f.remover, expected["remover"])
+    assert identical(f.delayed_signal, expected["signal"])
+    assert f.delay == 20 and f.float == single and f.samples == len(out)
+
+
+def test_weight_distances_follow_the_clis(tool, sim, tmp_path):
+    path, rec = sim
+    run_tool(tool, "clean", path, "-o", tmp_path / "o.tsv", "--fs", 250, "-q", "--no-prefilter", "--baselines", "none",
+             "--weight-distances", tmp_path / "w.tsv")
+    expected = read_tsv(tmp_path / "w.tsv")
+    f = dnfkit.DeepNeuronalFilter.for_chain(250.0, enabled=False)
+    done = 0
+    for row in (0, 40, 399):  # the CLI samples after sample 25 * row
+        upto = 25 * row + 1
+        f.filter(rec["inner"][done:upto], rec["outer"][done:upto])
+        done = upto
+        d = f.weight_distances()
+        assert len(d) == 3
+        for layer in range(3):
+            assert d[layer] == expected[f"layer{layer + 1}"][row]
+
+
+def chunks(n, sizes):
+    i, k = 0, 0
+    while i < n:
+        m = sizes[k % len(sizes)]
+        yield slice(i, min(i + m, n))
+        i, k = i + m, k + 1
+
+
+@pytest.mark.parametrize("single", [False, True], ids=["double", "float"])
+def test_chunked_filtering_equals_one_call(sim, single):
+    _, rec = sim
+    n = 5000
+    s, r = rec["inner"][:n], rec["outer"][:n]
+    whole = dnfkit.DeepNeuronalFilter(taps=30, warmup=100, float=single)
+    y = whole.filter(s, r)
+    for sizes in ([1], [32], [1024], [5, 1, 333]):
+        f = dnfkit.DeepNeuronalFilter(taps=30, warmup=100, float=single)
+        out, rem = [], []
+        for sl in chunks(n, sizes):
+            out.append(f.filter(s[sl], r[sl]))
+            rem.append(f.remover)
+        assert identical(np.concatenate(out), y), sizes
+        assert identical(np.concatenate(rem), whole.remover), sizes
+        assert np.array_equal(f.weight_distances(), whole.weight_distances())
+
+
+@pytest.mark.parametrize("single", [False, True], ids=["double", "float"])
+def test_save_load_and_pickle_resume_exactly(sim, tmp_path, single):
+    _, rec = sim
+    s, r = rec["inner"][:6000], rec["outer"][:6000]
+    whole = dnfkit.DeepNeuronalFilter(taps=20, float=single)
+    y = whole.filter(s, r)
+    first = dnfkit.DeepNeuronalFilter(taps=20, float=single)
+    a = first.filter(s[:3000], r[:3000])
+    first.save(tmp_path / "dnf.txt")
+    loaded = dnfkit.DeepNeuronalFilter.load(str(tmp_path / "dnf.txt"), float=single)
+    assert np.array_equal(loaded.weight_distances(), first.weight_distances())
+    copy = pickle.loads(pickle.dumps(first))
+    b = first.filter(s[3000:], r[3000:])
+    assert identical(np.concatenate([a, b]), y)
+    # The file holds weights and settings, not the delay lines: a loaded filter continues from rest.
+    c = loaded.filter(s[3000:], r[3000:])
+    assert loaded.config == first.config and np.all(np.isfinite(c))
+    assert identical(copy.filter(s[3000:], r[3000:]), c)
+
+
+def test_config_rebuilds_the_filter():
+    f = dnfkit.DeepNeuronalFilter(taps=12, layers=2, delay=3, activation="relu", random_output_weights=True, seed=9)
+    g = dnfkit.DeepNeuronalFilter(**f.config)
+    assert g.config == f.config and f.layer_sizes == [12, 1] and f.delay == 3
+    x = np.random.default_rng(1).standard_normal((2, 500))
+    assert identical(f.filter(x[0], x[1]), g.filter(x[0], x[1]))
+
+
+def test_learn_false_leaves_the_weights():
+    x = np.random.default_rng(2).standard_normal((2, 800))
+    f = dnfkit.DeepNeuronalFilter(taps=10, random_output_weights=True)
+    f.filter(x[0], x[1], learn=False)
+    assert np.all(f.weight_distances() == 0)
+
+
+def test_the_gil_is_released_while_cpp_runs():
+    x = np.random.default_rng(3).standard_normal((2, 60000))
+    f = dnfkit.DeepNeuronalFilter(taps=100, layers=4)
+    ticks = 0
+    running = threading.Event()
+
+    def work():
+        running.set()
+        f.filter(x[0], x[1])
+
+    t = threading.Thread(target=work)
+    t.start()
+    running.wait()
+    start = time.perf_counter()
+    while t.is_alive():
+        ticks += 1
+    elapsed = time.perf_counter() - start
+    t.join()
+    # With the GIL held for the whole call, this loop could not run meanwhile
+    # (the worker takes the GIL back only after the C++ loop).
+    assert ticks > 1000, (elapsed, ticks)

@@ -1,0 +1,123 @@
+"""dnfkit.mne.clean_raw on an EDF that MNE read: agrees with `dnfkit clean`'s EDF output read by MNE,
+delay-compensated, annotated, with info and units preserved."""
+
+import os
+import subprocess
+import sys
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+import dnfkit
+from conftest import ROOT, identical, run_tool
+
+mne = pytest.importorskip("mne")
+import dnfkit.mne  # noqa: E402
+
+
+@pytest.fixture(scope="module")
+def raw(sim_edf):
+    r = mne.io.read_raw_edf(sim_edf, preload=False, verbose=False)
+    return r
+
+
+def test_clean_raw_agrees_with_the_clis_edf(tool, sim_edf, raw, tmp_path):
+    out = tmp_path / "cleaned.edf"
+    run_tool(tool, "clean", sim_edf, "-o", out, "-q")  # signal = channel 1 (inner), reference = 2 (outer)
+    cli = mne.io.read_raw_edf(out, preload=True, verbose=False)
+    cleaned = dnfkit.mne.clean_raw(raw, signal="inner", reference="outer", remover=True, baselines=True)
+    d = cleaned.dnfkit.delay
+    assert d == 25
+    n = raw.n_times
+    # The CLI's rows lag the input by D; clean_raw's channel is on the input's time axis.
+    for ours, theirs in (("inner_dnf", "dnf"), ("inner_remover", "remover"), ("inner_lms", "lms"),
+                         ("inner_nlms", "nlms"), ("inner_laplace", "laplace")):
+        a = cleaned.get_data(picks=[ours])[0]
+        b = cli.get_data(picks=[theirs])[0]
+        # EDF stores 16-bit integers over each channel's range: agreement to that step (and the
+        # rounding of reading the input EDF in MNE and in EDFlib).
+        step = (np.max(b) - np.min(b)) / 65535
+        assert np.max(np.abs(a[: n - d] - b[d:])) <= 2 * step + 1e-12, ours
+        assert np.all(a[n - d:] == 0)
+        # ... and the alignment is that shift, not another.
+        errs = [np.max(np.abs(a[: n - d - 5] - b[d + k: n - 5 + k])) for k in (-1, 0, 1)]
+        assert errs[1] < errs[0] and errs[1] < errs[2], ours
+    # Bit for bit what dnfkit.clean gives on the data MNE read.
+    data = raw.get_data(picks=["inner", "outer"])
+    direct = dnfkit.clean(data[0], data[1], raw.info["sfreq"])
+    assert identical(cleaned.get_data(picks=["inner_dnf"])[0][: n - d], direct["dnf"][d:])
+
+
+def test_clean_raw_keeps_info_units_and_annotations(raw):
+    raw = raw.copy().rename_channels({"inner": "Cz", "outer": "Ring"})
+    raw.set_annotations(raw.annotations + mne.Annotations([1.0], [0.5], ["mine"], orig_time=raw.annotations.orig_time))
+    cleaned = dnfkit.mne.clean_raw(raw, taps=40)  # signal="Cz", reference="Ring"
+    assert cleaned.ch_names == raw.ch_names + ["Cz_dnf"]
+    assert raw.ch_names == ["Cz", "Ring", "trigger", "clean", "noise"]  # the input is untouched
+    a, b = raw.info["chs"][0], cleaned.info["chs"][-1]
+    for key in ("kind", "unit", "unit_mul", "coil_type", "cal", "range"):
+        assert a[key] == b[key], key
+    assert cleaned.get_channel_types(picks=["Cz_dnf"]) == raw.get_channel_types(picks=["Cz"])
+    assert cleaned.info["sfreq"] == raw.info["sfreq"] and cleaned.info["meas_date"] == raw.info["meas_date"]
+    assert cleaned.first_samp == raw.first_samp
+    # The original annotations, then the warm-up and the end without output.
+    desc = list(cleaned.annotations.description)
+    for x in raw.annotations.description:
+        assert x in desc
+    warm = cleaned.annotations[desc.index(dnfkit.mne.WARMUP_DESCRIPTION)]
+    end = cleaned.annotations[desc.index(dnfkit.mne.END_DESCRIPTION)]
+    settings = cleaned.dnfkit
+    warmup = dnfkit.resolve_settings(250.0, taps=40)["dnf.warmup"]
+    assert cleaned.time_as_index(warm["onset"], use_rounding=True)[0] == 0
+    assert round(warm["duration"] * 250.0) == warmup
+    n = raw.n_times
+    assert cleaned.time_as_index(end["onset"], use_rounding=True)[0] == n - settings.delay
+    # MNE leaves the BAD_ spans out of its PSD; the DNF lowers the noise band.
+    psd = cleaned.compute_psd(picks=["Cz", "Cz_dnf"], fmin=5, fmax=100, verbose=False)
+    before, after = psd.get_data().sum(axis=1)
+    assert after < 0.5 * before
+
+
+def test_clean_raw_errors(raw):
+    with pytest.raises(ValueError, match="signal channel 'Cz' is not in the recording"):
+        dnfkit.mne.clean_raw(raw)
+    with pytest.raises(TypeError, match="expected an mne.io.Raw"):
+        dnfkit.mne.clean_raw(np.zeros(3))
+    with pytest.raises(ValueError, match="baselines: 'rls'"):
+        dnfkit.mne.clean_raw(raw, signal="inner", reference="outer", baselines=["rls"])
+    with pytest.raises(ValueError, match="already has a channel 'clean'"):
+        dnfkit.mne.clean_raw(raw, signal="inner", reference="outer", name="clean")
+
+
+def test_the_example_script_runs(sim_edf, tmp_path):
+    # The package of this build, wherever the script runs.
+    env = dict(os.environ, MPLBACKEND="Agg", PYTHONPATH=str(Path(dnfkit.__file__).resolve().parents[1]))
+    p = subprocess.run([sys.executable, str(ROOT / "examples" / "clean_with_mne.py"), str(sim_edf), "--signal", "inner",
+                        "--reference", "outer", "--plot", str(tmp_path / "psd.png")],
+                       capture_output=True, text=True, env=env, timeout=120)
+    assert p.returncode == 0, p.stderr
+    assert "noise band" in p.stdout
+    try:
+        import matplotlib  # noqa: F401
+        assert (tmp_path / "psd.png").stat().st_size > 1000
+    except ImportError:
+        assert "matplotlib is not installed" in p.stdout
+    # Without arguments it simulates its own EDF.
+    p = subprocess.run([sys.executable, str(ROOT / "examples" / "clean_with_mne.py"), "--plot", str(tmp_path / "b.png"),
+                        "--seconds", "40"],
+                       capture_output=True, text=True, env=env, timeout=120, cwd=tmp_path)
+    assert p.returncode == 0, p.stderr
+
+
+def test_the_readme_example_runs(tmp_path):
+    """The five lines of the README's Python section, verbatim, on a simulated recording.edf."""
+    text = (ROOT / "README.md").read_text()
+    section = text[text.index("## Python: `import dnfkit`"):]
+    code = section[section.index("```python\n") + 10:section.index("```\n", section.index("```python\n") + 10)]
+    assert len(code.strip().splitlines()) == 5 and "clean_raw" in code
+    sim = dnfkit.simulate(seconds=30, seed=2)
+    dnfkit.write_recording(tmp_path / "recording.edf", {"Cz": sim["inner"], "Ring": sim["outer"]}, sim["fs"])
+    env = dict(os.environ, MPLBACKEND="Agg", PYTHONPATH=str(Path(dnfkit.__file__).resolve().parents[1]))
+    p = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, env=env, timeout=120, cwd=tmp_path)
+    assert p.returncode == 0, p.stderr
