@@ -16,7 +16,7 @@ packages=(
   clang-14 libclang-rt-14-dev
   python3 python3-numpy python3-scipy python3-mne
   # the Python bindings (python/) and their tests (tests/python/)
-  pybind11-dev python3-pybind11 python3-pytest
+  python3-dev pybind11-dev python3-pybind11 python3-pytest
 )
 
 missing=()

@@ -1,5 +1,7 @@
 #include "config.hpp"
 
+#include <algorithm>
+
 #include <boost/asio/ip/address.hpp>
 #include <cstdio>
 #include <set>
@@ -147,6 +149,14 @@ void read_stream(const toml::table& t, const TomlReader& r, DaemonConfig& c) {
   }
 }
 
+void read_processing(const toml::table& t, const TomlReader& r, DaemonConfig& c) {
+  const auto* p = r.table(t, "", "processing");
+  if (!p) return;
+  r.only(*p, "processing.", {"threads"});
+  c.threads = r.count(*p, "processing.", "threads").value_or(c.threads);
+  if (c.threads > 256) r.fail(p->get("threads"), "processing.threads", "must be 0 (automatic) .. 256");
+}
+
 void read_record(const toml::table& t, const TomlReader& r, const std::filesystem::path& file, DaemonConfig& c) {
   const auto* rec = r.table(t, "", "record");
   if (!rec) return;
@@ -180,6 +190,11 @@ bool is_loopback(const std::string& address) {
   return !e && a.is_loopback();
 }
 
+std::size_t auto_threads(std::size_t macs, std::size_t hardware) {
+  constexpr std::size_t kMacsPerThread = 50'000;
+  return std::clamp<std::size_t>(macs / kMacsPerThread, 1, std::max<std::size_t>(1, hardware));
+}
+
 double configured_fs(const DaemonConfig& c) {
   return c.source_type == "attys" ? io::attys::rate_hz(c.attys.settings.rate) : c.replay.fs.value_or(250.0);
 }
@@ -187,10 +202,11 @@ double configured_fs(const DaemonConfig& c) {
 DaemonConfig load_config(const std::filesystem::path& file) {
   const auto t = TomlReader::parse_file(file);
   const TomlReader r(file.string());
-  r.only(t, "", {"source", "channel", "stream", "record", "dnf", "prefilter", "baselines"});
+  r.only(t, "", {"source", "channel", "processing", "stream", "record", "dnf", "prefilter", "baselines"});
   DaemonConfig c;
   read_source(t, r, file, c);
   read_channels(t, r, c);
+  read_processing(t, r, c);
   read_stream(t, r, c);
   read_record(t, r, file, c);
   if (c.stream_id.empty()) c.stream_id = derived_stream_id(c);

@@ -43,11 +43,36 @@ std::vector<dnf::BankChannel> bank_channels(const DaemonConfig& config, const io
   for (std::size_t i = 0; i < config.channels.size(); ++i) {
     const auto& spec = config.channels[i];
     const std::string key = "channel[" + std::to_string(i) + "]";
+    const auto resolved = spec.settings.resolve(source.fs());
     channels.push_back({{find_channel(source.channels(), spec.signal, key + ".signal"),
                          find_channel(source.channels(), spec.reference, key + ".reference")},
-                        spec.settings.resolve(source.fs()).canceller});
+                        resolved.canceller,
+                        resolved.single_precision});
   }
   return channels;
+}
+
+// The bank over its threads: as configured, or automatically from the
+// nets' multiply-adds per frame.
+dnf::CancellerBank make_bank(const DaemonConfig& config, const io::Source& source) {
+  auto channels = bank_channels(config, source);
+  std::size_t threads = config.threads;
+  if (threads == 0) {
+    std::size_t macs = 0;
+    for (const auto& c : channels) {
+      std::size_t inputs = c.config.dnf.taps;
+      for (const std::size_t n : c.config.dnf.layer_sizes()) {
+        macs += n * inputs;
+        inputs = n;
+      }
+    }
+    threads = auto_threads(macs, std::thread::hardware_concurrency());
+  }
+  return dnf::CancellerBank(
+      std::move(channels), source.channels().size(),
+      config.trigger.empty() ? std::nullopt
+                             : std::optional(find_channel(source.channels(), config.trigger, "stream.trigger")),
+      threads);
 }
 
 // What a chain streams: the DNF output, then each baseline it computes.
@@ -71,7 +96,7 @@ std::vector<StreamedChannel> streamed_channels(const DaemonConfig& config, const
   std::vector<StreamedChannel> out;
   for (std::size_t i = 0; i < bank.size(); ++i) {
     const auto& spec = config.channels[i];
-    for (const auto& col : streamed_columns(bank.chain(i).config())) {
+    for (const auto& col : streamed_columns(bank.config(i))) {
       const bool dnf = col.output == dnf::Output::dnf;
       out.push_back({dnf ? spec.label : spec.label + "_" + std::string(col.label), spec.unit, i, col.field});
     }
@@ -86,9 +111,7 @@ class Pipeline final : public io::SourceListener {
   Pipeline(const DaemonConfig& config, io::Source& source)
       : config_(config),
         source_(source),
-        bank_(bank_channels(config, source), source.channels().size(),
-              config.trigger.empty() ? std::nullopt
-                                     : std::optional(find_channel(source.channels(), config.trigger, "stream.trigger"))),
+        bank_(make_bank(config, source)),
         streamed_(streamed_channels(config, bank_)) {
     raw_.resize(source.channels().size());
     row_.resize(raw_.size() + streamed_.size());
@@ -164,18 +187,19 @@ class Pipeline final : public io::SourceListener {
     j["lines_malformed"] = c.malformed.load();
     j["reconnects"] = c.reconnects.load();
     j["last_sample"] = last_sample_;
+    j["threads"] = bank_.threads();
     j["gaps"] = nlohmann::json::array();
     for (const auto& g : gaps_) j["gaps"].push_back({{"first", g.first}, {"count", g.count}, {"reason", g.reason}});
     j["divergence_events"] = nlohmann::json::object();
     for (std::size_t i = 0; i < bank_.size(); ++i) {
-      j["divergence_events"][config_.channels[i].label] = bank_.chain(i).dnf().divergence_events();
+      j["divergence_events"][config_.channels[i].label] = bank_.divergence_events(i);
     }
     // The do-no-harm indicator (dnf::SignalLossMonitor): output over input
     // power below half the reference high-pass, where a noise remover can
     // take little out; a drop means the DNF is probably removing signal.
     j["signal_loss"] = nlohmann::json::object();
     for (std::size_t i = 0; i < bank_.size(); ++i) {
-      if (const auto& m = bank_.chain(i).signal_loss()) {
+      if (const auto& m = bank_.signal_loss(i)) {
         j["signal_loss"][config_.channels[i].label] = {{"band_hz", {m->low(), m->high()}},
                                                        {"recent_change_db", m->recent_change_db()},
                                                        {"overall_change_db", m->overall_change_db()},
@@ -224,7 +248,7 @@ class Pipeline final : public io::SourceListener {
   std::mutex mutex_;
 };
 
-nlohmann::json filter_metadata(const dnf::CancellerConfig& c) {
+nlohmann::json filter_metadata(const dnf::CancellerConfig& c, bool single_precision) {
   nlohmann::json baselines = nlohmann::json::array();
   for (const auto& col : streamed_columns(c)) {
     if (col.output != dnf::Output::dnf) baselines.push_back(col.label);
@@ -232,7 +256,8 @@ nlohmann::json filter_metadata(const dnf::CancellerConfig& c) {
   return {{"taps", c.dnf.taps}, {"layers", c.dnf.layers}, {"learning_rate", c.dnf.learning_rate},
           {"delay_samples", c.dnf.delay()}, {"warmup_samples", c.dnf.warmup},
           {"signal_highpass_hz", c.prefilter.signal_highpass}, {"reference_highpass_hz", c.prefilter.reference_highpass},
-          {"mains_hz", c.prefilter.mains}, {"baselines", baselines}};
+          {"mains_hz", c.prefilter.mains}, {"baselines", baselines},
+          {"arithmetic", single_precision ? "float" : "double"}};
 }
 
 nlohmann::json metadata(const DaemonConfig& config, io::Source& source, Pipeline& pipeline, const StreamServer& server) {
@@ -244,7 +269,7 @@ nlohmann::json metadata(const DaemonConfig& config, io::Source& source, Pipeline
   for (const auto& s : pipeline.streamed()) {
     const auto& spec = config.channels[s.chain];
     j["channels"].push_back({{"label", s.label}, {"unit", s.unit}, {"signal", spec.signal}, {"reference", spec.reference},
-                             {"filter", filter_metadata(pipeline.bank().chain(s.chain).config())}});
+                             {"filter", filter_metadata(pipeline.bank().config(s.chain), pipeline.bank().chain(s.chain).index() == 1)}});
   }
   if (pipeline.bank().trigger()) j["channels"].push_back({{"label", config.trigger}, {"unit", ""}, {"trigger", true}});
   j["counters"] = pipeline.status();

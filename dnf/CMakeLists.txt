@@ -4,8 +4,8 @@ find_package(Eigen3 3.3 REQUIRED NO_MODULE)
 pkg_check_modules(SLEEF REQUIRED IMPORTED_TARGET sleef)
 dnfkit_library(dnf
   SOURCES src/activation.cpp src/backprop.cpp src/closed_loop_controller.cpp src/deep_neuronal_filter.cpp src/learning_rules.cpp src/network.cpp
-          src/noise_canceller.cpp src/text_format.cpp src/kernels/dispatch.cpp src/kernels/kernels_baseline.cpp
-  PUBLIC dnfkit::dsp Eigen3::Eigen
+          src/noise_canceller.cpp src/text_format.cpp src/kernels/dispatch.cpp src/kernels/kernels_baseline.cpp src/worker_pool.cpp
+  PUBLIC dnfkit::dsp Eigen3::Eigen Threads::Threads
   PRIVATE PkgConfig::SLEEF)
 # Lets tests forbid Eigen heap allocation on the per-sample path (a flag
 # check on Eigen's malloc; defined for every user so all units agree).

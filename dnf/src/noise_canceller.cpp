@@ -1,6 +1,7 @@
 #include "dnfkit/dnf/noise_canceller.hpp"
 
 #include <algorithm>
+#include <thread>
 #include <cmath>
 #include <stdexcept>
 #include <string>
@@ -286,7 +287,7 @@ template class BasicNoiseCanceller<double>;
 template class BasicNoiseCanceller<float>;
 
 CancellerBank::CancellerBank(std::vector<BankChannel> channels, std::size_t frame_width,
-                             std::optional<std::size_t> trigger)
+                             std::optional<std::size_t> trigger, std::size_t threads)
     : frame_width_(frame_width), trigger_(trigger) {
   if (channels.empty()) throw std::invalid_argument("CancellerBank: no channel to clean");
   if (trigger_ && *trigger_ >= frame_width_) {
@@ -300,9 +301,52 @@ CancellerBank::CancellerBank(std::vector<BankChannel> channels, std::size_t fram
                                   std::to_string(frame_width_) + " channels");
     }
     routes_.push_back(c.route);
-    chains_.emplace_back(c.config);
+    if (c.single_precision) {
+      chains_.emplace_back(std::in_place_index<1>, c.config);
+    } else {
+      chains_.emplace_back(std::in_place_index<0>, c.config);
+    }
   }
   out_.resize(chains_.size());
+  if (threads == 0) threads = std::max(1u, std::thread::hardware_concurrency());
+  threads = std::min(threads, chains_.size());
+  // Contiguous groups of about equal cost: a net's multiply-adds per sample
+  // plus the baselines' taps.
+  std::vector<double> cost;
+  double total = 0;
+  for (const auto& chain : chains_) {
+    // float moves half the bytes: about half the time of double per weight.
+    cost.push_back(std::visit(
+        [](const auto& c) {
+          const double scale = sizeof(typename std::decay_t<decltype(c)>::Scalar) == sizeof(float) ? 0.5 : 1.0;
+          return scale * static_cast<double>(c.dnf().network().connections() + 2 * c.config().dnf.taps);
+        },
+        chain));
+    total += cost.back();
+  }
+  group_start_ = {0};
+  double done = 0;
+  for (std::size_t c = 0; c < chains_.size() && group_start_.size() < threads; ++c) {
+    done += cost[c];
+    const std::size_t left = chains_.size() - (c + 1), groups_left = threads - group_start_.size();
+    if (done >= total * static_cast<double>(group_start_.size()) / static_cast<double>(threads) || left == groups_left) {
+      group_start_.push_back(c + 1);
+    }
+  }
+  group_start_.push_back(chains_.size());
+  if (threads > 1) pool_ = std::make_unique<WorkerPool>(threads);
+}
+
+template <class Step>
+void CancellerBank::for_each_chain(Step&& step) {
+  if (!pool_) {
+    for (std::size_t c = 0; c < chains_.size(); ++c) step(c);
+    return;
+  }
+  auto group = [&](std::size_t g) {
+    for (std::size_t c = group_start_[g]; c < group_start_[g + 1]; ++c) step(c);
+  };
+  pool_->run(group);
 }
 
 std::span<const CleanedSample> CancellerBank::process(std::span<const double> frame) {
@@ -312,19 +356,23 @@ std::span<const CleanedSample> CancellerBank::process(std::span<const double> fr
   }
   const double trigger = trigger_ ? frame[*trigger_] : 0.0;
   if (std::isfinite(trigger)) last_trigger_ = trigger;
-  for (std::size_t c = 0; c < chains_.size(); ++c) {
-    out_[c] = chains_[c].process(frame[routes_[c].signal], frame[routes_[c].reference], trigger);
-  }
+  for_each_chain([&](std::size_t c) {
+    out_[c] = std::visit(
+        [&](auto& chain) { return chain.process(frame[routes_[c].signal], frame[routes_[c].reference], trigger); },
+        chains_[c]);
+  });
   return out_;
 }
 
 std::span<const CleanedSample> CancellerBank::bridge() {
-  for (std::size_t c = 0; c < chains_.size(); ++c) out_[c] = chains_[c].bridge(last_trigger_);
+  for_each_chain([&](std::size_t c) {
+    out_[c] = std::visit([&](auto& chain) { return chain.bridge(last_trigger_); }, chains_[c]);
+  });
   return out_;
 }
 
 void CancellerBank::restart() {
-  for (auto& c : chains_) c.restart();
+  for_each_chain([&](std::size_t c) { std::visit([](auto& chain) { chain.restart(); }, chains_[c]); });
 }
 
 }  // namespace dnfkit::dnf

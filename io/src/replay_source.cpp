@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <cmath>
 #include <stdexcept>
+#include <string>
 #include <thread>
 
 namespace dnfkit::io {
@@ -27,6 +28,13 @@ void ReplaySource::run(SourceListener& listener, std::stop_token stop) {
   using Clock = std::chrono::steady_clock;
   std::vector<double> values(channels_.size());
   const auto start = Clock::now();
+  if (config_.real_time) {
+    // Frame k is due at start + k / fs: with this origin (CLOCK_MONOTONIC on
+    // Linux) a client can measure the latency the daemon adds to every frame.
+    listener.on_status("replay: real-time schedule from steady clock " +
+                       std::to_string(std::chrono::duration_cast<std::chrono::nanoseconds>(start.time_since_epoch()).count()) +
+                       " ns");
+  }
   const std::size_t n = recording_.samples();
   for (std::uint64_t sample = 0; !stop.stop_requested(); ++sample) {
     const std::size_t i = static_cast<std::size_t>(sample % n);

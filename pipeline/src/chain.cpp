@@ -21,7 +21,8 @@ std::variant<dnf::NoiseCanceller, dnf::NoiseCancellerFloat> make(const ChainConf
 template <class T>
 CleanedRecording run_chain(dnf::BasicNoiseCanceller<T>& chain, std::span<const double> signal,
                            std::span<const double> reference, std::span<const double> trigger,
-                           const ProgressCallback& progress, std::span<const LinkGap> gaps, std::size_t before) {
+                           const ProgressCallback& progress, std::span<const LinkGap> gaps, std::size_t before,
+                           double& previous_trigger) {
   const std::size_t n = signal.size(), layers = chain.dnf().network().size();
   if (reference.size() != n || trigger.size() != n) {
     throw std::invalid_argument("clean: signal, reference and trigger differ in length");
@@ -38,7 +39,6 @@ CleanedRecording run_chain(dnf::BasicNoiseCanceller<T>& chain, std::span<const d
   for (auto& column : out.channels) column.reserve(n);
   r.distances.resize(layers);
   const auto distance_step = std::max<std::size_t>(1, static_cast<std::size_t>(fs / 10));
-  double previous_trigger = 0.0;
   std::size_t next_gap = 0;
   for (std::size_t i = 0; i < n; ++i) {
     while (next_gap < gaps.size() && gaps[next_gap].first + gaps[next_gap].count <= i) ++next_gap;
@@ -51,7 +51,9 @@ CleanedRecording run_chain(dnf::BasicNoiseCanceller<T>& chain, std::span<const d
     }
     const auto s = gap ? chain.bridge(trigger[i]) : chain.process(signal[i], reference[i], trigger[i]);
     for (std::size_t c = 0; c < columns.size(); ++c) out.channels[c + 1].push_back(s.*columns[c].field);
-    if (s.trigger > 0.5 && (i == 0 || previous_trigger <= 0.5)) out.events.push_back({i, "trigger"});
+    // The trigger's level carries over from the last call: a pulse across
+    // two chunks is one event.
+    if (s.trigger > 0.5 && previous_trigger <= 0.5) out.events.push_back({i, "trigger"});
     previous_trigger = s.trigger;
     if ((before + i) % distance_step == 0) {
       r.distance_times.push_back(static_cast<double>(before + i) / fs);
@@ -91,7 +93,7 @@ Chain::Chain(const ChainConfig& config) : config_(config), chain_(make(config)) 
 CleanedRecording Chain::run(std::span<const double> signal, std::span<const double> reference,
                             std::span<const double> trigger, const ProgressCallback& progress,
                             std::span<const LinkGap> gaps) {
-  auto r = std::visit([&](auto& c) { return run_chain(c, signal, reference, trigger, progress, gaps, samples_); }, chain_);
+  auto r = std::visit([&](auto& c) { return run_chain(c, signal, reference, trigger, progress, gaps, samples_, last_trigger_); }, chain_);
   samples_ += signal.size();
   return r;
 }

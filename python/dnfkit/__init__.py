@@ -87,7 +87,7 @@ _SETTINGS_DOC = """
     settling time + taps, ...), as in ``dnfkit clean``.
 
     The keys:
-""" 
+"""
 
 
 class CleanResult(dict):
@@ -218,15 +218,21 @@ def clean(signal: Any, reference: Any, fs: float, trigger: Any = None, *, config
     bit for bit. ``load_chain`` starts from a saved chain (its settings apply, and settings given
     must agree); ``config`` reads a TOML file's chain sections (keywords win).
     """
-    if load_chain is not None:
-        if config is not None:
-            raise ValueError("clean: give config or load_chain, not both (a loaded chain brings its settings)")
-        chain = Chain.load(load_chain, **settings)
-        if chain.fs != fs:
-            raise ValueError(f"{_os.fspath(load_chain)}: the chain ran at {chain.fs:.10g} Hz, the recording is at {fs:.10g} Hz")
-    else:
-        chain = Chain(fs, config=config, **settings)
-    return chain.run(signal, reference, trigger)
+    return _chain_for("clean", fs, config, load_chain, settings).run(signal, reference, trigger)
+
+
+def _chain_for(caller: str, fs: float, config: Optional[str], load_chain: "Optional[str | _os.PathLike[str]]",
+               settings: Dict[str, Any]) -> Chain:
+    """The chain of :func:`clean` and :func:`dnfkit.mne.clean_raw`: ``Chain.load(load_chain)`` (``--load-chain``,
+    at the recording's fs) or ``Chain(fs, config=config)``, with ``settings``."""
+    if load_chain is None:
+        return Chain(fs, config=config, **settings)
+    if config is not None:
+        raise ValueError(f"{caller}: give config or load_chain, not both (a loaded chain brings its settings)")
+    chain = Chain.load(load_chain, **settings)
+    if chain.fs != fs:
+        raise ValueError(f"{_os.fspath(load_chain)}: the chain ran at {chain.fs:.10g} Hz, the recording is at {fs:.10g} Hz")
+    return chain
 
 
 clean.__doc__ = (clean.__doc__ or "") + _SETTINGS_DOC + _settings_help()

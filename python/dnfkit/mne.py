@@ -14,7 +14,7 @@ from typing import Any, Iterable, Optional, Sequence, Union
 
 import numpy as np
 
-from . import Chain, CleanResult
+from . import CleanResult, _chain_for
 
 __all__ = ["clean_raw", "WARMUP_DESCRIPTION", "END_DESCRIPTION"]
 
@@ -71,18 +71,13 @@ def clean_raw(raw: Any, signal: str = "Cz", reference: str = "Ring", *, name: Op
             raise ValueError(f"clean_raw: {role} channel '{ch}' is not in the recording (channels: "
                              f"{', '.join(raw.ch_names)})")
     wanted = _baselines_wanted(baselines)
-    for b in _BASELINES:  # compute only the baselines asked for, unless the settings say otherwise
-        if b not in settings and not any(isinstance(v, dict) and b in v for v in settings.values()):
-            if load_chain is None:
+    if load_chain is None:  # compute only the baselines asked for, unless the settings name them
+        for b in _BASELINES:  # (as keys or dotted: baselines={...} is this function's own argument)
+            if b not in settings and f"baselines.{b}" not in settings:
                 settings[b] = b in wanted
     fs = float(raw.info["sfreq"])
     data = raw.get_data(picks=[signal, reference])
-    if load_chain is not None:
-        chain = Chain.load(load_chain, **settings)
-        if chain.fs != fs:
-            raise ValueError(f"{load_chain}: the chain ran at {chain.fs:.10g} Hz, the recording is at {fs:.10g} Hz")
-    else:
-        chain = Chain(fs, config=config, **settings)
+    chain = _chain_for("clean_raw", fs, config, load_chain, settings)
     result: CleanResult = chain.run(np.ascontiguousarray(data[0]), np.ascontiguousarray(data[1]))
     d = result.delay
     n = data.shape[1]

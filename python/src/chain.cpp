@@ -344,10 +344,15 @@ class Chain {
   }
 
   [[nodiscard]] const pipeline::Chain& chain() const noexcept { return chain_; }
+  /// Read under the lock: run() changes it without the GIL (config and delay never change).
+  [[nodiscard]] std::size_t samples_run() const {
+    std::lock_guard lock(mutex_);
+    return chain_.samples();
+  }
 
  private:
   pipeline::Chain chain_;
-  std::mutex mutex_;
+  mutable std::mutex mutex_;
 };
 
 // Recordings and the simulator ------------------------------------------------
@@ -511,7 +516,8 @@ call's remover and delayed signal.)doc")
       .def_static(
           "load", [](const py::object& path, bool single) { return Dnf::load(path_of(path), single); }, "path"_a,
           py::kw_only(), "float"_a = false,
-          "A filter saved by save() (or the C++ side), to resume exactly; float=True for a single-precision one.")
+          "A filter saved by save() (or the C++ side): its settings and weights, the delay lines from rest; "
+          "float=True for a single-precision one.")
       .def(py::pickle([](const Dnf& f) { return py::make_tuple(f.single(), f.text()); },
                       [](const py::tuple& t) {
                         if (t.size() != 2) throw py::value_error("DeepNeuronalFilter: bad pickled state");
@@ -554,7 +560,7 @@ void bind_pipeline(py::module_& m) {
       .def("save", &Chain::save, "path"_a, "Writes the whole trained chain (TOML), atomically.")
       .def_property_readonly("fs", [](const Chain& c) { return c.chain().config().canceller.fs; }, "Sampling rate, Hz.")
       .def_property_readonly("delay", [](const Chain& c) { return c.chain().delay(); }, "The DNF's delay, samples.")
-      .def_property_readonly("samples", [](const Chain& c) { return c.chain().samples(); }, "Samples run so far.")
+      .def_property_readonly("samples", &Chain::samples_run, "Samples run so far.")
       .def_property_readonly("settings", [](const Chain& c) { return settings_dict(c.chain().config()); },
                              "Every setting that runs, {'section.key': value}.");
 

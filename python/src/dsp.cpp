@@ -123,16 +123,18 @@ class SosFilter {
     return py::dtype(f_.index() == 0 ? "float64" : "float32");
   }
   [[nodiscard]] std::size_t nonfinite_events() const {
+    std::lock_guard lock(mutex_);
     return std::visit([](const auto& f) { return f.nonfinite_events(); }, f_);
   }
 
   /// scipy's zi layout: (n_sections, 2), z1 and z2 of each section.
   [[nodiscard]] py::array state() const {
     return std::visit(
-        [](const auto& f) -> py::array {
+        [this](const auto& f) -> py::array {
           using T = typename std::decay_t<decltype(f.memory())>::value_type;
+          py::array_t<T> a({static_cast<py::ssize_t>(f.sections().size()), py::ssize_t{2}});
+          std::lock_guard lock(mutex_);
           const auto m = f.memory();
-          py::array_t<T> a({static_cast<py::ssize_t>(m.size() / 2), py::ssize_t{2}});
           std::copy(m.begin(), m.end(), a.mutable_data());
           return a;
         },
@@ -179,7 +181,7 @@ class SosFilter {
 
   std::variant<dsp::BiquadCascade<double>, dsp::BiquadCascade<float>> f_{std::in_place_index<0>,
                                                                          std::vector<dsp::SecondOrderSection>{{}}};
-  std::mutex mutex_;
+  mutable std::mutex mutex_;  // filter() runs without the GIL: every access to the state takes it
 };
 
 // LMS / NLMS --------------------------------------------------------------
@@ -243,9 +245,12 @@ class Lms {
 
   [[nodiscard]] py::array weights() const {
     return std::visit(
-        [](const auto& f) -> py::array {
+        [this](const auto& f) -> py::array {
+          std::unique_lock lock(mutex_);
           const auto w = f.weights();
-          return to_array(std::vector<std::decay_t<decltype(w[0])>>(w.begin(), w.end()));
+          std::vector<std::decay_t<decltype(w[0])>> copy(w.begin(), w.end());
+          lock.unlock();
+          return to_array(copy);
         },
         f_);
   }
@@ -268,6 +273,7 @@ class Lms {
     std::visit([](auto& f) { f.reset_weights(); }, f_);
   }
   [[nodiscard]] std::size_t nonfinite_events() const {
+    std::lock_guard lock(mutex_);
     return std::visit([](const auto& f) { return f.nonfinite_events(); }, f_);
   }
   [[nodiscard]] const dsp::LmsConfig& config() const {
@@ -277,7 +283,7 @@ class Lms {
 
  private:
   std::variant<dsp::LmsFilter<double>, dsp::LmsFilter<float>> f_{std::in_place_index<0>, dsp::LmsConfig{}};
-  std::mutex mutex_;
+  mutable std::mutex mutex_;  // filter()/adapt() run without the GIL: every access to the state takes it
 };
 
 // Welch -------------------------------------------------------------------

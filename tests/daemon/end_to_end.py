@@ -308,6 +308,8 @@ bad = {
                       'reference = "outer"\n', "bad.toml:6: dnf.normalise: expected true or false, got the integer 3"),
     "old inline chain key": ('[source]\ntype = "replay"\nfile = "fast.tsv"\nfs = 1000\n[[channel]]\nsignal = "inner"\n'
                              'reference = "outer"\ntaps = 20\n', "bad.toml:8: channel[0].taps: unknown key"),
+    "bad threads": ('[source]\ntype = "replay"\nfile = "fast.tsv"\nfs = 1000\n[[channel]]\nsignal = "inner"\nreference = "outer"\n'
+                    '[processing]\nthreads = 1000\n', "bad.toml:9: processing.threads: must be 0 (automatic) .. 256"),
     "TOML syntax": ('[source\n', "bad.toml:1"),
 }
 for what, (text, expect) in bad.items():

@@ -5,10 +5,14 @@
 #include <limits>
 #include <numbers>
 #include <sstream>
+#include <stdexcept>
+#include <thread>
+#include <vector>
 
 #include "dnfkit/datasets/simulator.hpp"
 #include "dnfkit/dnf/deep_neuronal_filter.hpp"
 #include "dnfkit/dnf/noise_canceller.hpp"
+#include "dnfkit/dnf/worker_pool.hpp"
 #include "dnfkit/dsp/quality.hpp"
 #include "dnfkit/dsp/welch.hpp"
 #include "support/reference.hpp"
@@ -223,7 +227,7 @@ TEST(CancellerBank, ChannelsWithOwnSettingsOrSharedReferencesAndATrigger) {
     ASSERT_EQ(out[0].trigger, want.trigger);  // delayed by chain 0's D
     ASSERT_EQ(out[1].dnf, alone_other.process(b[i], 0.5 * a[i], trigger).dnf);
   }
-  EXPECT_EQ(bank.chain(1).delay(), 15u);
+  EXPECT_EQ(bank.delay(1), 15u);
   EXPECT_THROW(CancellerBank({{{0, 3}, config}}, 3), std::invalid_argument);
   EXPECT_THROW(CancellerBank({{{0, 1}, config}}, 3, 3), std::invalid_argument);  // trigger outside the frame
   EXPECT_THROW(CancellerBank({}, 3), std::invalid_argument);
@@ -306,4 +310,75 @@ TEST(DeepNeuronalFilterFloat, CleansLikeTheDoubleFilter) {
   std::stringstream file;
   f.save(file);
   EXPECT_EQ(DeepNeuronalFilterFloat::load(file).network().weight_distance(0), f.network().weight_distance(0));
+}
+
+// Chains shared out over threads: every frame's results equal those of one
+// thread bit for bit (each chain sees its samples in order), through
+// processing, bridged gaps and restarts; the groups are contiguous, cover
+// every chain and balance the nets' cost.
+TEST(CancellerBank, ThreadsGiveTheResultsOfOneThread) {
+  auto small = CancellerConfig::defaults_for(250.0);
+  small.dnf.taps = 20;
+  small.dnf.warmup = small.default_warmup();
+  const auto big = CancellerConfig::defaults_for(250.0);  // 50 taps: about 6x the work of 20
+  std::vector<BankChannel> channels;
+  for (std::size_t c = 0; c < 7; ++c) channels.push_back({{c % 2, 2}, c < 2 ? big : small});
+  const auto a = test::splitmix64_uniform(30, 1500), b = test::splitmix64_uniform(31, 1500);
+  CancellerBank one(channels, 3), three(channels, 3, std::nullopt, 3);
+  ASSERT_EQ(one.threads(), 1u);
+  ASSERT_EQ(three.threads(), 3u);
+  EXPECT_EQ(three.first(0), 0u);
+  EXPECT_EQ(three.first(3), 7u);
+  for (std::size_t g = 0; g < 3; ++g) EXPECT_LT(three.first(g), three.first(g + 1)) << "group " << g << " is empty";
+  EXPECT_EQ(three.first(1), 1u) << "the first 50-tap chain costs about a third of the bank";
+  for (std::size_t i = 0; i < a.size(); ++i) {
+    if (i == 700) {
+      one.restart();
+      three.restart();
+    }
+    const std::vector<double> frame{a[i], b[i], 0.3 * a[i] + 0.2 * b[i]};
+    const bool gap = i % 97 == 5;
+    const auto x = gap ? one.bridge() : one.process(frame);
+    const auto y = gap ? three.bridge() : three.process(frame);
+    for (std::size_t c = 0; c < channels.size(); ++c) {
+      ASSERT_EQ(x[c].dnf, y[c].dnf) << "sample " << i << " chain " << c;
+      ASSERT_EQ(x[c].lms, y[c].lms) << "sample " << i << " chain " << c;
+    }
+  }
+  // A chain in float is NoiseCancellerFloat's, bit for bit.
+  CancellerBank mixed({{{0, 2}, small}, {{1, 2}, small, true}}, 3, std::nullopt, 2);
+  NoiseCanceller alone_double(small);
+  NoiseCancellerFloat alone_float(small);
+  for (std::size_t i = 0; i < 500; ++i) {
+    const std::vector<double> frame{a[i], b[i], 0.3 * a[i] + 0.2 * b[i]};
+    const auto out = mixed.process(frame);
+    ASSERT_EQ(out[0].dnf, alone_double.process(a[i], frame[2]).dnf);
+    ASSERT_EQ(out[1].dnf, alone_float.process(b[i], frame[2]).dnf);
+  }
+  EXPECT_EQ(mixed.chain(1).index(), 1u);
+  // More threads than chains: one per chain.
+  EXPECT_EQ(CancellerBank({{{0, 1}, small}}, 2, std::nullopt, 4).threads(), 1u);
+}
+
+// The pool runs every part once per job, part 0 on the caller, and passes
+// a part's exception to the caller without losing the pool.
+TEST(WorkerPool, RunsEveryPartOnceAndRethrows) {
+  WorkerPool pool(3);
+  ASSERT_EQ(pool.size(), 3u);
+  std::vector<int> runs(3, 0);
+  const auto caller = std::this_thread::get_id();
+  bool part0_on_caller = false;
+  auto job = [&](std::size_t part) {
+    ++runs[part];
+    if (part == 0) part0_on_caller = std::this_thread::get_id() == caller;
+  };
+  for (int k = 0; k < 1000; ++k) pool.run(job);
+  EXPECT_EQ(runs, (std::vector<int>{1000, 1000, 1000}));
+  EXPECT_TRUE(part0_on_caller);
+  auto failing = [](std::size_t part) {
+    if (part == 2) throw std::runtime_error("part 2 failed");
+  };
+  EXPECT_THROW(pool.run(failing), std::runtime_error);
+  pool.run(job);  // still usable
+  EXPECT_EQ(runs[2], 1001);
 }

@@ -26,7 +26,10 @@ endforeach()
 # The Python package, where it was built: importable from the prefix's
 # lib/python3/dist-packages (Debian's python3 path) with PYTHONPATH.
 set(_python_dir ${WORK_DIR}/prefix/lib/python3/dist-packages)
-if(PYTHON AND EXISTS ${_python_dir}/dnfkit/__init__.py)
+if(PYTHON)
+  if(NOT EXISTS ${_python_dir}/dnfkit/__init__.py)
+    message(FATAL_ERROR "the bindings were built, but cmake --install put no package in ${_python_dir}")
+  endif()
   execute_process(COMMAND ${CMAKE_COMMAND} -E env PYTHONPATH=${_python_dir} ${PYTHON} -c
                           "import dnfkit, dnfkit.mne; assert dnfkit.__file__.startswith('${_python_dir}'); print(dnfkit.__version__)"
                   RESULT_VARIABLE rc)

@@ -201,9 +201,13 @@ TEST(Chain, ColumnsAreTheSchemasForTheComputedOutputs) {
 // the time axis and the weight-distance samples (the Python bindings
 // stream through this).
 TEST(Chain, ChunkedRunsEqualOneRun) {
-  const auto rec = datasets::simulate({.seconds = 10.0, .seed = 24});
+  auto rec = datasets::simulate({.seconds = 10.0, .seed = 24});
+  // Pulses 50 samples long every 0.7 s, so that chunk boundaries fall inside them.
+  for (std::size_t i = 0; i < rec.trigger.size(); ++i) rec.trigger[i] = i % 175 < 50 ? 1.0 : 0.0;
   const auto config = ChainSettings{}.resolve(rec.fs);
   const auto whole = clean(config, rec.inner, rec.outer, rec.trigger);
+  ASSERT_GT(whole.output.events.size(), 5u);
+  std::vector<std::size_t> events;
   Chain chain(config);
   const std::span<const double> s(rec.inner), r(rec.outer), t(rec.trigger);
   std::vector<std::vector<double>> columns(whole.output.channels.size());
@@ -213,6 +217,7 @@ TEST(Chain, ChunkedRunsEqualOneRun) {
   while (done < s.size()) {
     const std::size_t n = std::min(size, s.size() - done);
     const auto part = chain.run(s.subspan(done, n), r.subspan(done, n), t.subspan(done, n));
+    for (const auto& e : part.output.events) events.push_back(done + e.sample);
     for (std::size_t c = 0; c < columns.size(); ++c) {
       columns[c].insert(columns[c].end(), part.output.channels[c].begin(), part.output.channels[c].end());
     }
@@ -227,4 +232,7 @@ TEST(Chain, ChunkedRunsEqualOneRun) {
   EXPECT_EQ(columns, whole.output.channels);
   EXPECT_EQ(distance_times, whole.distance_times);
   EXPECT_EQ(distances, whole.distances);
+  std::vector<std::size_t> whole_events;
+  for (const auto& e : whole.output.events) whole_events.push_back(e.sample);
+  EXPECT_EQ(events, whole_events);
 }

@@ -72,3 +72,12 @@ def identical(a, b):
         return False
     bits = np.uint64 if a.itemsize == 8 else np.uint32
     return bool(np.array_equal(a.view(bits), b.view(bits)))
+
+
+def chunks(n, sizes):
+    """Slices over range(n) of the sizes in turn (the last one cut at n)."""
+    i, k = 0, 0
+    while i < n:
+        m = sizes[k % len(sizes)]
+        yield slice(i, min(i + m, n))
+        i, k = i + m, k + 1

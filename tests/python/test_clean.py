@@ -4,7 +4,7 @@ import numpy as np
 import pytest
 
 import dnfkit
-from conftest import identical, read_tsv, run_tool
+from conftest import chunks, identical, read_tsv, run_tool
 
 
 def cli_clean(tool, sim_path, out, *flags):
@@ -53,11 +53,7 @@ def test_chunked_runs_equal_one_run(sim, single):
     whole = dnfkit.Chain(250.0, float=single).run(s, r, t)
     for sizes in ([1], [32], [1024], [1, 7, 100, 3, 999]):
         chain = dnfkit.Chain(250.0, float=single)
-        parts, i, k = [], 0, 0
-        while i < n:
-            m = sizes[k % len(sizes)]
-            parts.append(chain.run(s[i:i + m], r[i:i + m], t[i:i + m]))
-            i, k = i + m, k + 1
+        parts = [chain.run(s[sl], r[sl], t[sl]) for sl in chunks(n, sizes)]
         assert chain.samples == n
         for name in whole:
             assert identical(np.concatenate([p[name] for p in parts]), whole[name]), (sizes, name)
@@ -76,7 +72,7 @@ def test_saved_chains_are_the_clis(tool, sim, tmp_path):
     # Continuing from it: the CLI's --load-chain and Chain.load / clean(load_chain=...).
     expected = cli_clean(tool, path, tmp_path / "b.tsv", "--load-chain", tmp_path / "cli.toml")
     loaded = dnfkit.Chain.load(tmp_path / "py.toml")
-    assert loaded.settings == chain.settings and loaded.delay == 20
+    assert loaded.settings == chain.settings and loaded.delay == chain.delay == 40 // 2
     got = loaded.run(rec["inner"], rec["outer"], rec["trigger"])
     again = dnfkit.clean(rec["inner"], rec["outer"], 250.0, rec["trigger"], load_chain=str(tmp_path / "cli.toml"), taps=40)
     for name in expected:
@@ -130,4 +126,9 @@ def test_the_stubs_cover_the_package():
     assert set(dnfkit.__all__) <= names, set(dnfkit.__all__) - names
     stub = next(n for n in tree.body if isinstance(n, ast.ClassDef) and n.name == "DeepNeuronalFilter")
     init = next(n for n in stub.body if isinstance(n, ast.FunctionDef) and n.name == "__init__")
-    assert [a.arg for a in init.args.kwonlyargs] == list(dnfkit.DeepNeuronalFilter().config)
+    config = dnfkit.DeepNeuronalFilter().config
+    assert [a.arg for a in init.args.kwonlyargs] == list(config)
+    # The stub's defaults are the C++ DnfConfig's (delay: None, meaning taps // 2).
+    defaults = {a.arg: ast.literal_eval(d) for a, d in zip(init.args.kwonlyargs, init.args.kw_defaults)}
+    assert defaults.pop("delay") is None and config.pop("delay") == config["taps"] // 2
+    assert defaults == config

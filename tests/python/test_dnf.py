@@ -8,7 +8,7 @@ import numpy as np
 import pytest
 
 import dnfkit
-from conftest import identical, read_tsv, run_tool
+from conftest import chunks, identical, read_tsv, run_tool
 
 
 @pytest.mark.parametrize("single", [False, True], ids=["double", "float"])
@@ -45,14 +45,6 @@ def test_weight_distances_follow_the_clis(tool, sim, tmp_path):
         assert len(d) == 3
         for layer in range(3):
             assert d[layer] == expected[f"layer{layer + 1}"][row]
-
-
-def chunks(n, sizes):
-    i, k = 0, 0
-    while i < n:
-        m = sizes[k % len(sizes)]
-        yield slice(i, min(i + m, n))
-        i, k = i + m, k + 1
 
 
 @pytest.mark.parametrize("single", [False, True], ids=["double", "float"])
@@ -108,24 +100,37 @@ def test_learn_false_leaves_the_weights():
     assert np.all(f.weight_distances() == 0)
 
 
-def test_the_gil_is_released_while_cpp_runs():
+def calls_that_run_cpp_long():
     x = np.random.default_rng(3).standard_normal((2, 60000))
-    f = dnfkit.DeepNeuronalFilter(taps=100, layers=4)
-    ticks = 0
+    dnf = dnfkit.DeepNeuronalFilter(taps=100, layers=4)
+    chain = dnfkit.Chain(250.0)
+    return {"DeepNeuronalFilter.filter": lambda: dnf.filter(x[0], x[1]),
+            "Chain.run": lambda: chain.run(x[0], x[1])}
+
+
+@pytest.mark.parametrize("name", ["DeepNeuronalFilter.filter", "Chain.run"])
+def test_the_gil_is_released_while_cpp_runs(name):
+    call = calls_that_run_cpp_long()[name]
+    window = {}
     running = threading.Event()
 
     def work():
         running.set()
-        f.filter(x[0], x[1])
+        window["start"] = time.perf_counter()
+        call()
+        window["end"] = time.perf_counter()
 
     t = threading.Thread(target=work)
     t.start()
     running.wait()
-    start = time.perf_counter()
+    stamps = []
     while t.is_alive():
-        ticks += 1
-    elapsed = time.perf_counter() - start
+        stamps.append(time.perf_counter())
     t.join()
-    # With the GIL held for the whole call, this loop could not run meanwhile
-    # (the worker takes the GIL back only after the C++ loop).
-    assert ticks > 1000, (elapsed, ticks)
+    start, end = window["start"], window["end"]
+    assert end - start > 0.02, "the call is too short to tell"
+    # With the GIL held by the call, this thread could run only in switch-interval slices once
+    # the C++ loop has returned (a loop that merely counted ticks passes even then); with it
+    # released, it runs from the call's start on.
+    first_half = [s for s in stamps if start < s < start + 0.5 * (end - start)]
+    assert first_half, (name, end - start, len(stamps))

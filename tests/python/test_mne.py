@@ -28,7 +28,7 @@ def test_clean_raw_agrees_with_the_clis_edf(tool, sim_edf, raw, tmp_path):
     cli = mne.io.read_raw_edf(out, preload=True, verbose=False)
     cleaned = dnfkit.mne.clean_raw(raw, signal="inner", reference="outer", remover=True, baselines=True)
     d = cleaned.dnfkit.delay
-    assert d == 25
+    assert d == dnfkit.resolve_settings(raw.info["sfreq"])["dnf.delay"] > 0
     n = raw.n_times
     # The CLI's rows lag the input by D; clean_raw's channel is on the input's time axis.
     for ours, theirs in (("inner_dnf", "dnf"), ("inner_remover", "remover"), ("inner_lms", "lms"),
@@ -88,6 +88,15 @@ def test_clean_raw_errors(raw):
         dnfkit.mne.clean_raw(raw, signal="inner", reference="outer", baselines=["rls"])
     with pytest.raises(ValueError, match="already has a channel 'clean'"):
         dnfkit.mne.clean_raw(raw, signal="inner", reference="outer", name="clean")
+    with pytest.raises(ValueError, match="^clean_raw: give config or load_chain, not both"):
+        dnfkit.mne.clean_raw(raw, signal="inner", reference="outer", config="c.toml", load_chain="chain.toml")
+
+
+def test_clean_raw_takes_the_baselines_as_settings_too(raw):
+    # Dotted and plain keys override the baselines argument (no "given twice").
+    cleaned = dnfkit.mne.clean_raw(raw, signal="inner", reference="outer", **{"baselines.lms": True}, nlms=True)
+    assert "lms" in cleaned.dnfkit and "nlms" in cleaned.dnfkit and "laplace" not in cleaned.dnfkit
+    assert cleaned.ch_names == raw.ch_names + ["inner_dnf"]
 
 
 def test_the_example_script_runs(sim_edf, tmp_path):

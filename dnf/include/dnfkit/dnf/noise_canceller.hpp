@@ -13,12 +13,15 @@
 
 #include <array>
 #include <cstddef>
+#include <memory>
 #include <optional>
 #include <span>
 #include <string_view>
+#include <variant>
 #include <vector>
 
 #include "dnfkit/dnf/deep_neuronal_filter.hpp"
+#include "dnfkit/dnf/worker_pool.hpp"
 #include "dnfkit/dsp/biquad.hpp"
 #include "dnfkit/dsp/delay_line.hpp"
 #include "dnfkit/dsp/lms.hpp"
@@ -176,6 +179,7 @@ class SignalLossMonitor {
 template <class T>
 class BasicNoiseCanceller {
  public:
+  using Scalar = T;  ///< the net's arithmetic
   explicit BasicNoiseCanceller(const CancellerConfig& config);
 
   CleanedSample process(double signal, double reference, double trigger = 0.0);
@@ -246,14 +250,21 @@ struct ChannelRoute {
 struct BankChannel {
   ChannelRoute route;
   CancellerConfig config;
+  bool single_precision = false;  ///< the net in float (NoiseCancellerFloat)
 };
 
 /// One chain per cleaned channel of an interleaved frame, each with its own
 /// settings, and an optional trigger channel that every chain delays.
+///
+/// With threads > 1 the chains are split into that many contiguous groups
+/// of about equal cost (the nets' multiply-adds), one per thread (the
+/// caller's is one of them); a frame returns when every group is done, so
+/// frames stay in order and each chain sees its samples in order, and the
+/// results are those of one thread, bit for bit.
 class CancellerBank {
  public:
   CancellerBank(std::vector<BankChannel> channels, std::size_t frame_width,
-                std::optional<std::size_t> trigger = std::nullopt);
+                std::optional<std::size_t> trigger = std::nullopt, std::size_t threads = 1);
 
   /// frame: frame_width samples of one instant. Returns one cleaned sample
   /// per chain, valid until the next call.
@@ -265,16 +276,42 @@ class CancellerBank {
   void restart();
 
   [[nodiscard]] std::size_t size() const noexcept { return chains_.size(); }
-  [[nodiscard]] const NoiseCanceller& chain(std::size_t i) const { return chains_.at(i); }
+  /// Chain i, in double or in float.
+  [[nodiscard]] const std::variant<NoiseCanceller, NoiseCancellerFloat>& chain(std::size_t i) const {
+    return chains_.at(i);
+  }
+  [[nodiscard]] const CancellerConfig& config(std::size_t i) const {
+    return std::visit([](const auto& c) -> const CancellerConfig& { return c.config(); }, chains_.at(i));
+  }
+  [[nodiscard]] std::size_t delay(std::size_t i) const {
+    return std::visit([](const auto& c) { return c.delay(); }, chains_.at(i));
+  }
+  [[nodiscard]] std::size_t divergence_events(std::size_t i) const {
+    return std::visit([](const auto& c) { return c.dnf().divergence_events(); }, chains_.at(i));
+  }
+  [[nodiscard]] const std::optional<SignalLossMonitor>& signal_loss(std::size_t i) const {
+    return std::visit([](const auto& c) -> const std::optional<SignalLossMonitor>& { return c.signal_loss(); },
+                      chains_.at(i));
+  }
   [[nodiscard]] const ChannelRoute& route(std::size_t i) const { return routes_.at(i); }
   [[nodiscard]] std::optional<std::size_t> trigger() const noexcept { return trigger_; }
+  /// Threads that share the chains (at most one per chain).
+  [[nodiscard]] std::size_t threads() const noexcept { return pool_ ? pool_->size() : 1; }
+  /// Chains [first(g), first(g + 1)) are thread g's.
+  [[nodiscard]] std::size_t first(std::size_t group) const { return group_start_.at(group); }
 
  private:
+  // Calls step(chain index) for every chain, the groups in parallel.
+  template <class Step>
+  void for_each_chain(Step&& step);
+
   std::vector<ChannelRoute> routes_;
   std::size_t frame_width_;
   std::optional<std::size_t> trigger_;
-  std::vector<NoiseCanceller> chains_;
+  std::vector<std::variant<NoiseCanceller, NoiseCancellerFloat>> chains_;
   std::vector<CleanedSample> out_;
+  std::vector<std::size_t> group_start_;  ///< threads + 1 entries
+  std::unique_ptr<WorkerPool> pool_;       ///< none with one thread
   double last_trigger_ = 0.0;
 };
 

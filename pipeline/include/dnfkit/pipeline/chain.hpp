@@ -64,7 +64,8 @@ class Chain {
   /// second call continues where the first ended: its time column and the
   /// weight-distance samples go on from the samples already run, so that a
   /// recording run in chunks gives the numbers of one call (rows, events
-  /// and gaps count from this call's first sample). Rows in `gaps` are
+  /// and gaps count from this call's first sample; a trigger pulse across
+  /// two calls is one event, in the call where it rises). Rows in `gaps` are
   /// bridged, or restart the chain and come out NaN, as dnfkitd did live.
   CleanedRecording run(std::span<const double> signal, std::span<const double> reference,
                        std::span<const double> trigger, const ProgressCallback& progress = {},
@@ -80,6 +81,7 @@ class Chain {
  private:
   ChainConfig config_;
   std::size_t samples_ = 0;
+  double last_trigger_ = 0.0;  ///< the delayed trigger's last value, for rising edges across calls
   std::variant<dnf::NoiseCanceller, dnf::NoiseCancellerFloat> chain_;
 };
 
