@@ -10,6 +10,11 @@ dnfkit_library(dnf
 # Lets tests forbid Eigen heap allocation on the per-sample path (a flag
 # check on Eigen's malloc; defined for every user so all units agree).
 target_compile_definitions(dnfkit_dnf PUBLIC EIGEN_RUNTIME_NO_MALLOC)
+# Weights on 64-byte (cache-line) boundaries whatever the build's SIMD: the
+# AVX-512 kernels store whole lines then, and the speed no longer depends on
+# where the heap happened to put a matrix (defined for every user, so that
+# all units agree on Eigen's layout).
+target_compile_definitions(dnfkit_dnf PUBLIC EIGEN_MAX_ALIGN_BYTES=64)
 
 # Runtime dispatch (dnfkit/dnf/kernels.hpp): the dense kernels once more for
 # each wider instruction set, with that set's flags on that file only. The
