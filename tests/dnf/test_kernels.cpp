@@ -41,6 +41,23 @@ double sum_tolerance(std::size_t n, double sum_of_magnitudes) {
   return 2.0 * static_cast<double>(n + 1) * static_cast<double>(std::numeric_limits<T>::epsilon()) * sum_of_magnitudes;
 }
 
+// out[j] = sum_i w(j, i) v[i] (or, transposed, out[i] = sum_j w(j, i) v[j])
+// to within sum_tolerance, the products summed exactly enough in double.
+template <class T>
+void expect_products(const std::vector<T>& out, const std::vector<T>& w, const std::vector<T>& v, std::size_t rows,
+                     std::size_t cols, bool transposed, const std::string& what) {
+  const std::size_t n = transposed ? cols : rows, terms = transposed ? rows : cols;
+  for (std::size_t a = 0; a < n; ++a) {
+    double exact = 0, magnitude = 0;
+    for (std::size_t b = 0; b < terms; ++b) {
+      const double p = static_cast<double>(transposed ? w[b * cols + a] : w[a * cols + b]) * static_cast<double>(v[b]);
+      exact += p;
+      magnitude += std::abs(p);
+    }
+    ASSERT_NEAR(static_cast<double>(out[a]), exact, sum_tolerance<T>(terms, magnitude)) << what << " " << a;
+  }
+}
+
 // Shapes around every vector width (2 to 16 lanes), the narrow layers of a
 // funnel, and the DNF's own first layers.
 const std::vector<std::pair<std::size_t, std::size_t>> kShapes = {
@@ -57,14 +74,7 @@ void check_set(const kernels::Dense<T>& k, const std::string& what) {
 
     std::vector<T> y(rows);
     k.forward(w0.data(), x.data(), y.data(), rows, cols);
-    for (std::size_t j = 0; j < rows; ++j) {
-      double exact = 0, magnitude = 0;
-      for (std::size_t i = 0; i < cols; ++i) {
-        exact += static_cast<double>(w0[j * cols + i]) * static_cast<double>(x[i]);
-        magnitude += std::abs(static_cast<double>(w0[j * cols + i]) * static_cast<double>(x[i]));
-      }
-      ASSERT_NEAR(static_cast<double>(y[j]), exact, sum_tolerance<T>(cols, magnitude)) << "forward row " << j;
-    }
+    expect_products(y, w0, x, rows, cols, false, "forward row");
 
     // The update: each weight gets one product added, as the definition
     // w + (rate delta_j) x_i, to within one rounding (with or without FMA).
@@ -87,14 +97,7 @@ void check_set(const kernels::Dense<T>& k, const std::string& what) {
     std::vector<T> back(cols);
     k.backward_update(w.data(), x.data(), delta.data(), rate, back.data(), rows, cols);
     expect_updated(w, w0, x);
-    for (std::size_t i = 0; i < cols; ++i) {
-      double exact = 0, magnitude = 0;
-      for (std::size_t j = 0; j < rows; ++j) {
-        exact += static_cast<double>(w0[j * cols + i]) * static_cast<double>(delta[j]);
-        magnitude += std::abs(static_cast<double>(w0[j * cols + i]) * static_cast<double>(delta[j]));
-      }
-      ASSERT_NEAR(static_cast<double>(back[i]), exact, sum_tolerance<T>(rows, magnitude)) << "backward column " << i;
-    }
+    expect_products(back, w0, delta, rows, cols, true, "backward column");
 
     // update_forward: the update with x, then the forward pass with x2 on
     // the updated weights.
@@ -103,14 +106,7 @@ void check_set(const kernels::Dense<T>& k, const std::string& what) {
     for (std::size_t j = 0; j < rows; ++j) step[j] = rate * delta[j];
     k.update_forward(w.data(), x.data(), step.data(), x2.data(), y.data(), rows, cols);
     expect_updated(w, w0, x);
-    for (std::size_t j = 0; j < rows; ++j) {
-      double exact = 0, magnitude = 0;
-      for (std::size_t i = 0; i < cols; ++i) {
-        exact += static_cast<double>(w[j * cols + i]) * static_cast<double>(x2[i]);
-        magnitude += std::abs(static_cast<double>(w[j * cols + i]) * static_cast<double>(x2[i]));
-      }
-      ASSERT_NEAR(static_cast<double>(y[j]), exact, sum_tolerance<T>(cols, magnitude)) << "update_forward row " << j;
-    }
+    expect_products(y, w, x2, rows, cols, false, "update_forward row");
   }
 
   // tanh within a few ulp of libm's (SLEEF promises 1 ulp; libm's is within
