@@ -111,9 +111,9 @@ void forward(const T* w, const T* x, T* y, size_t rows, size_t cols) {
   if (cols < kLanes<T>) return forward_scalar(w, x, y, rows, cols);
   const Tail<T> tail = tail_of(x, cols);
   size_t j = 0;
-  // R accumulators, x and the loads must fit the register file (16 vector
-  // registers below AVX-512, 32 with it).
-  if constexpr (DNFKIT_VECTOR_REGISTERS >= 32) {
+  // 8 accumulators, x and a load fit even 16 vector registers; 8 chains
+  // hide the add latency where there is no FMA.
+  if constexpr (DNFKIT_VECTOR_REGISTERS >= 16) {
     for (; j + 8 <= rows; j += 8) forward_rows<8>(w + j * cols, x, tail, y + j, cols);
   }
   for (; j + 4 <= rows; j += 4) forward_rows<4>(w + j * cols, x, tail, y + j, cols);
@@ -121,18 +121,27 @@ void forward(const T* w, const T* x, T* y, size_t rows, size_t cols) {
 }
 
 // One block of L columns over all rows: the block of `back` stays in
-// registers, each weight is loaded and stored once; four accumulators over
-// the rows hide the multiply-add latency.
+// registers, each weight is loaded and stored once; four accumulators (rows
+// taken four at a time, named so that they stay in registers) hide the
+// multiply-add latency.
 template <class T>
 inline V<T> backward_update_block(T* w, V<T> x, const T* delta, T rate, size_t rows, size_t cols) {
-  V<T> acc[4] = {V<T>{}, V<T>{}, V<T>{}, V<T>{}};
-  for (size_t j = 0; j < rows; ++j) {
+  V<T> a0{}, a1{}, a2{}, a3{};
+  const auto row = [&](size_t j, V<T>& acc) {
     T* p = w + j * cols;
     const V<T> wv = load(p);
-    acc[j & 3] += wv * delta[j];
+    acc += wv * delta[j];
     store(p, wv + (rate * delta[j]) * x);
+  };
+  size_t j = 0;
+  for (; j + 4 <= rows; j += 4) {
+    row(j, a0);
+    row(j + 1, a1);
+    row(j + 2, a2);
+    row(j + 3, a3);
   }
-  return (acc[0] + acc[1]) + (acc[2] + acc[3]);
+  for (; j < rows; ++j) row(j, a0);
+  return (a0 + a1) + (a2 + a3);
 }
 
 template <class T>
@@ -211,8 +220,8 @@ void update_forward(T* w, const T* x_old, const T* step, const T* x_new, T* y, s
   }
   const Tail<T> old_tail = tail_of(x_old, cols), new_tail = tail_of(x_new, cols);
   size_t j = 0;
-  // R accumulators, two x vectors and R steps in registers.
-  if constexpr (DNFKIT_VECTOR_REGISTERS >= 32) {
+  // R accumulators, two x vectors and a step (12 registers for R = 8).
+  if constexpr (DNFKIT_VECTOR_REGISTERS >= 16) {
     for (; j + 8 <= rows; j += 8) update_forward_rows<8>(w + j * cols, x_old, old_tail, step + j, x_new, new_tail, y + j, cols);
   }
   for (; j + 4 <= rows; j += 4) update_forward_rows<4>(w + j * cols, x_old, old_tail, step + j, x_new, new_tail, y + j, cols);
