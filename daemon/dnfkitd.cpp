@@ -15,6 +15,7 @@
 #include <thread>
 
 #include "config.hpp"
+#include "dnfkit/dnf/kernels.hpp"
 #include "dnfkit/dnf/noise_canceller.hpp"
 #include "dnfkit/io/live_recorder.hpp"
 #include "stream_server.hpp"
@@ -353,6 +354,8 @@ int main(int argc, char** argv) {
     return app.exit(e);
   }
   try {
+    // A bad DNFKIT_ISA is an error now, not at the first frame.
+    (void)dnfkit::dnf::kernels::active_isa();
     return dnfkit::daemon::run(config, check);
   } catch (const std::exception& e) {
     std::cerr << "dnfkitd: error: " << e.what() << '\n';

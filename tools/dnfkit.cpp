@@ -6,6 +6,7 @@
 #include <vector>
 
 #include "commands.hpp"
+#include "dnfkit/dnf/kernels.hpp"
 
 int main(int argc, char** argv) {
   CLI::App app{"dnfkit: streaming noise cancellation for EEG (Deep Neuronal Filter, LMS, Laplace)"};
@@ -34,6 +35,7 @@ int main(int argc, char** argv) {
     return app.exit(e);
   }
   try {
+    (void)dnfkit::dnf::kernels::active_isa();  // a bad DNFKIT_ISA is an error before any work
     for (auto& [sub, action] : commands) {
       if (sub->parsed()) return action();
     }

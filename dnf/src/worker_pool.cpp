@@ -35,12 +35,19 @@ T spin_while_equal(const std::atomic<T>& value, T old) noexcept {
 
 WorkerPool::WorkerPool(std::size_t threads) {
   if (threads == 0) threads = std::max(1u, std::thread::hardware_concurrency());
-  for (std::size_t part = 1; part < threads; ++part) {
-    workers_.emplace_back([this, part](std::stop_token stop) { work(part, stop); });
+  try {
+    for (std::size_t part = 1; part < threads; ++part) {
+      workers_.emplace_back([this, part](std::stop_token stop) { work(part, stop); });
+    }
+  } catch (...) {
+    stop_workers();  // a thread that could not start: those that did must not wait forever
+    throw;
   }
 }
 
-WorkerPool::~WorkerPool() {
+WorkerPool::~WorkerPool() { stop_workers(); }
+
+void WorkerPool::stop_workers() noexcept {
   for (auto& w : workers_) w.request_stop();
   generation_.fetch_add(1, std::memory_order_release);
   generation_.notify_all();

@@ -52,20 +52,32 @@ bool parse_number(std::string_view text, double& value) {
 }  // namespace
 
 Table read_table(const std::filesystem::path& file) {
-  std::ifstream in(file, std::ios::binary | std::ios::ate);
+  // No std::ios::ate: a pipe or FIFO (no end to seek to) must open too; its
+  // size is then unknown (0) and only the column reserve is smaller.
+  std::ifstream in(file, std::ios::binary);
   if (!in) throw std::runtime_error(file.string() + ": cannot open for reading");
-  const auto file_size = static_cast<std::size_t>(std::max<std::streamoff>(0, in.tellg()));
-  in.seekg(0);
+  std::error_code size_error;
+  const auto size = std::filesystem::file_size(file, size_error);
+  const std::size_t file_size = size_error ? 0 : static_cast<std::size_t>(size);
   // Read in blocks of 1 MiB (a line longer than that grows the block): no
   // copy of the whole file in memory, and its pages are touched only once.
   std::vector<char> block(std::size_t{1} << 20);
   std::size_t filled = 0, pos = 0;
-  bool at_end = false;
+  // The next LF in the block at or after pos (filled: none), kept across
+  // lines so that a file of CR line ends is not scanned to the block's end
+  // for every line.
+  std::size_t next_lf = 0;
+  bool lf_known = false, at_end = false;
   const auto next_line = [&](std::string_view& line) {
     for (;;) {
+      if (!lf_known || next_lf < pos) {
+        lf_known = true;
+        const auto lf = std::string_view(block.data() + pos, filled - pos).find('\n');
+        next_lf = lf == std::string_view::npos ? filled : pos + lf;
+      }
       const std::string_view rest(block.data() + pos, filled - pos);
       // The line ends at the first LF, CR or CRLF.
-      const std::size_t newline = rest.find('\n');
+      const std::size_t newline = next_lf < filled ? next_lf - pos : std::string_view::npos;
       const std::size_t cr = rest.substr(0, newline).find('\r');
       const std::size_t end = cr != std::string_view::npos ? cr : newline;
       const bool cr_at_block_end = end == cr && cr + 1 == rest.size() && !at_end;  // may be half a CRLF
@@ -85,11 +97,13 @@ Table read_table(const std::filesystem::path& file) {
                 block.begin());
       filled -= pos;
       pos = 0;
+      next_lf = 0;
+      lf_known = false;
       if (filled == block.size()) block.resize(2 * block.size());
       in.read(block.data() + filled, static_cast<std::streamsize>(block.size() - filled));
       filled += static_cast<std::size_t>(in.gcount());
       if (in.bad()) throw std::runtime_error(file.string() + ": cannot read");
-      at_end = in.eof();
+      at_end = in.eof() || in.gcount() == 0;  // 0 bytes without eof: a read error, not more data
     }
   };
 

@@ -1,8 +1,10 @@
 #include <gtest/gtest.h>
+#include <sys/stat.h>
 
 #include <cmath>
 #include <filesystem>
 #include <fstream>
+#include <thread>
 
 #include "dnfkit/io/atomic_file.hpp"
 #include "dnfkit/io/recording.hpp"
@@ -71,6 +73,30 @@ TEST(Table, LinesAcrossReadBlocksAreWhole) {
   } catch (const std::runtime_error& e) {
     EXPECT_NE(std::string(e.what()).find("late.tsv:200001: column 2: 'nan?'"), std::string::npos) << e.what();
   }
+}
+
+// CR-only line ends (classic Mac) over several blocks: linear, not a scan
+// to the block's end per line (that took minutes for a few MB); and a pipe,
+// which has no size and no end to seek to, reads like a file.
+TEST(Table, CrOnlyFilesAndPipesRead) {
+  std::string mac;
+  for (int r = 0; r < 300'000; ++r) mac += std::to_string(r) + "\t0.5\r";
+  const auto t = read_table(write_file("mac.tsv", mac));
+  ASSERT_EQ(t.rows(), 300'000u);
+  EXPECT_EQ(t.columns[0].back(), 299'999.0);
+
+  const auto fifo = scratch_file("table.fifo");
+  std::filesystem::remove(fifo);
+  ASSERT_EQ(mkfifo(fifo.c_str(), 0600), 0);
+  std::thread writer([&] {
+    std::ofstream out(fifo);
+    out << "a\tb\n1\t2\n3\t4\n";
+  });
+  const auto piped = read_table(fifo);
+  writer.join();
+  EXPECT_EQ(piped.header, (std::vector<std::string>{"a", "b"}));
+  EXPECT_EQ(piped.columns[1], (std::vector<double>{2.0, 4.0}));
+  std::filesystem::remove(fifo);
 }
 
 TEST(Table, ErrorsNameFileLineColumnAndText) {

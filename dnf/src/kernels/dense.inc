@@ -232,11 +232,18 @@ void update_forward(T* w, const T* x_old, const T* step, const T* x_new, T* y, s
 // a partial last vector goes through zero-padded scratch.
 template <class T>
 inline V<T> tanh_vector(V<T> v) {
+#ifndef DNFKIT_SLEEF_TANH_D
+  // No SLEEF vector tanh named for this architecture: the compiler's, lane
+  // by lane (only the baseline set, built with the default flags, gets here).
+  for (size_t k = 0; k < kLanes<T>; ++k) v[k] = sizeof(T) == sizeof(double) ? T(__builtin_tanh(double(v[k]))) : T(__builtin_tanhf(float(v[k])));
+  return v;
+#else
   if constexpr (sizeof(T) == sizeof(double)) {
     return __builtin_bit_cast(V<T>, DNFKIT_SLEEF_TANH_D(__builtin_bit_cast(DNFKIT_SLEEF_VECTOR_D, v)));
   } else {
     return __builtin_bit_cast(V<T>, DNFKIT_SLEEF_TANH_F(__builtin_bit_cast(DNFKIT_SLEEF_VECTOR_F, v)));
   }
+#endif
 }
 
 template <class T>
@@ -259,6 +266,10 @@ constexpr Dense<T> dense() {
 
 }  // namespace
 
-KernelSet table() { return {DNFKIT_KERNEL_NAME, dense<double>(), dense<float>()}; }
+// Constant-initialised data, not a function: nothing compiled with this
+// set's flags may run before the dispatcher has checked the CPU (a function
+// returning the table would itself use the wider registers).
+extern const KernelSet kTable;
+constinit const KernelSet kTable{DNFKIT_KERNEL_NAME, dense<double>(), dense<float>()};
 
 }  // namespace dnfkit::dnf::kernels::DNFKIT_KERNEL_NS

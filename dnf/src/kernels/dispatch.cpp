@@ -7,30 +7,24 @@
 
 namespace dnfkit::dnf::kernels {
 namespace baseline {
-KernelSet table();
+extern const KernelSet kTable;
 }
 #if DNFKIT_X86_KERNELS
 namespace avx2 {
-KernelSet table();
+extern const KernelSet kTable;
 }
 namespace avx512 {
-KernelSet table();
+extern const KernelSet kTable;
 }
 #endif
 
 namespace {
 
-// Function-local statics: ready whenever the first network is built, even
-// during another file's static initialisation.
-template <KernelSet (*table)()>
-const KernelSet* set_of() {
-  static const KernelSet set = table();
-  return &set;
-}
-
 bool cpu_runs(Isa isa) {
 #if DNFKIT_X86_KERNELS
-  // libgcc's checks include the OS's support for the wider registers (XCR0).
+  // libgcc's checks include the OS's support for the wider registers
+  // (XCR0); the init makes them valid even before constructors have run.
+  __builtin_cpu_init();
   switch (isa) {
     case Isa::baseline: return true;
     case Isa::avx2: return __builtin_cpu_supports("avx2") && __builtin_cpu_supports("fma");
@@ -79,10 +73,10 @@ Isa parse_isa(std::string_view name) {
 
 const KernelSet* built(Isa isa) {
   switch (isa) {
-    case Isa::baseline: return set_of<baseline::table>();
+    case Isa::baseline: return &baseline::kTable;
 #if DNFKIT_X86_KERNELS
-    case Isa::avx2: return set_of<avx2::table>();
-    case Isa::avx512: return set_of<avx512::table>();
+    case Isa::avx2: return &avx2::kTable;
+    case Isa::avx512: return &avx512::kTable;
 #else
     default: return nullptr;
 #endif
@@ -90,7 +84,7 @@ const KernelSet* built(Isa isa) {
   return nullptr;
 }
 
-bool supported(Isa isa) { return built(isa) != nullptr && cpu_runs(isa); }
+bool supported(Isa isa) { return cpu_runs(isa) && built(isa) != nullptr; }
 
 std::vector<Isa> supported_isas() {
   std::vector<Isa> all;
@@ -101,7 +95,7 @@ std::vector<Isa> supported_isas() {
 }
 
 Isa active_isa() {
-  const KernelSet* set = active_set().load(std::memory_order_relaxed);
+  const KernelSet* set = active_set().load(std::memory_order_acquire);
   for (Isa isa : {Isa::baseline, Isa::avx2, Isa::avx512}) {
     if (built(isa) == set) return isa;
   }
@@ -112,16 +106,16 @@ void use_isa(Isa isa) {
   if (!supported(isa)) {
     throw std::invalid_argument("instruction set " + std::string(to_string(isa)) + " is not supported by this CPU or build");
   }
-  active_set().store(built(isa), std::memory_order_relaxed);
+  active_set().store(built(isa), std::memory_order_release);
 }
 
 template <>
 const Dense<double>& active<double>() {
-  return active_set().load(std::memory_order_relaxed)->f64;
+  return active_set().load(std::memory_order_acquire)->f64;
 }
 template <>
 const Dense<float>& active<float>() {
-  return active_set().load(std::memory_order_relaxed)->f32;
+  return active_set().load(std::memory_order_acquire)->f32;
 }
 
 }  // namespace dnfkit::dnf::kernels

@@ -60,8 +60,12 @@ void use_isa(Isa isa);
 /// By name, as to_string writes it; std::invalid_argument naming the value otherwise.
 Isa parse_isa(std::string_view name);
 
-/// The active set's kernels for T (one relaxed atomic load).
+/// The active set's kernels for T (one atomic load).
 template <class T>
 const Dense<T>& active();
+template <>
+const Dense<double>& active<double>();
+template <>
+const Dense<float>& active<float>();
 
 }  // namespace dnfkit::dnf::kernels

@@ -39,14 +39,16 @@ class WorkerPool {
   void run_erased(void* job, Erased call);
   void work(std::size_t part, std::stop_token stop);
   void run_part(std::size_t part) noexcept;
+  void stop_workers() noexcept;
 
   void* job_ = nullptr;
   Erased call_ = nullptr;
   // 32 bits: libstdc++ waits on these with a plain futex (equality is all
-  // that matters, so a wrapping generation is fine).
-  std::atomic<std::uint32_t> generation_{0};
-  std::atomic<std::uint32_t> pending_{0};
-  std::mutex error_mutex_;
+  // that matters, so a wrapping generation is fine). Each on its own cache
+  // line: workers spin on one, the caller on the other.
+  alignas(64) std::atomic<std::uint32_t> generation_{0};
+  alignas(64) std::atomic<std::uint32_t> pending_{0};
+  alignas(64) std::mutex error_mutex_;
   std::exception_ptr error_;
   std::vector<std::jthread> workers_;  // last: they start once the rest exists
 };

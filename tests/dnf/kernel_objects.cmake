@@ -1,0 +1,30 @@
+# The wider kernel sets' objects may run nothing before the dispatcher has
+# checked the CPU: no static initialiser (.init_array) and no global symbol
+# but their constant table (an exported or weak function compiled with
+# AVX-512 flags could be called, or picked by the linker, on any CPU).
+# cmake -DNM=... -DOBJDUMP=... -DOBJECTS="a.o;b.o" -P kernel_objects.cmake
+foreach(object IN LISTS OBJECTS)
+  if(NOT object MATCHES "kernels_avx")
+    continue()
+  endif()
+  execute_process(COMMAND ${NM} --defined-only -g -C ${object} OUTPUT_VARIABLE globals RESULT_VARIABLE rc)
+  if(rc)
+    message(FATAL_ERROR "${NM} failed on ${object}")
+  endif()
+  string(REGEX REPLACE "\n$" "" globals "${globals}")
+  string(REPLACE "\n" ";" globals "${globals}")
+  foreach(symbol IN LISTS globals)
+    if(NOT symbol MATCHES " D dnfkit::dnf::kernels::avx(2|512)::kTable$")
+      message(FATAL_ERROR "${object}: global symbol other than the kernel table: ${symbol}")
+    endif()
+  endforeach()
+  execute_process(COMMAND ${OBJDUMP} -h ${object} OUTPUT_VARIABLE sections)
+  if(sections MATCHES "init_array|\\.ctors")
+    message(FATAL_ERROR "${object}: has a static initialiser")
+  endif()
+  math(EXPR checked "${checked} + 1")
+endforeach()
+if(NOT checked EQUAL 2)
+  message(FATAL_ERROR "expected the avx2 and avx512 kernel objects, checked ${checked}")
+endif()
+message(STATUS "kernel objects: ${checked} checked")
