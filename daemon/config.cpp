@@ -190,11 +190,6 @@ bool is_loopback(const std::string& address) {
   return !e && a.is_loopback();
 }
 
-std::size_t auto_threads(std::size_t macs, std::size_t hardware) {
-  constexpr std::size_t kMacsPerThread = 50'000;
-  return std::clamp<std::size_t>(macs / kMacsPerThread, 1, std::max<std::size_t>(1, hardware));
-}
-
 double configured_fs(const DaemonConfig& c) {
   return c.source_type == "attys" ? io::attys::rate_hz(c.attys.settings.rate) : c.replay.fs.value_or(250.0);
 }

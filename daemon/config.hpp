@@ -37,7 +37,7 @@ struct DaemonConfig {
   std::vector<ChannelSpec> channels;
   /// Threads that share the chains ([processing] threads); 0 = automatic:
   /// one per hardware thread, but only as many as the bank has work for
-  /// (auto_threads).
+  /// (dnf::CancellerBank::automatic_threads).
   std::size_t threads = 0;
   std::string trigger;  ///< source channel appended to the stream (empty: none)
   std::string address = "127.0.0.1";
@@ -53,11 +53,6 @@ struct DaemonConfig {
   std::filesystem::path record;  ///< empty: no recording
   std::string stream_id;         ///< default: derived from the source and channel map
 };
-
-/// The automatic thread count for a bank of nets with `macs` multiply-adds
-/// per frame in all: one thread per 50k (about 15 us of a core's work per
-/// frame, more than a worker's wake-up costs), at most `hardware`.
-std::size_t auto_threads(std::size_t macs, std::size_t hardware);
 
 /// Throws std::runtime_error "FILE:LINE: key: problem".
 DaemonConfig load_config(const std::filesystem::path& file);

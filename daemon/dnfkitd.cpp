@@ -53,27 +53,14 @@ std::vector<dnf::BankChannel> bank_channels(const DaemonConfig& config, const io
   return channels;
 }
 
-// The bank over its threads: as configured, or automatically from the
-// nets' multiply-adds per frame.
+// The bank over its threads: as configured, or (0) chosen by the bank
+// from the nets' work.
 dnf::CancellerBank make_bank(const DaemonConfig& config, const io::Source& source) {
-  auto channels = bank_channels(config, source);
-  std::size_t threads = config.threads;
-  if (threads == 0) {
-    std::size_t macs = 0;
-    for (const auto& c : channels) {
-      std::size_t inputs = c.config.dnf.taps;
-      for (const std::size_t n : c.config.dnf.layer_sizes()) {
-        macs += n * inputs;
-        inputs = n;
-      }
-    }
-    threads = auto_threads(macs, std::thread::hardware_concurrency());
-  }
   return dnf::CancellerBank(
-      std::move(channels), source.channels().size(),
+      bank_channels(config, source), source.channels().size(),
       config.trigger.empty() ? std::nullopt
                              : std::optional(find_channel(source.channels(), config.trigger, "stream.trigger")),
-      threads);
+      config.threads);
 }
 
 // What a chain streams: the DNF output, then each baseline it computes.

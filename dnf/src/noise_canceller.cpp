@@ -308,8 +308,6 @@ CancellerBank::CancellerBank(std::vector<BankChannel> channels, std::size_t fram
     }
   }
   out_.resize(chains_.size());
-  if (threads == 0) threads = std::max(1u, std::thread::hardware_concurrency());
-  threads = std::min(threads, chains_.size());
   // Contiguous groups of about equal cost: a net's multiply-adds per sample
   // plus the baselines' taps.
   std::vector<double> cost;
@@ -324,6 +322,8 @@ CancellerBank::CancellerBank(std::vector<BankChannel> channels, std::size_t fram
         chain));
     total += cost.back();
   }
+  if (threads == 0) threads = automatic_threads(total, std::thread::hardware_concurrency());
+  threads = std::min(threads, chains_.size());
   group_start_ = {0};
   double done = 0;
   for (std::size_t c = 0; c < chains_.size() && group_start_.size() < threads; ++c) {
@@ -335,6 +335,12 @@ CancellerBank::CancellerBank(std::vector<BankChannel> channels, std::size_t fram
   }
   group_start_.push_back(chains_.size());
   if (threads > 1) pool_ = std::make_unique<WorkerPool>(threads);
+}
+
+std::size_t CancellerBank::automatic_threads(double cost, std::size_t hardware) {
+  const double per_thread = static_cast<double>(kCostPerThread);
+  const auto wanted = static_cast<std::size_t>(std::min(cost / per_thread, static_cast<double>(hardware)));
+  return std::clamp<std::size_t>(wanted, 1, std::max<std::size_t>(1, hardware));
 }
 
 template <class Step>

@@ -360,6 +360,22 @@ TEST(CancellerBank, ThreadsGiveTheResultsOfOneThread) {
   EXPECT_EQ(CancellerBank({{{0, 1}, small}}, 2, std::nullopt, 4).threads(), 1u);
 }
 
+// threads = 0: one thread per kCostPerThread of work, within [1, hardware].
+TEST(CancellerBank, AutomaticThreadsFollowTheWork) {
+  constexpr double unit = CancellerBank::kCostPerThread;
+  EXPECT_EQ(CancellerBank::automatic_threads(0.0, 8), 1u);
+  EXPECT_EQ(CancellerBank::automatic_threads(0.99 * unit, 8), 1u);
+  EXPECT_EQ(CancellerBank::automatic_threads(2.5 * unit, 8), 2u);
+  EXPECT_EQ(CancellerBank::automatic_threads(100 * unit, 8), 8u);
+  EXPECT_EQ(CancellerBank::automatic_threads(100 * unit, 0), 1u) << "an unknown core count";
+  // Seven small chains are far less than one thread's work.
+  auto small = CancellerConfig::defaults_for(250.0);
+  small.dnf.taps = 20;
+  std::vector<BankChannel> channels;
+  for (std::size_t c = 0; c < 7; ++c) channels.push_back({{c % 2, 2}, small});
+  EXPECT_EQ(CancellerBank(channels, 3, std::nullopt, 0).threads(), 1u);
+}
+
 // The pool runs every part once per job, part 0 on the caller, and passes
 // a part's exception to the caller without losing the pool.
 TEST(WorkerPool, RunsEveryPartOnceAndRethrows) {

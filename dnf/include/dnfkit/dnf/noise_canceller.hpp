@@ -260,11 +260,20 @@ struct BankChannel {
 /// of about equal cost (the nets' multiply-adds), one per thread (the
 /// caller's is one of them); a frame returns when every group is done, so
 /// frames stay in order and each chain sees its samples in order, and the
-/// results are those of one thread, bit for bit.
+/// results are those of one thread, bit for bit. threads = 0 picks the
+/// count from the work (automatic_threads).
 class CancellerBank {
  public:
   CancellerBank(std::vector<BankChannel> channels, std::size_t frame_width,
                 std::optional<std::size_t> trigger = std::nullopt, std::size_t threads = 1);
+
+  /// A chain's cost per frame: its net's weights plus twice its taps (the
+  /// baselines), halved in float (half the bytes per weight).
+  /// One thread per kCostPerThread of the bank's cost (about 15 us of a
+  /// core's work per frame, more than a worker's wake-up costs), at least
+  /// one and at most `hardware`.
+  static constexpr std::size_t kCostPerThread = 50'000;
+  [[nodiscard]] static std::size_t automatic_threads(double cost, std::size_t hardware);
 
   /// frame: frame_width samples of one instant. Returns one cleaned sample
   /// per chain, valid until the next call.
