@@ -23,10 +23,16 @@ void read_attys(const toml::table& source, const TomlReader& r, DaemonConfig& c)
   if (const auto* gain = source.get("gain")) {
     const auto* pair = gain->as_array();
     if (!pair || pair->size() != 2) r.fail(gain, "source.gain", "expected two gains [ch1, ch2]");
+    // A string or table in the pair is named as such, not read as gain 0.
+    const auto factor = [&](std::size_t k) {
+      const auto v = (*pair)[k].value<double>();
+      if (!v) r.fail(gain, "source.gain", "gain " + std::to_string(k + 1) + ": expected a number");
+      return *v;
+    };
     try {
-      c.attys.settings.gain1 = io::attys::gain_index((*pair)[0].value<double>().value_or(0));
-      c.attys.settings.gain2 = io::attys::gain_index((*pair)[1].value<double>().value_or(0));
-    } catch (const std::exception& e) {
+      c.attys.settings.gain1 = io::attys::gain_index(factor(0));
+      c.attys.settings.gain2 = io::attys::gain_index(factor(1));
+    } catch (const std::invalid_argument& e) {
       r.fail(gain, "source.gain", e.what());
     }
   }

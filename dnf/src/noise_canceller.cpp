@@ -95,6 +95,13 @@ void CancellerConfig::validate() const {
     throw std::invalid_argument("mains band-stop width " + format_number(prefilter.mains_width) +
                                 " Hz must be positive");
   }
+  if (prefilter.enabled && prefilter.mains > 0.0 &&
+      !(prefilter.mains - prefilter.mains_width / 2 > 0.0 && prefilter.mains + prefilter.mains_width / 2 < fs / 2)) {
+    // Caught here, where the settings are read, rather than when the chain is built.
+    throw std::invalid_argument("mains band-stop " + format_number(prefilter.mains) + " +- " +
+                                format_number(prefilter.mains_width / 2) + " Hz must lie between 0 and fs/2 = " +
+                                format_number(fs / 2) + " Hz (set mains = 0 for no band-stop)");
+  }
   dnf.validate();
   dsp::LmsConfig{.taps = dnf.taps, .step = lms_step}.validate();
   dsp::LmsConfig{.taps = dnf.taps, .step = nlms_step, .normalised = true}.validate();

@@ -67,7 +67,9 @@ int gain_index(double factor) {
   for (int i = 0; i <= 6; ++i) {
     if (gain_factor(i) == factor) return i;
   }
-  throw std::invalid_argument("Attys: no gain x" + std::to_string(factor) + " (1, 2, 3, 4, 6, 8, 12)");
+  char text[32];  // shortest round trip: 5, not std::to_string's 5.000000
+  const auto printed = std::to_chars(text, text + sizeof text, factor).ptr;
+  throw std::invalid_argument("Attys: no gain x" + std::string(text, printed) + " (1, 2, 3, 4, 6, 8, 12)");
 }
 
 double accel_full_scale_g(int range) {

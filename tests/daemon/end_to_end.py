@@ -295,6 +295,10 @@ bad = {
     "unknown key": ('[source]\ntype = "replay"\nfile = "fast.tsv"\nfs = 1000\nspeed = 2\n', "source.speed: unknown key"),
     "no source": ('[[channel]]\nsignal = "a"\nreference = "b"\n', "source: missing"),
     "bad type": ('[source]\ntype = "usb"\n', "source.type"),
+    "gain not a number": ('[source]\ntype = "attys"\ndevice = "/dev/null"\ngain = ["a", {}]\n[[channel]]\nsignal = "ch1"\n'
+                          'reference = "ch2"\n', 'bad.toml:4: source.gain: gain 1: expected a number'),
+    "gain not offered": ('[source]\ntype = "attys"\ndevice = "/dev/null"\ngain = [1, 5]\n[[channel]]\nsignal = "ch1"\n'
+                         'reference = "ch2"\n', 'bad.toml:4: source.gain: Attys: no gain x5'),
     "missing channel": ('[source]\ntype = "replay"\nfile = "fast.tsv"\nfs = 1000\n', "channel: missing"),
     "no token": ('[source]\ntype = "replay"\nfile = "fast.tsv"\nfs = 1000\n[[channel]]\nsignal = "inner"\nreference = "outer"\n'
                  '[stream]\naddress = "0.0.0.0"\n', "stream.token"),

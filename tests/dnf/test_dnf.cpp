@@ -269,6 +269,23 @@ TEST(CancellerConfig, WarmupFollowsTheConfiguredHighPass) {
   EXPECT_EQ(c.default_warmup(), 50u);
 }
 
+// A mains band-stop beyond Nyquist is refused with the settings, before a
+// chain is built from them.
+TEST(CancellerConfig, MainsBandStopMustLieBelowNyquist) {
+  auto c = CancellerConfig::defaults_for(100.0);  // 50 Hz +- 1.25 reaches past 50 Hz
+  try {
+    c.validate();
+    FAIL() << "a 50 Hz band-stop at fs 100 Hz was accepted";
+  } catch (const std::invalid_argument& e) {
+    EXPECT_NE(std::string(e.what()).find("mains band-stop 50 +- 1.25 Hz must lie between 0 and fs/2 = 50 Hz"),
+              std::string::npos)
+        << e.what();
+  }
+  c.prefilter.mains = 0.0;
+  EXPECT_NO_THROW(c.validate());
+  EXPECT_NO_THROW(CancellerConfig::defaults_for(125.0).validate());  // 51.25 < 62.5
+}
+
 TEST(NoiseCanceller, NonFiniteSamplesDoNotPoisonTheChain) {
   const auto rec = datasets::simulate({.seconds = 20.0, .seed = 12});
   const auto config = CancellerConfig::defaults_for(rec.fs);
