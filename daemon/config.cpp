@@ -158,9 +158,14 @@ void read_stream(const toml::table& t, const TomlReader& r, DaemonConfig& c) {
 void read_processing(const toml::table& t, const TomlReader& r, DaemonConfig& c) {
   const auto* p = r.table(t, "", "processing");
   if (!p) return;
-  r.only(*p, "processing.", {"threads"});
+  r.only(*p, "processing.", {"threads", "realtime_priority"});
   c.threads = r.count(*p, "processing.", "threads").value_or(c.threads);
   if (c.threads > 256) r.fail(p->get("threads"), "processing.threads", "must be 0 (automatic) .. 256");
+  const auto priority = r.count(*p, "processing.", "realtime_priority").value_or(0);
+  if (priority > 99) {
+    r.fail(p->get("realtime_priority"), "processing.realtime_priority", "must be 0 (off) .. 99 (SCHED_FIFO priority)");
+  }
+  c.realtime_priority = static_cast<int>(priority);
 }
 
 void read_record(const toml::table& t, const TomlReader& r, const std::filesystem::path& file, DaemonConfig& c) {

@@ -39,6 +39,11 @@ struct DaemonConfig {
   /// one per hardware thread, but only as many as the bank has work for
   /// (dnf::CancellerBank::automatic_threads).
   std::size_t threads = 0;
+  /// [processing] realtime_priority: 1..99 runs every thread of the daemon
+  /// under SCHED_FIFO at this priority (it needs CAP_SYS_NICE), so that on a
+  /// loaded host the chains and the stream are not queued behind ordinary
+  /// processes; 0 = the ordinary scheduler.
+  int realtime_priority = 0;
   std::string trigger;  ///< source channel appended to the stream (empty: none)
   std::string address = "127.0.0.1";
   unsigned short port = 5555, metadata_port = 5556;

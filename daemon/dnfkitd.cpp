@@ -2,16 +2,21 @@
 // composition: an io source -> per channel the `dnfkit clean` chain -> the
 // BDF+ recorder and the TCP stream.
 
+#include <sched.h>
 #include <unistd.h>
 
 #include <CLI/CLI.hpp>
+#include <cerrno>
 #include <chrono>
 #include <cmath>
 #include <cstdio>
+#include <cstring>
 #include <iostream>
 #include <mutex>
 #include <nlohmann/json.hpp>
 #include <optional>
+#include <stdexcept>
+#include <string>
 #include <thread>
 
 #include "config.hpp"
@@ -176,6 +181,7 @@ class Pipeline final : public io::SourceListener {
     j["reconnects"] = c.reconnects.load();
     j["last_sample"] = last_sample_;
     j["threads"] = bank_.threads();
+    j["realtime_priority"] = config_.realtime_priority;
     j["gaps"] = nlohmann::json::array();
     for (const auto& g : gaps_) j["gaps"].push_back({{"first", g.first}, {"count", g.count}, {"reason", g.reason}});
     j["divergence_events"] = nlohmann::json::object();
@@ -283,8 +289,23 @@ void print_summary(const DaemonConfig& config, const io::Source& source, const P
   std::fflush(stdout);
 }
 
+// SCHED_FIFO for the calling thread; every thread started after it (the
+// workers, the source, the stream, the recorder) inherits it.
+void use_realtime_priority(int priority) {
+  sched_param param{};
+  param.sched_priority = priority;
+  if (sched_setscheduler(0, SCHED_FIFO, &param) != 0) {
+    const int error = errno;
+    throw std::runtime_error("processing.realtime_priority = " + std::to_string(priority) +
+                             ": cannot run under SCHED_FIFO (" + std::strerror(error) +
+                             "); run dnfkitd with CAP_SYS_NICE (as root, or after setcap cap_sys_nice+ep) or set it "
+                             "to 0");
+  }
+}
+
 int run(const std::string& config_file, bool check_only) {
   const auto config = load_config(config_file);
+  if (config.realtime_priority > 0 && !check_only) use_realtime_priority(config.realtime_priority);
   std::unique_ptr<io::Source> source;
   if (config.source_type == "attys") {
     source = std::make_unique<io::AttysSource>(config.attys);

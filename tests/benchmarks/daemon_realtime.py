@@ -3,6 +3,7 @@ on, one external client that must read every frame.
 
 usage: daemon_realtime.py DNFKITD [--channels 200] [--fs 1000] [--taps 100]
                           [--seconds 20] [--threads 0] [--float] [--no-record]
+                          [--realtime-priority 0]
 
 The daemon replays a recording with real_time = true: frame k is due at the
 schedule origin it reports on stderr plus k / fs (CLOCK_MONOTONIC, the
@@ -37,6 +38,7 @@ def arg(name, default, kind=float):
 DNFKITD = os.path.abspath(sys.argv[1])
 channels, fs, taps = arg("--channels", 200, int), arg("--fs", 1000, int), arg("--taps", 100, int)
 seconds, threads = arg("--seconds", 20.0), arg("--threads", 0, int)
+priority = arg("--realtime-priority", 0, int)
 work = tempfile.mkdtemp(prefix="dnfkitd-rt-")
 os.chdir(work)
 t = np.arange(fs * 30) / fs
@@ -50,7 +52,7 @@ if "--float" in sys.argv:
     chans = chans.replace("[dnf]\n", "[dnf]\nfloat = true\n", 1)
 with open("rt.toml", "w") as f:
     f.write(f'[source]\ntype = "replay"\nfile = "rt.tsv"\nfs = {fs}\nreal_time = true\nloop = true\n{chans}'
-            f'[processing]\nthreads = {threads}\n'
+            f'[processing]\nthreads = {threads}\nrealtime_priority = {priority}\n'
             f'[stream]\nport = {port}\nmetadata_port = {meta}\ncounter = true\nslow_client = "disconnect"\n'
             + ("" if "--no-record" in sys.argv else f"[record]\nfile = \"rt.bdf\"\n"))
 d = subprocess.Popen([DNFKITD, "--config", "rt.toml"], stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, text=True)
@@ -108,7 +110,7 @@ late = k[keep][lat > 2.0]
 if len(late):
     hist = np.bincount((late % fs) * 10 // fs, minlength=10)
     print("frames over 2 ms by tenth of the second:", " ".join(str(int(h)) for h in hist))
-print(f"dnfkitd real time: {channels} channels x {taps}-tap DNF ({'float' if '--float' in sys.argv else 'double'}) at {fs} Hz, recording {'off' if '--no-record' in sys.argv else 'on'}, threads "
+print(f"dnfkitd real time: {channels} channels x {taps}-tap DNF ({'float' if '--float' in sys.argv else 'double'}) at {fs} Hz, recording {'off' if '--no-record' in sys.argv else 'on'}, realtime priority {priority}, threads "
       f"{status.get('counters', {}).get('threads', '?')}: {len(k)} frames read, {missing} counter jumps, {dropped} dropped, "
       f"added latency p50 {np.percentile(lat, 50):.3f} ms, p99 {np.percentile(lat, 99):.3f} ms, "
       f"max {lat.max():.3f} ms (after the first 2 s)")

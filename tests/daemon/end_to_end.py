@@ -314,6 +314,9 @@ bad = {
                              'reference = "outer"\ntaps = 20\n', "bad.toml:8: channel[0].taps: unknown key"),
     "bad threads": ('[source]\ntype = "replay"\nfile = "fast.tsv"\nfs = 1000\n[[channel]]\nsignal = "inner"\nreference = "outer"\n'
                     '[processing]\nthreads = 1000\n', "bad.toml:9: processing.threads: must be 0 (automatic) .. 256"),
+    "bad realtime priority": ('[source]\ntype = "replay"\nfile = "fast.tsv"\nfs = 1000\n[[channel]]\nsignal = "inner"\n'
+                              'reference = "outer"\n[processing]\nrealtime_priority = 100\n',
+                              "bad.toml:9: processing.realtime_priority: must be 0 (off) .. 99"),
     "TOML syntax": ('[source\n', "bad.toml:1"),
 }
 for what, (text, expect) in bad.items():
@@ -337,6 +340,25 @@ time.sleep(0.5)
 g.close()
 check(d.poll() is None and metadata(meta)["fs"] == fs, "garbage from clients: the daemon runs on")
 stop(d)
+
+# [processing] realtime_priority: every thread under SCHED_FIFO, or (without
+# CAP_SYS_NICE) an error that says what is missing.
+port, meta = write_config("rt.toml", f'[source]\ntype = "replay"\nfile = "fast.tsv"\nfs = {fs}\n'
+                          '[processing]\nrealtime_priority = 5\n', record=None, channels=replay_channel)
+d = start([DNFKITD, "--config", "rt.toml"], "rt.log")
+try:
+    status = metadata(meta, b'{"request": "status"}\n')
+    tasks = os.listdir(f"/proc/{d.pid}/task")
+    policies = {int(t): os.sched_getscheduler(int(t)) for t in tasks}
+    said = status.get("counters", {}).get("realtime_priority")
+    check(said == 5 and len(tasks) >= 2 and all(p == os.SCHED_FIFO for p in policies.values()),
+          f"realtime_priority: the status says {said}, every thread is SCHED_FIFO {policies}")
+    stop(d)
+except (ConnectionError, OSError, TimeoutError):
+    d.wait(timeout=10)
+    log = open("rt.log").read()
+    check(d.returncode != 0 and "cannot run under SCHED_FIFO" in log and "CAP_SYS_NICE" in log,
+          f"realtime_priority without the capability: a clear error ({log.strip()})")
 
 # Beyond loopback a shared token is required, first, as a line.
 token = "0123456789abcdef-token"
