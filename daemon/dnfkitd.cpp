@@ -97,6 +97,28 @@ std::vector<StreamedChannel> streamed_channels(const DaemonConfig& config, const
   return out;
 }
 
+// SCHED_FIFO for the calling thread; every thread started after it (the
+// chains' workers and the acquisition thread, which also records) inherits
+// it. The stream server runs on this thread.
+void use_realtime_priority(const std::string& config_file, int priority) {
+  sched_param param{};
+  param.sched_priority = priority;
+  if (sched_setscheduler(0, SCHED_FIFO, &param) != 0) {
+    const int error = errno;
+    throw std::runtime_error(config_file + ": processing.realtime_priority = " + std::to_string(priority) +
+                             ": cannot run under SCHED_FIFO (" + std::strerror(error) +
+                             "); it needs CAP_SYS_NICE or an RLIMIT_RTPRIO of at least " + std::to_string(priority) +
+                             " (systemd: LimitRTPRIO=, see daemon/dnfkitd.service), or set it to 0");
+  }
+}
+
+// The SCHED_FIFO priority this thread runs at, 0 under the ordinary
+// scheduler (whoever set it: the configuration, chrt or systemd).
+int realtime_priority_now() {
+  sched_param param{};
+  return sched_getscheduler(0) == SCHED_FIFO && sched_getparam(0, &param) == 0 ? param.sched_priority : 0;
+}
+
 // The pipeline, called on the source's thread: the bank of chains, then the
 // recorder and the stream.
 class Pipeline final : public io::SourceListener {
@@ -181,7 +203,7 @@ class Pipeline final : public io::SourceListener {
     j["reconnects"] = c.reconnects.load();
     j["last_sample"] = last_sample_;
     j["threads"] = bank_.threads();
-    j["realtime_priority"] = config_.realtime_priority;
+    j["realtime_priority"] = realtime_priority_;
     j["gaps"] = nlohmann::json::array();
     for (const auto& g : gaps_) j["gaps"].push_back({{"first", g.first}, {"count", g.count}, {"reason", g.reason}});
     j["divergence_events"] = nlohmann::json::object();
@@ -232,6 +254,7 @@ class Pipeline final : public io::SourceListener {
 
   const DaemonConfig& config_;
   io::Source& source_;
+  int realtime_priority_ = realtime_priority_now();  // made on the thread that set it
   dnf::CancellerBank bank_;
   std::vector<StreamedChannel> streamed_;
   std::optional<io::LiveRecorder> recorder_;
@@ -289,23 +312,9 @@ void print_summary(const DaemonConfig& config, const io::Source& source, const P
   std::fflush(stdout);
 }
 
-// SCHED_FIFO for the calling thread; every thread started after it (the
-// workers, the source, the stream, the recorder) inherits it.
-void use_realtime_priority(int priority) {
-  sched_param param{};
-  param.sched_priority = priority;
-  if (sched_setscheduler(0, SCHED_FIFO, &param) != 0) {
-    const int error = errno;
-    throw std::runtime_error("processing.realtime_priority = " + std::to_string(priority) +
-                             ": cannot run under SCHED_FIFO (" + std::strerror(error) +
-                             "); run dnfkitd with CAP_SYS_NICE (as root, or after setcap cap_sys_nice+ep) or set it "
-                             "to 0");
-  }
-}
-
 int run(const std::string& config_file, bool check_only) {
   const auto config = load_config(config_file);
-  if (config.realtime_priority > 0 && !check_only) use_realtime_priority(config.realtime_priority);
+  if (config.realtime_priority > 0 && !check_only) use_realtime_priority(config_file, config.realtime_priority);
   std::unique_ptr<io::Source> source;
   if (config.source_type == "attys") {
     source = std::make_unique<io::AttysSource>(config.attys);

@@ -115,6 +115,9 @@ CancellerConfig CancellerConfig::defaults_for(double fs) {
   c.dnf.power_time_constant = 10.0 * fs;
   c.dnf.burst_time_constant = fs;
   c.dnf.burst_exponent = 3.0;
+  // A band-stop that does not fit below Nyquist has nothing to stop: the
+  // amplifier's anti-alias filter has already removed the mains there.
+  if (c.prefilter.mains + c.prefilter.mains_width / 2 >= fs / 2) c.prefilter.mains = 0.0;
   return c;
 }
 
@@ -320,11 +323,15 @@ CancellerBank::CancellerBank(std::vector<BankChannel> channels, std::size_t fram
   std::vector<double> cost;
   double total = 0;
   for (const auto& chain : chains_) {
-    // float moves half the bytes: about half the time of double per weight.
+    // float moves half the bytes: about half the time of double per weight
+    // (the baselines run in double).
     cost.push_back(std::visit(
         [](const auto& c) {
           const double scale = sizeof(typename std::decay_t<decltype(c)>::Scalar) == sizeof(float) ? 0.5 : 1.0;
-          return scale * static_cast<double>(c.dnf().network().connections() + 2 * c.config().dnf.taps);
+          const auto& b = c.config().baselines;
+          const double baseline_taps = static_cast<double>((b.lms ? 1 : 0) + (b.nlms ? 1 : 0)) *
+                                       static_cast<double>(c.config().dnf.taps);
+          return scale * static_cast<double>(c.dnf().network().connections()) + baseline_taps;
         },
         chain));
     total += cost.back();

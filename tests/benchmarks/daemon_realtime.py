@@ -14,6 +14,7 @@ stream and loopback TCP. The first 2 s (start-up, warm-up) are left out.
 Exit status 1 unless p99 < 2 ms and every frame arrives: the counters must run without a gap, and the
 daemon must report no dropped frames.
 """
+import atexit
 import json
 import os
 import re
@@ -64,9 +65,17 @@ def read_stderr():
         m = re.search(r"real-time schedule from steady clock (\d+) ns", line)
         if m:
             origin.append(int(m.group(1)))
+        else:
+            sys.stderr.write(line)  # the daemon's own errors and warnings
 
 
 threading.Thread(target=read_stderr, daemon=True).start()
+atexit.register(lambda: d.poll() is None and (d.kill(), d.wait()))  # no daemon left looping on any exit
+try:
+    d.wait(timeout=1)
+    sys.exit(f"dnfkitd exited at once with status {d.returncode} (its error is above)")
+except subprocess.TimeoutExpired:
+    pass
 c = connect(port)
 frame = 8 + 8 * channels
 buf = bytearray(c.recv(32, socket.MSG_WAITALL))

@@ -15,6 +15,7 @@ quick: parts 1 and 5 only (the sanitizer build runs these).
 import atexit
 import json
 import os
+import resource
 import shutil
 import signal
 import socket
@@ -298,7 +299,7 @@ bad = {
     "gain not a number": ('[source]\ntype = "attys"\ndevice = "/dev/null"\ngain = ["a", {}]\n[[channel]]\nsignal = "ch1"\n'
                           'reference = "ch2"\n', 'bad.toml:4: source.gain: gain 1: expected a number'),
     "gain not offered": ('[source]\ntype = "attys"\ndevice = "/dev/null"\ngain = [1, 5]\n[[channel]]\nsignal = "ch1"\n'
-                         'reference = "ch2"\n', 'bad.toml:4: source.gain: Attys: no gain x5'),
+                         'reference = "ch2"\n', 'bad.toml:4: source.gain: Attys: no gain x5 (1, 2'),
     "missing channel": ('[source]\ntype = "replay"\nfile = "fast.tsv"\nfs = 1000\n', "channel: missing"),
     "no token": ('[source]\ntype = "replay"\nfile = "fast.tsv"\nfs = 1000\n[[channel]]\nsignal = "inner"\nreference = "outer"\n'
                  '[stream]\naddress = "0.0.0.0"\n', "stream.token"),
@@ -347,18 +348,31 @@ port, meta = write_config("rt.toml", f'[source]\ntype = "replay"\nfile = "fast.t
                           '[processing]\nrealtime_priority = 5\n', record=None, channels=replay_channel)
 d = start([DNFKITD, "--config", "rt.toml"], "rt.log")
 try:
-    status = metadata(meta, b'{"request": "status"}\n')
-    tasks = os.listdir(f"/proc/{d.pid}/task")
-    policies = {int(t): os.sched_getscheduler(int(t)) for t in tasks}
-    said = status.get("counters", {}).get("realtime_priority")
-    check(said == 5 and len(tasks) >= 2 and all(p == os.SCHED_FIFO for p in policies.values()),
-          f"realtime_priority: the status says {said}, every thread is SCHED_FIFO {policies}")
-    stop(d)
-except (ConnectionError, OSError, TimeoutError):
-    d.wait(timeout=10)
+    d.wait(timeout=2)  # a refused priority ends the daemon at once
+except subprocess.TimeoutExpired:
+    pass
+refused = d.poll() is not None
+if refused:
     log = open("rt.log").read()
-    check(d.returncode != 0 and "cannot run under SCHED_FIFO" in log and "CAP_SYS_NICE" in log,
-          f"realtime_priority without the capability: a clear error ({log.strip()})")
+    check(d.returncode != 0 and "rt.toml: processing.realtime_priority = 5: cannot run under SCHED_FIFO" in log and
+          "CAP_SYS_NICE" in log, f"realtime_priority without the capability: a clear error ({log.strip()})")
+else:
+    try:
+        said = metadata(meta, b'{"request": "status"}\n').get("counters", {}).get("realtime_priority")
+        tasks = [int(t) for t in os.listdir(f"/proc/{d.pid}/task")]
+        policies = {t: (os.sched_getscheduler(t), os.sched_getparam(t).sched_priority) for t in tasks}
+        check(said == 5 and len(tasks) >= 2 and all(p == (os.SCHED_FIFO, 5) for p in policies.values()),
+              f"realtime_priority: the status says {said}, every thread is SCHED_FIFO at 5 {policies}")
+    finally:
+        stop(d)
+# And the refusal itself, where the capability can be dropped here (when the
+# run above was refused, it has been checked already).
+if not refused:
+    if shutil.which("setpriv") and resource.getrlimit(resource.RLIMIT_RTPRIO)[0] < 5:
+        r = subprocess.run(["setpriv", "--bounding-set", "-sys_nice", "--inh-caps", "-sys_nice", DNFKITD, "--config",
+                            "rt.toml"], capture_output=True, text=True, timeout=20)
+        check(r.returncode == 1 and "rt.toml: processing.realtime_priority = 5: cannot run under SCHED_FIFO" in r.stderr
+              and "CAP_SYS_NICE" in r.stderr, f"realtime_priority without CAP_SYS_NICE: a clear error ({r.stderr.strip()})")
 
 # Beyond loopback a shared token is required, first, as a line.
 token = "0123456789abcdef-token"

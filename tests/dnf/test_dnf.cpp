@@ -272,7 +272,10 @@ TEST(CancellerConfig, WarmupFollowsTheConfiguredHighPass) {
 // A mains band-stop beyond Nyquist is refused with the settings, before a
 // chain is built from them.
 TEST(CancellerConfig, MainsBandStopMustLieBelowNyquist) {
-  auto c = CancellerConfig::defaults_for(100.0);  // 50 Hz +- 1.25 reaches past 50 Hz
+  auto c = CancellerConfig::defaults_for(100.0);
+  EXPECT_EQ(c.prefilter.mains, 0.0) << "by default no band-stop where it cannot be placed";
+  EXPECT_EQ(CancellerConfig::defaults_for(125.0).prefilter.mains, 50.0);
+  c.prefilter.mains = 50.0;  // 50 Hz +- 1.25 reaches past 50 Hz
   try {
     c.validate();
     FAIL() << "a 50 Hz band-stop at fs 100 Hz was accepted";

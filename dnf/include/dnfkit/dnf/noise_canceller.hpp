@@ -267,8 +267,8 @@ class CancellerBank {
   CancellerBank(std::vector<BankChannel> channels, std::size_t frame_width,
                 std::optional<std::size_t> trigger = std::nullopt, std::size_t threads = 1);
 
-  /// A chain's cost per frame: its net's weights plus twice its taps (the
-  /// baselines), halved in float (half the bytes per weight).
+  /// A chain's cost per frame: its net's weights (halved in float: half the
+  /// bytes per weight) plus its taps for each LMS baseline it runs.
   /// One thread per kCostPerThread of the bank's cost (about 15 us of a
   /// core's work per frame, more than a worker's wake-up costs), at least
   /// one and at most `hardware`.
