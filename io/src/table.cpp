@@ -61,7 +61,10 @@ Table read_table(const std::filesystem::path& file) {
   const std::size_t file_size = size_error ? 0 : static_cast<std::size_t>(size);
   // Read in blocks of 1 MiB (a line longer than that grows the block): no
   // copy of the whole file in memory, and its pages are touched only once.
-  std::vector<char> block(std::size_t{1} << 20);
+  // A smaller file gets a block its size (at least 4 KiB): allocating and
+  // clearing 1 MiB cost a small table more than reading it.
+  constexpr std::size_t kBlock = std::size_t{1} << 20, kSmallest = 4096;
+  std::vector<char> block(file_size > 0 ? std::clamp(file_size + 1, kSmallest, kBlock) : kBlock);
   std::size_t filled = 0, pos = 0;
   // The next LF in the block at or after pos (filled: none), kept across
   // lines so that a file of CR line ends is not scanned to the block's end
