@@ -11,7 +11,9 @@ clock of time.monotonic_ns here). The client stamps each recv(); every
 frame in it gets that stamp (an upper bound on its arrival). Added latency
 = stamp - due time: the source's wake-up, the chains, the recorder, the
 stream and loopback TCP. The first 2 s (start-up, warm-up) are left out.
-Exit status 1 unless p99 < 2 ms and every frame arrives: the counters must run without a gap, and the
+It first prints the host's own wake-up lateness for 2 s
+(wakeup_jitter.py), the floor under any latency measured here. Exit
+status 1 unless p99 < 2 ms and every frame arrives: the counters must run without a gap, and the
 daemon must report no dropped frames.
 """
 import atexit
@@ -19,7 +21,6 @@ import json
 import os
 import re
 import socket
-import struct
 import subprocess
 import sys
 import tempfile
@@ -27,7 +28,9 @@ import threading
 import time
 
 sys.path.insert(0, os.path.join(os.path.dirname(os.path.abspath(__file__)), "..", "support"))
+sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
 from loopback import connect, free_ports  # noqa: E402
+from wakeup_jitter import lateness_ms, summary  # noqa: E402
 
 import numpy as np
 
@@ -37,6 +40,8 @@ def arg(name, default, kind=float):
 
 
 DNFKITD = os.path.abspath(sys.argv[1])
+# The host's own floor first: the daemon's p99 cannot be read below it.
+print("host before the run:", summary(lateness_ms(2.0)), flush=True)
 channels, fs, taps = arg("--channels", 200, int), arg("--fs", 1000, int), arg("--taps", 100, int)
 seconds, threads = arg("--seconds", 20.0), arg("--threads", 0, int)
 priority = arg("--realtime-priority", 0, int)
@@ -55,7 +60,7 @@ with open("rt.toml", "w") as f:
     f.write(f'[source]\ntype = "replay"\nfile = "rt.tsv"\nfs = {fs}\nreal_time = true\nloop = true\n{chans}'
             f'[processing]\nthreads = {threads}\nrealtime_priority = {priority}\n'
             f'[stream]\nport = {port}\nmetadata_port = {meta}\ncounter = true\nslow_client = "disconnect"\n'
-            + ("" if "--no-record" in sys.argv else f"[record]\nfile = \"rt.bdf\"\n"))
+            + ("" if "--no-record" in sys.argv else "[record]\nfile = \"rt.bdf\"\n"))
 d = subprocess.Popen([DNFKITD, "--config", "rt.toml"], stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, text=True)
 origin = []
 

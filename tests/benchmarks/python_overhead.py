@@ -14,8 +14,6 @@ slowdown against the whole-array call. A benchmark, not a test: the figures depe
 import argparse
 import time
 
-import numpy as np
-
 import dnfkit
 
 
