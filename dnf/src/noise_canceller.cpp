@@ -95,8 +95,7 @@ void CancellerConfig::validate() const {
     throw std::invalid_argument("mains band-stop width " + format_number(prefilter.mains_width) +
                                 " Hz must be positive");
   }
-  if (prefilter.enabled && prefilter.mains > 0.0 &&
-      !(prefilter.mains - prefilter.mains_width / 2 > 0.0 && prefilter.mains + prefilter.mains_width / 2 < fs / 2)) {
+  if (prefilter.enabled && prefilter.mains > 0.0 && !prefilter.mains_band_fits(fs)) {
     // Caught here, where the settings are read, rather than when the chain is built.
     throw std::invalid_argument("mains band-stop " + format_number(prefilter.mains) + " +- " +
                                 format_number(prefilter.mains_width / 2) + " Hz must lie between 0 and fs/2 = " +
@@ -117,7 +116,7 @@ CancellerConfig CancellerConfig::defaults_for(double fs) {
   c.dnf.burst_exponent = 3.0;
   // A band-stop that does not fit below Nyquist has nothing to stop: the
   // amplifier's anti-alias filter has already removed the mains there.
-  if (c.prefilter.mains + c.prefilter.mains_width / 2 >= fs / 2) c.prefilter.mains = 0.0;
+  if (!c.prefilter.mains_band_fits(fs)) c.prefilter.mains = 0.0;
   return c;
 }
 
@@ -352,9 +351,8 @@ CancellerBank::CancellerBank(std::vector<BankChannel> channels, std::size_t fram
 }
 
 std::size_t CancellerBank::automatic_threads(double cost, std::size_t hardware) {
-  const double per_thread = static_cast<double>(kCostPerThread);
-  const auto wanted = static_cast<std::size_t>(std::min(cost / per_thread, static_cast<double>(hardware)));
-  return std::clamp<std::size_t>(wanted, 1, std::max<std::size_t>(1, hardware));
+  const double most = static_cast<double>(std::max<std::size_t>(1, hardware));
+  return static_cast<std::size_t>(std::clamp(cost / static_cast<double>(kCostPerThread), 1.0, most));
 }
 
 template <class Step>

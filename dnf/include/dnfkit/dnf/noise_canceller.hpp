@@ -47,6 +47,10 @@ struct PrefilterConfig {
   /// Samples until the pre-filters' start-up transient has died out: three
   /// time constants of the slowest high-pass (3 fs / f), 0 when off.
   [[nodiscard]] std::size_t settling_samples(double fs) const;
+  /// Whether the mains band-stop (mains +- mains_width / 2) lies within (0, fs/2).
+  [[nodiscard]] bool mains_band_fits(double fs) const noexcept {
+    return mains - mains_width / 2 > 0.0 && mains + mains_width / 2 < fs / 2;
+  }
 };
 
 /// The baselines a chain computes besides the DNF. Each costs as much as
