@@ -109,21 +109,38 @@ void check_set(const kernels::Dense<T>& k, const std::string& what) {
     expect_products(y, w, x2, rows, cols, false, "update_forward row");
   }
 
-  // tanh within a few ulp of libm's (SLEEF promises 1 ulp; libm's is within
-  // 1 ulp as well), at every length around the vector widths, including
-  // saturation and the signed zero.
-  for (std::size_t n : {1u, 2u, 3u, 7u, 8u, 9u, 16u, 17u, 33u}) {
+  // tanh within 2 epsilon of the exact value, absolutely (the bound the
+  // kernels state: 1 - 2 / (exp(2|x|) + 1) with a 1-ulp exp; the net sums
+  // activations of size up to 1, so an absolute bound is the one that
+  // matters), at every length around the vector widths, over 13 decades of
+  // |x| both signs, at saturation and past it, with the signed zero and NaN.
+  const T bound = 2 * std::numeric_limits<T>::epsilon();
+  for (std::size_t n : {1u, 2u, 3u, 7u, 8u, 9u, 16u, 17u, 33u, 4001u}) {
     std::vector<T> v(n), y(n);
-    for (std::size_t i = 0; i < n; ++i) v[i] = static_cast<T>(-25.0 + 50.0 * static_cast<double>(i) / static_cast<double>(n));
+    for (std::size_t i = 0; i < n; ++i) {
+      const double u = static_cast<double>(i) / static_cast<double>(n);
+      v[i] = static_cast<T>((i % 2 ? -1.0 : 1.0) * std::pow(10.0, -10.0 + 13.0 * u));
+    }
     v[0] = T(-0.0);
     k.tanh(v.data(), y.data(), n);
     for (std::size_t i = 0; i < n; ++i) {
-      const T want = std::tanh(v[i]);
-      ASSERT_NEAR(y[i], want, 4 * std::numeric_limits<T>::epsilon() * std::abs(want) + std::numeric_limits<T>::denorm_min())
-          << what << " tanh(" << v[i] << ")";
+      const auto exact = static_cast<T>(std::tanh(static_cast<long double>(v[i])));
+      ASSERT_NEAR(y[i], exact, bound) << what << " tanh(" << v[i] << ")";
+      ASSERT_LE(std::abs(y[i]), T(1)) << what << " tanh(" << v[i] << ")";
     }
     EXPECT_TRUE(std::signbit(y[0])) << what << ": tanh(-0) is -0";
   }
+  const std::vector<T> special{std::numeric_limits<T>::quiet_NaN(), std::numeric_limits<T>::infinity(),
+                               -std::numeric_limits<T>::infinity(), std::numeric_limits<T>::max(), T(-1e30), T(0)};
+  std::vector<T> y(special.size());
+  k.tanh(special.data(), y.data(), special.size());
+  EXPECT_TRUE(std::isnan(y[0])) << what << ": tanh(NaN) is NaN";
+  EXPECT_EQ(y[1], T(1)) << what;
+  EXPECT_EQ(y[2], T(-1)) << what;
+  EXPECT_EQ(y[3], T(1)) << what;
+  EXPECT_EQ(y[4], T(-1)) << what;
+  EXPECT_EQ(y[5], T(0)) << what;
+  EXPECT_FALSE(std::signbit(y[5])) << what << ": tanh(+0) is +0";
 }
 
 }  // namespace

@@ -228,24 +228,42 @@ void update_forward(T* w, const T* x_old, const T* step, const T* x_new, T* y, s
   for (; j < rows; ++j) update_forward_rows<1>(w + j * cols, x_old, old_tail, step + j, x_new, new_tail, y + j, cols);
 }
 
-// SLEEF's tanh for this set's vectors (DNFKIT_SLEEF_TANH_D/F name them);
-// a partial last vector goes through zero-padded scratch.
+// tanh(x) = sign(x) (1 - 2 / (e^(2|x|) + 1)) with SLEEF's 1-ulp exp for
+// this set's vectors (DNFKIT_SLEEF_EXP_D/F name them): SLEEF's own tanh took
+// 29 % of a 50-tap DNF and is 2.5 times slower than this on AVX-512. The
+// error is absolute, at most 2 epsilon (the net sums activations of size up
+// to 1, whose rounding is of that order anyway), not relative: tanh of a
+// tiny x may come out 0. |x| is clamped where tanh is 1 to the type's
+// precision (so that exp cannot overflow), NaN passes through, and the sign
+// bit is x's (so tanh(-0) = -0).
 template <class T>
 inline V<T> tanh_vector(V<T> v) {
-#ifndef DNFKIT_SLEEF_TANH_D
-  // No SLEEF vector tanh named for this architecture: the compiler's, lane
-  // by lane (only the baseline set, built with the default flags, gets here).
+#ifndef DNFKIT_SLEEF_EXP_D
+  // No SLEEF vector exp named for this architecture: the compiler's tanh,
+  // lane by lane (only the baseline set, built with the default flags, gets here).
   for (size_t k = 0; k < kLanes<T>; ++k) v[k] = sizeof(T) == sizeof(double) ? T(__builtin_tanh(double(v[k]))) : T(__builtin_tanhf(float(v[k])));
   return v;
 #else
+  using Bits = decltype(V<T>{} > V<T>{});  // the lanes' integer type
+  constexpr T kSaturated = sizeof(T) == 8 ? T(20) : T(10);  // tanh = 1 - 2e-17 / 4e-9
+  const Bits sign = __builtin_bit_cast(Bits, -V<T>{});  // -0: the sign bit alone
+  const Bits bits = __builtin_bit_cast(Bits, v);
+  const V<T> magnitude = __builtin_bit_cast(V<T>, bits & ~sign);
+  const V<T> limit = V<T>{} + kSaturated;
+  const Bits over = magnitude > limit;  // false for NaN, which stays NaN
+  const V<T> a = __builtin_bit_cast(V<T>, (over & __builtin_bit_cast(Bits, limit)) | (~over & __builtin_bit_cast(Bits, magnitude)));
+  V<T> e;
   if constexpr (sizeof(T) == sizeof(double)) {
-    return __builtin_bit_cast(V<T>, DNFKIT_SLEEF_TANH_D(__builtin_bit_cast(DNFKIT_SLEEF_VECTOR_D, v)));
+    e = __builtin_bit_cast(V<T>, DNFKIT_SLEEF_EXP_D(__builtin_bit_cast(DNFKIT_SLEEF_VECTOR_D, a + a)));
   } else {
-    return __builtin_bit_cast(V<T>, DNFKIT_SLEEF_TANH_F(__builtin_bit_cast(DNFKIT_SLEEF_VECTOR_F, v)));
+    e = __builtin_bit_cast(V<T>, DNFKIT_SLEEF_EXP_F(__builtin_bit_cast(DNFKIT_SLEEF_VECTOR_F, a + a)));
   }
+  const V<T> t = T(1) - T(2) / (e + T(1));
+  return __builtin_bit_cast(V<T>, __builtin_bit_cast(Bits, t) | (bits & sign));
 #endif
 }
 
+// A partial last vector goes through zero-padded scratch.
 template <class T>
 void tanh(const T* v, T* y, size_t n) {
   constexpr size_t L = kLanes<T>;

@@ -5,14 +5,13 @@
 #define DNFKIT_VECTOR_BYTES 16
 #define DNFKIT_VECTOR_REGISTERS 16
 #if defined(__x86_64__)
-// The 3.5-ulp tanh: SLEEF's 1-ulp SSE2 one took a third of the set's time.
-#define DNFKIT_SLEEF_TANH_D Sleef_tanhd2_u35sse2
-#define DNFKIT_SLEEF_TANH_F Sleef_tanhf4_u35sse2
+#define DNFKIT_SLEEF_EXP_D Sleef_expd2_u10sse2
+#define DNFKIT_SLEEF_EXP_F Sleef_expf4_u10sse2
 #define DNFKIT_SLEEF_VECTOR_D __m128d
 #define DNFKIT_SLEEF_VECTOR_F __m128
 #elif defined(__aarch64__)
-#define DNFKIT_SLEEF_TANH_D Sleef_tanhd2_u35advsimd
-#define DNFKIT_SLEEF_TANH_F Sleef_tanhf4_u35advsimd
+#define DNFKIT_SLEEF_EXP_D Sleef_expd2_u10advsimd
+#define DNFKIT_SLEEF_EXP_F Sleef_expf4_u10advsimd
 #define DNFKIT_SLEEF_VECTOR_D float64x2_t
 #define DNFKIT_SLEEF_VECTOR_F float32x4_t
 #endif

@@ -24,8 +24,8 @@ enum class Activation {
   relu,              ///< f' = 1 for v > 0, else 0
 };
 
-/// y = f(v). tanh is the active kernel set's (SLEEF's vector tanh at the
-/// CPU's width, kernels.hpp): Eigen's own tanh is scalar for double.
+/// y = f(v). tanh is the active kernel set's (built on SLEEF's vector exp at
+/// the CPU's width, kernels.hpp): Eigen's own tanh is scalar for double.
 template <class T>
 void activate(Activation a, const VectorT<T>& v, VectorT<T>& y) {
   const T half(0.5), one(1);

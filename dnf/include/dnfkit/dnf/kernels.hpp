@@ -30,8 +30,9 @@ struct Dense {
   /// in one pass: a layer's deferred update and its next forward pass.
   void (*update_forward)(T* w, const T* x_old, const T* step, const T* x_new, T* y, std::size_t rows,
                          std::size_t cols);
-  /// y = tanh(v) elementwise, SLEEF's vector tanh (within 1 ulp; the
-  /// baseline set's within 3.5 ulp: SLEEF's 1-ulp SSE2 tanh is 3x slower).
+  /// y = tanh(v) elementwise, as 1 - 2 / (e^(2|v|) + 1) with SLEEF's vector
+  /// exp and v's sign: within 2 epsilon absolutely (not relatively: tanh of
+  /// a tiny v may be 0), NaN stays NaN, tanh(-0) = -0.
   void (*tanh)(const T* v, T* y, std::size_t n);
 };
 
