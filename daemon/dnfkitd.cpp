@@ -22,6 +22,7 @@
 #include "config.hpp"
 #include "dnfkit/dnf/kernels.hpp"
 #include "dnfkit/dnf/noise_canceller.hpp"
+#include "dnfkit/dsp/stats.hpp"
 #include "dnfkit/io/live_recorder.hpp"
 #include "stream_server.hpp"
 
@@ -150,6 +151,9 @@ class Pipeline final : public io::SourceListener {
     for (std::size_t c = 0; c < raw_.size(); ++c) raw_[c] = recorder_ ? recorder_->quantise(c, f.values[c]) : f.values[c];
     emit(f.sample, bank_.process(raw_));
     if (server_) server_->publish(f.sample, out_);
+    // From the frame's arrival at the source to its hand-over to the stream:
+    // what the daemon's own work adds, apart from scheduling and the network.
+    handling_ms_.add(std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - f.arrival).count());
   }
 
   // The gap policy of dnf::BasicNoiseCanceller, applied alike by `dnfkit
@@ -223,6 +227,9 @@ class Pipeline final : public io::SourceListener {
       }
     }
     if (recorder_) j["recorded_seconds"] = recorder_->records();
+    j["frame_handling_ms"] = {{"frames", handling_ms_.count()},  {"p50", handling_ms_.quantile(0.5)},
+                              {"p99", handling_ms_.quantile(0.99)}, {"p999", handling_ms_.quantile(0.999)},
+                              {"max", handling_ms_.max()}};
     return j;
   }
 
@@ -261,6 +268,8 @@ class Pipeline final : public io::SourceListener {
   std::vector<double> raw_, row_, out_, burst_;
   std::vector<io::SourceGap> gaps_;
   std::uint64_t last_sample_ = 0;
+  // 0-20 ms in 10 us bins (longer ones: the maximum is exact).
+  dsp::StreamingHistogram handling_ms_{0.01, 2000};
   StreamServer* server_ = nullptr;
   std::mutex mutex_;
 };

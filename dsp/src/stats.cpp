@@ -84,6 +84,35 @@ double quantile(std::span<const double> x, double q) {
   return v[below] + t * (v[above] - v[below]);
 }
 
+StreamingHistogram::StreamingHistogram(double bin_width, std::size_t bins) : bin_width_(bin_width) {
+  if (!(bin_width > 0.0) || !std::isfinite(bin_width) || bins == 0) {
+    throw std::invalid_argument("histogram: bin width " + std::to_string(bin_width) + " and " + std::to_string(bins) +
+                                " bins: expected a positive finite width and at least one bin");
+  }
+  counts_.assign(bins, 0);
+}
+
+void StreamingHistogram::add(double value) noexcept {
+  if (std::isnan(value)) return;
+  const double position = std::max(0.0, value) / bin_width_;
+  const std::size_t last = counts_.size() - 1;
+  ++counts_[position >= static_cast<double>(last) ? last : static_cast<std::size_t>(position)];
+  max_ = count_ == 0 ? value : std::max(max_, value);
+  ++count_;
+}
+
+double StreamingHistogram::quantile(double q) const noexcept {
+  if (count_ == 0 || !(q >= 0.0 && q <= 1.0)) return std::nan("");
+  // The rank of the q-quantile among the values, 1-based.
+  const auto rank = std::max<std::uint64_t>(1, static_cast<std::uint64_t>(std::ceil(q * static_cast<double>(count_))));
+  std::uint64_t seen = 0;
+  for (std::size_t k = 0; k + 1 < counts_.size(); ++k) {
+    seen += counts_[k];
+    if (seen >= rank) return std::min(max_, static_cast<double>(k + 1) * bin_width_);
+  }
+  return max_;
+}
+
 PairedTest paired_t_test(std::span<const double> a, std::span<const double> b) {
   const auto d = differences(a, b, "paired t test");
   if (d.size() < 2) throw std::invalid_argument("paired t test: needs at least two pairs, got " + std::to_string(d.size()));

@@ -128,4 +128,10 @@ print(f"dnfkitd real time: {channels} channels x {taps}-tap DNF ({'float' if '--
       f"{status.get('counters', {}).get('threads', '?')}: {len(k)} frames read, {missing} counter jumps, {dropped} dropped, "
       f"added latency p50 {np.percentile(lat, 50):.3f} ms, p99 {np.percentile(lat, 99):.3f} ms, "
       f"max {lat.max():.3f} ms (after the first 2 s)")
+h = status.get("counters", {}).get("frame_handling_ms", {})
+if h:
+    # The daemon's own part (arrival at the source to the stream, whole run):
+    # a tail here and not in it is scheduling or the network.
+    print(f"the daemon's own handling per frame: p50 {h['p50']:.3f} ms, p99 {h['p99']:.3f} ms, "
+          f"p99.9 {h['p999']:.3f} ms, max {h['max']:.3f} ms")
 sys.exit(1 if missing or dropped or np.percentile(lat, 99) >= 2.0 else 0)

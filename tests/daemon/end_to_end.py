@@ -168,6 +168,12 @@ check(m["stream_id"].startswith("dnfkit-") and m["fs"] == 250
       and m["channels"][0]["filter"]["baselines"] == ["lms"], f"metadata: id, rate, labels, units, filter {m['channels']}")
 check(m["counters"]["samples_lost"] == 0 and m["counters"]["lines_malformed"] == 0 and len(m["clients"]) == 1,
       "metadata: counters and clients")
+# The daemon's own handling time per frame (arrival at the source to the
+# stream): every frame so far counted, quantiles in order, a 40-tap chain at
+# 250 Hz far below a frame's 4 ms.
+handling = m["counters"].get("frame_handling_ms", {})
+check(handling.get("frames", 0) >= len(frames) and 0 < handling["p50"] <= handling["p99"] <= handling["p999"]
+      <= handling["max"] and handling["p50"] < 4.0, f"metadata: frame handling time {handling}")
 # The do-no-harm indicator: reference high-pass 15 Hz -> band 1-7.5 Hz.
 loss = m["counters"].get("signal_loss", {}).get("Cz", {})
 check(loss.get("band_hz") == [1.0, 7.5] and isinstance(loss.get("warning"), bool)

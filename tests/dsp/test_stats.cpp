@@ -1,6 +1,8 @@
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
+#include <cstdint>
 #include <vector>
 
 #include "dnfkit/dsp/evoked.hpp"
@@ -116,4 +118,44 @@ TEST(Evoked, SnrFollowsEquation719) {
                std::invalid_argument);
   std::vector<double> none(k.x.size(), 0.0);
   EXPECT_THROW((void)paper_snr(k.x, none, {.evoked = {.fs = k.fs}}), std::invalid_argument);
+}
+
+// The histogram's quantiles against the exact ones (numpy's inverted-CDF
+// rank: the smallest value with at least q n values at or below it) of the
+// same values: never below, at most one bin above; past the last bin the
+// maximum itself.
+TEST(StreamingHistogram, QuantilesWithinOneBinOfTheExactOnes) {
+  StreamingHistogram h(0.05, 400);  // 0-20 ms in 50 us bins, as dnfkitd uses it
+  std::vector<double> values;
+  std::uint64_t state = 7;
+  for (int i = 0; i < 20000; ++i) {
+    state = state * 6364136223846793005ULL + 1442695040888963407ULL;
+    const double u = static_cast<double>(state >> 11) * 0x1.0p-53;
+    // Mostly 0.3-0.8 ms, a tail to 30 ms: a latency's shape.
+    const double v = i % 97 == 0 ? 30.0 * u : 0.3 + 0.5 * u;
+    values.push_back(v);
+    h.add(v);
+  }
+  std::sort(values.begin(), values.end());
+  for (double q : {0.0, 0.5, 0.9, 0.99, 0.999}) {
+    const auto rank = std::max<std::size_t>(1, static_cast<std::size_t>(std::ceil(q * static_cast<double>(values.size()))));
+    const double exact = values[rank - 1];
+    if (exact >= 399 * 0.05) {
+      EXPECT_EQ(h.quantile(q), values.back()) << q << ": past the last bin's start, the maximum";
+    } else {
+      EXPECT_GE(h.quantile(q), exact) << q;
+      EXPECT_LE(h.quantile(q), exact + 0.05) << q;
+    }
+  }
+  EXPECT_GE(values[static_cast<std::size_t>(std::ceil(0.999 * static_cast<double>(values.size()))) - 1], 399 * 0.05)
+      << "the tail reaches past the bins, so that branch is tested";
+  EXPECT_EQ(h.count(), values.size());
+  EXPECT_EQ(h.max(), values.back());
+  EXPECT_EQ(h.quantile(1.0), values.back()) << "past the last bin: the maximum";
+  h.add(std::nan(""));
+  EXPECT_EQ(h.count(), values.size()) << "NaN is not counted";
+  EXPECT_TRUE(std::isnan(h.quantile(1.5)));
+  EXPECT_TRUE(std::isnan(StreamingHistogram(1.0, 1).quantile(0.5))) << "empty";
+  EXPECT_THROW(StreamingHistogram(0.0, 10), std::invalid_argument);
+  EXPECT_THROW(StreamingHistogram(1.0, 0), std::invalid_argument);
 }

@@ -6,7 +6,9 @@
 // approximation with the tie correction).
 
 #include <cstddef>
+#include <cstdint>
 #include <span>
+#include <vector>
 
 namespace dnfkit::dsp {
 
@@ -18,6 +20,30 @@ double median(std::span<const double> x);
 /// The q-quantile (0 <= q <= 1) with linear interpolation between order
 /// statistics (numpy's default).
 double quantile(std::span<const double> x, double q);
+
+/// Quantiles of a stream of values (latencies, say) without keeping them:
+/// counts in `bins` bins `bin_width` wide from 0, the values past the last
+/// bin counted in it, the maximum kept exactly. Adding never allocates.
+class StreamingHistogram {
+ public:
+  /// bin_width > 0 and finite, bins >= 1; throws otherwise.
+  StreamingHistogram(double bin_width, std::size_t bins);
+  /// Negative values count in the first bin; NaN is not counted.
+  void add(double value) noexcept;
+  [[nodiscard]] std::uint64_t count() const noexcept { return count_; }
+  [[nodiscard]] double max() const noexcept { return max_; }
+  /// The upper edge of the bin holding the q-quantile (0 <= q <= 1), at most
+  /// max(): at most one bin width above the exact quantile of the values
+  /// added, and exactly max() once it lies past the last bin. NaN when
+  /// empty or for q outside [0, 1].
+  [[nodiscard]] double quantile(double q) const noexcept;
+
+ private:
+  double bin_width_;
+  std::vector<std::uint64_t> counts_;
+  std::uint64_t count_ = 0;
+  double max_ = 0.0;
+};
 
 struct PairedTest {
   double statistic = 0.0;  ///< t, or the Wilcoxon T = min(R+, R-)
