@@ -1,6 +1,6 @@
 # dnfkit::dnf -- networks, learning rules, the Deep Neuronal Filter.
 find_package(Eigen3 3.3 REQUIRED NO_MODULE)
-# SLEEF: vectorised tanh for the kernels (a private dependency of dnf).
+# SLEEF: the vector exp under the kernels' tanh (a private dependency of dnf).
 pkg_check_modules(SLEEF REQUIRED IMPORTED_TARGET sleef)
 dnfkit_library(dnf
   SOURCES src/activation.cpp src/backprop.cpp src/closed_loop_controller.cpp src/deep_neuronal_filter.cpp src/learning_rules.cpp src/network.cpp
