@@ -6,6 +6,7 @@
 #include <memory>
 
 #include "commands.hpp"
+#include "dnfkit/datasets/eeg_emg.hpp"
 #include "dnfkit/datasets/glasgow.hpp"
 #include "dnfkit/datasets/simulator.hpp"
 #include "dnfkit/io/recording.hpp"
@@ -14,9 +15,34 @@ namespace dnfkit::tools {
 namespace {
 
 struct SimOptions {
-  std::string output, model = "ring", glasgow;
+  std::string output, model = "ring", glasgow, eeg_emg, datasets = "../shared/datasets";
   datasets::SimConfig config;
 };
+
+std::vector<double> sample_index(std::size_t n) {
+  std::vector<double> index(n);
+  for (std::size_t i = 0; i < n; ++i) index[i] = static_cast<double>(i);
+  return index;
+}
+
+// The semi-synthetic EEG with real EMG that `dnfkit quality` scores, one
+// file per ring-eeg recording with its truth, for analyses outside dnfkit
+// (tests/benchmarks/eeg_emg_ceiling.py).
+int run_eeg_emg(const SimOptions& o) {
+  const datasets::EegEmgConfig mix{.seed = o.config.seed};
+  const auto set = datasets::load_eeg_emg(o.datasets, mix);
+  std::filesystem::create_directories(o.eeg_emg);
+  for (const auto& rec : set) {
+    io::Recording out;
+    out.fs = rec.fs;
+    out.labels = {"sample", "inner", "outer", "clean", "noise", "ring_noise"};
+    out.channels = {sample_index(rec.inner.size()), rec.inner, rec.outer, rec.truth, rec.noise_inner, rec.noise_outer};
+    io::write_recording(std::filesystem::path(o.eeg_emg) / rec.name, out);
+  }
+  std::printf("wrote %zu recordings of EEG with real EMG to %s (seed %llu; file k uses seed + k)\n", set.size(),
+              o.eeg_emg.c_str(), static_cast<unsigned long long>(o.config.seed));
+  return 0;
+}
 
 // A participant folder of the Glasgow data set's layout: rawp300.tsv from
 // the ring model at 250 Hz, jawclench.tsv from the published model at 500 Hz.
@@ -36,16 +62,15 @@ int run_glasgow(const SimOptions& o) {
 
 int run_sim(SimOptions& o) {
   if (!o.glasgow.empty()) return run_glasgow(o);
-  if (o.output.empty()) throw std::runtime_error("give -o FILE (or --glasgow DIR)");
+  if (!o.eeg_emg.empty()) return run_eeg_emg(o);
+  if (o.output.empty()) throw std::runtime_error("give -o FILE (or --glasgow DIR, or --eeg-emg DIR)");
   o.config.model = datasets::parse_sim_model(o.model);
   const auto rec = datasets::simulate(o.config);
   io::Recording out;
   out.fs = rec.fs;
   // The layout of the data sets (index, inner, outer, trigger), then the truth.
   out.labels = {"sample", "inner", "outer", "trigger", "clean", "noise"};
-  std::vector<double> index(rec.inner.size());
-  for (std::size_t i = 0; i < index.size(); ++i) index[i] = static_cast<double>(i);
-  out.channels = {index, rec.inner, rec.outer, rec.trigger, rec.clean, rec.noise};
+  out.channels = {sample_index(rec.inner.size()), rec.inner, rec.outer, rec.trigger, rec.clean, rec.noise};
   if (io::file_kind(o.output) != io::FileKind::text) {
     out.channels.erase(out.channels.begin());
     out.labels.erase(out.labels.begin());
@@ -66,6 +91,10 @@ Action add_sim_command(CLI::App& app) {
   auto* cmd = app.add_subcommand("sim", "Simulate a two-channel ring-electrode recording with ground truth");
   cmd->add_option("-o,--output", o->output, "Output file (.tsv, .edf, .wav, ...)");
   cmd->add_option("--glasgow", o->glasgow, "Write a participant folder in the Glasgow data set's layout instead");
+  cmd->add_option("--eeg-emg", o->eeg_emg,
+                  "Write the semi-synthetic EEG with real EMG of `dnfkit quality` (truth included) to this folder")
+      ->excludes("--glasgow");
+  cmd->add_option("--datasets", o->datasets, "Folder of the shared data sets (for --eeg-emg)");
   cmd->add_option("--seconds", o->config.seconds, "Duration in s");
   cmd->add_option("--seed", o->config.seed, "Random seed");
   cmd->add_option("--fs", o->config.fs, "Sampling rate in Hz (ring model)");

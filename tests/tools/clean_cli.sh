@@ -83,5 +83,32 @@ else
   echo "skip: $datasets not found, CR-only recording not checked"
 fi
 
+# The semi-synthetic EEG with real EMG, written out with its truth: the
+# columns follow the mix of datasets/eeg_emg.hpp back to the recording.
+if [ -d "$datasets/ring-eeg" ] && [ -d "$datasets/ecg-emg" ]; then
+  if out=$("$dnfkit" sim --eeg-emg mixes --datasets "$datasets" 2>&1) && [ "$(ls mixes | wc -l)" -eq "$(ls "$datasets/ring-eeg" | wc -l)" ]; then
+    "${python:-python3}" - "$datasets/ring-eeg/subject1-eyes-closed.tsv" mixes/subject1-eyes-closed.tsv <<'PY' \
+      && pass "EEG with real EMG written with its truth" || fail "EEG with real EMG columns"
+import sys
+raw = [[float(v) for v in line.split()] for line in open(sys.argv[1])]
+rows = open(sys.argv[2]).read().splitlines()
+assert rows[0].split("\t") == ["sample", "inner", "outer", "clean", "noise", "ring_noise"], rows[0]
+mix = [[float(v) for v in line.split("\t")] for line in rows[1:]]
+assert len(mix) == len(raw), (len(mix), len(raw))
+mean_inner = sum(r[1] for r in raw) / len(raw)
+for r, m in zip(raw, mix):
+    tol = 1e-9 * (1 + abs(m[1]) + abs(m[2]))  # the text's 17 digits
+    assert m[3] == r[1], (m, r)                                  # truth = the recording
+    assert abs(m[1] - m[3] - m[4]) <= tol, m                     # inner = truth + noise
+    assert abs(m[2] - r[2] - m[5] - 0.15 * (r[1] - mean_inner)) <= tol, m  # ring + its noise + 15 % leak
+assert max(abs(m[4]) for m in mix) > 0 and max(abs(m[5]) for m in mix) > 0
+PY
+  else
+    fail "sim --eeg-emg: $out"
+  fi
+else
+  echo "skip: $datasets/ring-eeg or ecg-emg not found, the EEG with real EMG export not checked"
+fi
+
 echo "$failures failure(s)"
 [ "$failures" -eq 0 ]
