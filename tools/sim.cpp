@@ -17,6 +17,7 @@ namespace {
 struct SimOptions {
   std::string output, model = "ring", glasgow, eeg_emg, datasets = "../shared/datasets";
   datasets::SimConfig config;
+  double eeg_emg_snr_db = datasets::EegEmgConfig{}.input_snr_db;
 };
 
 std::vector<double> sample_index(std::size_t n) {
@@ -29,7 +30,7 @@ std::vector<double> sample_index(std::size_t n) {
 // file per ring-eeg recording with its truth, for analyses outside dnfkit
 // (tests/benchmarks/eeg_emg_ceiling.py).
 int run_eeg_emg(const SimOptions& o) {
-  const datasets::EegEmgConfig mix{.seed = o.config.seed};
+  const datasets::EegEmgConfig mix{.seed = o.config.seed, .input_snr_db = o.eeg_emg_snr_db};
   const auto set = datasets::load_eeg_emg(o.datasets, mix);
   std::filesystem::create_directories(o.eeg_emg);
   for (const auto& rec : set) {
@@ -39,8 +40,9 @@ int run_eeg_emg(const SimOptions& o) {
     out.channels = {sample_index(rec.inner.size()), rec.inner, rec.outer, rec.truth, rec.noise_inner, rec.noise_outer};
     io::write_recording(std::filesystem::path(o.eeg_emg) / rec.name, out);
   }
-  std::printf("wrote %zu recordings of EEG with real EMG to %s (seed %llu; file k uses seed + k)\n", set.size(),
-              o.eeg_emg.c_str(), static_cast<unsigned long long>(o.config.seed));
+  std::printf("wrote %zu recordings of EEG with real EMG to %s (inner SNR %g dB in 1-40 Hz, seed %llu; file k uses "
+              "seed + k)\n",
+              set.size(), o.eeg_emg.c_str(), mix.input_snr_db, static_cast<unsigned long long>(o.config.seed));
   return 0;
 }
 
@@ -95,6 +97,9 @@ Action add_sim_command(CLI::App& app) {
                   "Write the semi-synthetic EEG with real EMG of `dnfkit quality` (truth included) to this folder")
       ->excludes("--glasgow");
   cmd->add_option("--datasets", o->datasets, "Folder of the shared data sets (for --eeg-emg)");
+  cmd->add_option("--input-snr", o->eeg_emg_snr_db,
+                  "With --eeg-emg: recorded inner channel over added noise, power in 1-40 Hz, in dB (default 0, as "
+                  "dnfkit quality)");
   cmd->add_option("--seconds", o->config.seconds, "Duration in s");
   cmd->add_option("--seed", o->config.seed, "Random seed");
   cmd->add_option("--fs", o->config.fs, "Sampling rate in Hz (ring model)");

@@ -103,6 +103,18 @@ for r, m in zip(raw, mix):
     assert abs(m[2] - r[2] - m[5] - 0.15 * (r[1] - mean_inner)) <= tol, m  # ring + its noise + 15 % leak
 assert max(abs(m[4]) for m in mix) > 0 and max(abs(m[5]) for m in mix) > 0
 PY
+    # The level scales the added noise alone: 10 dB less SNR, sqrt(10) times the noise.
+    "$dnfkit" sim --eeg-emg louder --datasets "$datasets" --input-snr -10 >/dev/null 2>&1 \
+      && "${python:-python3}" - mixes/subject2-eyes-open.tsv louder/subject2-eyes-open.tsv <<'PY' \
+      && pass "sim --eeg-emg --input-snr" || fail "sim --eeg-emg --input-snr"
+import sys
+a, b = ([[float(v) for v in line.split("\t")] for line in open(f).read().splitlines()[1:]] for f in sys.argv[1:])
+assert len(a) == len(b)
+for x, y in zip(a, b):
+    assert x[3] == y[3]
+    for k in (4, 5):
+        assert abs(y[k] - 10 ** 0.5 * x[k]) <= 1e-9 * (1 + abs(y[k])), (k, x, y)
+PY
   else
     fail "sim --eeg-emg: $out"
   fi
