@@ -93,13 +93,15 @@ Action add_sim_command(CLI::App& app) {
   auto* cmd = app.add_subcommand("sim", "Simulate a two-channel ring-electrode recording with ground truth");
   cmd->add_option("-o,--output", o->output, "Output file (.tsv, .edf, .wav, ...)");
   cmd->add_option("--glasgow", o->glasgow, "Write a participant folder in the Glasgow data set's layout instead");
-  cmd->add_option("--eeg-emg", o->eeg_emg,
-                  "Write the semi-synthetic EEG with real EMG of `dnfkit quality` (truth included) to this folder")
-      ->excludes("--glasgow");
-  cmd->add_option("--datasets", o->datasets, "Folder of the shared data sets (for --eeg-emg)");
+  auto* eeg_emg = cmd->add_option("--eeg-emg", o->eeg_emg,
+                                  "Write the semi-synthetic EEG with real EMG of `dnfkit quality` (truth included) to "
+                                  "this folder")
+                       ->excludes("--glasgow");
+  cmd->add_option("--datasets", o->datasets, "Folder of the shared data sets (for --eeg-emg)")->needs(eeg_emg);
   cmd->add_option("--input-snr", o->eeg_emg_snr_db,
                   "With --eeg-emg: recorded inner channel over added noise, power in 1-40 Hz, in dB (default 0, as "
-                  "dnfkit quality)");
+                  "dnfkit quality)")
+      ->needs(eeg_emg);
   cmd->add_option("--seconds", o->config.seconds, "Duration in s");
   cmd->add_option("--seed", o->config.seed, "Random seed");
   cmd->add_option("--fs", o->config.fs, "Sampling rate in Hz (ring model)");

@@ -83,6 +83,11 @@ else
   echo "skip: $datasets not found, CR-only recording not checked"
 fi
 
+out=$("$dnfkit" sim --eeg-emg none --datasets "$work/missing" 2>&1) && fail "missing data sets accepted" \
+  || { grep -q "$work/missing not found" <<<"$out" && [ ! -e none ] && pass "missing data sets named" || fail "missing data sets: $out"; }
+"$dnfkit" sim -o x.tsv --input-snr 3 >/dev/null 2>&1 && fail "--input-snr without --eeg-emg accepted" \
+  || pass "--input-snr needs --eeg-emg"
+
 # The semi-synthetic EEG with real EMG, written out with its truth: the
 # columns follow the mix of datasets/eeg_emg.hpp back to the recording.
 if [ -d "$datasets/ring-eeg" ] && [ -d "$datasets/ecg-emg" ]; then
