@@ -291,7 +291,9 @@ Action add_quality_command(CLI::App& app) {
   cmd->add_option("--datasets", o->datasets, "Folder of the shared data sets");
   cmd->add_option("--mix-seed", o->mix_seed, "Seed of the semi-synthetic EEG with real EMG");
   cmd->add_option("--mix-snr", o->mix_snr_db,
-                  "Its inner SNR: recorded inner channel over added noise, power in 1-40 Hz, in dB (default 0)");
+                  "Inner SNR of the semi-synthetic EEG with real EMG: recorded inner channel over added noise, power "
+                  "in 1-40 Hz, in dB")
+      ->capture_default_str();
   cmd->add_option("--config", o->config_file, "Chain settings ([dnf], [prefilter], [baselines]) instead of the defaults")
       ->check(CLI::ExistingFile);
   return [o] { return run_quality(*o); };

@@ -1,9 +1,13 @@
 // `dnfkit sim`: writes a simulated ring-electrode recording with ground truth.
 
+#include <cstdint>
 #include <cstdio>
 #include <filesystem>
-#include <stdexcept>
 #include <memory>
+#include <optional>
+#include <stdexcept>
+#include <string>
+#include <vector>
 
 #include "commands.hpp"
 #include "dnfkit/datasets/eeg_emg.hpp"
@@ -17,7 +21,8 @@ namespace {
 struct SimOptions {
   std::string output, model = "ring", glasgow, eeg_emg, datasets = "../shared/datasets";
   datasets::SimConfig config;
-  double eeg_emg_snr_db = datasets::EegEmgConfig{}.input_snr_db;
+  datasets::EegEmgConfig mix;
+  std::optional<std::uint64_t> seed;  ///< each kind of output has its own default
 };
 
 std::vector<double> sample_index(std::size_t n) {
@@ -30,7 +35,8 @@ std::vector<double> sample_index(std::size_t n) {
 // file per ring-eeg recording with its truth, for analyses outside dnfkit
 // (tests/benchmarks/eeg_emg_ceiling.py).
 int run_eeg_emg(const SimOptions& o) {
-  const datasets::EegEmgConfig mix{.seed = o.config.seed, .input_snr_db = o.eeg_emg_snr_db};
+  auto mix = o.mix;
+  if (o.seed) mix.seed = *o.seed;
   const auto set = datasets::load_eeg_emg(o.datasets, mix);
   std::filesystem::create_directories(o.eeg_emg);
   for (const auto& rec : set) {
@@ -42,7 +48,7 @@ int run_eeg_emg(const SimOptions& o) {
   }
   std::printf("wrote %zu recordings of EEG with real EMG to %s (inner SNR %g dB in 1-40 Hz, seed %llu; file k uses "
               "seed + k)\n",
-              set.size(), o.eeg_emg.c_str(), mix.input_snr_db, static_cast<unsigned long long>(o.config.seed));
+              set.size(), o.eeg_emg.c_str(), mix.input_snr_db, static_cast<unsigned long long>(mix.seed));
   return 0;
 }
 
@@ -63,8 +69,9 @@ int run_glasgow(const SimOptions& o) {
 }
 
 int run_sim(SimOptions& o) {
-  if (!o.glasgow.empty()) return run_glasgow(o);
   if (!o.eeg_emg.empty()) return run_eeg_emg(o);
+  if (o.seed) o.config.seed = *o.seed;
+  if (!o.glasgow.empty()) return run_glasgow(o);
   if (o.output.empty()) throw std::runtime_error("give -o FILE (or --glasgow DIR, or --eeg-emg DIR)");
   o.config.model = datasets::parse_sim_model(o.model);
   const auto rec = datasets::simulate(o.config);
@@ -91,22 +98,32 @@ int run_sim(SimOptions& o) {
 Action add_sim_command(CLI::App& app) {
   auto o = std::make_shared<SimOptions>();
   auto* cmd = app.add_subcommand("sim", "Simulate a two-channel ring-electrode recording with ground truth");
-  cmd->add_option("-o,--output", o->output, "Output file (.tsv, .edf, .wav, ...)");
-  cmd->add_option("--glasgow", o->glasgow, "Write a participant folder in the Glasgow data set's layout instead");
+  auto* output = cmd->add_option("-o,--output", o->output, "Output file (.tsv, .edf, .wav, ...)");
+  auto* glasgow =
+      cmd->add_option("--glasgow", o->glasgow, "Write a participant folder in the Glasgow data set's layout instead");
+  auto* seconds = cmd->add_option("--seconds", o->config.seconds, "Duration in s");
+  cmd->add_option("--seed", o->seed, "Random seed");
+  auto* fs = cmd->add_option("--fs", o->config.fs, "Sampling rate in Hz (ring model)");
+  auto* model =
+      cmd->add_option("--model", o->model, "ring (default) or published")->check(CLI::IsMember({"ring", "published"}));
+  auto* crosstalk =
+      cmd->add_option("--crosstalk", o->config.crosstalk, "Fraction of the signal in the ring electrode (ring model)");
+  // The semi-synthetic set has its recordings' length and rate, and a mix of its own.
   auto* eeg_emg = cmd->add_option("--eeg-emg", o->eeg_emg,
                                   "Write the semi-synthetic EEG with real EMG of `dnfkit quality` (truth included) to "
-                                  "this folder")
-                       ->excludes("--glasgow");
-  cmd->add_option("--datasets", o->datasets, "Folder of the shared data sets (for --eeg-emg)")->needs(eeg_emg);
-  cmd->add_option("--input-snr", o->eeg_emg_snr_db,
-                  "With --eeg-emg: recorded inner channel over added noise, power in 1-40 Hz, in dB (default 0, as "
-                  "dnfkit quality)")
+                                  "this folder instead")
+                      ->excludes(output)
+                      ->excludes(glasgow)
+                      ->excludes(seconds)
+                      ->excludes(fs)
+                      ->excludes(model)
+                      ->excludes(crosstalk);
+  cmd->add_option("--datasets", o->datasets, "Folder of the shared data sets (with --eeg-emg)")->needs(eeg_emg);
+  cmd->add_option("--mix-snr", o->mix.input_snr_db,
+                  "With --eeg-emg: recorded inner channel over added noise, power in 1-40 Hz, in dB (as dnfkit "
+                  "quality --mix-snr)")
+      ->capture_default_str()
       ->needs(eeg_emg);
-  cmd->add_option("--seconds", o->config.seconds, "Duration in s");
-  cmd->add_option("--seed", o->config.seed, "Random seed");
-  cmd->add_option("--fs", o->config.fs, "Sampling rate in Hz (ring model)");
-  cmd->add_option("--model", o->model, "ring (default) or published")->check(CLI::IsMember({"ring", "published"}));
-  cmd->add_option("--crosstalk", o->config.crosstalk, "Fraction of the signal in the ring electrode (ring model)");
   return [o] { return run_sim(*o); };
 }
 

@@ -85,14 +85,18 @@ fi
 
 out=$("$dnfkit" sim --eeg-emg none --datasets "$work/missing" 2>&1) && fail "missing data sets accepted" \
   || { grep -q "$work/missing not found" <<<"$out" && [ ! -e none ] && pass "missing data sets named" || fail "missing data sets: $out"; }
-"$dnfkit" sim -o x.tsv --input-snr 3 >/dev/null 2>&1 && fail "--input-snr without --eeg-emg accepted" \
-  || pass "--input-snr needs --eeg-emg"
+out=$("$dnfkit" sim -o x.tsv --mix-snr 3 2>&1) && fail "--mix-snr without --eeg-emg accepted" \
+  || { grep -q -- "--mix-snr requires --eeg-emg" <<<"$out" && pass "--mix-snr needs --eeg-emg" || fail "--mix-snr: $out"; }
 
 # The semi-synthetic EEG with real EMG, written out with its truth: the
 # columns follow the mix of datasets/eeg_emg.hpp back to the recording.
-if [ -d "$datasets/ring-eeg" ] && [ -d "$datasets/ecg-emg" ]; then
+# The checks need only the standard library: any python3 will do.
+checker=$python; [ -x "$checker" ] || checker=$(command -v python3 || true)
+if [ -z "$checker" ]; then
+  echo "skip: no python3, the EEG with real EMG export not checked"
+elif [ -d "$datasets/ring-eeg" ] && [ -d "$datasets/ecg-emg" ]; then
   if out=$("$dnfkit" sim --eeg-emg mixes --datasets "$datasets" 2>&1) && [ "$(ls mixes | wc -l)" -eq "$(ls "$datasets/ring-eeg" | wc -l)" ]; then
-    "${python:-python3}" - "$datasets/ring-eeg/subject1-eyes-closed.tsv" mixes/subject1-eyes-closed.tsv <<'PY' \
+    "$checker" - "$datasets/ring-eeg/subject1-eyes-closed.tsv" mixes/subject1-eyes-closed.tsv <<'PY' \
       && pass "EEG with real EMG written with its truth" || fail "EEG with real EMG columns"
 import sys
 raw = [[float(v) for v in line.split()] for line in open(sys.argv[1])]
@@ -102,16 +106,16 @@ mix = [[float(v) for v in line.split("\t")] for line in rows[1:]]
 assert len(mix) == len(raw), (len(mix), len(raw))
 mean_inner = sum(r[1] for r in raw) / len(raw)
 for r, m in zip(raw, mix):
-    tol = 1e-9 * (1 + abs(m[1]) + abs(m[2]))  # the text's 17 digits
+    tol = 1e-9 * (1 + abs(m[1]) + abs(m[2]))  # the mix's own rounding; the text round-trips
     assert m[3] == r[1], (m, r)                                  # truth = the recording
     assert abs(m[1] - m[3] - m[4]) <= tol, m                     # inner = truth + noise
     assert abs(m[2] - r[2] - m[5] - 0.15 * (r[1] - mean_inner)) <= tol, m  # ring + its noise + 15 % leak
 assert max(abs(m[4]) for m in mix) > 0 and max(abs(m[5]) for m in mix) > 0
 PY
     # The level scales the added noise alone: 10 dB less SNR, sqrt(10) times the noise.
-    "$dnfkit" sim --eeg-emg louder --datasets "$datasets" --input-snr -10 >/dev/null 2>&1 \
-      && "${python:-python3}" - mixes/subject2-eyes-open.tsv louder/subject2-eyes-open.tsv <<'PY' \
-      && pass "sim --eeg-emg --input-snr" || fail "sim --eeg-emg --input-snr"
+    "$dnfkit" sim --eeg-emg louder --datasets "$datasets" --mix-snr -10 >/dev/null 2>&1 \
+      && "$checker" - mixes/subject2-eyes-open.tsv louder/subject2-eyes-open.tsv <<'PY' \
+      && pass "sim --eeg-emg --mix-snr" || fail "sim --eeg-emg --mix-snr"
 import sys
 a, b = ([[float(v) for v in line.split("\t")] for line in open(f).read().splitlines()[1:]] for f in sys.argv[1:])
 assert len(a) == len(b)
