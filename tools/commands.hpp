@@ -10,6 +10,10 @@ namespace dnfkit::tools {
 
 using Action = std::function<int()>;
 
+/// Where the commands that read the shared recordings look by default: the
+/// project's sibling folder, relative to where dnfkit runs (the project root).
+inline constexpr const char* kSharedDatasets = "../shared/datasets";
+
 Action add_demo_command(CLI::App& app);
 Action add_clean_command(CLI::App& app);
 Action add_sim_command(CLI::App& app);

@@ -36,7 +36,7 @@ namespace {
 namespace fs = std::filesystem;
 
 struct BenchmarkOptions {
-  std::string datasets = "../shared/datasets", report, json_file;
+  std::string datasets = kSharedDatasets, report, json_file;
   double alpha = 0.1, band_high = 125.0;
   std::uint64_t seed = 1;
   std::optional<double> learning_rate;

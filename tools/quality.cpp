@@ -37,9 +37,8 @@ namespace fs = std::filesystem;
 struct QualityOptions {
   unsigned seeds = 5;
   double seconds = 120.0;
-  std::string datasets = "../shared/datasets";
-  std::uint64_t mix_seed = 1;  ///< of the semi-synthetic EEG with real EMG
-  double mix_snr_db = datasets::EegEmgConfig{}.input_snr_db;  ///< its inner SNR in 1-40 Hz
+  std::string datasets = kSharedDatasets;
+  datasets::EegEmgConfig mix;  ///< the semi-synthetic EEG with real EMG (seed and level from the options)
   std::string config_file;  ///< chain settings to score instead of the defaults
   pipeline::ChainSettings settings;
 
@@ -143,7 +142,7 @@ void eeg_with_real_emg(const QualityOptions& o) {
                 root.string().c_str());
     return;
   }
-  const datasets::EegEmgConfig mix{.seed = o.mix_seed, .input_snr_db = o.mix_snr_db};
+  const auto& mix = o.mix;
   const auto set = datasets::load_eeg_emg(root, mix);
   std::printf("\nsemi-synthetic EEG with real EMG [signal-aware: truth known], %s: ring-eeg recordings (truth = the\n"
               "  recorded inner channel) + ecg-emg reference EMG (%g Hz high-pass, 1 s windows in the top quartile of\n"
@@ -289,8 +288,8 @@ Action add_quality_command(CLI::App& app) {
   cmd->add_option("--seeds", o->seeds, "Simulated recordings per model")->check(CLI::Range(1u, 100u));
   cmd->add_option("--seconds", o->seconds, "Length of each simulation in s")->check(CLI::Range(20.0, 3600.0));
   cmd->add_option("--datasets", o->datasets, "Folder of the shared data sets");
-  cmd->add_option("--mix-seed", o->mix_seed, "Seed of the semi-synthetic EEG with real EMG");
-  cmd->add_option("--mix-snr", o->mix_snr_db,
+  cmd->add_option("--mix-seed", o->mix.seed, "Seed of the semi-synthetic EEG with real EMG");
+  cmd->add_option("--mix-snr", o->mix.input_snr_db,
                   "Inner SNR of the semi-synthetic EEG with real EMG: recorded inner channel over added noise, power "
                   "in 1-40 Hz, in dB")
       ->capture_default_str();

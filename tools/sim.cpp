@@ -19,7 +19,7 @@ namespace dnfkit::tools {
 namespace {
 
 struct SimOptions {
-  std::string output, model = "ring", glasgow, eeg_emg, datasets = "../shared/datasets";
+  std::string output, model = "ring", glasgow, eeg_emg, datasets = kSharedDatasets;
   datasets::SimConfig config;
   datasets::EegEmgConfig mix;
   std::optional<std::uint64_t> seed;  ///< each kind of output has its own default
