@@ -82,6 +82,7 @@ add_subdirectory(dnf)
 add_subdirectory(io)
 add_subdirectory(pipeline)
 add_subdirectory(datasets)
+add_subdirectory(closed_loop)
 # The Python bindings (DNFKIT_BUILD_PYTHON, on when pybind11 and numpy are found).
 add_subdirectory(python)
 add_subdirectory(daemon)

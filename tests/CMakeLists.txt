@@ -32,7 +32,8 @@ if(CMAKE_SYSTEM_PROCESSOR MATCHES "^(x86_64|AMD64|amd64)$" AND CMAKE_NM AND CMAK
                    "-DOBJECTS=$<TARGET_OBJECTS:dnfkit_dnf>" -P ${CMAKE_CURRENT_SOURCE_DIR}/dnf/kernel_objects.cmake)
 endif()
 dnfkit_test(dnfkit_no_allocation_tests SOURCES dnf/test_no_allocation.cpp LINK dnfkit::dnf)
-dnfkit_test(dnfkit_datasets_tests SOURCES datasets/test_datasets.cpp datasets/test_line_world.cpp LINK dnfkit::datasets)
+dnfkit_test(dnfkit_datasets_tests SOURCES datasets/test_datasets.cpp datasets/test_line_world.cpp
+  LINK dnfkit::datasets dnfkit::closed_loop)
 dnfkit_test(dnfkit_io_tests SOURCES io/test_atomic_file.cpp io/test_attys.cpp io/test_attys_link.cpp io/test_live_recorder.cpp io/test_table.cpp
   LINK dnfkit::io)
 dnfkit_test(dnfkit_pipeline_tests SOURCES pipeline/test_pipeline.cpp LINK dnfkit::pipeline dnfkit::datasets)

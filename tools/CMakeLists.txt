@@ -5,7 +5,7 @@ add_executable(dnfkit dnfkit.cpp analysis.cpp clean.cpp demo.cpp p300.cpp p300_b
                       snr.cpp snr_summary.cpp)
 # PLplot draws the report figures (its cairo driver for PNG and SVG).
 pkg_check_modules(PLPLOT REQUIRED IMPORTED_TARGET plplot)
-target_link_libraries(dnfkit PRIVATE dnfkit::pipeline dnfkit::datasets CLI11::CLI11 nlohmann_json::nlohmann_json PkgConfig::PLPLOT
+target_link_libraries(dnfkit PRIVATE dnfkit::pipeline dnfkit::datasets dnfkit::closed_loop CLI11::CLI11 nlohmann_json::nlohmann_json PkgConfig::PLPLOT
                                      Threads::Threads dnfkit_build_flags)
 add_executable(attys-emulator attys_emulator.cpp)
 target_link_libraries(attys-emulator PRIVATE dnfkit::io dnfkit::datasets CLI11::CLI11 Threads::Threads dnfkit_build_flags)

@@ -6,7 +6,7 @@
 #include <string>
 #include <vector>
 
-#include "dnfkit/datasets/robot_trial.hpp"
+#include "dnfkit/closed_loop/robot_trial.hpp"
 
 namespace dnfkit::tools {
 

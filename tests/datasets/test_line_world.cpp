@@ -3,7 +3,7 @@
 #include <cmath>
 
 #include "dnfkit/datasets/line_world.hpp"
-#include "dnfkit/datasets/robot_trial.hpp"
+#include "dnfkit/closed_loop/robot_trial.hpp"
 
 using namespace dnfkit;
 using namespace dnfkit::datasets;

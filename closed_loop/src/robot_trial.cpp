@@ -1,4 +1,4 @@
-#include "dnfkit/datasets/robot_trial.hpp"
+#include "dnfkit/closed_loop/robot_trial.hpp"
 
 #include <cmath>
 

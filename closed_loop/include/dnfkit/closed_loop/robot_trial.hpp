@@ -3,6 +3,10 @@
 // a closed-loop controller fed by the look-ahead predictors adds its
 // learned action, and learns from E every step:
 //   wheel speeds = base +- (E + k * predictive action).
+//
+// An experiment runner, so not in datasets/ (which simulates and loads
+// data and uses no dnf). The names keep their namespace, datasets, until
+// their users (tools/robot*.cpp, the learners' tests) are next edited.
 
 #include <cstddef>
 #include <functional>
