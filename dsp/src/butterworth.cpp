@@ -1,6 +1,5 @@
 #include "dnfkit/dsp/butterworth.hpp"
 
-#include "dnfkit/dsp/format.hpp"
 
 #include <algorithm>
 #include <cmath>
@@ -21,14 +20,6 @@ struct Zpk {
   std::vector<Complex> poles;
   double gain = 1.0;
 };
-
-void validate_frequency(const char* what, double f, double fs) {
-  if (!std::isfinite(f) || f <= 0.0 || f >= fs / 2.0) {
-    throw std::invalid_argument(std::string("butterworth: ") + what + " frequency " + format_number(f) +
-                                " Hz must lie strictly between 0 and fs/2 = " + format_number(fs / 2.0) +
-                                " Hz");
-  }
-}
 
 Complex product(const std::vector<Complex>& values, double offset, double sign) {
   // prod(offset + sign * v), multiplied left to right as numpy.prod does.
@@ -205,19 +196,7 @@ std::vector<SecondOrderSection> butterworth(int order, BandType type, double fs,
     throw std::invalid_argument("butterworth: order " + std::to_string(order) +
                                 " is outside 1..16");
   }
-  if (!std::isfinite(fs) || fs <= 0.0) {
-    throw std::invalid_argument("butterworth: sampling rate " + format_number(fs) +
-                                " Hz must be positive and finite");
-  }
-  const bool band = type == BandType::bandpass || type == BandType::bandstop;
-  validate_frequency(band ? "lower edge" : "cut-off", low, fs);
-  if (band) {
-    validate_frequency("upper edge", high, fs);
-    if (!(low < high)) {
-      throw std::invalid_argument("butterworth: lower edge " + format_number(low) +
-                                  " Hz must be below the upper edge " + format_number(high) + " Hz");
-    }
-  }
+  validate_band("butterworth", type, fs, low, high);
 
   // Analogue prototype: poles on the left unit half circle.
   const auto n = static_cast<std::size_t>(order);

@@ -17,14 +17,6 @@ double numpy_sinc(double x) {
   return std::sin(y) / y;
 }
 
-void check_cutoff(const char* what, double f, double fs) {
-  if (!std::isfinite(f) || f <= 0.0 || f >= fs / 2.0) {
-    throw std::invalid_argument(std::string("firwin: ") + what + " " + format_number(f) +
-                                " Hz must lie strictly between 0 and fs/2 = " +
-                                format_number(fs / 2.0) + " Hz");
-  }
-}
-
 }  // namespace
 
 void validate_taps(std::span<const double> taps) {
@@ -40,19 +32,7 @@ void validate_taps(std::span<const double> taps) {
 std::vector<double> firwin(std::size_t numtaps, BandType type, double fs, double low, double high,
                            const Window& window, bool scale) {
   if (numtaps == 0) throw std::invalid_argument("firwin: numtaps must be at least 1, got 0");
-  if (!std::isfinite(fs) || fs <= 0.0) {
-    throw std::invalid_argument("firwin: sampling rate " + format_number(fs) +
-                                " Hz must be positive and finite");
-  }
-  const bool band = type == BandType::bandpass || type == BandType::bandstop;
-  check_cutoff(band ? "lower edge" : "cut-off", low, fs);
-  if (band) {
-    check_cutoff("upper edge", high, fs);
-    if (!(low < high)) {
-      throw std::invalid_argument("firwin: lower edge " + format_number(low) +
-                                  " Hz must be below the upper edge " + format_number(high) + " Hz");
-    }
-  }
+  validate_band("firwin", type, fs, low, high);
   const bool passes_nyquist = type == BandType::highpass || type == BandType::bandstop;
   if (passes_nyquist && numtaps % 2 == 0) {
     throw std::invalid_argument("firwin: a filter that passes Nyquist needs an odd number of taps, got " +

@@ -2,6 +2,8 @@
 
 #include <cmath>
 #include <numbers>
+#include <stdexcept>
+#include <string>
 
 #include "dnfkit/dsp/fir.hpp"
 #include "support/reference.hpp"
@@ -89,4 +91,28 @@ TEST(FirFilter, RejectsBadDesigns) {
   EXPECT_THROW(firwin(0, BandType::lowpass, 250.0, 30.0), std::invalid_argument);
   EXPECT_THROW(firwin(31, BandType::lowpass, 250.0, 125.0), std::invalid_argument);
   EXPECT_THROW(firwin(31, BandType::bandpass, 250.0, 40.0, 20.0), std::invalid_argument);
+}
+
+// The designs share one band check (dsp/band.hpp): the same bands refused,
+// each message naming its design.
+TEST(Band, FirwinAndButterworthRefuseTheSameBandsAlike) {
+  const auto message = [](auto&& design) {
+    try {
+      design();
+    } catch (const std::invalid_argument& e) {
+      return std::string(e.what());
+    }
+    return std::string("accepted");
+  };
+  EXPECT_EQ(message([] { (void)firwin(31, BandType::lowpass, 250.0, 125.0); }),
+            "firwin: cut-off frequency 125 Hz must lie strictly between 0 and fs/2 = 125 Hz");
+  EXPECT_EQ(message([] { (void)butterworth(2, BandType::lowpass, 250.0, 125.0); }),
+            "butterworth: cut-off frequency 125 Hz must lie strictly between 0 and fs/2 = 125 Hz");
+  EXPECT_EQ(message([] { (void)butterworth(2, BandType::bandstop, 250.0, 48.0, 130.0); }),
+            "butterworth: upper edge frequency 130 Hz must lie strictly between 0 and fs/2 = 125 Hz");
+  EXPECT_EQ(message([] { (void)firwin(31, BandType::bandpass, 250.0, 40.0, 20.0); }),
+            "firwin: lower edge 40 Hz must be below the upper edge 20 Hz");
+  EXPECT_EQ(message([] { (void)firwin(31, BandType::lowpass, -1.0, 10.0); }),
+            "firwin: sampling rate -1 Hz must be positive and finite");
+  EXPECT_EQ(message([] { validate_band("design", BandType::highpass, 250.0, 10.0, 500.0); }), "accepted");  // one edge
 }

@@ -6,11 +6,10 @@
 
 #include <vector>
 
+#include "dnfkit/dsp/band.hpp"
 #include "dnfkit/dsp/biquad.hpp"
 
 namespace dnfkit::dsp {
-
-enum class BandType { lowpass, highpass, bandpass, bandstop };
 
 /// Order 1..16. For band-pass and band-stop the order is that of the
 /// prototype (scipy's convention): the digital filter has order 2N and N
