@@ -14,40 +14,8 @@ namespace dnfkit::tools {
 
 using dsp::format_number;
 
-namespace {
-
-// A step may differ from the first by this fraction: enough for times
-// written with few digits, far below a dropped or repeated sample (100 %).
-constexpr double kTimeStepTolerance = 0.01;
-
-// The rate that a column labelled "time" (seconds, as `dnfkit clean` writes
-// it) gives, or nullopt without one. Throws at the first line where the
-// steps stop being uniform.
-std::optional<double> rate_from_time_column(const std::filesystem::path& file, const io::Recording& r) {
-  const auto it = std::find(r.labels.begin(), r.labels.end(), pipeline::time_label);
-  if (it == r.labels.end()) return std::nullopt;
-  const auto& time = r.channels.at(static_cast<std::size_t>(it - r.labels.begin()));
-  if (time.size() < 2) {
-    throw std::runtime_error(file.string() + ": the time column has fewer than 2 samples: pass --fs");
-  }
-  const double first_step = time[1] - time[0];
-  if (!(first_step > 0) || !std::isfinite(first_step)) {
-    throw std::runtime_error(r.where(file, 1) + ": the time column does not increase (" + format_number(time[0]) +
-                             " s, then " + format_number(time[1]) + " s), so it gives no sampling rate: pass --fs");
-  }
-  for (std::size_t i = 1; i < time.size(); ++i) {
-    const double step = time[i] - time[i - 1];
-    if (!(std::abs(step - first_step) <= kTimeStepTolerance * first_step)) {
-      throw std::runtime_error(r.where(file, i) + ": the time column is not uniform (step " + format_number(step) +
-                               " s after " + format_number(time[i - 1]) + " s; the first step is " +
-                               format_number(first_step) + " s), so it gives no sampling rate: pass --fs");
-    }
-  }
-  // From the whole span: the steps' rounding averages out.
-  return static_cast<double>(time.size() - 1) / (time.back() - time.front());
-}
-
-}  // namespace
+// The writer's label of the time column is the one the reader infers a rate from.
+static_assert(pipeline::time_label == io::time_column_label);
 
 LoadedRecording load_recording(const std::filesystem::path& file, std::optional<double> fs) {
   LoadedRecording r{file, io::read_recording(file), 0.0};
@@ -59,8 +27,10 @@ LoadedRecording load_recording(const std::filesystem::path& file, std::optional<
     r.fs = r.data.fs;
   } else if (fs) {
     r.fs = *fs;
-  } else if (const auto from_time = rate_from_time_column(file, r.data)) {
-    r.fs = *from_time;
+  } else if (r.data.time_column_fs) {
+    r.fs = *r.data.time_column_fs;
+  } else if (!r.data.time_column_problem.empty()) {
+    throw std::runtime_error(r.data.time_column_problem + ": pass --fs");
   } else {
     throw std::runtime_error(file.string() +
                              ": the file does not give its sampling rate (no rate in its header, no 'time' column): "

@@ -5,6 +5,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstdio>
 #include <cstring>
 #include <mutex>
 #include <stdexcept>
@@ -182,6 +183,45 @@ void write_audio(const std::filesystem::path& file, const Recording& r) {
   out.commit();
 }
 
+// As dsp::format_number (io uses no dsp): short, but enough digits to find
+// the value in the file.
+std::string format_number(double value) {
+  char text[32];
+  std::snprintf(text, sizeof text, "%.10g", value);
+  return text;
+}
+
+constexpr double kTimeStepTolerance = 0.01;  // of the first step (Recording::time_column_fs)
+
+// The rate of a text table's "time" column into r.time_column_fs, or why it
+// gives none into r.time_column_problem (at the first line where the steps
+// stop being uniform).
+void infer_rate_from_time_column(const std::filesystem::path& file, Recording& r) {
+  const auto it = std::find(r.labels.begin(), r.labels.end(), time_column_label);
+  if (it == r.labels.end()) return;
+  const auto& time = r.channels.at(static_cast<std::size_t>(it - r.labels.begin()));
+  if (time.size() < 2) {
+    r.time_column_problem = file.string() + ": the time column has fewer than 2 samples";
+    return;
+  }
+  const double first_step = time[1] - time[0];
+  if (!(first_step > 0) || !std::isfinite(first_step)) {
+    r.time_column_problem = r.where(file, 1) + ": the time column does not increase (" + format_number(time[0]) +
+                            " s, then " + format_number(time[1]) + " s), so it gives no sampling rate";
+    return;
+  }
+  for (std::size_t i = 1; i < time.size(); ++i) {
+    const double step = time[i] - time[i - 1];
+    if (!(std::abs(step - first_step) <= kTimeStepTolerance * first_step)) {
+      r.time_column_problem = r.where(file, i) + ": the time column is not uniform (step " + format_number(step) +
+                              " s after " + format_number(time[i - 1]) + " s; the first step is " +
+                              format_number(first_step) + " s), so it gives no sampling rate";
+      return;
+    }
+  }
+  r.time_column_fs = static_cast<double>(time.size() - 1) / (time.back() - time.front());
+}
+
 }  // namespace
 
 FileKind file_kind(const std::filesystem::path& file) {
@@ -207,6 +247,7 @@ Recording read_recording(const std::filesystem::path& file) {
   r.channels = std::move(t.columns);
   r.lines = std::move(t.lines);
   for (std::size_t c = r.labels.size(); c < r.channels.size(); ++c) r.labels.push_back("column" + std::to_string(c + 1));
+  infer_rate_from_time_column(file, r);
   return r;
 }
 

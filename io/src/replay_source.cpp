@@ -10,9 +10,15 @@
 namespace dnfkit::io {
 
 ReplaySource::ReplaySource(const ReplayConfig& config) : config_(config), recording_(read_recording(config.file)) {
-  fs_ = recording_.fs > 0 ? recording_.fs : config_.fs.value_or(0.0);
-  // The configuration's mistakes are invalid_argument, the file's runtime_error.
-  if (!(fs_ > 0)) throw std::invalid_argument(config_.file.string() + " does not give its sampling rate: set fs");
+  // The header's rate, else the configuration's, else a text table's time
+  // column's (as the analysis commands take --fs). The configuration's
+  // mistakes are invalid_argument, the file's runtime_error.
+  fs_ = recording_.fs > 0 ? recording_.fs : config_.fs.value_or(recording_.time_column_fs.value_or(0.0));
+  if (!(fs_ > 0)) {
+    throw std::invalid_argument(recording_.time_column_problem.empty()
+                                    ? config_.file.string() + " does not give its sampling rate: set fs"
+                                    : recording_.time_column_problem + ": set fs");
+  }
   if (config_.fs && recording_.fs > 0 && std::abs(*config_.fs - recording_.fs) > 1e-9) {
     char text[160];
     std::snprintf(text, sizeof text, "fs = %g Hz contradicts the rate of the file, %g Hz (leave fs out, or set it to %g): ",

@@ -19,8 +19,9 @@ usage: recording_safety.py DNFKITD DNFKIT ATTYS_EMULATOR
    directory or cannot be created, an fs that contradicts the file (key and
    values named), an unknown source channel or trigger (file:line), a
    mistyped rate (one prefix), a taken port (which one), a missing device
-   path (refused at start, a warning in --check), and a 1000 Hz replay
-   checked at its own rate.
+   path (refused at start, a warning in --check), a 1000 Hz replay
+   checked at its own rate, and a replay of `dnfkit clean`'s output without
+   fs (its time column gives the rate: --check checks at it, and it runs).
 """
 import atexit
 import json
@@ -414,6 +415,24 @@ def section_5():
     out = subprocess.run([DNFKITD, "--config", "edf.toml", "--check"], capture_output=True, text=True)
     check(sim.returncode == 0 and out.returncode == 0,
           f"a 1000 Hz EDF with reference_highpass = 200 is checked at its own rate: {out.stdout.strip()} {out.stderr.strip()}")
+    # dnfkit clean's TSV: the time column gives 1000 Hz, as for dnfkit psd.
+    cleaned = subprocess.run([DNFKIT, "clean", "sim1k.tsv", "-o", "sim1k-clean.tsv", "--fs", "1000", "-q"], capture_output=True)
+    tsv = '[source]\ntype = "replay"\nfile = "sim1k-clean.tsv"\nreal_time = false\n' \
+          + chan.replace('"1"', '"signal"').replace('"2"', '"reference"')
+    with open("tsv.toml", "w") as f:
+        f.write(tsv + "[prefilter]\nreference_highpass = 200\n")
+    out = subprocess.run([DNFKITD, "--config", "tsv.toml", "--check"], capture_output=True, text=True)
+    check(cleaned.returncode == 0 and out.returncode == 0 and "configuration OK" in out.stdout,
+          f"a replay of dnfkit clean's 1000 Hz TSV without fs passes --check at its rate: {out.stdout.strip()} {out.stderr.strip()}")
+    ok, msg = refused("tsv-high.toml", tsv + "[prefilter]\nreference_highpass = 600\n", "tsv-high.toml:5: channel[0]",
+                      "at the source's 1000 Hz")
+    check(ok, f"... and is refused where a setting does not fit that rate: {msg}")
+    port, meta = free_ports(2)
+    with open("tsv-run.toml", "w") as f:
+        f.write(tsv + f"[stream]\nport = {port}\nmetadata_port = {meta}\n")
+    out = subprocess.run([DNFKITD, "--config", "tsv-run.toml"], capture_output=True, text=True, timeout=60)
+    check(out.returncode == 0 and " at 1000 Hz;" in out.stdout and "the source ended" in out.stderr,
+          f"... and it runs: {out.stdout.strip()} {out.stderr.strip()[-300:]}")
 
 
 for section, title in ((section_1, "1. a full disk"), (section_2, "2. restarts never overwrite"), (section_3, "3. no valid sample, no recording"), (section_4, "4. the authentication deadline"), (section_5, "5. configurations")):

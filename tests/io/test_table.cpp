@@ -213,3 +213,30 @@ TEST(Recording, CorruptEdfIsAnErrorNamingTheFile) {
   }
   EXPECT_THROW((void)read_recording(write_file("corrupt.wav", "RIFF1234WAVEjunk")), std::runtime_error);
 }
+
+// A text table's "time" column (as `dnfkit clean` writes it) gives its rate;
+// a column whose steps are not uniform says where, and a file without one
+// gives none (its rate must be given).
+TEST(Recording, TimeColumnGivesTheRate) {
+  std::string text = "time\tsignal\treference\n";
+  for (int k = 0; k < 1000; ++k) text += std::to_string(k / 250.0) + "\t0.5\t0.25\n";
+  const auto r = read_recording(write_file("clean-out.tsv", text));
+  EXPECT_EQ(r.fs, 0.0);  // the header's rate: a text table has none
+  ASSERT_TRUE(r.time_column_fs);
+  EXPECT_NEAR(*r.time_column_fs, 250.0, 1e-6);
+  EXPECT_TRUE(r.time_column_problem.empty());
+
+  const auto gap = write_file("gap.tsv", "time\tx\n0\t1\n0.004\t1\n0.008\t1\n0.016\t1\n");
+  const auto g = read_recording(gap);
+  EXPECT_FALSE(g.time_column_fs);
+  EXPECT_EQ(g.time_column_problem, gap.string() +
+                                       ":5: the time column is not uniform (step 0.008 s after 0.008 s; the first step is "
+                                       "0.004 s), so it gives no sampling rate");
+  const auto back = write_file("back.tsv", "time\tx\n1\t1\n0.5\t1\n");
+  EXPECT_EQ(read_recording(back).time_column_problem,
+            back.string() + ":3: the time column does not increase (1 s, then 0.5 s), so it gives no sampling rate");
+
+  const auto plain = read_recording(write_file("plain.tsv", "sample\tx\n0\t1\n1\t1\n"));
+  EXPECT_FALSE(plain.time_column_fs);
+  EXPECT_TRUE(plain.time_column_problem.empty());
+}

@@ -8,7 +8,9 @@
 
 #include <cstddef>
 #include <filesystem>
+#include <optional>
 #include <string>
+#include <string_view>
 #include <vector>
 
 namespace dnfkit::io {
@@ -18,8 +20,21 @@ struct Event {
   std::string text;
 };
 
+/// The label of a text table's time column (seconds), as `dnfkit clean` writes it.
+inline constexpr std::string_view time_column_label = "time";
+
 struct Recording {
-  double fs = 0.0;  ///< 0 when the file does not carry a rate (text tables)
+  double fs = 0.0;  ///< the rate the file's header gives (EDF/BDF, audio); 0 for text tables
+  /// A text table with a "time" column: the rate its uniform steps give
+  /// (from the whole span, so that the steps' rounding averages out).
+  /// Steps may differ from the first by 1 %: enough for times written with
+  /// few digits, far below a dropped or repeated sample (100 %).
+  std::optional<double> time_column_fs;
+  /// Why a text table's "time" column gives no rate, for a message that
+  /// ends with how to give it: "FILE:LINE: the time column is not uniform
+  /// (step 0.008 s after 1.2 s; the first step is 0.004 s), so it gives no
+  /// sampling rate". Empty when it gives one or there is no time column.
+  std::string time_column_problem;
   std::vector<std::string> labels;
   std::vector<std::vector<double>> channels;  ///< [channel][sample]
   std::vector<Event> events;

@@ -12,7 +12,9 @@ namespace dnfkit::io {
 
 struct ReplayConfig {
   std::filesystem::path file;
-  std::optional<double> fs;  ///< required for text tables
+  /// Required for text tables without a time column; must agree with the
+  /// rate of files that carry one (EDF, audio), and wins over a time column's.
+  std::optional<double> fs;
   bool real_time = true;
   bool loop = false;         ///< start again at the end instead of stopping
 };
