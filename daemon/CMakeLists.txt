@@ -1,10 +1,18 @@
 # daemon/: dnfkitd, a thin composition of an io source, the pipeline's bank
 # of cleaning chains, the BDF+ recorder and the TCP stream (see README.md).
+
+# The source types of [source] (source_types.hpp): a new one is its file
+# here and its line in source_types.cpp. The configuration's fuzzer
+# (tests/fuzz) compiles config.cpp with the same list.
+set(DNFKIT_DAEMON_SOURCE_TYPES source_types.cpp sources/attys.cpp sources/replay.cpp)
+list(TRANSFORM DNFKIT_DAEMON_SOURCE_TYPES PREPEND ${CMAKE_CURRENT_SOURCE_DIR}/)
+set(DNFKIT_DAEMON_SOURCE_TYPES "${DNFKIT_DAEMON_SOURCE_TYPES}" PARENT_SCOPE)
+
 if(DNFKIT_BUILD_TOOLS)
   find_package(CLI11 CONFIG REQUIRED)
   find_package(nlohmann_json REQUIRED)
   # The daemon's parts as a library of their own, for dnfkitd and its tests.
-  add_library(dnfkit_daemon STATIC admission.cpp config.cpp requests.cpp stream_server.cpp)
+  add_library(dnfkit_daemon STATIC admission.cpp config.cpp ${DNFKIT_DAEMON_SOURCE_TYPES} requests.cpp stream_server.cpp)
   target_include_directories(dnfkit_daemon PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
   target_link_libraries(dnfkit_daemon PUBLIC dnfkit::pipeline nlohmann_json::nlohmann_json Boost::headers
                                               Threads::Threads PRIVATE dnfkit_build_flags)

@@ -26,53 +26,14 @@ void note_positions(const toml::table& table, std::string_view where, const Toml
   for (const auto& [key, node] : table) c.positions[std::string(where) + std::string(key.str())] = r.position(&node);
 }
 
-void read_attys(const toml::table& source, const TomlReader& r, DaemonConfig& c) {
-  c.attys.device = r.string(source, "source.", "device").value_or("");
-  if (c.attys.device.empty()) r.fail(&source, "source.device", "missing (a tty/pty path or a Bluetooth address)");
-  const double hz = r.number(source, "source.", "rate").value_or(250.0);
-  try {
-    c.attys.settings.rate = io::attys::rate_from_hz(hz);
-  } catch (const std::exception& e) {
-    r.fail(source.get("rate"), "source.rate", e.what());
+// '"attys" or "replay"': the source types as messages list them.
+std::string source_type_names() {
+  const auto types = source_types();
+  std::string names;
+  for (std::size_t i = 0; i < types.size(); ++i) {
+    names += (i == 0 ? "" : i + 1 == types.size() ? " or " : ", ") + ("\"" + std::string(types[i]->name) + "\"");
   }
-  if (const auto* gain = source.get("gain")) {
-    const auto* pair = gain->as_array();
-    if (!pair || pair->size() != 2) r.fail(gain, "source.gain", "expected two gains [ch1, ch2]");
-    // A string or table in the pair is named as such, not read as gain 0.
-    const auto factor = [&](std::size_t k) {
-      const auto v = (*pair)[k].value<double>();
-      if (!v) r.fail(gain, "source.gain", "gain " + std::to_string(k + 1) + ": expected a number");
-      return *v;
-    };
-    try {
-      c.attys.settings.gain1 = io::attys::gain_index(factor(0));
-      c.attys.settings.gain2 = io::attys::gain_index(factor(1));
-    } catch (const std::invalid_argument& e) {
-      r.fail(gain, "source.gain", e.what());
-    }
-  }
-  const auto range = r.count(source, "source.", "accel_range").value_or(3);
-  if (range > 3) r.fail(source.get("accel_range"), "source.accel_range", "must be 0..3 (2, 4, 8, 16 g)");
-  c.attys.settings.accel_range = static_cast<int>(range);
-}
-
-void read_replay(const toml::table& source, const TomlReader& r, const std::filesystem::path& file, DaemonConfig& c) {
-  const auto f = r.string(source, "source.", "file");
-  if (!f) r.fail(&source, "source.file", "missing (the recording to play)");
-  c.replay.file = *f;
-  if (c.replay.file.is_relative()) c.replay.file = file.parent_path() / c.replay.file;
-  if (!std::filesystem::exists(c.replay.file)) {
-    r.fail(source.get("file"), "source.file", c.replay.file.string() + " does not exist");
-  }
-  c.replay.fs = r.number(source, "source.", "fs");
-  if (c.replay.fs && !(*c.replay.fs > 0)) r.fail(source.get("fs"), "source.fs", "must be positive");
-  c.replay.real_time = r.boolean(source, "source.", "real_time").value_or(true);
-  c.replay.loop = r.boolean(source, "source.", "loop").value_or(false);
-}
-
-std::span<const std::string_view> source_keys(const std::string& type) {
-  if (type == "attys") return attys_source_keys;
-  return replay_source_keys;
+  return names;
 }
 
 bool has_key(std::span<const std::string_view> keys, std::string_view key) {
@@ -81,39 +42,37 @@ bool has_key(std::span<const std::string_view> keys, std::string_view key) {
 
 // Every key of [source] belongs to its type: an Attys key beside a replay is
 // a mistake (which rate did the user mean?), not something to ignore.
-void check_source_keys(const toml::table& source, const TomlReader& r, const std::string& type) {
-  const std::string other = type == "attys" ? "replay" : "attys";
+void check_source_keys(const toml::table& source, const TomlReader& r, const SourceType& type) {
+  const std::string name(type.name);
   std::string keys = "type, bridge_seconds";
-  for (const auto key : source_keys(type)) keys += ", " + std::string(key);
+  for (const auto key : type.keys) keys += ", " + std::string(key);
   for (const auto& [k, v] : source) {
     const auto key = k.str();
-    if (key == "type" || key == "bridge_seconds" || has_key(source_keys(type), key)) continue;
+    if (key == "type" || key == "bridge_seconds" || has_key(type.keys, key)) continue;
+    const auto types = source_types();
+    const auto other = std::find_if(types.begin(), types.end(), [&](const SourceType* t) { return has_key(t->keys, key); });
     r.fail(&v, "source." + std::string(key),
-           has_key(source_keys(other), key)
-               ? "a key of the \"" + other + "\" source, not of type = \"" + type + "\" (which takes " + keys + ")"
-               : "unknown key (a \"" + type + "\" source takes " + keys + ")");
+           other != types.end() ? "a key of the \"" + std::string((*other)->name) + "\" source, not of type = \"" + name +
+                                      "\" (which takes " + keys + ")"
+                                : "unknown key (a \"" + name + "\" source takes " + keys + ")");
   }
 }
 
 void read_source(const toml::table& t, const TomlReader& r, const std::filesystem::path& file, DaemonConfig& c) {
   const auto* source = r.table(t, "", "source");
-  if (!source) r.fail(nullptr, "source", "missing: the [source] table (type = \"attys\" or \"replay\")");
+  if (!source) r.fail(nullptr, "source", "missing: the [source] table (type = " + source_type_names() + ")");
   note_positions(*source, "source.", r, c);
-  c.source_type = r.string(*source, "source.", "type").value_or("");
-  if (c.source_type != "attys" && c.source_type != "replay") {
-    r.fail(source->get("type") ? source->get("type") : source, "source.type",
-           "'" + c.source_type + "': expected \"attys\" or \"replay\"");
+  const auto type = r.string(*source, "source.", "type").value_or("");
+  c.source_type = find_source_type(type);
+  if (!c.source_type) {
+    r.fail(source->get("type") ? source->get("type") : source, "source.type", "'" + type + "': expected " + source_type_names());
   }
-  check_source_keys(*source, r, c.source_type);
+  check_source_keys(*source, r, *c.source_type);
   c.bridge_seconds = r.number(*source, "source.", "bridge_seconds").value_or(c.bridge_seconds);
   if (!(c.bridge_seconds >= 0.0 && c.bridge_seconds <= 60.0)) {
     r.fail(source->get("bridge_seconds"), "source.bridge_seconds", "must lie in 0..60 s");
   }
-  if (c.source_type == "attys") {
-    read_attys(*source, r, c);
-  } else {
-    read_replay(*source, r, file, c);
-  }
+  c.source = c.source_type->read(*source, r, file);
 }
 
 // The daemon streams what it computes: baselines only where asked for.
@@ -147,7 +106,7 @@ void read_channels(const toml::table& t, const TomlReader& r, DaemonConfig& c) {
     add_daemon_defaults(spec.settings);
     // At the rate the configuration promises; a replay whose file tells the
     // rate is checked at that rate once opened (also by --check).
-    if (const auto fs = configured_fs(c)) {
+    if (const auto fs = c.source->nominal_fs()) {
       try {
         (void)spec.settings.resolve(*fs);
       } catch (const std::exception& e) {
@@ -265,7 +224,7 @@ void read_record(const toml::table& t, const TomlReader& r, const std::filesyste
 
 // Stable across restarts: a hash of what the stream is.
 std::string derived_stream_id(const DaemonConfig& c) {
-  std::string what = c.source_type + "|" + c.attys.device + "|" + c.replay.file.string();
+  std::string what = std::string(c.source_type->name) + "|" + c.source->identity();
   for (const auto& ch : c.channels) what += "|" + ch.label + ":" + ch.signal + "-" + ch.reference;
   std::uint64_t h = 1469598103934665603ULL;  // FNV-1a
   for (const char ch : what) h = (h ^ static_cast<unsigned char>(ch)) * 1099511628211ULL;
@@ -280,11 +239,6 @@ bool is_loopback(const std::string& address) {
   boost::system::error_code e;
   const auto a = boost::asio::ip::make_address(address, e);
   return !e && a.is_loopback();
-}
-
-std::optional<double> configured_fs(const DaemonConfig& c) {
-  if (c.source_type == "attys") return io::attys::rate_hz(c.attys.settings.rate);
-  return c.replay.fs;
 }
 
 std::string DaemonConfig::where(std::string_view key) const {

@@ -7,14 +7,14 @@
 
 #include <filesystem>
 #include <map>
+#include <memory>
 #include <optional>
 #include <string>
 #include <string_view>
 #include <vector>
 
-#include "dnfkit/io/attys_source.hpp"
-#include "dnfkit/io/replay_source.hpp"
 #include "dnfkit/pipeline/chain_settings.hpp"
+#include "source_types.hpp"
 
 namespace dnfkit::daemon {
 
@@ -31,9 +31,9 @@ struct ChannelSpec {
 
 struct DaemonConfig {
   std::filesystem::path file;  ///< the configuration file itself
-  std::string source_type;  ///< "attys" or "replay"
-  io::AttysSourceConfig attys;
-  io::ReplayConfig replay;
+  /// [source]: its type (source_types.hpp) and what that type read.
+  const SourceType* source_type = nullptr;
+  std::shared_ptr<const SourceSettings> source;
   /// Gaps up to this long are bridged (the last samples held, no learning);
   /// longer ones restart the chains (dnf::BasicNoiseCanceller::bridge/restart).
   double bridge_seconds = 0.5;
@@ -73,16 +73,8 @@ struct DaemonConfig {
   [[nodiscard]] std::string where(std::string_view key) const;
 };
 
-/// The keys a [source] of each type takes (besides type and bridge_seconds).
-inline constexpr std::string_view attys_source_keys[] = {"device", "rate", "gain", "accel_range"};
-inline constexpr std::string_view replay_source_keys[] = {"file", "fs", "real_time", "loop"};
-
 /// Throws std::runtime_error "FILE:LINE: key: problem".
 DaemonConfig load_config(const std::filesystem::path& file);
-
-/// The sampling rate the configuration promises (the Attys rate, or the
-/// replay's fs); nothing for a replay whose file tells it, once opened.
-std::optional<double> configured_fs(const DaemonConfig& config);
 
 bool is_loopback(const std::string& address);
 

@@ -391,8 +391,7 @@ nlohmann::json metadata(const DaemonConfig& config, io::Source& source, Pipeline
 
 void print_summary(const DaemonConfig& config, const io::Source& source, const Pipeline& pipeline) {
   std::printf("dnfkitd %s: %s source %s at %g Hz; %zu cleaned channel(s)", config.stream_id.c_str(),
-              config.source_type.c_str(),
-              (config.source_type == "attys" ? config.attys.device : config.replay.file.string()).c_str(), source.fs(),
+              std::string(config.source_type->name).c_str(), config.source->origin().c_str(), source.fs(),
               config.channels.size());
   for (const auto& c : config.channels) std::printf(" %s = DNF(%s; %s)", c.label.c_str(), c.signal.c_str(), c.reference.c_str());
   std::printf("%s%s; %zu streamed value(s) per frame; stream on %s:%u (metadata %u)%s; recording %s\n",
@@ -400,31 +399,6 @@ void print_summary(const DaemonConfig& config, const io::Source& source, const P
               config.address.c_str(), config.port, config.metadata_port,
               config.counter ? ", with sample counters" : "", config.record.empty() ? "off" : config.record.c_str());
   std::fflush(stdout);
-}
-
-// The configured source, opened. Its complaints about the configuration
-// name the key they concern, with its place in the file.
-std::unique_ptr<io::Source> make_source(const DaemonConfig& config, bool check_only) {
-  if (config.source_type == "attys") {
-    const auto& device = config.attys.device;
-    // A path that is not there is a typing error or a device not yet bound:
-    // refused at start (systemd's restart retries), while a device that
-    // goes away later is waited for. A Bluetooth address is always waited
-    // for: the amplifier may be switched on after the daemon.
-    if (!io::is_bluetooth_address(device) && !std::filesystem::exists(device)) {
-      const std::string problem = config.where("source.device") + ": " + device + " does not exist";
-      if (!check_only) throw std::runtime_error(problem + " (bind it first, e.g. rfcomm bind, or give a Bluetooth address)");
-      std::fprintf(stderr, "dnfkitd: warning: %s now; dnfkitd refuses to start until it does\n", problem.c_str());
-    }
-    return std::make_unique<io::AttysSource>(config.attys);
-  }
-  try {
-    return std::make_unique<io::ReplaySource>(config.replay);
-  } catch (const std::invalid_argument& e) {
-    throw std::runtime_error(config.where("source.fs") + ": " + e.what());
-  } catch (const std::exception& e) {
-    throw std::runtime_error(config.where("source.file") + ": " + e.what());
-  }
 }
 
 // A failed write past a file-size limit (RLIMIT_FSIZE) is an error the
@@ -443,7 +417,7 @@ void prepare_process() {
 int run(const std::string& config_file, bool check_only) {
   const auto config = load_config(config_file);
   if (config.realtime_priority > 0 && !check_only) use_realtime_priority(config_file, config.realtime_priority);
-  const auto source = make_source(config, check_only);
+  const auto source = config.source->open(config, check_only);
   Pipeline pipeline(config, *source);
   if (check_only) {
     std::printf("%s: configuration OK (%zu channel(s), stream id %s)\n", config_file.c_str(), config.channels.size(),

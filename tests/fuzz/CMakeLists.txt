@@ -41,7 +41,7 @@ dnfkit_fuzzer(dnf_load LINK dnfkit::dnf)
 dnfkit_fuzzer(controller_load LINK dnfkit::dnf)
 # The daemon's own sources, compiled here unchanged (the tools, and with
 # them the daemon's library, are not built for fuzzing).
-dnfkit_fuzzer(daemon_config SOURCES ${PROJECT_SOURCE_DIR}/daemon/config.cpp
+dnfkit_fuzzer(daemon_config SOURCES ${PROJECT_SOURCE_DIR}/daemon/config.cpp ${DNFKIT_DAEMON_SOURCE_TYPES}
               LINK dnfkit::pipeline Boost::headers)
 target_include_directories(fuzz_daemon_config PRIVATE ${PROJECT_SOURCE_DIR}/daemon)
 dnfkit_fuzzer(metadata_request SOURCES ${PROJECT_SOURCE_DIR}/daemon/requests.cpp LINK nlohmann_json::nlohmann_json)

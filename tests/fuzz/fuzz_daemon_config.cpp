@@ -1,5 +1,5 @@
-// dnfkitd's configuration loader (daemon/config.cpp, compiled into this
-// target unchanged), and the rate it promises.
+// dnfkitd's configuration loader (daemon/config.cpp and its source types,
+// compiled into this target unchanged), and the rate it promises.
 
 #include "config.hpp"
 #include "fuzz_support.hpp"
@@ -10,7 +10,7 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
   fuzz::parse_or_reject([&] {
     const auto config = daemon::load_config(file);
     fuzz::check(!config.channels.empty(), "a loaded configuration has a channel");
-    const auto fs = daemon::configured_fs(config);
+    const auto fs = config.source->nominal_fs();
     fuzz::check(!fs || *fs > 0, "a positive sampling rate, where the configuration gives one");
   });
   return 0;
