@@ -1,5 +1,6 @@
 # daemon/: dnfkitd, a thin composition of an io source, the pipeline's bank
-# of cleaning chains, the BDF+ recorder and the TCP stream (see README.md).
+# of cleaning chains and its sinks, the BDF+ recorder and the TCP stream
+# (see README.md).
 
 # The source types of [source] (source_types.hpp): a new one is its file
 # here and its line in source_types.cpp. The configuration's fuzzer
@@ -11,8 +12,11 @@ set(DNFKIT_DAEMON_SOURCE_TYPES "${DNFKIT_DAEMON_SOURCE_TYPES}" PARENT_SCOPE)
 if(DNFKIT_BUILD_TOOLS)
   find_package(CLI11 CONFIG REQUIRED)
   find_package(nlohmann_json REQUIRED)
-  # The daemon's parts as a library of their own, for dnfkitd and its tests.
-  add_library(dnfkit_daemon STATIC admission.cpp config.cpp ${DNFKIT_DAEMON_SOURCE_TYPES} requests.cpp stream_server.cpp)
+  # The daemon's parts as a library of their own, for dnfkitd and its tests:
+  # the configuration with its source types, the pipeline with its sinks
+  # (frame_sink.hpp: a new sink is its file here), the stream server.
+  add_library(dnfkit_daemon STATIC admission.cpp config.cpp ${DNFKIT_DAEMON_SOURCE_TYPES} pipeline.cpp recording_sink.cpp
+                                   requests.cpp stream_server.cpp stream_sink.cpp)
   target_include_directories(dnfkit_daemon PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
   target_link_libraries(dnfkit_daemon PUBLIC dnfkit::pipeline nlohmann_json::nlohmann_json Boost::headers
                                               Threads::Threads PRIVATE dnfkit_build_flags)

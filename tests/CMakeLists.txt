@@ -38,7 +38,8 @@ dnfkit_test(dnfkit_io_tests SOURCES io/test_atomic_file.cpp io/test_attys.cpp io
   LINK dnfkit::io)
 dnfkit_test(dnfkit_pipeline_tests SOURCES pipeline/test_pipeline.cpp LINK dnfkit::pipeline dnfkit::datasets)
 if(DNFKIT_BUILD_TOOLS)
-  dnfkit_test(dnfkit_daemon_tests SOURCES daemon/test_daemon_parts.cpp LINK dnfkit_daemon)
+  dnfkit_test(dnfkit_daemon_tests SOURCES daemon/test_daemon_parts.cpp daemon/test_pipeline.cpp daemon/test_sources.cpp
+    LINK dnfkit_daemon)
 endif()
 
 # Debian's python3 with scipy, numpy and MNE: the golden-vector generator

@@ -76,9 +76,9 @@ class RecordingSession {
   RecordingSession(const RecordingSession&) = delete;
   RecordingSession& operator=(const RecordingSession&) = delete;
 
-  /// What a reader of the recording gets back for `value` on `channel`; the
-  /// same whether a file is open or not.
-  [[nodiscard]] double quantise(std::size_t channel, double value) const { return quantiser_.quantise(channel, value); }
+  /// What a reader of the recording gets back for a value on each channel;
+  /// the same whether a file is open or not.
+  [[nodiscard]] const SampleQuantiser& quantiser() const noexcept { return quantiser_; }
   /// The next stream sample's row. Never throws for a file's failure.
   void write(std::span<const double> row);
   /// A note at stream sample `sample` (not before the current file's start).

@@ -1,0 +1,286 @@
+#include "pipeline.hpp"
+
+#include <sched.h>
+
+#include <algorithm>
+#include <cmath>
+#include <cstdio>
+#include <limits>
+#include <stdexcept>
+
+#include "dnfkit/io/live_recorder.hpp"
+
+namespace dnfkit::daemon {
+namespace {
+
+// A source channel by label or 1-based number; `key` names the setting, and
+// the message its place in the configuration.
+std::size_t find_channel(const std::vector<io::ChannelInfo>& channels, const std::string& spec, const DaemonConfig& config,
+                         const std::string& key) {
+  for (std::size_t i = 0; i < channels.size(); ++i) {
+    if (channels[i].label == spec) return i;
+  }
+  try {
+    const auto n = std::stoul(spec);
+    if (n >= 1 && n <= channels.size()) return n - 1;
+  } catch (const std::exception&) {
+  }
+  std::string known;
+  for (const auto& c : channels) known += (known.empty() ? "" : ", ") + c.label;
+  throw std::runtime_error(config.where(key) + ": no source channel '" + spec + "' (the source has " + known + ", or 1.." +
+                           std::to_string(channels.size()) + ")");
+}
+
+// Each configured channel as a chain of the bank, with the settings it
+// resolves to at the source's rate.
+std::vector<dnf::BankChannel> bank_channels(const DaemonConfig& config, const io::Source& source) {
+  std::vector<dnf::BankChannel> channels;
+  for (std::size_t i = 0; i < config.channels.size(); ++i) {
+    const auto& spec = config.channels[i];
+    const std::string key = "channel[" + std::to_string(i) + "]";
+    pipeline::ChainConfig resolved;
+    try {
+      resolved = spec.settings.resolve(source.fs());
+    } catch (const std::exception& e) {
+      throw std::runtime_error(config.where(key) + ": at the source's " + std::to_string(std::lround(source.fs())) +
+                               " Hz: " + e.what());
+    }
+    channels.push_back({{find_channel(source.channels(), spec.signal, config, key + ".signal"),
+                         find_channel(source.channels(), spec.reference, config, key + ".reference")},
+                        resolved.canceller,
+                        resolved.single_precision});
+  }
+  return channels;
+}
+
+// The bank over its threads: as configured, or (0) chosen by the bank
+// from the nets' work.
+dnf::CancellerBank make_bank(const DaemonConfig& config, const io::Source& source) {
+  return dnf::CancellerBank(
+      bank_channels(config, source), source.channels().size(),
+      config.trigger.empty() ? std::nullopt
+                             : std::optional(find_channel(source.channels(), config.trigger, config, "stream.trigger")),
+      config.threads);
+}
+
+// What a chain streams: the DNF output, then each baseline it computes.
+std::vector<dnf::OutputColumn> streamed_columns(const dnf::CancellerConfig& c) {
+  std::vector<dnf::OutputColumn> columns{dnf::column_of(dnf::Output::dnf)};
+  for (const auto& col : dnf::computed_columns(c.baselines)) {
+    if (dnf::is_baseline(col.output)) columns.push_back(col);
+  }
+  return columns;
+}
+
+nlohmann::json filter_metadata(const dnf::CancellerConfig& c, bool single_precision) {
+  nlohmann::json baselines = nlohmann::json::array();
+  for (const auto& col : streamed_columns(c)) {
+    if (col.output != dnf::Output::dnf) baselines.push_back(col.label);
+  }
+  return {{"taps", c.dnf.taps}, {"layers", c.dnf.layers}, {"learning_rate", c.dnf.learning_rate},
+          {"delay_samples", c.dnf.delay()}, {"warmup_samples", c.dnf.warmup},
+          {"signal_highpass_hz", c.prefilter.signal_highpass}, {"reference_highpass_hz", c.prefilter.reference_highpass},
+          {"mains_hz", c.prefilter.mains}, {"baselines", baselines},
+          {"arithmetic", single_precision ? "float" : "double"}};
+}
+
+// The SCHED_FIFO priority this thread runs at, 0 under the ordinary
+// scheduler (whoever set it: the configuration, chrt or systemd).
+int realtime_priority_now() {
+  sched_param param{};
+  return sched_getscheduler(0) == SCHED_FIFO && sched_getparam(0, &param) == 0 ? param.sched_priority : 0;
+}
+
+}  // namespace
+
+Pipeline::Pipeline(const DaemonConfig& config, io::Source& source, Log log)
+    : config_(config),
+      source_(source),
+      log_(std::move(log)),
+      realtime_priority_(realtime_priority_now()),
+      bank_(make_bank(config, source)) {
+  description_.id = config.stream_id;
+  description_.fs = source.fs();
+  description_.raw = source.channels();
+  // The stream's cleaned values, in frame order: per configured channel its
+  // DNF output ("Cz"), then its baselines ("Cz_lms", ...).
+  for (std::size_t i = 0; i < bank_.size(); ++i) {
+    const auto& spec = config.channels[i];
+    for (const auto& col : streamed_columns(bank_.config(i))) {
+      const bool dnf = col.output == dnf::Output::dnf;
+      description_.cleaned.push_back({dnf ? spec.label : spec.label + "_" + std::string(col.label), spec.unit, 0.0});
+      streamed_.push_back({i, col.field});
+    }
+  }
+  if (bank_.trigger()) description_.trigger = io::ChannelInfo{config.trigger, "", 0.0};
+  raw_.resize(description_.raw.size());
+  frame_.resize(description_.frame_width());
+  guard_notes_.resize(bank_.size());
+  guard_check_interval_ = std::max<std::uint64_t>(1, static_cast<std::uint64_t>(std::lround(source.fs() / 10)));
+}
+
+template <class F>
+void Pipeline::each_sink(const char* call, F&& f) {
+  for (auto& s : sinks_) {
+    if (s.failed) continue;
+    try {
+      f(*s.sink);
+    } catch (const std::exception& e) {
+      s.failed = true;
+      log_("sink " + std::string(s.sink->name()) + " failed in " + call + ": " + e.what() +
+           "; it gets nothing more, the other sinks go on");
+    }
+  }
+}
+
+void Pipeline::add_sink(std::unique_ptr<FrameSink> sink) { sinks_.push_back({std::move(sink)}); }
+
+void Pipeline::start() {
+  std::lock_guard lock(mutex_);
+  for (auto& s : sinks_) {
+    s.sink->start(description_);
+    if (const auto* q = s.sink->raw_quantiser()) {
+      if (quantiser_) throw std::logic_error("two sinks quantise the raw values: " + std::string(s.sink->name()));
+      quantiser_ = q;
+    }
+  }
+  started_ = true;
+}
+
+void Pipeline::stop() {
+  std::lock_guard lock(mutex_);
+  each_sink("stop", [](FrameSink& s) { s.stop(); });
+}
+
+// The cleaned values of one instant into frame_, in the stream's order.
+void Pipeline::fill_frame(std::span<const dnf::CleanedSample> cleaned) {
+  for (std::size_t k = 0; k < streamed_.size(); ++k) frame_[k] = cleaned[streamed_[k].chain].*streamed_[k].field;
+  if (bank_.trigger()) frame_.back() = cleaned[0].trigger;
+}
+
+void Pipeline::on_frame(const io::SourceFrame& f) {
+  std::lock_guard lock(mutex_);
+  delivered_ = true;
+  // What is cleaned is what is recorded: the values a reader of the file gets.
+  for (std::size_t c = 0; c < raw_.size(); ++c) raw_[c] = quantiser_ ? quantiser_->quantise(c, f.values[c]) : f.values[c];
+  fill_frame(bank_.process(raw_));
+  last_sample_ = f.sample;
+  const SinkFrame frame{f.sample, f.arrival, raw_, frame_};
+  each_sink("frame", [&](FrameSink& s) { s.frame(frame); });
+  if (f.sample % guard_check_interval_ == 0) note_guard_changes(f.sample);
+  // From the frame's arrival at the source to its hand-over to the sinks:
+  // what the daemon's own work adds, apart from scheduling and the network.
+  handling_ms_.add(std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - f.arrival).count());
+}
+
+void Pipeline::on_gap(const io::SourceGap& g) {
+  std::lock_guard lock(mutex_);
+  gaps_.push_back(g);
+  if (gaps_.size() > kGapsKept) gaps_.erase(gaps_.begin());
+  // Before the first sample there is nothing to bridge.
+  const bool bridged = delivered_ && static_cast<double>(g.count) <= config_.bridge_seconds * source_.fs();
+  burst_.clear();
+  if (bridged) {
+    for (std::uint64_t k = 0; k < g.count; ++k) {
+      fill_frame(bank_.bridge());
+      burst_.insert(burst_.end(), frame_.begin(), frame_.end());
+    }
+  } else {
+    bank_.restart();
+  }
+  if (g.count > 0) last_sample_ = g.first + g.count - 1;
+  const SinkGap gap{g.first, g.count, g.reason, bridged, raw_, burst_};
+  each_sink("gap", [&](FrameSink& s) { s.gap(gap); });
+}
+
+void Pipeline::on_status(std::string_view message) { log_(std::string(message)); }
+
+// A change of a channel's do-no-harm guard, as a note to the sinks (the
+// recording's annotation): applying the remover in full, in part, or
+// holding it back (its 5 s average), at most one note per channel every 5 s.
+void Pipeline::note_guard_changes(std::uint64_t sample) {
+  const auto spacing = static_cast<std::uint64_t>(5.0 * source_.fs());
+  for (std::size_t i = 0; i < bank_.size(); ++i) {
+    const auto& g = bank_.guard(i);
+    if (!g || !g->config().enabled || g->counted() == 0) continue;
+    const auto r = g->recent();
+    const int state = r.applied >= 0.9 ? 2 : r.applied > 0.1 ? 1 : 0;
+    auto& last = guard_notes_[i];
+    if (state == last.state || (last.sample != kNever && sample < last.sample + spacing)) continue;
+    char text[96];
+    static const char* const names[] = {"holds the remover back", "applies part of the remover", "applies the remover"};
+    std::snprintf(text, sizeof text, "%s (%.0f %%, signal-band SNR %+.0f dB)", names[state], 100.0 * r.applied, r.snr_db);
+    const auto note = io::guard_annotation(config_.channels[i].label, text);
+    each_sink("note", [&](FrameSink& s) { s.note(sample, note); });
+    last = {state, sample};
+  }
+}
+
+nlohmann::json Pipeline::status() {
+  std::lock_guard lock(mutex_);
+  nlohmann::json j;
+  const auto& c = source_.counters();
+  j["samples_received"] = c.received.load();
+  j["samples_lost"] = c.lost.load();
+  j["lines_malformed"] = c.malformed.load();
+  j["reconnects"] = c.reconnects.load();
+  j["last_sample"] = last_sample_;
+  j["threads"] = bank_.threads();
+  j["realtime_priority"] = realtime_priority_;
+  j["gaps"] = nlohmann::json::array();
+  for (const auto& g : gaps_) j["gaps"].push_back({{"first", g.first}, {"count", g.count}, {"reason", g.reason}});
+  j["divergence_events"] = nlohmann::json::object();
+  for (std::size_t i = 0; i < bank_.size(); ++i) {
+    j["divergence_events"][config_.channels[i].label] = bank_.divergence_events(i);
+  }
+  // The do-no-harm guard (dnf::SignalGuard), over its last time constant:
+  // how much of the remover it applies, the signal band's estimated SNR,
+  // and whether the output probably loses signal.
+  j["do_no_harm"] = nlohmann::json::object();
+  for (std::size_t i = 0; i < bank_.size(); ++i) {
+    if (const auto& g = bank_.guard(i)) {
+      const auto r = g->recent();
+      j["do_no_harm"][config_.channels[i].label] = {{"guard", g->config().enabled},
+                                                    {"below_hz", g->reference_highpass()},
+                                                    {"applied", r.applied},
+                                                    {"signal_band_snr_db", r.snr_db},
+                                                    {"loss_db", r.loss_db},
+                                                    {"added", r.added},
+                                                    {"warning", r.harm()}};
+    }
+  }
+  for (const auto& s : sinks_) {
+    if (!started_) continue;  // a sink has nothing to say before its start
+    if (s.failed) {
+      j["sinks_failed"].push_back(std::string(s.sink->name()));
+    } else {
+      s.sink->status(j);
+    }
+  }
+  j["frame_handling_ms"] = {{"frames", handling_ms_.count()},  {"p50", handling_ms_.quantile(0.5)},
+                            {"p99", handling_ms_.quantile(0.99)}, {"p999", handling_ms_.quantile(0.999)},
+                            {"max", handling_ms_.max()}};
+  return j;
+}
+
+nlohmann::json Pipeline::metadata() {
+  nlohmann::json j;
+  j["stream_id"] = description_.id;
+  j["fs"] = description_.fs;
+  j["channels"] = nlohmann::json::array();
+  for (std::size_t k = 0; k < streamed_.size(); ++k) {
+    const auto chain = streamed_[k].chain;
+    const auto& spec = config_.channels[chain];
+    j["channels"].push_back({{"label", description_.cleaned[k].label},
+                             {"unit", description_.cleaned[k].unit},
+                             {"signal", spec.signal},
+                             {"reference", spec.reference},
+                             {"filter", filter_metadata(bank_.config(chain), bank_.chain(chain).index() == 1)}});
+  }
+  if (description_.trigger) j["channels"].push_back({{"label", description_.trigger->label}, {"unit", ""}, {"trigger", true}});
+  j["counters"] = status();
+  j["clock"] = "sample counter / fs since the start; frames carry no wall-clock time";
+  return j;
+}
+
+}  // namespace dnfkit::daemon

@@ -1,0 +1,34 @@
+#include "stream_sink.hpp"
+
+#include <limits>
+
+#include "pipeline.hpp"
+
+namespace dnfkit::daemon {
+
+void StreamSink::start(const StreamDescription& stream) { width_ = stream.frame_width(); }
+
+void StreamSink::frame(const SinkFrame& f) { server_.publish(f.sample, f.cleaned); }
+
+void StreamSink::gap(const SinkGap& g) {
+  if (g.bridged) {
+    if (!g.frames.empty()) server_.publish_burst(g.first, g.frames);
+  } else if (!counter_ && g.count > 0) {
+    nan_burst_.assign(g.count * width_, std::numeric_limits<double>::quiet_NaN());
+    server_.publish_burst(g.first, nan_burst_);
+  }
+}
+
+nlohmann::json stream_metadata(const DaemonConfig& config, Pipeline& pipeline, const StreamServer& server) {
+  auto j = pipeline.metadata();
+  j["frame"] = {{"counter", config.counter}, {"value_type", "float64 little endian"}, {"preamble_bytes", 32}};
+  j["clients"] = nlohmann::json::array();
+  for (const auto& c : server.clients()) {
+    j["clients"].push_back({{"id", c.id}, {"peer", c.peer}, {"sent", c.sent}, {"dropped", c.dropped}, {"queued", c.queued}});
+  }
+  j["frames_dropped_for_slow_clients"] = server.frames_dropped();
+  j["connections"] = server.connections();
+  return j;
+}
+
+}  // namespace dnfkit::daemon
