@@ -18,15 +18,15 @@ double line_follower_modulation(const LineWorld& world, double error, double pre
 // Measured (dnf/README.md, "Default learning rates"): on a grid of rates
 // e^-8 .. e^-0.5 in half steps, 10 seeds with and without motor noise,
 // each rate is half a step of e below the lowest at which any trial failed
-// (never succeeded, got lost, or diverged after an early success). FCL and
-// ICO have no such margin anywhere; theirs are the best rates found.
+// (never succeeded, got lost, or diverged after an early success). ICO has
+// no such margin anywhere; its rate is the best found.
 double default_learning_rate(dnf::Learner learner) {
   switch (learner) {
     case dnf::Learner::none: return 0.0;
     case dnf::Learner::cldl: return std::exp(-1.0);
     case dnf::Learner::sar: return std::exp(-2.0);
     case dnf::Learner::pam: return std::exp(-6.5);
-    case dnf::Learner::fcl: return std::exp(-1.5);
+    case dnf::Learner::fcl: return std::exp(-5.5);
     case dnf::Learner::echo: return std::exp(-3.5);
     case dnf::Learner::ico: return std::exp(-5.0);
   }

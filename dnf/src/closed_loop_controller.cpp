@@ -100,6 +100,20 @@ NetworkLearner::NetworkLearner(const ControllerConfig& config)
       learning_(config.learner != Learner::none) {
   rule_.rule = rule_of(config.learner);
   if (output_weights_.empty()) output_weights_.assign(config.outputs, 1.0);
+  if (config.learner == Learner::fcl) {
+    // FCL's error travels the activity's path, so every output learns to
+    // respond to the predictors with the sign of its forward gain from the
+    // first layer. With weights of both signs that sign is the seed's: the
+    // learned action opposes the reflex on most seeds and the error grows
+    // (dnf/README.md, "FCL and the authors' implementation"). Non-negative
+    // weights, as the thesis' own simulator draws them, make every forward
+    // gain positive.
+    for (std::size_t l = 0; l < net_.size(); ++l) {
+      auto& layer = net_.layer(l);
+      layer.weights = layer.weights.cwiseAbs();
+      layer.initial_weights = layer.weights;
+    }
+  }
 }
 
 double NetworkLearner::step(std::span<const double> inputs, double reflex_error, double modulation, bool error_valid) {

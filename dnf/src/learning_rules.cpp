@@ -124,15 +124,14 @@ double summed_change(const BasicNetwork<T>& net, std::size_t l, double eta) {
 }  // namespace
 
 template <class T>
-void propagate_forward(BasicNetwork<T>& net, const Eigen::Ref<const VectorT<std::type_identity_t<T>>>& input_error,
+void propagate_forward(BasicNetwork<T>& net, const Eigen::Ref<const VectorT<std::type_identity_t<T>>>& first_layer_error,
                        std::size_t to, ForwardNormalisation normalisation) {
-  if (static_cast<std::size_t>(input_error.size()) != net.inputs()) {
-    throw std::invalid_argument("propagate_forward: " + std::to_string(input_error.size()) + " input errors for " +
-                                std::to_string(net.inputs()) + " inputs");
-  }
   auto& first = net.layer(0);
-  first.delta.noalias() = first.weights * input_error;
-  normalise_forward(first, normalisation);
+  if (first_layer_error.size() != first.delta.size()) {
+    throw std::invalid_argument("propagate_forward: " + std::to_string(first_layer_error.size()) +
+                                " errors for a first layer of " + std::to_string(first.neurons()) + " neurons");
+  }
+  first.delta = first_layer_error;
   forward_from(net, 1, std::min(to, net.size() - 1), normalisation);
 }
 
@@ -155,15 +154,14 @@ std::size_t learn(BasicNetwork<T>& net, const RuleConfig& c, double error, doubl
       prime_with_sign(net, modulation);
       update_weights(net, c.eta, 0, top);
       return 1;
-    case LearningRule::fcl: {
-      // delta^0 = E at every input: W_0 (E 1) = E times the row sums.
-      auto& first = net.layer(0);
-      first.delta = first.weights.rowwise().sum() * static_cast<T>(error);
-      normalise_forward(first, c.fcl_normalisation);
+    case LearningRule::fcl:
+      // E is the first layer's error as it stands (no weights, no f', no
+      // normalisation: Porr & Miller's input layer is dnfkit's layer 0),
+      // then it travels forward from layer 1.
+      net.layer(0).delta.setConstant(static_cast<T>(error));
       forward_from(net, 1, top, c.fcl_normalisation);
       update_weights(net, c.eta, 0, top);
       return 1;
-    }
     case LearningRule::echo: {
       // Pass 1, 3, ...: CLDL down to layer 0; pass 2, 4, ...: layer 0's
       // internal errors forward (FCL) up to the output. Each pass ends when

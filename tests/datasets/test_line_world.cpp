@@ -74,7 +74,7 @@ TEST(LineWorld, EveryLearnerSucceedsInTheDefaultWorld) {
     std::size_t within;
   };
   const Case cases[] = {{dnf::Learner::cldl, std::exp(-1.0), 400}, {dnf::Learner::sar, std::exp(-5.0), 1000},
-                        {dnf::Learner::pam, std::exp(-5.0), 400},  {dnf::Learner::fcl, std::exp(-1.0), 1500},
+                        {dnf::Learner::pam, std::exp(-5.0), 400},  {dnf::Learner::fcl, std::exp(-5.5), 900},
                         {dnf::Learner::echo, std::exp(-5.0), 1000}, {dnf::Learner::ico, std::exp(-5.0), 3000}};
   for (const auto& k : cases) {
     for (const std::uint64_t seed : {1u, 2u, 3u}) {

@@ -1,6 +1,7 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <cstdint>
 #include <sstream>
 #include <string>
 #include <vector>
@@ -108,6 +109,44 @@ TEST(ClosedLoopController, SaveAndLoadResumeIdentically) {
     } else {
       EXPECT_GT(a.weight_distances().front(), 0.0);
     }
+  }
+}
+
+// FCL's error travels the activities' path through the same weights, so
+// each output learns to answer the predictors with the sign of its forward
+// gain from the first layer; the controller makes every gain positive by
+// starting FCL from the absolute values of the weights the seed draws.
+// Then the learned action has the error's sign on every seed: a predictor
+// pulse that precedes a positive error raises the action.
+TEST(ClosedLoopController, FclLearnsAnActionWithTheErrorsSign) {
+  for (const std::uint64_t seed : {1u, 2u, 3u, 4u, 5u, 6u, 7u, 8u}) {
+    SCOPED_TRACE("seed " + std::to_string(seed));
+    auto config = small(dnf::Learner::fcl);
+    config.seed = seed;
+    config.rule.eta = 0.01;
+    dnf::ClosedLoopController fcl(config);
+    auto other = config;
+    other.learner = dnf::Learner::cldl;
+    const dnf::ClosedLoopController cldl(other);
+    for (std::size_t l = 0; l < fcl.network()->size(); ++l) {
+      const auto& w = fcl.network()->layer(l);
+      EXPECT_EQ(w.weights, cldl.network()->layer(l).weights.cwiseAbs()) << "layer " << l;
+      EXPECT_EQ(w.initial_weights, w.weights) << "layer " << l;
+    }
+    // Periods of 60 steps: predictor 0 is 1 for steps 0-4, the error 1 for
+    // steps 8-12 (the disturbance the predictor announces), else 0.
+    const auto period = [&](bool learn) {
+      double action = 0.0;
+      for (int t = 0; t < 60; ++t) {
+        std::vector<double> p(6, 0.0);
+        p[0] = t < 5 ? 1.0 : 0.0;
+        action += fcl.step(p, learn && t >= 8 && t < 13 ? 1.0 : 0.0);
+      }
+      return action;
+    };
+    const double before = period(false);
+    for (int k = 0; k < 20; ++k) (void)period(true);
+    EXPECT_GT(period(false), before + 0.01);
   }
 }
 

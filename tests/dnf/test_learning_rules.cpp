@@ -90,15 +90,25 @@ TEST(LearningRules, PamHandExample) {
 TEST(LearningRules, FclHandExample) {
   const auto before = hand_net();
   const auto after = step(LearningRule::fcl);
-  // delta0 = W0 (E, E) / mean|w| per row = (-0.25 / 0.75, 0.375 / 0.375);
-  // delta1 = W1 delta0 / mean|w| = (-11/3 / 2.5, 2/3 / 1).
-  EXPECT_NEAR(after.layer(0).weights(1, 1) - before.layer(0).weights(1, 1), 0.2, 1e-12);
-  expect_change(before, after, 0, {{-0.1 / 3, -0.2 / 3}, {0.1, 0.2}});
-  const double d10 = -11.0 / 7.5, d11 = 2.0 / 3.0;
+  // delta0 = (E, E) = (0.5, 0.5), injected as it is (the authors'
+  // implementation: no weights, no f', no normalisation at layer 0);
+  // delta1 = W1 delta0 / mean|w| per row = (-0.5 / 2.5, 1 / 1).
+  expect_change(before, after, 0, {{0.05, 0.1}, {0.05, 0.1}});
+  const double d10 = -0.2, d11 = 1.0;
   expect_change(before, after, 1, {{0.1 * d10 * -1.5, 0.1 * d10 * 1.25}, {0.1 * d11 * -1.5, 0.1 * d11 * 1.25}});
-  // The published variant multiplies by the previous layer's size (2).
+  // The published variant multiplies by the previous layer's size (2)
+  // instead: delta1 = (-1, 2); layer 0 is the same.
   const auto published = step(LearningRule::fcl, 1.0, ForwardNormalisation::previous_layer);
-  expect_change(before, published, 0, {{0.1 * -0.5, 0.1 * -1.0}, {0.1 * 0.75, 0.1 * 1.5}});
+  expect_change(before, published, 0, {{0.05, 0.1}, {0.05, 0.1}});
+  expect_change(before, published, 1, {{0.1 * -1.0 * -1.5, 0.1 * -1.0 * 1.25}, {0.1 * 2.0 * -1.5, 0.1 * 2.0 * 1.25}});
+  // The building block alone: the first layer's errors as given, then forward.
+  auto net = hand_net();
+  (void)net.forward(kHandInput);
+  propagate_forward(net, Vector::Constant(2, 0.5), 1, ForwardNormalisation::mean_weight);
+  EXPECT_NEAR(net.layer(1).delta(0), d10, 1e-15);
+  EXPECT_NEAR(net.layer(1).delta(1), d11, 1e-15);
+  EXPECT_THROW(propagate_forward(net, Vector::Constant(3, 0.5), 1, ForwardNormalisation::mean_weight),
+               std::invalid_argument);
 }
 
 // SaR on a tanh net, against the equations written out by hand in scalars.

@@ -78,7 +78,9 @@ class PredictiveLearner {
   PredictiveLearner& operator=(const PredictiveLearner&) = default;
 };
 
-/// Learner none (the untrained net), cldl, sar, pam, fcl or echo.
+/// Learner none (the untrained net), cldl, sar, pam, fcl or echo. FCL's net
+/// starts from the absolute values of the seed's weights: its learned
+/// action takes the sign of the net's forward gain, which must be positive.
 class NetworkLearner final : public PredictiveLearner {
  public:
   explicit NetworkLearner(const ControllerConfig& config);

@@ -6,7 +6,9 @@
 //   SaR   the sign of the internal error travels back; the relevance
 //         |f'(v_j) sum_k w_jk E| enters every layer
 //   PaM   CLDL's sign (priming) times a global modulating factor
-//   FCL   E injected at the input, travelling forward, normalised
+//   FCL   E injected at the first layer's neurons, travelling forward
+//         through the weights, normalised (checked step by step against
+//         the authors' implementation: tests/dnf/test_fcl_reference.cpp)
 //   Echo  alternating CLDL and FCL passes until the terminating layer's
 //         summed absolute weight change falls below epsilon
 // A net with several output neurons gets the same E at each of them.
@@ -43,11 +45,13 @@ struct RuleConfig {
   void validate() const;
 };
 
-/// For l = 0 .. to: delta_l = f'(v_l) (W_l e_{l-1}) normalised, with
-/// e_{-1} = input_error (one value per network input) and e_l = delta_l.
+/// FCL's forward pass of the error: delta_0 = first_layer_error (one value
+/// per neuron of layer 0, taken as it is), then for l = 1 .. to:
+/// delta_l = f'(v_l) (W_l delta_{l-1}) normalised.
 template <class T>
-void propagate_forward(BasicNetwork<T>& net, const Eigen::Ref<const VectorT<std::type_identity_t<T>>>& input_error,
-                       std::size_t to, ForwardNormalisation normalisation);
+void propagate_forward(BasicNetwork<T>& net,
+                       const Eigen::Ref<const VectorT<std::type_identity_t<T>>>& first_layer_error, std::size_t to,
+                       ForwardNormalisation normalisation);
 
 /// One learning step after a forward pass. `modulation` is PaM's global
 /// factor F_M (ignored by the other rules; see pam_modulation). Returns the
