@@ -48,5 +48,8 @@ done
 "$dnfkit" robot --learner hebb >/dev/null 2>&1 && fail "unknown learner accepted" || pass "unknown learner rejected"
 out=$("$dnfkit" robot-experiments --which learners --seeds 2 --steps 300 2>&1) && grep -q "reflex only" <<<"$out" \
   && grep -q "ico, eta e^-5" <<<"$out" && pass "experiments table" || fail "experiments: $out"
+out=$("$dnfkit" robot-experiments --which thesis-fcl --seeds 1 --steps 300 2>&1) \
+  && grep -q "fcl, 10 hidden (10 each), eta e^-8 " <<<"$out" && grep -q "cldl, 2 hidden (11,11), eta e^2 " <<<"$out" \
+  && grep -q "sum|E| to success" <<<"$out" && pass "thesis FCL vs CLDL table" || fail "thesis-fcl: $out"
 echo "$failures failure(s)"
 [ "$failures" -eq 0 ]
