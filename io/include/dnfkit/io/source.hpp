@@ -26,6 +26,10 @@ struct SourceFrame {
   std::uint64_t sample = 0;  ///< 0, 1, 2, ... counting lost samples too
   std::chrono::steady_clock::time_point arrival;
   std::span<const double> values;  ///< one per channel, valid during the call
+  /// The source's own time stamp of the sample on this host's
+  /// lsl::local_clock() (CLOCK_MONOTONIC seconds); 0 when it has none (an
+  /// LSL inlet has one: the outlet's, corrected by the time service).
+  double timestamp = 0;
 };
 
 struct SourceGap {
