@@ -43,6 +43,32 @@ if(DNFKIT_BUILD_TOOLS)
   dnfkit_test(dnfkit_daemon_tests SOURCES daemon/test_daemon_parts.cpp LINK dnfkit_daemon)
 endif()
 
+# Lab Streaming Layer against the real liblsl (issue 25): tests/lsl/interop.py
+# builds liblsl from ../shared/vendor into lsl-ref/ of this build folder once
+# (the fixture lsl_liblsl_build, about 2 minutes), then the partner programs
+# linking it (tests/lsl/partner/, never one of dnfkit's targets), and runs
+# each scenario between them and dnfkit's peer, in a network namespace of
+# its own where it can. Without ../shared/vendor every one says why and is
+# skipped.
+get_filename_component(DNFKIT_SHARED_VENDOR ${PROJECT_SOURCE_DIR}/../shared/vendor ABSOLUTE)
+add_executable(dnfkit_lsl_peer lsl/peer.cpp)
+target_link_libraries(dnfkit_lsl_peer PRIVATE dnfkit::io Threads::Threads dnfkit_build_flags)
+find_program(DNFKIT_LSL_PYTHON NAMES python3)
+if(DNFKIT_LSL_PYTHON)
+  set(_dnfkit_lsl_args --vendor ${DNFKIT_SHARED_VENDOR} --cache ${PROJECT_BINARY_DIR}/lsl-ref
+                       --partner-source ${CMAKE_CURRENT_SOURCE_DIR}/lsl/partner)
+  add_test(NAME lsl_liblsl_build COMMAND ${DNFKIT_LSL_PYTHON} ${CMAKE_CURRENT_SOURCE_DIR}/lsl/interop.py build ${_dnfkit_lsl_args})
+  set_tests_properties(lsl_liblsl_build PROPERTIES SKIP_RETURN_CODE 77 FIXTURES_SETUP liblsl TIMEOUT 1200)
+  foreach(scenario outlet_to_liblsl outlet_float32 liblsl_to_inlet inlet_recovers liblsl_recovers slow_inlet)
+    add_test(NAME lsl_interop_${scenario}
+             COMMAND ${DNFKIT_LSL_PYTHON} ${CMAKE_CURRENT_SOURCE_DIR}/lsl/interop.py run ${scenario} ${_dnfkit_lsl_args}
+                     --peer $<TARGET_FILE:dnfkit_lsl_peer>)
+    set_tests_properties(lsl_interop_${scenario} PROPERTIES SKIP_RETURN_CODE 77 FIXTURES_REQUIRED liblsl TIMEOUT 300)
+  endforeach()
+else()
+  message(STATUS "python3 not found: the liblsl interoperability tests are not registered")
+endif()
+
 # Debian's python3 with scipy, numpy and MNE: the golden-vector generator
 # and the checks against scipy/MNE below (dnfkit_clean_cli among them, so
 # found before any test names it).

@@ -6,6 +6,7 @@
 #include <utility>  // before Boost 1.74 Asio, which uses std::exchange without it
 #include <boost/asio.hpp>
 
+#include <algorithm>
 #include <array>
 #include <atomic>
 #include <chrono>
@@ -156,6 +157,7 @@ void LslOutletConfig::validate() const {
   }
   if (!(buffer_seconds > 0) || buffer_seconds > 3600) throw std::invalid_argument("LSL outlet: buffer_seconds must be in (0, 3600]");
   if (!(stuck_inlet_seconds > 0)) throw std::invalid_argument("LSL outlet: stuck_inlet_seconds must be > 0");
+  if (!(send_buffer_seconds > 0)) throw std::invalid_argument("LSL outlet: send_buffer_seconds must be > 0");
   if (!(request_seconds > 0)) throw std::invalid_argument("LSL outlet: request_seconds must be > 0");
   if (max_inlets == 0) throw std::invalid_argument("LSL outlet: max_inlets must be >= 1");
   if (channel_format == lsl::ChannelFormat::string && (max_string_bytes == 0 || max_string_bytes > (1u << 20))) {
@@ -184,6 +186,7 @@ struct LslOutlet::Impl {
   lsl::XmlNode full_tree;  // what queries are evaluated on
   std::vector<std::uint8_t> test_patterns;
   std::size_t ring_limit;  // the most samples an inlet may lag
+  std::size_t send_buffer_bytes;
   SampleRing ring;
   // The producer's own: one sample's bytes, the strings cut to size.
   std::vector<std::uint8_t> scratch;
@@ -284,6 +287,8 @@ LslOutlet::Impl::Impl(LslOutletConfig c)
            config.channel_format == lsl::ChannelFormat::string
                ? 9 + config.channels.size() * 9 + config.max_string_bytes
                : lsl::numeric_sample_bytes(config.channel_format, static_cast<std::uint32_t>(config.channels.size()))) {
+  const double bytes_per_second = config.nominal_srate * static_cast<double>(lsl::numeric_sample_bytes(config.channel_format, static_cast<std::uint32_t>(config.channels.size())));
+  send_buffer_bytes = static_cast<std::size_t>(std::clamp(config.send_buffer_seconds * bytes_per_second, 65536.0, 4194304.0));
   if (config.channel_format == lsl::ChannelFormat::string) {
     scratch.reserve(9 + config.channels.size() * 9 + config.max_string_bytes);
     string_scratch.resize(config.channels.size());
@@ -598,6 +603,7 @@ void LslOutlet::Impl::start_feed(const std::shared_ptr<Request>& r, const lsl::F
   auto f = std::make_shared<Feed>(std::move(r->socket));
   boost::system::error_code ec;
   f->socket.set_option(tcp::no_delay(true), ec);
+  f->socket.set_option(asio::socket_base::send_buffer_size(static_cast<int>(send_buffer_bytes)), ec);
   const auto remote = f->socket.remote_endpoint(ec);
   f->peer = ec ? std::string("?") : endpoint_text(remote);
   f->limit = std::min<std::uint64_t>(request.max_buffer_length, ring_limit);

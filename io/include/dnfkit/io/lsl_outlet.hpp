@@ -74,6 +74,10 @@ struct LslOutletConfig {
   double buffer_seconds = 10.0;
   /// An inlet that takes no byte for this long is disconnected.
   double stuck_inlet_seconds = 5.0;
+  /// The kernel's send buffer per inlet: about this many seconds of
+  /// samples (at least 64 KiB, at most 4 MiB), so that the outlet's own
+  /// bound, not the kernel's buffers, decides what an inlet may lag.
+  double send_buffer_seconds = 0.1;
   std::size_t max_inlets = 32;
   /// A connection must complete its request within this time.
   double request_seconds = 5.0;

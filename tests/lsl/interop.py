@@ -1,0 +1,367 @@
+#!/usr/bin/env python3
+"""dnfkit's LSL outlet and inlet against the real liblsl (issue 25).
+
+    interop.py build --vendor DIR --cache DIR --partner-source DIR
+    interop.py run SCENARIO --vendor DIR --cache DIR --partner-source DIR --peer PATH
+
+`build` builds liblsl from DIR/liblsl-1.16.2.tar.gz (../shared/vendor/README.md's
+recipe) into the cache once (CACHE/install, stamped with the tarball's
+SHA-256), then the partner programs (tests/lsl/partner/) against it. `run`
+does the same if needed, then runs one scenario between dnfkit's peer
+(tests/lsl/peer.cpp) and liblsl's partner, in a network namespace of its own
+with only `lo` when it can make one (root and unshare), else on the host's
+loopback; LSLAPICFG points both at a loopback configuration. Without the
+tarball it prints why and exits 77 (ctest: skipped).
+
+Scenarios: outlet_to_liblsl, outlet_float32, liblsl_to_inlet, inlet_recovers,
+liblsl_recovers, slow_inlet.
+"""
+
+import argparse
+import fcntl
+import hashlib
+import os
+import shutil
+import signal
+import socket
+import subprocess
+import sys
+import tarfile
+import tempfile
+import threading
+import time
+
+TARBALL = "liblsl-1.16.2.tar.gz"
+SKIP = 77
+
+LOOPBACK_CFG = """; dnfkit's interoperability tests: this machine's loopback only
+[ports]
+IPv6 = disable
+[multicast]
+ResolveScope = machine
+AddressesOverride = {127.0.0.1}
+KnownPeers = {127.0.0.1}
+Interfaces = {127.0.0.1}
+[log]
+level = -2
+"""
+
+
+def log(*parts):
+    print("interop:", *parts, flush=True)
+
+
+def sha256(path):
+    h = hashlib.sha256()
+    with open(path, "rb") as f:
+        for block in iter(lambda: f.read(1 << 20), b""):
+            h.update(block)
+    return h.hexdigest()
+
+
+def run_step(cmd):
+    """Runs a build step quietly; its output when it fails."""
+    log("$", " ".join(cmd))
+    done = subprocess.run(cmd, stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True, errors="replace")
+    if done.returncode != 0:
+        print(done.stdout[-20000:])
+        raise RuntimeError(f"failed ({done.returncode}): {' '.join(cmd)}")
+
+
+def ensure_built(vendor, cache, partner_source):
+    """liblsl and the partner, built once per tarball; returns the partner's path."""
+    tarball = os.path.join(vendor, TARBALL)
+    os.makedirs(cache, exist_ok=True)
+    with open(os.path.join(cache, "lock"), "w") as lock:
+        fcntl.flock(lock, fcntl.LOCK_EX)  # one build at a time (ctest -j)
+        stamp = os.path.join(cache, "stamp")
+        digest = sha256(tarball)
+        install = os.path.join(cache, "install")
+        if not (os.path.exists(stamp) and open(stamp).read().strip() == digest
+                and os.path.exists(os.path.join(install, "lib", "cmake", "LSL", "LSLConfig.cmake"))):
+            log("building liblsl from", tarball, "into", cache, "(about 2 minutes, once)")
+            for d in ("src", "build", "install", "partner-build"):
+                shutil.rmtree(os.path.join(cache, d), ignore_errors=True)
+            if os.path.exists(stamp):
+                os.remove(stamp)
+            with tarfile.open(tarball) as t:
+                t.extractall(os.path.join(cache, "src"))
+            source = os.path.join(cache, "src", "liblsl-1.16.2")
+            run_step(["cmake", "-S", source, "-B", os.path.join(cache, "build"), "-G", "Ninja",
+                      "-DCMAKE_BUILD_TYPE=Release", "-DLSL_BUNDLED_BOOST=ON", "-DLSL_BUNDLED_PUGIXML=ON",
+                      "-DLSL_BUILD_EXAMPLES=OFF", "-DLSL_UNITTESTS=OFF", "-DCMAKE_INSTALL_PREFIX=" + install])
+            run_step(["cmake", "--build", os.path.join(cache, "build")])
+            run_step(["cmake", "--install", os.path.join(cache, "build")])
+            with open(stamp, "w") as f:
+                f.write(digest + "\n")
+        partner_build = os.path.join(cache, "partner-build")
+        if not os.path.exists(os.path.join(partner_build, "CMakeCache.txt")):
+            run_step(["cmake", "-S", partner_source, "-B", partner_build, "-G", "Ninja", "-DCMAKE_BUILD_TYPE=Release",
+                      "-DCMAKE_PREFIX_PATH=" + install])
+        run_step(["cmake", "--build", partner_build])
+        return os.path.join(partner_build, "partner")
+
+
+class Process:
+    """A peer or partner: its output collected line by line."""
+
+    def __init__(self, name, cmd, env):
+        self.name = name
+        self.lines = []
+        self.eof = False
+        self.cond = threading.Condition()
+        log("start", name + ":", " ".join(cmd))
+        self.proc = subprocess.Popen(cmd, env=env, stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True,
+                                     errors="replace")
+        threading.Thread(target=self._read, daemon=True).start()
+
+    def _read(self):
+        for line in self.proc.stdout:
+            with self.cond:
+                self.lines.append(line.rstrip("\n"))
+                self.cond.notify_all()
+        with self.cond:
+            self.eof = True
+            self.cond.notify_all()
+
+    def wait_line(self, prefix, timeout):
+        """The first line starting with `prefix`; an AssertionError at a 'fail' line, at the
+        end of the output or after `timeout` s."""
+        end = time.monotonic() + timeout
+        with self.cond:
+            while True:
+                for line in self.lines:
+                    if line.startswith(prefix):
+                        return line
+                    if line.startswith("fail"):
+                        raise AssertionError(f"{self.name}: {line}")
+                if self.eof:
+                    raise AssertionError(f"{self.name}: ended without a '{prefix}' line")
+                left = end - time.monotonic()
+                if left <= 0:
+                    raise AssertionError(f"{self.name}: no '{prefix}' line within {timeout} s")
+                self.cond.wait(min(left, 0.2))
+
+    def finish(self, timeout):
+        """Waits for the exit; the 'ok' line, or an AssertionError with the 'fail' line."""
+        try:
+            code = self.proc.wait(timeout)
+        except subprocess.TimeoutExpired:
+            self.kill()
+            raise AssertionError(f"{self.name}: still running after {timeout} s")
+        with self.cond:
+            while not self.eof:
+                self.cond.wait(0.2)
+            lines = list(self.lines)
+        ok = [l for l in lines if l.startswith("ok")]
+        if code != 0 or not ok:
+            failure = [l for l in lines if l.startswith("fail")]
+            raise AssertionError(f"{self.name}: exit {code}: {failure[-1] if failure else '(no ok line)'}")
+        return ok[-1]
+
+    def kill(self, sig=signal.SIGKILL):
+        if self.proc.poll() is None:
+            self.proc.send_signal(sig)
+            if sig == signal.SIGKILL:
+                self.proc.wait()
+
+    def dump(self):
+        with self.cond:
+            for line in self.lines:
+                print(f"  {self.name}| {line}")
+
+
+def fields(line):
+    return dict(part.split("=", 1) for part in line.split()[1:] if "=" in part)
+
+
+# Scenarios ------------------------------------------------------------------------
+
+
+def outlet_to_liblsl(peer, partner, env, processes, fmt="double64", channels=8, rate=1000, samples=3000):
+    """A liblsl inlet resolves dnfkit's outlet by name, another by type, at once; both read it
+    bit for bit with its timestamps, the labels, units and DNF settings from the fullinfo, and
+    a time_correction() near 0 (one host)."""
+    name = f"dnfkit-{fmt}"
+    out = Process("dnfkit-outlet", [peer, "outlet", "--name", name, "--type", "EEG", "--channels", str(channels),
+                                    "--rate", str(rate), "--format", fmt, "--source-id", name + "-src",
+                                    "--samples", str(samples), "--wait-inlets", "2", "--t0", "5000"], env)
+    processes.append(out)
+    out.wait_line("ready", 10)
+    common = ["--samples", str(samples), "--channels", str(channels), "--rate", str(rate), "--format", fmt, "--t0", "5000"]
+    by_name = Process("liblsl-inlet-by-name", [partner, "inlet", "--by", "name", "--value", name] + common, env)
+    by_type = Process("liblsl-inlet-by-type", [partner, "inlet", "--by", "type", "--value", "EEG"] + common, env)
+    processes += [by_name, by_type]
+    for p in (by_name, by_type):
+        p.finish(60)
+    result = fields(out.finish(60))
+    assert int(result["inlets_connected"]) >= 2, result
+    assert int(result["samples_dropped"]) == 0, result
+    assert int(result["time_probes"]) >= 12, result  # both inlets' time waves were answered
+    log("dnfkit outlet:", result)
+
+
+def liblsl_to_inlet(peer, partner, env, processes):
+    """A liblsl outlet feeds io::LslInletSource: samples exact (microvolts in volts), the
+    timestamps exact when pushed one by one and deduced within 1e-9 s in chunks."""
+    out = Process("liblsl-outlet", [partner, "outlet", "--name", "liblsl-b", "--source-id", "liblsl-b-src", "--channels", "6",
+                                    "--rate", "500", "--samples", "2500", "--t0", "7000", "--chunk", "10"], env)
+    processes.append(out)
+    out.wait_line("ready", 10)
+    inlet = Process("dnfkit-inlet", [peer, "inlet", "--query", "name='liblsl-b'", "--samples", "2500", "--rate", "500",
+                                     "--channels", "6", "--t0", "7000", "--chunk", "10"], env)
+    processes.append(inlet)
+    log("dnfkit inlet:", inlet.finish(60))
+    out.finish(30)
+
+
+def inlet_recovers(peer, partner, env, processes):
+    """A liblsl outlet killed (-9) and started again with the same source_id: the inlet
+    reports one gap, then receives the new outlet's samples from its first."""
+    cmd = [partner, "outlet", "--name", "liblsl-c", "--source-id", "liblsl-c-src", "--channels", "4", "--rate", "250",
+           "--samples", "0"]
+    first = Process("liblsl-outlet-1", cmd + ["--run", "0"], env)
+    processes.append(first)
+    first.wait_line("ready", 10)
+    inlet = Process("dnfkit-inlet", [peer, "inlet", "--query", "name='liblsl-c'", "--samples", "1000", "--rate", "250",
+                                     "--channels", "4", "--gaps", "1", "--timeout", "60"], env)
+    processes.append(inlet)
+    inlet.wait_line("ready", 30)
+    time.sleep(2.0)
+    first.kill()
+    time.sleep(1.0)
+    second = Process("liblsl-outlet-2", cmd + ["--run", "1"], env)
+    processes.append(second)
+    result = inlet.finish(60)
+    gap = inlet.wait_line("gap", 1)
+    count = int(fields(gap)["count"])
+    # About 1 s of outage plus the restart, at 250 Hz (bounds: an outage, not the whole run).
+    assert 100 <= count <= 2500, gap
+    log("dnfkit inlet:", result, "|", gap)
+    second.kill()
+
+
+def liblsl_recovers(peer, partner, env, processes):
+    """dnfkit's outlet killed (-9) and started again with the same source_id: a liblsl inlet
+    recovers by itself (a new uid, found by source_id) and reads the new run exactly."""
+    cmd = [peer, "outlet", "--name", "dnfkit-c", "--source-id", "dnfkit-c-src", "--channels", "4", "--rate", "250",
+           "--samples", "0", "--wait-inlets", "1"]
+    first = Process("dnfkit-outlet-1", cmd + ["--run", "0"], env)
+    processes.append(first)
+    first.wait_line("ready", 10)
+    inlet = Process("liblsl-inlet", [partner, "inlet", "--by", "name", "--value", "dnfkit-c", "--channels", "4",
+                                     "--rate", "250", "--runs", "2", "--samples", "250"], env)
+    processes.append(inlet)
+    inlet.wait_line("ready", 30)
+    time.sleep(2.0)
+    first.kill()
+    time.sleep(1.0)
+    second = Process("dnfkit-outlet-2", cmd + ["--run", "1"], env)
+    processes.append(second)
+    inlet.finish(60)
+    log("liblsl inlet:", inlet.wait_line("info run 0 ended", 1))
+    second.kill()
+
+
+def slow_inlet(peer, partner, env, processes):
+    """A stopped liblsl inlet (SIGSTOP) and a raw client that never reads: the outlet's pushes
+    go on at 1 kHz, a live liblsl inlet gets every sample exactly, and both stalled ones are
+    closed once their writes make no progress for a second."""
+    out = Process("dnfkit-outlet", [peer, "outlet", "--name", "dnfkit-d", "--channels", "64", "--rate", "1000",
+                                    "--samples", "6000", "--wait-inlets", "3", "--t0", "9000", "--stuck", "1",
+                                    "--source-id", "dnfkit-d-src"], env)
+    processes.append(out)
+    ready = fields(out.wait_line("ready", 10))
+    stalled = Process("liblsl-stalled", [partner, "stall", "--by", "name", "--value", "dnfkit-d"], env)
+    processes.append(stalled)
+    stalled.wait_line("ready", 30)
+    stalled.kill(signal.SIGSTOP)
+    raw = socket.create_connection(("127.0.0.1", int(ready["data_port"])))
+    raw.setsockopt(socket.SOL_SOCKET, socket.SO_RCVBUF, 4096)
+    raw.sendall(("LSL:streamfeed/110 " + ready["uid"] + "\r\nNative-Byte-Order: 1234\r\nValue-Size: 8\r\n"
+                 "Max-Buffer-Length: 1000\r\n\r\n").encode())
+    live = Process("liblsl-inlet", [partner, "inlet", "--by", "name", "--value", "dnfkit-d", "--samples", "6000",
+                                    "--channels", "64", "--rate", "1000", "--t0", "9000"], env)
+    processes.append(live)
+    live.finish(60)
+    result = fields(out.finish(60))
+    log("dnfkit outlet:", result)
+    assert int(result["inlets_disconnected"]) >= 2, result
+    assert int(result["pushed"]) == 6000, result
+    raw.close()
+    stalled.kill(signal.SIGCONT)
+    stalled.kill()
+
+
+SCENARIOS = {
+    "outlet_to_liblsl": outlet_to_liblsl,
+    "outlet_float32": lambda *a: outlet_to_liblsl(*a, fmt="float32", channels=4, rate=500, samples=1000),
+    "liblsl_to_inlet": liblsl_to_inlet,
+    "inlet_recovers": inlet_recovers,
+    "liblsl_recovers": liblsl_recovers,
+    "slow_inlet": slow_inlet,
+}
+
+
+def run_scenario(name, peer, partner):
+    with tempfile.TemporaryDirectory(prefix="dnfkit-lsl-") as work:
+        cfg = os.path.join(work, "lsl_api.cfg")
+        with open(cfg, "w") as f:
+            f.write(LOOPBACK_CFG)
+        env = dict(os.environ, LSLAPICFG=cfg)
+        processes = []
+        try:
+            SCENARIOS[name](peer, partner, env, processes)
+        except AssertionError as e:
+            log("FAILED:", e)
+            for p in processes:
+                p.dump()
+            return 1
+        finally:
+            for p in processes:
+                p.kill(signal.SIGCONT)
+                p.kill()
+        for p in processes:
+            p.dump()
+        log("passed:", name)
+        return 0
+
+
+def can_unshare():
+    if os.geteuid() != 0 or not shutil.which("unshare") or not shutil.which("ip"):
+        return False
+    return subprocess.run(["unshare", "-n", "--", "ip", "link", "set", "lo", "up"],
+                          stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL).returncode == 0
+
+
+def main():
+    parser = argparse.ArgumentParser()
+    parser.add_argument("action", choices=["build", "run"])
+    parser.add_argument("scenario", nargs="?", choices=sorted(SCENARIOS))
+    parser.add_argument("--vendor", required=True)
+    parser.add_argument("--cache", required=True)
+    parser.add_argument("--partner-source", required=True)
+    parser.add_argument("--peer")
+    args = parser.parse_args()
+    tarball = os.path.join(args.vendor, TARBALL)
+    if not os.path.exists(tarball):
+        print(f"skip: {tarball} is missing (the liblsl interoperability tests need ../shared/vendor beside the project)")
+        return SKIP
+    partner = ensure_built(args.vendor, args.cache, args.partner_source)
+    if args.action == "build":
+        log("liblsl and the partner are built:", partner)
+        return 0
+    if args.scenario is None or args.peer is None:
+        parser.error("run needs a scenario and --peer")
+    if os.environ.get("DNFKIT_LSL_NETNS") != "1" and can_unshare():
+        # Alone on a loopback of its own: no other LSL program on the host sees it or is seen.
+        script = 'ip link set lo up && exec "$@"'
+        return subprocess.run(["unshare", "-n", "--", "sh", "-c", script, "sh", sys.executable, os.path.abspath(__file__)]
+                              + sys.argv[1:], env=dict(os.environ, DNFKIT_LSL_NETNS="1")).returncode
+    if os.environ.get("DNFKIT_LSL_NETNS") != "1":
+        log("no network namespace (needs root, unshare and ip): on the host's loopback")
+    return run_scenario(args.scenario, os.path.abspath(args.peer), partner)
+
+
+if __name__ == "__main__":
+    sys.exit(main())

@@ -1,0 +1,219 @@
+// The real liblsl's side of the interoperability tests (tests/lsl/interop.py):
+// a liblsl inlet or outlet driven from the command line. Built by the
+// driver against the liblsl it builds from ../shared/vendor; never part of
+// dnfkit. Lines it prints start with "ready", "ok", "fail" or "info".
+//
+//   partner inlet --by name|type --value V --samples N --channels C --rate R
+//       [--format double64|float32] [--t0 T] [--runs K: samples of K runs, recovering between]
+//   partner outlet --name N --source-id S --channels C --rate R --samples N (0: until killed)
+//       [--run K] [--t0 T] [--chunk K: after 1000 single samples, chunks of K] [--pace 0|1]
+//   partner stall --by name --value V   (opens the stream, then pulls nothing)
+
+#include <lsl_cpp.h>
+
+#include <chrono>
+#include <cinttypes>
+#include <cmath>
+#include <cstdio>
+#include <cstring>
+#include <map>
+#include <string>
+#include <thread>
+#include <vector>
+
+#include "interop_values.hpp"
+
+namespace {
+
+using Clock = std::chrono::steady_clock;
+using dnfkit::lsl_interop::timestamp;
+using dnfkit::lsl_interop::value;
+
+struct Options {
+  std::map<std::string, std::string> values;
+  std::string get(const std::string& key, const std::string& fallback = "") const {
+    const auto found = values.find(key);
+    return found == values.end() ? fallback : found->second;
+  }
+  double number(const std::string& key, double fallback) const {
+    const auto found = values.find(key);
+    return found == values.end() ? fallback : std::stod(found->second);
+  }
+};
+
+void say(const std::string& line) {
+  std::printf("%s\n", line.c_str());
+  std::fflush(stdout);
+}
+
+template <class T>
+bool same_bits(T a, T b) {
+  return std::memcmp(&a, &b, sizeof a) == 0;
+}
+
+lsl::stream_info resolve(const Options& o) {
+  const auto found = lsl::resolve_stream(o.get("by", "name"), o.get("value"), 1, 20.0);
+  if (found.empty()) throw std::runtime_error("no stream with " + o.get("by", "name") + " = " + o.get("value") + " within 20 s");
+  return found.front();
+}
+
+// Checks the fullinfo as a recorder reads it: labels, units, the DNF settings.
+void check_fullinfo(lsl::stream_info full, int channels) {
+  auto ch = full.desc().child("channels").child("channel");
+  for (int k = 0; k < channels; ++k, ch = ch.next_sibling("channel")) {
+    const std::string label = ch.child_value("label");
+    if (label != "ch" + std::to_string(k + 1)) throw std::runtime_error("channel " + std::to_string(k) + " label '" + label + "'");
+    if (std::string(ch.child_value("unit")) != (k < 2 ? "counts" : "microvolts")) throw std::runtime_error("unit of channel " + label);
+    if (std::string(ch.child("dnf").child_value("taps")) != "50") throw std::runtime_error("dnf/taps of channel " + label);
+  }
+  if (std::string(full.desc().child_value("manufacturer")) != "dnfkit") throw std::runtime_error("desc/manufacturer");
+}
+
+template <class T>
+int pull_checked(lsl::stream_inlet& inlet, const Options& o, int channels) {
+  const auto samples = static_cast<std::uint64_t>(o.number("samples", 1000));
+  const auto runs = static_cast<std::uint64_t>(o.number("runs", 1));
+  const double rate = o.number("rate", 1000);
+  const bool check_time = o.values.count("t0") != 0;
+  const double t0 = o.number("t0", 0);
+  std::vector<T> sample(static_cast<std::size_t>(channels));
+  std::uint64_t got = 0, run = 0, next = 0;
+  bool started = false;
+  while (run < runs) {
+    const double ts = inlet.pull_sample(sample, 20.0);
+    if (ts == 0.0) throw std::runtime_error("no sample within 20 s after " + std::to_string(got));
+    const auto r = static_cast<std::uint64_t>(sample[0]);
+    const auto index = static_cast<std::uint64_t>(sample[1]);
+    if (!started || r != run) {
+      if (started && r != run + 1) throw std::runtime_error("run " + std::to_string(r) + " after run " + std::to_string(run));
+      if (started) {
+        say("info run " + std::to_string(run) + " ended at index " + std::to_string(next) + "; run " + std::to_string(r) +
+            " starts at index " + std::to_string(index));
+        run = r;
+      } else if (r != 0 || index != 0) {
+        throw std::runtime_error("the first sample is run " + std::to_string(r) + " index " + std::to_string(index));
+      }
+      started = true;
+      next = index;
+    }
+    if (index != next) throw std::runtime_error("index " + std::to_string(index) + ", expected " + std::to_string(next));
+    for (int k = 2; k < channels; ++k) {
+      const T expected = static_cast<T>(value(r, index, static_cast<std::uint32_t>(k)));
+      if (!same_bits(sample[static_cast<std::size_t>(k)], expected)) {
+        throw std::runtime_error("channel " + std::to_string(k) + " differs at index " + std::to_string(index));
+      }
+    }
+    if (check_time && !same_bits(ts, timestamp(t0, index, rate))) {
+      char text[120];
+      std::snprintf(text, sizeof text, "timestamp %.17g at index %" PRIu64 ", expected %.17g", ts, index, timestamp(t0, index, rate));
+      throw std::runtime_error(text);
+    }
+    ++next;
+    ++got;
+    // The last run: the given count; earlier runs end when the outlet goes.
+    if (run + 1 == runs && next >= samples) break;
+  }
+  say("info pulled " + std::to_string(got) + " samples");
+  return 0;
+}
+
+int run_inlet(const Options& o) {
+  const auto info = resolve(o);
+  const int channels = static_cast<int>(o.number("channels", 8));
+  const double rate = o.number("rate", 1000);
+  if (info.channel_count() != channels || info.nominal_srate() != rate || info.type() != "EEG") {
+    throw std::runtime_error("shortinfo: " + std::to_string(info.channel_count()) + " channels at " + std::to_string(info.nominal_srate()) +
+                             " Hz, type " + info.type());
+  }
+  const bool float32 = o.get("format", "double64") == "float32";
+  if (info.channel_format() != (float32 ? lsl::cf_float32 : lsl::cf_double64)) throw std::runtime_error("channel format");
+  lsl::stream_inlet inlet(info, 360, 0, true);
+  const auto full = inlet.info(10.0);
+  check_fullinfo(full, channels);
+  inlet.open_stream(10.0);
+  say("ready uid=" + full.uid() + " host=" + full.hostname());
+  double remote = 0, uncertainty = 0;
+  const double correction = inlet.time_correction(&remote, &uncertainty, 10.0);
+  if (!std::isfinite(correction) || std::abs(correction) > 0.01 || !(uncertainty >= 0) || uncertainty > 0.1) {
+    throw std::runtime_error("time_correction " + std::to_string(correction) + " +- " + std::to_string(uncertainty) + " on one host");
+  }
+  char text[120];
+  std::snprintf(text, sizeof text, "info time_correction=%.9f uncertainty=%.9f", correction, uncertainty);
+  say(text);
+  const int result = float32 ? pull_checked<float>(inlet, o, channels) : pull_checked<double>(inlet, o, channels);
+  say("ok");
+  return result;
+}
+
+int run_stall(const Options& o) {
+  lsl::stream_inlet inlet(resolve(o), 360, 0, true);
+  inlet.open_stream(10.0);
+  say("ready");
+  std::this_thread::sleep_for(std::chrono::seconds(600));  // stopped and killed by the driver
+  return 0;
+}
+
+int run_outlet(const Options& o) {
+  const int channels = static_cast<int>(o.number("channels", 4));
+  const double rate = o.number("rate", 500);
+  lsl::stream_info info(o.get("name"), "EEG", channels, rate, lsl::cf_double64, o.get("source-id"));
+  auto chans = info.desc().append_child("channels");
+  for (int k = 0; k < channels; ++k) {
+    chans.append_child("channel")
+        .append_child_value("label", "A" + std::to_string(k + 1))
+        .append_child_value("unit", k < 2 ? "" : "microvolts")
+        .append_child_value("type", "EEG");
+  }
+  lsl::stream_outlet outlet(info);
+  say("ready uid=" + outlet.info().uid());
+  if (!outlet.wait_for_consumers(30.0)) throw std::runtime_error("no consumer within 30 s");
+  const auto samples = static_cast<std::uint64_t>(o.number("samples", 1000));
+  const auto run = static_cast<std::uint64_t>(o.number("run", 0));
+  const auto chunk = static_cast<std::uint64_t>(o.number("chunk", 0));
+  const bool pace = o.number("pace", 1) != 0;
+  const bool fixed_t0 = o.values.count("t0") != 0;
+  const double t0 = o.number("t0", 0);
+  const auto start = Clock::now();
+  std::vector<double> buffer;
+  for (std::uint64_t i = 0; samples == 0 || i < samples;) {
+    const std::uint64_t n = (chunk > 0 && i >= 1000) ? chunk : 1;
+    if (pace) std::this_thread::sleep_until(start + std::chrono::duration_cast<Clock::duration>(std::chrono::duration<double>(static_cast<double>(i) / rate)));
+    buffer.clear();
+    for (std::uint64_t j = 0; j < n; ++j) {
+      for (int k = 0; k < channels; ++k) buffer.push_back(value(run, i + j, static_cast<std::uint32_t>(k)));
+    }
+    // A chunk's timestamp is its last sample's (liblsl's convention).
+    const double ts = fixed_t0 ? timestamp(t0, i + n - 1, rate) : lsl::local_clock();
+    if (n == 1) {
+      outlet.push_sample(buffer.data(), ts);
+    } else {
+      outlet.push_chunk_multiplexed(buffer.data(), buffer.size(), ts, true);
+    }
+    i += n;
+  }
+  // Until the consumer has it all (liblsl sends from its own thread).
+  std::this_thread::sleep_for(std::chrono::seconds(2));
+  say("ok pushed " + std::to_string(samples));
+  return 0;
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  if (argc < 2) {
+    std::fprintf(stderr, "usage: %s inlet|outlet|stall --key value ...\n", argv[0]);
+    return 2;
+  }
+  Options o;
+  for (int i = 2; i + 1 < argc; i += 2) o.values[argv[i] + 2] = argv[i + 1];
+  try {
+    const std::string mode = argv[1];
+    if (mode == "inlet") return run_inlet(o);
+    if (mode == "outlet") return run_outlet(o);
+    if (mode == "stall") return run_stall(o);
+    return 2;
+  } catch (const std::exception& e) {
+    say(std::string("fail ") + e.what());
+    return 1;
+  }
+}
