@@ -59,7 +59,10 @@ if(DNFKIT_LSL_PYTHON)
                        --partner-source ${CMAKE_CURRENT_SOURCE_DIR}/lsl/partner)
   add_test(NAME lsl_liblsl_build COMMAND ${DNFKIT_LSL_PYTHON} ${CMAKE_CURRENT_SOURCE_DIR}/lsl/interop.py build ${_dnfkit_lsl_args})
   set_tests_properties(lsl_liblsl_build PROPERTIES SKIP_RETURN_CODE 77 FIXTURES_SETUP liblsl TIMEOUT 1200)
-  foreach(scenario outlet_to_liblsl outlet_float32 liblsl_to_inlet inlet_recovers liblsl_recovers slow_inlet)
+  if(DNFKIT_BUILD_TOOLS)
+    list(APPEND _dnfkit_lsl_args --tool $<TARGET_FILE:dnfkit>)  # `dnfkit lsl list` in list_streams
+  endif()
+  foreach(scenario outlet_to_liblsl outlet_float32 liblsl_to_inlet inlet_recovers liblsl_recovers slow_inlet list_streams)
     add_test(NAME lsl_interop_${scenario}
              COMMAND ${DNFKIT_LSL_PYTHON} ${CMAKE_CURRENT_SOURCE_DIR}/lsl/interop.py run ${scenario} ${_dnfkit_lsl_args}
                      --peer $<TARGET_FILE:dnfkit_lsl_peer>)

@@ -1,7 +1,7 @@
 # The `dnfkit` command line: thin compositions of the library blocks.
 find_package(CLI11 CONFIG REQUIRED)
 find_package(nlohmann_json REQUIRED)
-add_executable(dnfkit dnfkit.cpp analysis.cpp clean.cpp demo.cpp p300.cpp p300_benchmark.cpp psd.cpp plot.cpp quality.cpp quality_families.cpp report.cpp robot.cpp robot_experiments.cpp sim.cpp
+add_executable(dnfkit dnfkit.cpp analysis.cpp clean.cpp demo.cpp lsl.cpp p300.cpp p300_benchmark.cpp psd.cpp plot.cpp quality.cpp quality_families.cpp report.cpp robot.cpp robot_experiments.cpp sim.cpp
                       snr.cpp snr_summary.cpp)
 # PLplot draws the report figures (its cairo driver for PNG and SVG).
 pkg_check_modules(PLPLOT REQUIRED IMPORTED_TARGET plplot)

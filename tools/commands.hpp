@@ -25,5 +25,6 @@ Action add_report_command(CLI::App& app);
 Action add_p300_benchmark_command(CLI::App& app);
 Action add_robot_command(CLI::App& app);
 Action add_robot_experiments_command(CLI::App& app);
+Action add_lsl_command(CLI::App& app);
 
 }  // namespace dnfkit::tools

@@ -28,6 +28,7 @@ int main(int argc, char** argv) {
   register_command(dnfkit::tools::add_p300_benchmark_command);
   register_command(dnfkit::tools::add_robot_command);
   register_command(dnfkit::tools::add_robot_experiments_command);
+  register_command(dnfkit::tools::add_lsl_command);
 
   try {
     app.parse(argc, argv);

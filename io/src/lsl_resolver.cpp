@@ -58,13 +58,15 @@ std::vector<LslResolvedStream> LslResolver::resolve(std::string_view query, doub
   udp::resolver names(io);
   for (const auto& peer : config_.known_peers) {
     boost::system::error_code unknown;
-    const auto found = names.resolve(udp::v4(), peer, "", unknown);
-    if (unknown) continue;  // a peer that is not up (or not in DNS) now
-    for (const auto& entry : found) {
-      for (std::uint32_t p = config_.base_port; p < std::uint32_t{config_.base_port} + config_.port_range; ++p) {
-        unicast_targets.emplace_back(entry.endpoint().address(), static_cast<std::uint16_t>(p));
-      }
-      break;
+    auto address = asio::ip::make_address_v4(peer, unknown);
+    if (unknown) {
+      // A host name: its first IPv4 address (a peer not up, or not in DNS, now is skipped).
+      const auto found = names.resolve(udp::v4(), peer, std::to_string(config_.base_port), unknown);
+      if (unknown || found.empty()) continue;
+      address = found.begin()->endpoint().address().to_v4();
+    }
+    for (std::uint32_t p = config_.base_port; p < std::uint32_t{config_.base_port} + config_.port_range; ++p) {
+      unicast_targets.emplace_back(address, static_cast<std::uint16_t>(p));
     }
   }
 

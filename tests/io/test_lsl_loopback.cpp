@@ -493,6 +493,13 @@ TEST(LslResolver, FindsStreamsByNameTypeAndSession) {
   EXPECT_EQ(by_type[0].info.uid, b.info().uid);
   EXPECT_EQ(by_type[0].info.v4address, "127.0.0.1");
   EXPECT_THROW((void)resolver.resolve("name=", 0.1), std::invalid_argument);
+  // KnownPeers by host name; no discovery address: found on the port range only.
+  auto by_name = test_config();
+  by_name.known_peers = {"localhost"};
+  by_name.addresses_override = {"127.0.0.2"};  // nobody listens there
+  const auto via_peer = LslResolver(by_name).resolve("name='resolve-a'", 1.0, 1);
+  ASSERT_EQ(via_peer.size(), 1u);
+  EXPECT_EQ(via_peer[0].info.uid, a.info().uid);
   const auto full = fetch_fullinfo("127.0.0.1", a.data_port(), 2.0);
   EXPECT_EQ(full.channel_labels().size(), 3u);
   EXPECT_THROW(fetch_fullinfo("127.0.0.1", 1, 1.0), std::runtime_error);

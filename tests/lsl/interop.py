@@ -14,7 +14,7 @@ loopback; LSLAPICFG points both at a loopback configuration. Without the
 tarball it prints why and exits 77 (ctest: skipped).
 
 Scenarios: outlet_to_liblsl, outlet_float32, liblsl_to_inlet, inlet_recovers,
-liblsl_recovers, slow_inlet.
+liblsl_recovers, slow_inlet, list_streams (with --tool, `dnfkit lsl list` too).
 """
 
 import argparse
@@ -40,8 +40,10 @@ IPv6 = disable
 [multicast]
 ResolveScope = machine
 AddressesOverride = {127.0.0.1}
-KnownPeers = {127.0.0.1}
 Interfaces = {127.0.0.1}
+; liblsl reads KnownPeers from [lab] (api_config.cpp), not [multicast]
+[lab]
+KnownPeers = {127.0.0.1}
 [log]
 level = -2
 """
@@ -293,6 +295,37 @@ def slow_inlet(peer, partner, env, processes):
     stalled.kill()
 
 
+def list_streams(peer, partner, env, processes, tool=None):
+    """Two dnfkit outlets and a liblsl outlet on one host: liblsl's resolve_streams finds both
+    dnfkit outlets (one answers on 16571, the other through KnownPeers), and `dnfkit lsl list`
+    finds all three."""
+    for name in ("dnfkit-list-1", "dnfkit-list-2"):
+        p = Process(name, [peer, "outlet", "--name", name, "--channels", "3", "--rate", "100", "--samples", "0",
+                           "--wait-inlets", "0", "--source-id", name + "-src"], env)
+        processes.append(p)
+        p.wait_line("ready", 10)
+    amp = Process("liblsl-outlet", [partner, "outlet", "--name", "liblsl-list", "--source-id", "amp-1", "--channels", "5",
+                                    "--rate", "250", "--samples", "0"], env)
+    processes.append(amp)
+    amp.wait_line("ready", 10)
+    lister = Process("liblsl-list", [partner, "list", "--wait", "2"], env)
+    processes.append(lister)
+    lister.finish(30)
+    with lister.cond:
+        found = {fields(l)["name"] for l in lister.lines if l.startswith("stream")}
+    assert {"dnfkit-list-1", "dnfkit-list-2", "liblsl-list"} <= found, found
+    if tool:
+        import json
+        listed = subprocess.run([tool, "lsl", "list", "--json"], env=env, capture_output=True, text=True, timeout=30)
+        assert listed.returncode == 0, listed.stderr
+        streams = {s["name"]: s for s in json.loads(listed.stdout)}
+        assert {"dnfkit-list-1", "dnfkit-list-2", "liblsl-list"} <= set(streams), listed.stdout
+        assert streams["liblsl-list"]["channel_count"] == 5 and streams["liblsl-list"]["source_id"] == "amp-1", listed.stdout
+        table = subprocess.run([tool, "lsl", "list"], env=env, capture_output=True, text=True, timeout=30).stdout
+        log("dnfkit lsl list:\n" + table)
+        assert "liblsl-list" in table and "3 streams" in table, table
+
+
 SCENARIOS = {
     "outlet_to_liblsl": outlet_to_liblsl,
     "outlet_float32": lambda *a: outlet_to_liblsl(*a, fmt="float32", channels=4, rate=500, samples=1000),
@@ -300,10 +333,11 @@ SCENARIOS = {
     "inlet_recovers": inlet_recovers,
     "liblsl_recovers": liblsl_recovers,
     "slow_inlet": slow_inlet,
+    "list_streams": list_streams,
 }
 
 
-def run_scenario(name, peer, partner):
+def run_scenario(name, peer, partner, tool):
     with tempfile.TemporaryDirectory(prefix="dnfkit-lsl-") as work:
         cfg = os.path.join(work, "lsl_api.cfg")
         with open(cfg, "w") as f:
@@ -311,7 +345,10 @@ def run_scenario(name, peer, partner):
         env = dict(os.environ, LSLAPICFG=cfg)
         processes = []
         try:
-            SCENARIOS[name](peer, partner, env, processes)
+            if name == "list_streams":
+                list_streams(peer, partner, env, processes, tool)
+            else:
+                SCENARIOS[name](peer, partner, env, processes)
         except AssertionError as e:
             log("FAILED:", e)
             for p in processes:
@@ -342,6 +379,7 @@ def main():
     parser.add_argument("--cache", required=True)
     parser.add_argument("--partner-source", required=True)
     parser.add_argument("--peer")
+    parser.add_argument("--tool", help="the dnfkit command line, for list_streams")
     args = parser.parse_args()
     tarball = os.path.join(args.vendor, TARBALL)
     if not os.path.exists(tarball):
@@ -360,7 +398,7 @@ def main():
                               + sys.argv[1:], env=dict(os.environ, DNFKIT_LSL_NETNS="1")).returncode
     if os.environ.get("DNFKIT_LSL_NETNS") != "1":
         log("no network namespace (needs root, unshare and ip): on the host's loopback")
-    return run_scenario(args.scenario, os.path.abspath(args.peer), partner)
+    return run_scenario(args.scenario, os.path.abspath(args.peer), partner, args.tool and os.path.abspath(args.tool))
 
 
 if __name__ == "__main__":

@@ -8,6 +8,7 @@
 //   partner outlet --name N --source-id S --channels C --rate R --samples N (0: until killed)
 //       [--run K] [--t0 T] [--chunk K: after 1000 single samples, chunks of K] [--pace 0|1]
 //   partner stall --by name --value V   (opens the stream, then pulls nothing)
+//   partner list [--wait S]              (the streams resolve_streams finds)
 
 #include <lsl_cpp.h>
 
@@ -145,6 +146,15 @@ int run_inlet(const Options& o) {
   return result;
 }
 
+// What liblsl's resolve_streams (LabRecorder's list) finds.
+int run_list(const Options& o) {
+  for (const auto& info : lsl::resolve_streams(o.number("wait", 2.0))) {
+    say("stream name=" + info.name() + " source_id=" + info.source_id() + " channels=" + std::to_string(info.channel_count()));
+  }
+  say("ok");
+  return 0;
+}
+
 int run_stall(const Options& o) {
   lsl::stream_inlet inlet(resolve(o), 360, 0, true);
   inlet.open_stream(10.0);
@@ -211,6 +221,7 @@ int main(int argc, char** argv) {
     if (mode == "inlet") return run_inlet(o);
     if (mode == "outlet") return run_outlet(o);
     if (mode == "stall") return run_stall(o);
+    if (mode == "list") return run_list(o);
     return 2;
   } catch (const std::exception& e) {
     say(std::string("fail ") + e.what());
