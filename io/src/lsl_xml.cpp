@@ -273,13 +273,7 @@ class Reader {
   std::size_t nodes_ = 0;
 };
 
-void write_node(const XmlNode& node, int depth, std::string& out) {
-  out.append(static_cast<std::size_t>(depth), '\t');
-  if (node.is_text()) {
-    out += xml_escape(node.text);
-    out += '\n';
-    return;
-  }
+void write_start_tag(const XmlNode& node, std::string& out) {
   out += '<';
   out += node.name;
   for (const auto& [key, value] : node.attributes) {
@@ -289,19 +283,39 @@ void write_node(const XmlNode& node, int depth, std::string& out) {
     out += xml_escape(value);
     out += '"';
   }
+}
+
+// Without any formatting: the content of an element with text in it, where
+// indentation would become part of the text.
+void write_inline(const XmlNode& node, std::string& out) {
+  if (node.is_text()) {
+    out += xml_escape(node.text);
+    return;
+  }
+  write_start_tag(node, out);
   if (node.children.empty()) {
-    out += " />\n";
+    out += " />";
     return;
   }
   out += '>';
-  const bool text_only = std::all_of(node.children.begin(), node.children.end(), [](const XmlNode& c) { return c.is_text(); });
-  if (text_only) {
-    for (const auto& c : node.children) out += xml_escape(c.text);
-  } else {
+  for (const auto& c : node.children) write_inline(c, out);
+  out += "</";
+  out += node.name;
+  out += '>';
+}
+
+void write_node(const XmlNode& node, int depth, std::string& out) {
+  out.append(static_cast<std::size_t>(depth), '\t');
+  const bool has_text = std::any_of(node.children.begin(), node.children.end(), [](const XmlNode& c) { return c.is_text(); });
+  if (node.is_text() || node.children.empty() || has_text) {
+    write_inline(node, out);
     out += '\n';
-    for (const auto& c : node.children) write_node(c, depth + 1, out);
-    out.append(static_cast<std::size_t>(depth), '\t');
+    return;
   }
+  write_start_tag(node, out);
+  out += ">\n";
+  for (const auto& c : node.children) write_node(c, depth + 1, out);
+  out.append(static_cast<std::size_t>(depth), '\t');
   out += "</";
   out += node.name;
   out += ">\n";

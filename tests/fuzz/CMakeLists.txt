@@ -39,6 +39,11 @@ dnfkit_fuzzer(chain_load LINK dnfkit::pipeline)
 dnfkit_fuzzer(network_load LINK dnfkit::dnf)
 dnfkit_fuzzer(dnf_load LINK dnfkit::dnf)
 dnfkit_fuzzer(controller_load LINK dnfkit::dnf)
+# Lab Streaming Layer: what peers send (queries, requests and datagrams, samples, stream info).
+dnfkit_fuzzer(lsl_query LINK dnfkit::io)
+dnfkit_fuzzer(lsl_request LINK dnfkit::io)
+dnfkit_fuzzer(lsl_samples LINK dnfkit::io)
+dnfkit_fuzzer(lsl_stream_info LINK dnfkit::io)
 # The daemon's own sources, compiled here unchanged (the tools, and with
 # them the daemon's library, are not built for fuzzing).
 dnfkit_fuzzer(daemon_config SOURCES ${PROJECT_SOURCE_DIR}/daemon/config.cpp

@@ -16,6 +16,7 @@
 #include "dnfkit/dnf/closed_loop_controller.hpp"
 #include "dnfkit/dnf/deep_neuronal_filter.hpp"
 #include "dnfkit/io/attys_protocol.hpp"
+#include "dnfkit/io/lsl_protocol.hpp"
 #include "dnfkit/io/recording.hpp"
 #include "dnfkit/pipeline/chain.hpp"
 
@@ -192,6 +193,82 @@ void requests() {
   write("metadata_request", "unknown", "\x02{\"request\": \"st\\u00e4tus\", \"extra\": [1, 2.5e3, null, true, {}]}\n");
 }
 
+// Lab Streaming Layer: what liblsl's resolvers, inlets and outlets send,
+// made by dnfkit's own writers of the protocol.
+io::lsl::StreamInfo lsl_info(io::lsl::ChannelFormat format, std::uint32_t channels) {
+  io::lsl::StreamInfo info;
+  info.name = "dnfkit";
+  info.type = "EEG";
+  info.channel_count = channels;
+  info.channel_format = format;
+  info.source_id = "dnfkitd-lab1";
+  info.nominal_srate = 250;
+  info.created_at = 12.5;
+  info.uid = "0b0e0c1a-0000-4000-8000-000000000001";
+  info.session_id = "default";
+  info.hostname = "lab1";
+  info.v4data_port = 16573;
+  info.v4service_port = 16572;
+  auto& list = info.desc.add("channels");
+  for (std::uint32_t c = 0; c < channels; ++c) {
+    auto& ch = list.add("channel");
+    ch.add("label", "ch" + std::to_string(c + 1));
+    ch.add("unit", "microvolts");
+    ch.add("dnf").add("taps", "50");
+  }
+  info.desc.add("manufacturer", "dnfkit & <co>");
+  return info;
+}
+
+void lsl() {
+  using namespace io::lsl;
+  write("lsl_query", "resolve_all", "session_id='default'");
+  write("lsl_query", "byprop", "session_id='default' and type='EEG'");
+  write("lsl_query", "recovery", "channel_count='2' and name='dnfkit' and type='EEG' and source_id='dnfkitd-lab1' and channel_format='double64'");
+  write("lsl_query", "functions", "(starts-with(name, 'dnf') or contains(type, \"E\")) and not(count(desc/channels/channel) != 2) and nominal_srate >= 250.5");
+  write("lsl_query", "desc", "desc/channels/channel/dnf/taps='50' and /info/desc/manufacturer and string-length(uid) > 1");
+
+  const auto info = lsl_info(ChannelFormat::double64, 2);
+  const std::string request = feed_request_text(info, 90000, 0);
+  write("lsl_request", "feed", "\x07" + request);
+  write("lsl_request", "feed_bytewise", "\x00" + request);
+  write("lsl_request", "fullinfo", "\x3f" "LSL:fullinfo\r\n");
+  write("lsl_request", "shortinfo_tcp", "\x05" "LSL:shortinfo\r\nname='dnfkit'\r\n");
+  write("lsl_request", "feed_100", "\x05" "LSL:streamfeed\r\n360 0\r\n");
+  write("lsl_request", "query_datagram", "\x01" + shortinfo_query_datagram("session_id='default'", 16580, "12345678901234"));
+  write("lsl_request", "time_probe", "\x01" + time_probe_datagram(4711, 1234.567890123457));
+  write("lsl_request", "response", "\x09" + answer_feed_request(parse_feed_request(request), info).head);
+  write("lsl_request", "refusal", "\x09" "LSL/110 404 Not found");
+  write("lsl_request", "time_reply", "\x01" " 4711 1234.567890123457 2947.658831816 2947.65888831");
+
+  const auto samples_of = [&](ChannelFormat format, std::uint32_t channels, std::uint8_t piece) {
+    std::string seed{static_cast<char>(static_cast<int>(format)), static_cast<char>(channels), static_cast<char>(piece)};
+    const auto patterns = test_pattern_bytes(format, channels);
+    seed.append(patterns.begin(), patterns.end());
+    if (format != ChannelFormat::string) {
+      std::vector<std::uint8_t> sample(numeric_sample_bytes(format, channels));
+      std::vector<double> values(channels, -1.5);
+      encode_numeric_sample(format, 100.25, values, sample.data());
+      seed.append(sample.begin(), sample.end());
+      seed += static_cast<char>(kTagDeduced);
+      seed.append(sample.begin() + 9, sample.end());
+    } else {
+      std::vector<std::uint8_t> sample;
+      const std::vector<std::string_view> markers(channels, "gap 12 samples (EOF), bridged");
+      append_string_sample(sample, 7.0, markers);
+      seed.append(sample.begin(), sample.end());
+    }
+    return seed;
+  };
+  write("lsl_samples", "double64", samples_of(ChannelFormat::double64, 4, 7));
+  write("lsl_samples", "float32", samples_of(ChannelFormat::float32, 3, 1));
+  write("lsl_samples", "int16", samples_of(ChannelFormat::int16, 5, 13));
+  write("lsl_samples", "strings", samples_of(ChannelFormat::string, 2, 5));
+
+  write("lsl_stream_info", "fullinfo", info_xml(info, true));
+  write("lsl_stream_info", "shortinfo", info_xml(lsl_info(ChannelFormat::string, 1), false));
+}
+
 }  // namespace
 
 int main(int argc, char** argv) {
@@ -207,5 +284,6 @@ int main(int argc, char** argv) {
   daemon_configs();
   weight_files();
   requests();
+  lsl();
   return 0;
 }

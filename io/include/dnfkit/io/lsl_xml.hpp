@@ -53,7 +53,8 @@ struct XmlLimits {
 /// "XML line L: ..." for malformed input or input past the limits.
 XmlNode parse_xml(std::string_view document, const XmlLimits& limits = {});
 /// `<?xml version="1.0"?>`, then `root` with one tab per level; an element
-/// with only text stays on one line, an empty one is written `<name />`.
+/// with text in it is written on one line as it is (so that parse_xml reads
+/// back the same text), an empty one as `<name />`.
 std::string write_xml(const XmlNode& root);
 /// Text or attribute value escaped for XML (& < > " ').
 std::string xml_escape(std::string_view text);
