@@ -251,7 +251,8 @@ struct LslInletSource::Session {
 
   // Connects the feed and checks the response and the test patterns.
   bool connect(std::string& why) {
-    close_connection();
+    boost::system::error_code ignored;
+    data.close(ignored);
     data = tcp::socket(io);
     const auto deadline = Clock::now() + seconds(3.0);
     boost::system::error_code bad;
@@ -271,7 +272,6 @@ struct LslInletSource::Session {
                   : "no connection within 3 s";
       return false;
     }
-    boost::system::error_code ignored;
     data.set_option(tcp::no_delay(true), ignored);
     const auto max_buffer = static_cast<std::uint64_t>(std::ceil(source.config_.buffer_seconds * source.fs_));
     auto request = std::make_shared<const std::string>(lsl::feed_request_text(stream, std::max<std::uint64_t>(1, max_buffer), 0));
@@ -459,7 +459,8 @@ struct LslInletSource::Session {
     });
   }
 
-  // The first wave before any sample, so that the first timestamps are corrected.
+  // The first wave before the feed is asked for, so that the first
+  // timestamps are corrected and no sample waits in the socket for it.
   void first_wave() {
     open_time_socket();
     start_wave();
@@ -598,15 +599,16 @@ struct LslInletSource::Session {
     bool first = true;
     while (!stop.stop_requested()) {
       if (resolve_first && !recover()) continue;
+      first_wave();
+      if (stop.stop_requested()) break;
       std::string why;
       if (!connect(why)) {
+        close_connection();
         note_outage(why);
         resolve_first = true;
         pause(source.config_.reconnect_seconds);
         continue;
       }
-      first_wave();
-      if (stop.stop_requested()) break;
       if (first) status("receiving " + describe(stream) + " from " + stream.v4address + ":" + std::to_string(stream.v4data_port));
       first = false;
       stream_samples();

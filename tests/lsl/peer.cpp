@@ -9,7 +9,9 @@
 //       [--wait-inlets K] [--t0 T (default: the clock)] [--pace 0|1] [--stuck S] [--linger S]
 //   dnfkit_lsl_peer inlet --query Q --samples N [--rate R] [--channels C]
 //       [--t0 T --chunk K: check the timestamps, K-sample chunks deduced] [--gaps G] [--timeout S]
+//   dnfkit_lsl_peer latency --query Q --samples N   (push-to-arrival latency p50/p99/max)
 
+#include <algorithm>
 #include <chrono>
 #include <cinttypes>
 #include <cmath>
@@ -266,6 +268,50 @@ int run_inlet(const Options& o) {
   return 0;
 }
 
+// Latency: from a sample's push (its timestamp, the outlet's
+// lsl_local_clock() on this host) to its arrival at the source.
+struct LatencyMeter final : io::SourceListener {
+  io::LslInletSource& source;
+  std::mutex lock;
+  std::vector<double> latency;
+  explicit LatencyMeter(io::LslInletSource& s) : source(s) {}
+  void on_frame(const io::SourceFrame& f) override {
+    std::lock_guard g(lock);
+    latency.push_back(io::lsl::to_local_clock(f.arrival) - source.last_source_timestamp());
+  }
+  void on_gap(const io::SourceGap&) override {}
+};
+
+int run_latency(const Options& o) {
+  io::LslInletSource source({.query = o.get("query", ""), .lsl = io::load_lsl_config(), .resolve_timeout_seconds = 20});
+  say("ready");
+  LatencyMeter meter(source);
+  const auto samples = static_cast<std::size_t>(o.number("samples", 5000));
+  {
+    std::jthread runner([&](std::stop_token stop) { source.run(meter, stop); });
+    const auto end = Clock::now() + std::chrono::seconds(120);
+    for (;;) {
+      {
+        std::lock_guard g(meter.lock);
+        if (meter.latency.size() >= samples) break;
+      }
+      if (Clock::now() > end) break;
+      std::this_thread::sleep_for(std::chrono::milliseconds(10));
+    }
+  }
+  auto l = meter.latency;
+  if (l.size() < samples) {
+    say("fail only " + std::to_string(l.size()) + " samples");
+    return 1;
+  }
+  std::sort(l.begin(), l.end());
+  char text[160];
+  std::snprintf(text, sizeof text, "ok samples=%zu p50_ms=%.3f p99_ms=%.3f max_ms=%.3f", l.size(), l[l.size() / 2] * 1e3,
+                l[l.size() * 99 / 100] * 1e3, l.back() * 1e3);
+  say(text);
+  return 0;
+}
+
 }  // namespace
 
 int main(int argc, char** argv) {
@@ -278,6 +324,7 @@ int main(int argc, char** argv) {
     const std::string mode = argv[1];
     if (mode == "outlet") return run_outlet(options);
     if (mode == "inlet") return run_inlet(options);
+    if (mode == "latency") return run_latency(options);
     std::fprintf(stderr, "unknown mode %s\n", argv[1]);
     return 2;
   } catch (const std::exception& e) {

@@ -9,9 +9,11 @@
 //       [--run K] [--t0 T] [--chunk K: after 1000 single samples, chunks of K] [--pace 0|1]
 //   partner stall --by name --value V   (opens the stream, then pulls nothing)
 //   partner list [--wait S]              (the streams resolve_streams finds)
+//   partner latency --by name --value V --samples N   (push-to-pull latency p50/p99/max)
 
 #include <lsl_cpp.h>
 
+#include <algorithm>
 #include <chrono>
 #include <cinttypes>
 #include <cmath>
@@ -155,6 +157,29 @@ int run_list(const Options& o) {
   return 0;
 }
 
+// Latency: the time from a sample's push (its timestamp, lsl_local_clock()
+// at the outlet, this host) to its pull here.
+int run_latency(const Options& o) {
+  lsl::stream_inlet inlet(resolve(o), 360, 0, true);
+  inlet.open_stream(10.0);
+  say("ready");
+  const auto samples = static_cast<std::size_t>(o.number("samples", 5000));
+  std::vector<double> sample(static_cast<std::size_t>(inlet.get_channel_count()));
+  std::vector<double> latency;
+  latency.reserve(samples);
+  while (latency.size() < samples) {
+    const double ts = inlet.pull_sample(sample, 20.0);
+    if (ts == 0.0) throw std::runtime_error("no sample within 20 s");
+    latency.push_back(lsl::local_clock() - ts);
+  }
+  std::sort(latency.begin(), latency.end());
+  char text[160];
+  std::snprintf(text, sizeof text, "ok samples=%zu p50_ms=%.3f p99_ms=%.3f max_ms=%.3f", latency.size(),
+                latency[latency.size() / 2] * 1e3, latency[latency.size() * 99 / 100] * 1e3, latency.back() * 1e3);
+  say(text);
+  return 0;
+}
+
 int run_stall(const Options& o) {
   lsl::stream_inlet inlet(resolve(o), 360, 0, true);
   inlet.open_stream(10.0);
@@ -222,6 +247,7 @@ int main(int argc, char** argv) {
     if (mode == "outlet") return run_outlet(o);
     if (mode == "stall") return run_stall(o);
     if (mode == "list") return run_list(o);
+    if (mode == "latency") return run_latency(o);
     return 2;
   } catch (const std::exception& e) {
     say(std::string("fail ") + e.what());
