@@ -38,6 +38,7 @@ dnfkit_test(dnfkit_io_tests SOURCES io/test_atomic_file.cpp io/test_attys.cpp io
 # Lab Streaming Layer: the parsers and the XML, then dnfkit's outlet and
 # inlet against each other on loopback (ports of their own, 26571..).
 dnfkit_test(dnfkit_lsl_tests SOURCES io/test_lsl.cpp io/test_lsl_loopback.cpp LINK dnfkit::io)
+dnfkit_test(dnfkit_lsl_no_allocation_tests SOURCES io/test_lsl_no_allocation.cpp LINK dnfkit::io)
 dnfkit_test(dnfkit_pipeline_tests SOURCES pipeline/test_pipeline.cpp LINK dnfkit::pipeline dnfkit::datasets)
 if(DNFKIT_BUILD_TOOLS)
   dnfkit_test(dnfkit_daemon_tests SOURCES daemon/test_daemon_parts.cpp LINK dnfkit_daemon)
