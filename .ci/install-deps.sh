@@ -17,6 +17,9 @@ packages=(
   python3 python3-numpy python3-scipy python3-mne
   # the Python bindings (python/) and their tests (tests/python/)
   python3-dev pybind11-dev python3-pybind11 python3-pytest
+  # `ip`, to bring up lo in the network namespace of each liblsl
+  # interoperability test (tests/lsl/interop.py; unshare is util-linux's)
+  iproute2
 )
 
 missing=()
