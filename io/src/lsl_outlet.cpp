@@ -143,6 +143,23 @@ std::string endpoint_text(const tcp::endpoint& e) { return e.address().to_string
 
 }  // namespace
 
+// The outlets of this process, for the discovery responders (see
+// handle_datagram). An outlet leaves it before it is destroyed; the lock
+// keeps it alive while another outlet's responder asks it.
+struct LslOutlet::Registry {
+  std::mutex lock;
+  std::vector<Impl*> outlets;
+};
+
+namespace {
+
+LslOutlet::Registry& responders() {
+  static LslOutlet::Registry registry;
+  return registry;
+}
+
+}  // namespace
+
 void LslOutletConfig::validate() const {
   if (name.empty()) throw std::invalid_argument("LSL outlet: the stream needs a name");
   if (channels.empty()) throw std::invalid_argument("LSL outlet '" + name + "': no channels");
@@ -210,7 +227,10 @@ struct LslOutlet::Impl {
   std::list<std::shared_ptr<Request>> requests;
   mutable std::mutex feeds_mutex;  // the list only; push() never takes it
   std::list<std::shared_ptr<Feed>> feeds;
+  std::mutex query_mutex;  // the cache and the recent answers: other outlets' responders ask too
   std::unordered_map<std::string, bool> query_cache;
+  std::vector<std::pair<std::string, Clock::time_point>> recent_answers;
+  udp::endpoint responder_endpoint;  // where this outlet's responder is bound
 
   std::atomic<std::uint64_t> pushed{0}, queries_answered{0}, probes_answered{0}, datagrams_rejected{0},
       requests_rejected{0}, inlets_connected{0}, inlets_disconnected{0}, inlets_refused{0}, samples_dropped{0},
@@ -239,6 +259,10 @@ struct LslOutlet::Impl {
   void handle_datagram(Receiver& rx, std::string_view datagram, double arrival);
   void send_datagram(Receiver& rx, std::string bytes, const udp::endpoint& to);
   bool matches(const std::string& query);
+  /// True when this outlet has not answered this query of this resolver in
+  /// the last 100 ms: every socket on the discovery port gets a copy of a
+  /// multicast query, and each answers for every outlet of the process.
+  bool first_answer(const std::string& key);
   void accept();
   void read_request(const std::shared_ptr<Request>& r);
   void drop_request(const std::shared_ptr<Request>& r, bool rejected);
@@ -301,10 +325,19 @@ LslOutlet::Impl::Impl(LslOutletConfig c)
   open_sockets();
   build_info();
   test_patterns = lsl::test_pattern_bytes(config.channel_format, info.channel_count);
+  responder_endpoint = responder.local_endpoint();
   start();
+  auto& registry = responders();
+  std::lock_guard lock(registry.lock);
+  registry.outlets.push_back(this);
 }
 
 LslOutlet::Impl::~Impl() {
+  {
+    auto& registry = responders();
+    std::lock_guard lock(registry.lock);
+    std::erase(registry.outlets, this);
+  }
   io.stop();
   if (thread.joinable()) thread.join();
 }
@@ -434,6 +467,7 @@ void LslOutlet::Impl::receive(Receiver& rx) {
 }
 
 bool LslOutlet::Impl::matches(const std::string& query) {
+  std::lock_guard lock(query_mutex);
   if (const auto found = query_cache.find(query); found != query_cache.end()) return found->second;
   bool result = false;
   try {
@@ -446,14 +480,43 @@ bool LslOutlet::Impl::matches(const std::string& query) {
   return result;
 }
 
+bool LslOutlet::Impl::first_answer(const std::string& key) {
+  const auto now = Clock::now();
+  std::lock_guard lock(query_mutex);
+  std::erase_if(recent_answers, [&](const auto& a) { return now - a.second > std::chrono::milliseconds(100); });
+  for (const auto& a : recent_answers) {
+    if (a.first == key) return false;
+  }
+  if (recent_answers.size() < 256) recent_answers.emplace_back(key, now);
+  return true;
+}
+
 void LslOutlet::Impl::handle_datagram(Receiver& rx, std::string_view datagram, double arrival) {
   try {
     switch (lsl::datagram_kind(datagram)) {
       case lsl::DatagramKind::shortinfo: {
         const auto q = lsl::parse_shortinfo_query(datagram);
-        if (!matches(q.query)) return;
-        queries_answered.fetch_add(1, std::memory_order_relaxed);
-        send_datagram(rx, lsl::shortinfo_reply(q.query_id, shortinfo_xml), udp::endpoint(rx.sender.address(), q.return_port));
+        const udp::endpoint reply_to(rx.sender.address(), q.return_port);
+        const std::string key = q.query_id + " " + rx.sender.address().to_string() + ":" + std::to_string(q.return_port);
+        // A unicast query to the discovery port reaches only one of the
+        // sockets bound there (SO_REUSEADDR): that one answers for every
+        // outlet of this process bound there (dnfkitd's data and markers).
+        std::vector<std::string> replies;
+        const auto answer = [&](Impl& outlet) {
+          if (!outlet.first_answer(key) || !outlet.matches(q.query)) return;
+          replies.push_back(lsl::shortinfo_reply(q.query_id, outlet.shortinfo_xml));
+          outlet.queries_answered.fetch_add(1, std::memory_order_relaxed);
+        };
+        if (rx.service) {
+          answer(*this);
+        } else {
+          auto& registry = responders();
+          std::lock_guard lock(registry.lock);
+          for (Impl* outlet : registry.outlets) {
+            if (outlet->responder_endpoint == responder_endpoint) answer(*outlet);
+          }
+        }
+        for (auto& reply : replies) send_datagram(rx, std::move(reply), reply_to);
         return;
       }
       case lsl::DatagramKind::timedata: {

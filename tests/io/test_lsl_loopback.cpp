@@ -184,10 +184,13 @@ TEST(LslOutlet, AnswersQueriesOnBothSocketsAndKeepsTime) {
   Socket udp(SOCK_DGRAM);
   const auto port = udp.bind_any();
   // The responder on the discovery port and the service socket: the same answer.
+  // (Other query ids: a copy of one query reaching a second socket within
+  // 100 ms is answered once.)
   for (const std::uint16_t to : {std::uint16_t{26571}, outlet.service_port()}) {
-    udp.send_to(lsl::shortinfo_query_datagram("session_id='default' and name='answers'", port, "777"), to);
+    const auto id = std::to_string(to);
+    udp.send_to(lsl::shortinfo_query_datagram("session_id='default' and name='answers'", port, id), to);
     const auto reply = udp.receive();
-    const auto body = lsl::shortinfo_reply_body(reply, "777");
+    const auto body = lsl::shortinfo_reply_body(reply, id);
     ASSERT_TRUE(body) << reply;
     const auto got = lsl::parse_stream_info(*body);
     EXPECT_EQ(got.uid, info.uid);
@@ -206,6 +209,10 @@ TEST(LslOutlet, AnswersQueriesOnBothSocketsAndKeepsTime) {
   udp.send_to("LSL:timedata\r\n1 2\r\n", 26571);  // the responder keeps no time
   udp.send_to(lsl::shortinfo_query_datagram("name='answers'", port, "4"), outlet.service_port());
   EXPECT_TRUE(lsl::shortinfo_reply_body(udp.receive(), "4"));
+  // The same query again at once on the discovery port: answered once.
+  udp.send_to(lsl::shortinfo_query_datagram("name='answers'", port, "4"), 26571);
+  udp.send_to(lsl::shortinfo_query_datagram("name='answers'", port, "5"), 26571);
+  EXPECT_TRUE(lsl::shortinfo_reply_body(udp.receive(), "5"));
   EXPECT_TRUE(eventually([&] { return outlet.counters().datagrams_rejected >= 4; }));
   // The time service: t0 echoed, t1 <= t2 on this host's clock.
   const double t0 = lsl::local_clock();
@@ -493,6 +500,12 @@ TEST(LslResolver, FindsStreamsByNameTypeAndSession) {
   EXPECT_EQ(by_type[0].info.uid, b.info().uid);
   EXPECT_EQ(by_type[0].info.v4address, "127.0.0.1");
   EXPECT_THROW((void)resolver.resolve("name=", 0.1), std::invalid_argument);
+  // Without KnownPeers a unicast query to the discovery port reaches one of
+  // the two outlets' sockets there, which answers for both.
+  auto no_peers = test_config();
+  no_peers.known_peers.clear();
+  const auto unicast = LslResolver(no_peers).resolve("starts-with(name, 'resolve-')", 1.0, 2);
+  EXPECT_EQ(unicast.size(), 2u);
   // KnownPeers by host name; no discovery address: found on the port range only.
   auto by_name = test_config();
   by_name.known_peers = {"localhost"};

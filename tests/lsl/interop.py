@@ -14,7 +14,8 @@ loopback; LSLAPICFG points both at a loopback configuration. Without the
 tarball it prints why and exits 77 (ctest: skipped).
 
 Scenarios: outlet_to_liblsl, outlet_float32, liblsl_to_inlet, inlet_recovers,
-liblsl_recovers, slow_inlet, list_streams (with --tool, `dnfkit lsl list` too).
+liblsl_recovers, slow_inlet, list_streams (with --tool, `dnfkit lsl list` too),
+markers_one_process.
 """
 
 import argparse
@@ -326,6 +327,35 @@ def list_streams(peer, partner, env, processes, tool=None):
         assert "liblsl-list" in table and "3 streams" in table, table
 
 
+def markers_one_process(peer, partner, env, processes):
+    """dnfkitd's two outlets in one process (data and Markers) with a configuration without
+    KnownPeers: liblsl's resolver, whose unicast query reaches one of the two sockets on the
+    discovery port, still finds both; a liblsl inlet reads the markers (strings, irregular
+    rate) with their timestamps while another reads the data."""
+    env = dict(env, LSLAPICFG=env["LSLAPICFG"] + ".no-peers")
+    with open(env["LSLAPICFG"], "w") as f:
+        f.write(LOOPBACK_CFG.replace("KnownPeers = {127.0.0.1}", ""))
+    out = Process("dnfkit-outlets", [peer, "outlet", "--name", "dnfkit-m", "--channels", "4", "--rate", "250", "--samples",
+                                     "1000", "--markers", "1", "--wait-inlets", "1", "--t0", "3000",
+                                     "--source-id", "dnfkit-m-src"], env)
+    processes.append(out)
+    out.wait_line("ready", 10)
+    lister = Process("liblsl-list", [partner, "list", "--wait", "1.5"], env)
+    processes.append(lister)
+    lister.finish(30)
+    with lister.cond:
+        found = {fields(l)["name"] for l in lister.lines if l.startswith("stream")}
+    assert {"dnfkit-m", "dnfkit-m-markers"} <= found, found
+    markers = Process("liblsl-markers", [partner, "markers", "--by", "name", "--value", "dnfkit-m-markers", "--count", "10",
+                                         "--rate", "250", "--t0", "3000"], env)
+    data = Process("liblsl-inlet", [partner, "inlet", "--by", "name", "--value", "dnfkit-m", "--samples", "1000",
+                                    "--channels", "4", "--rate", "250", "--t0", "3000"], env)
+    processes += [markers, data]
+    markers.finish(60)
+    data.finish(60)
+    log("dnfkit outlets:", out.finish(60))
+
+
 SCENARIOS = {
     "outlet_to_liblsl": outlet_to_liblsl,
     "outlet_float32": lambda *a: outlet_to_liblsl(*a, fmt="float32", channels=4, rate=500, samples=1000),
@@ -334,6 +364,7 @@ SCENARIOS = {
     "liblsl_recovers": liblsl_recovers,
     "slow_inlet": slow_inlet,
     "list_streams": list_streams,
+    "markers_one_process": markers_one_process,
 }
 
 

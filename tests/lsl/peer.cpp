@@ -7,6 +7,7 @@
 //   dnfkit_lsl_peer outlet --name N [--type EEG] --channels C --rate R
 //       [--format double64|float32] [--source-id S] [--run K] [--samples N (0: until killed)]
 //       [--wait-inlets K] [--t0 T (default: the clock)] [--pace 0|1] [--stuck S] [--linger S]
+//       [--markers 1: also NAME-markers, "sample N" every 100 samples]
 //   dnfkit_lsl_peer inlet --query Q --samples N [--rate R] [--channels C]
 //       [--t0 T --chunk K: check the timestamps, K-sample chunks deduced] [--gaps G] [--timeout S]
 //   dnfkit_lsl_peer latency --query Q --samples N   (push-to-arrival latency p50/p99/max)
@@ -19,6 +20,7 @@
 #include <cstring>
 #include <map>
 #include <mutex>
+#include <optional>
 #include <stdexcept>
 #include <string>
 #include <thread>
@@ -81,12 +83,20 @@ int run_outlet(const Options& o) {
   }
   c.desc.push_back(io::lsl::XmlNode{.name = "manufacturer", .children = {io::lsl::XmlNode{.text = "dnfkit"}}});
   io::LslOutlet outlet(c);
+  // A second outlet in the same process, as dnfkitd's markers: a marker
+  // "sample N" every 100 samples, stamped as that sample.
+  std::optional<io::LslOutlet> markers;
+  if (o.number("markers", 0) != 0) {
+    auto m = io::LslOutletConfig::markers(c.name + "-markers", c.source_id + "-markers");
+    m.lsl = c.lsl;
+    markers.emplace(m);
+  }
   say("ready uid=" + outlet.info().uid + " data_port=" + std::to_string(outlet.data_port()) +
       " service_port=" + std::to_string(outlet.service_port()));
 
   const auto wait_inlets = static_cast<std::size_t>(o.number("wait-inlets", 1));
   const auto wait_end = Clock::now() + std::chrono::seconds(30);
-  while (outlet.inlets().size() < wait_inlets) {
+  while (outlet.inlets().size() < wait_inlets || (markers && wait_inlets > 0 && markers->inlets().empty())) {
     if (Clock::now() > wait_end) {
       say("fail only " + std::to_string(outlet.inlets().size()) + " inlets connected within 30 s");
       return 1;
@@ -106,7 +116,9 @@ int run_outlet(const Options& o) {
     if (pace) std::this_thread::sleep_until(start + std::chrono::duration_cast<Clock::duration>(std::chrono::duration<double>(static_cast<double>(i) / rate)));
     for (std::uint32_t k = 0; k < channels; ++k) frame[k] = lsl_interop::value(run, i, k);
     const auto before = Clock::now();
-    outlet.push(frame, fixed_t0 ? lsl_interop::timestamp(t0, i, rate) : 0.0);
+    const double stamp = fixed_t0 ? lsl_interop::timestamp(t0, i, rate) : io::lsl::local_clock();
+    outlet.push(frame, stamp);
+    if (markers && i % 100 == 0) markers->push_marker("sample " + std::to_string(i), stamp);
     longest_push = std::max(longest_push, std::chrono::duration<double>(Clock::now() - before).count());
   }
   // Every inlet still connected gets every sample; a stalled one is closed.

@@ -9,6 +9,7 @@
 //       [--run K] [--t0 T] [--chunk K: after 1000 single samples, chunks of K] [--pace 0|1]
 //   partner stall --by name --value V   (opens the stream, then pulls nothing)
 //   partner list [--wait S]              (the streams resolve_streams finds)
+//   partner markers --by name --value V --count N --rate R --t0 T   (a Markers stream's strings)
 //   partner latency --by name --value V --samples N   (push-to-pull latency p50/p99/max)
 
 #include <lsl_cpp.h>
@@ -148,6 +149,30 @@ int run_inlet(const Options& o) {
   return result;
 }
 
+// A string stream as LabRecorder records markers: "sample N" every 100
+// samples of the data stream, stamped t0 + N / rate.
+int run_markers(const Options& o) {
+  const auto info = resolve(o);
+  if (info.channel_format() != lsl::cf_string || info.type() != "Markers" || info.nominal_srate() != lsl::IRREGULAR_RATE) {
+    throw std::runtime_error("not a Markers stream of strings at an irregular rate");
+  }
+  lsl::stream_inlet inlet(info);
+  inlet.open_stream(10.0);
+  say("ready");
+  const auto count = static_cast<std::uint64_t>(o.number("count", 10));
+  const double rate = o.number("rate", 250), t0 = o.number("t0", 0);
+  std::vector<std::string> marker(1);
+  for (std::uint64_t k = 0; k < count; ++k) {
+    const double ts = inlet.pull_sample(marker, 20.0);
+    if (ts == 0.0) throw std::runtime_error("no marker within 20 s after " + std::to_string(k));
+    const std::uint64_t n = 100 * k;
+    if (marker[0] != "sample " + std::to_string(n)) throw std::runtime_error("marker '" + marker[0] + "', expected sample " + std::to_string(n));
+    if (!same_bits(ts, timestamp(t0, n, rate))) throw std::runtime_error("marker timestamp of " + marker[0]);
+  }
+  say("ok");
+  return 0;
+}
+
 // What liblsl's resolve_streams (LabRecorder's list) finds.
 int run_list(const Options& o) {
   for (const auto& info : lsl::resolve_streams(o.number("wait", 2.0))) {
@@ -247,6 +272,7 @@ int main(int argc, char** argv) {
     if (mode == "outlet") return run_outlet(o);
     if (mode == "stall") return run_stall(o);
     if (mode == "list") return run_list(o);
+    if (mode == "markers") return run_markers(o);
     if (mode == "latency") return run_latency(o);
     return 2;
   } catch (const std::exception& e) {

@@ -6,7 +6,12 @@
 // It serves, on one Boost.Asio thread of its own:
 //  - discovery: a UDP responder on [ports] MulticastPort (16571) answering
 //    resolver queries (lsl_query.hpp's subset, evaluated on the full
-//    document, desc included) with the shortinfo;
+//    document, desc included) with the shortinfo. A unicast query reaches
+//    only one of the sockets bound there, so each responder answers for
+//    every outlet of the process bound there too (dnfkitd's data and
+//    markers outlets are found without KnownPeers); an outlet answers one
+//    query of one resolver once within 100 ms, however many of its sockets
+//    got a copy;
 //  - a UDP service socket on a port of BasePort.. (answering queries too,
 //    which is how KnownPeers find every outlet of a host, and LSL:timedata,
 //    so that inlets' time_correction() works);
@@ -140,8 +145,10 @@ class LslOutlet {
   [[nodiscard]] std::vector<LslInletStats> inlets() const;
   [[nodiscard]] LslOutletCounters counters() const;
 
- private:
   struct Impl;
+  struct Registry;
+
+ private:
   std::unique_ptr<Impl> impl_;
 };
 
