@@ -64,12 +64,17 @@ if(DNFKIT_LSL_PYTHON)
     list(APPEND _dnfkit_lsl_args --tool $<TARGET_FILE:dnfkit>)  # `dnfkit lsl list` in list_streams
   endif()
   foreach(scenario outlet_to_liblsl outlet_float32 liblsl_to_inlet inlet_recovers liblsl_recovers slow_inlet list_streams
-                   markers_one_process)
+                   markers_one_process lan_multicast)
     add_test(NAME lsl_interop_${scenario}
              COMMAND ${DNFKIT_LSL_PYTHON} ${CMAKE_CURRENT_SOURCE_DIR}/lsl/interop.py run ${scenario} ${_dnfkit_lsl_args}
                      --peer $<TARGET_FILE:dnfkit_lsl_peer>)
     set_tests_properties(lsl_interop_${scenario} PROPERTIES SKIP_RETURN_CODE 77 FIXTURES_REQUIRED liblsl TIMEOUT 300)
   endforeach()
+  # What "loopback only" means, with dnfkit's sockets alone (no liblsl, no ../shared).
+  add_test(NAME lsl_loopback_only
+           COMMAND ${DNFKIT_LSL_PYTHON} ${CMAKE_CURRENT_SOURCE_DIR}/lsl/interop.py run loopback_only ${_dnfkit_lsl_args}
+                   --peer $<TARGET_FILE:dnfkit_lsl_peer>)
+  set_tests_properties(lsl_loopback_only PROPERTIES SKIP_RETURN_CODE 77 TIMEOUT 120)
 else()
   message(STATUS "python3 not found: the liblsl interoperability tests are not registered")
 endif()

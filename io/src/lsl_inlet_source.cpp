@@ -482,7 +482,8 @@ struct LslInletSource::Session {
 
   // A periodic check rather than a timer re-armed per read: no handler per sample.
   void arm_watchdog() {
-    const double limit = source.config_.watchdog_seconds;
+    // At least ten sample periods, for slow streams.
+    const double limit = std::max(source.config_.watchdog_seconds, 10.0 / source.fs_);
     watchdog.expires_after(seconds(std::min(0.25, limit / 4)));
     watchdog.async_wait([this, limit](const boost::system::error_code& e) {
       if (e || broken) return;

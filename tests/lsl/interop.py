@@ -15,7 +15,7 @@ tarball it prints why and exits 77 (ctest: skipped).
 
 Scenarios: outlet_to_liblsl, outlet_float32, liblsl_to_inlet, inlet_recovers,
 liblsl_recovers, slow_inlet, list_streams (with --tool, `dnfkit lsl list` too),
-markers_one_process.
+markers_one_process, lan_multicast and loopback_only (in a network namespace only).
 """
 
 import argparse
@@ -356,6 +356,115 @@ def markers_one_process(peer, partner, env, processes):
     log("dnfkit outlets:", out.finish(60))
 
 
+LAN_CFG = """; multicast only, on lo (in a network namespace of its own)
+[ports]
+IPv6 = disable
+[multicast]
+ResolveScope = site
+AddressesOverride = {239.255.172.215}
+Interfaces = {127.0.0.1}
+"""
+
+
+def lan_multicast(peer, partner, env, processes, tool=None):
+    """dnfkit's outlets with loopback_only = false, found by multicast alone (no unicast
+    address, no KnownPeers): they join the group and answer liblsl's resolver, two processes
+    at once; a liblsl inlet reads one; dnfkit's resolver finds them and a liblsl outlet. Runs
+    only in its own network namespace, where lo may carry multicast."""
+    if os.environ.get("DNFKIT_LSL_NETNS") != "1":
+        raise Skip("lan_multicast needs a network namespace of its own (root, unshare, ip)")
+    subprocess.run(["ip", "link", "set", "lo", "multicast", "on"], check=True)
+    subprocess.run(["ip", "route", "add", "239.0.0.0/8", "dev", "lo"], check=True)
+    env = dict(env, LSLAPICFG=env["LSLAPICFG"] + ".lan")
+    with open(env["LSLAPICFG"], "w") as f:
+        f.write(LAN_CFG)
+    for name in ("dnfkit-lan-1", "dnfkit-lan-2"):
+        first = name.endswith("1")  # read by the inlet; the second pushes until killed
+        p = Process(name, [peer, "outlet", "--name", name, "--channels", "3", "--rate", "200",
+                           "--samples", "600" if first else "0", "--wait-inlets", "1" if first else "0", "--lan", "1", "--t0", "4000",
+                           "--source-id", name + "-src", "--pace", "1"], env)
+        processes.append(p)
+        p.wait_line("ready", 10)
+    amp = Process("liblsl-outlet", [partner, "outlet", "--name", "liblsl-lan", "--source-id", "amp-lan", "--channels", "5",
+                                    "--rate", "250", "--samples", "0"], env)
+    processes.append(amp)
+    amp.wait_line("ready", 10)
+    lister = Process("liblsl-list", [partner, "list", "--wait", "1.5"], env)
+    processes.append(lister)
+    lister.finish(30)
+    with lister.cond:
+        found = {fields(l)["name"] for l in lister.lines if l.startswith("stream")}
+    assert {"dnfkit-lan-1", "dnfkit-lan-2", "liblsl-lan"} <= found, found
+    if tool:
+        import json
+        listed = subprocess.run([tool, "lsl", "list", "--json"], env=env, capture_output=True, text=True, timeout=30)
+        names = {s["name"] for s in json.loads(listed.stdout)}
+        assert {"dnfkit-lan-1", "dnfkit-lan-2", "liblsl-lan"} <= names, listed.stdout
+    inlet = Process("liblsl-inlet", [partner, "inlet", "--by", "name", "--value", "dnfkit-lan-1", "--samples", "600",
+                                     "--channels", "3", "--rate", "200", "--t0", "4000"], env)
+    processes.append(inlet)
+    inlet.finish(60)
+
+
+class Skip(Exception):
+    pass
+
+
+def loopback_only(peer, partner, env, processes, tool=None):
+    """What loopback only means: with an address of another interface on this host (a veth
+    in the namespace), dnfkit's default outlet takes no connection and answers no query
+    there, only on 127.0.0.1; with loopback_only = false it does both. Runs only in its own
+    network namespace."""
+    if os.environ.get("DNFKIT_LSL_NETNS") != "1":
+        raise Skip("loopback_only needs a network namespace of its own (root, unshare, ip)")
+    made = subprocess.run(["ip", "link", "add", "v0", "type", "veth", "peer", "name", "v1"], capture_output=True, text=True)
+    if made.returncode != 0:
+        raise Skip("no veth interface here: " + made.stderr.strip())
+    for cmd in (["ip", "addr", "add", "10.9.9.1/24", "dev", "v0"], ["ip", "link", "set", "v0", "up"], ["ip", "link", "set", "v1", "up"]):
+        subprocess.run(cmd, check=True)
+    other = "10.9.9.1"
+
+    def query(address, port, name):
+        s = socket.socket(socket.AF_INET, socket.SOCK_DGRAM)
+        s.bind(("0.0.0.0", 0))
+        s.settimeout(0.5)
+        s.sendto(f"LSL:shortinfo\r\nname='{name}'\r\n{s.getsockname()[1]} 99\r\n".encode(), (address, port))
+        try:
+            return s.recvfrom(65536)[0].startswith(b"99\r\n")
+        except socket.timeout:
+            return False
+        finally:
+            s.close()
+
+    def fullinfo(address, port):
+        try:
+            with socket.create_connection((address, port), timeout=2) as c:
+                c.sendall(b"LSL:fullinfo\r\n")
+                data = b""
+                while chunk := c.recv(65536):
+                    data += chunk
+                return data
+        except ConnectionRefusedError:
+            return None
+
+    for name, lan in (("dnfkit-lo", "0"), ("dnfkit-wide", "1")):
+        p = Process(name, [peer, "outlet", "--name", name, "--channels", "2", "--rate", "100", "--samples", "0",
+                           "--wait-inlets", "0", "--lan", lan, "--source-id", name], env)
+        processes.append(p)
+        ports = fields(p.wait_line("ready", 10))
+        data_port, service_port = int(ports["data_port"]), int(ports["service_port"])
+        for port in (16571, service_port):
+            assert query("127.0.0.1", port, name), f"{name}: no answer on 127.0.0.1:{port}"
+            assert query(other, port, name) == (lan == "1"), f"{name}: {other}:{port} answered: {lan == '0'}"
+        assert b"<name>" + name.encode() in fullinfo("127.0.0.1", data_port)
+        reached = fullinfo(other, data_port)
+        assert (reached is not None) == (lan == "1"), f"{name}: a connection to {other}:{data_port}: {reached is not None}"
+        log(f"{name}: {'reachable' if lan == '1' else 'not reachable'} on {other}, reachable on 127.0.0.1")
+        p.kill()
+
+
+NO_LIBLSL = {"loopback_only"}  # dnfkit's own sockets only: runs without ../shared
+
 SCENARIOS = {
     "outlet_to_liblsl": outlet_to_liblsl,
     "outlet_float32": lambda *a: outlet_to_liblsl(*a, fmt="float32", channels=4, rate=500, samples=1000),
@@ -365,6 +474,8 @@ SCENARIOS = {
     "slow_inlet": slow_inlet,
     "list_streams": list_streams,
     "markers_one_process": markers_one_process,
+    "lan_multicast": lan_multicast,
+    "loopback_only": loopback_only,
 }
 
 
@@ -376,10 +487,13 @@ def run_scenario(name, peer, partner, tool):
         env = dict(os.environ, LSLAPICFG=cfg)
         processes = []
         try:
-            if name == "list_streams":
-                list_streams(peer, partner, env, processes, tool)
+            if name in ("list_streams", "lan_multicast", "loopback_only"):
+                SCENARIOS[name](peer, partner, env, processes, tool)
             else:
                 SCENARIOS[name](peer, partner, env, processes)
+        except Skip as e:
+            print("skip:", e)
+            return SKIP
         except AssertionError as e:
             log("FAILED:", e)
             for p in processes:
@@ -413,10 +527,12 @@ def main():
     parser.add_argument("--tool", help="the dnfkit command line, for list_streams")
     args = parser.parse_args()
     tarball = os.path.join(args.vendor, TARBALL)
-    if not os.path.exists(tarball):
-        print(f"skip: {tarball} is missing (the liblsl interoperability tests need ../shared/vendor beside the project)")
-        return SKIP
-    partner = ensure_built(args.vendor, args.cache, args.partner_source)
+    partner = None
+    if args.scenario not in NO_LIBLSL:
+        if not os.path.exists(tarball):
+            print(f"skip: {tarball} is missing (the liblsl interoperability tests need ../shared/vendor beside the project)")
+            return SKIP
+        partner = ensure_built(args.vendor, args.cache, args.partner_source)
     if args.action == "build":
         log("liblsl and the partner are built:", partner)
         return 0

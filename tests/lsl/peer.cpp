@@ -7,7 +7,7 @@
 //   dnfkit_lsl_peer outlet --name N [--type EEG] --channels C --rate R
 //       [--format double64|float32] [--source-id S] [--run K] [--samples N (0: until killed)]
 //       [--wait-inlets K] [--t0 T (default: the clock)] [--pace 0|1] [--stuck S] [--linger S]
-//       [--markers 1: also NAME-markers, "sample N" every 100 samples]
+//       [--markers 1: also NAME-markers, "sample N" every 100 samples] [--lan 1: not loopback only]
 //   dnfkit_lsl_peer inlet --query Q --samples N [--rate R] [--channels C]
 //       [--t0 T --chunk K: check the timestamps, K-sample chunks deduced] [--gaps G] [--timeout S]
 //   dnfkit_lsl_peer latency --query Q --samples N   (push-to-arrival latency p50/p99/max)
@@ -72,6 +72,7 @@ int run_outlet(const Options& o) {
   c.channel_format = o.get("format", "double64") == "float32" ? io::lsl::ChannelFormat::float32 : io::lsl::ChannelFormat::double64;
   c.lsl = io::load_lsl_config();
   c.stuck_inlet_seconds = o.number("stuck", 5);
+  c.loopback_only = o.number("lan", 0) == 0;
   const auto channels = static_cast<std::uint32_t>(o.number("channels", 8));
   for (std::uint32_t k = 0; k < channels; ++k) {
     io::LslChannel ch{.label = "ch" + std::to_string(k + 1), .unit = k < 2 ? "counts" : "microvolts", .type = k < 2 ? "Misc" : "EEG"};

@@ -40,7 +40,7 @@ struct LslInletConfig {
   std::string query;
   LslConfig lsl;                       ///< where to look; load_lsl_config() reads liblsl's file
   double resolve_timeout_seconds = 10;  ///< how long the constructor looks
-  double watchdog_seconds = 2;         ///< no sample for this long: an outage
+  double watchdog_seconds = 2;         ///< no sample for this long (and 10 periods): an outage
   double buffer_seconds = 10;          ///< Max-Buffer-Length asked of the outlet
   double reconnect_seconds = 0.5;      ///< between attempts
   bool to_volts = true;
