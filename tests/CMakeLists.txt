@@ -56,6 +56,12 @@ add_executable(dnfkit_lsl_peer lsl/peer.cpp)
 target_link_libraries(dnfkit_lsl_peer PRIVATE dnfkit::io Threads::Threads dnfkit_build_flags)
 find_program(DNFKIT_LSL_PYTHON NAMES python3)
 if(DNFKIT_LSL_PYTHON)
+  # Each scenario runs in a network namespace of its own when this works (root).
+  execute_process(COMMAND unshare -n -- true RESULT_VARIABLE _dnfkit_lsl_unshare OUTPUT_QUIET ERROR_QUIET)
+  set(_dnfkit_lsl_netns FALSE)
+  if(_dnfkit_lsl_unshare EQUAL 0)
+    set(_dnfkit_lsl_netns TRUE)
+  endif()
   set(_dnfkit_lsl_args --vendor ${DNFKIT_SHARED_VENDOR} --cache ${PROJECT_BINARY_DIR}/lsl-ref
                        --partner-source ${CMAKE_CURRENT_SOURCE_DIR}/lsl/partner)
   add_test(NAME lsl_liblsl_build COMMAND ${DNFKIT_LSL_PYTHON} ${CMAKE_CURRENT_SOURCE_DIR}/lsl/interop.py build ${_dnfkit_lsl_args})
@@ -69,6 +75,10 @@ if(DNFKIT_LSL_PYTHON)
              COMMAND ${DNFKIT_LSL_PYTHON} ${CMAKE_CURRENT_SOURCE_DIR}/lsl/interop.py run ${scenario} ${_dnfkit_lsl_args}
                      --peer $<TARGET_FILE:dnfkit_lsl_peer>)
     set_tests_properties(lsl_interop_${scenario} PROPERTIES SKIP_RETURN_CODE 77 FIXTURES_REQUIRED liblsl TIMEOUT 300)
+    if(NOT _dnfkit_lsl_netns)
+      # On the host's loopback the scenarios would see each other's streams: one at a time.
+      set_tests_properties(lsl_interop_${scenario} PROPERTIES RESOURCE_LOCK lsl_host_loopback)
+    endif()
   endforeach()
   # What "loopback only" means, with dnfkit's sockets alone (no liblsl, no ../shared).
   add_test(NAME lsl_loopback_only

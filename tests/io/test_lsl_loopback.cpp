@@ -23,6 +23,7 @@
 #include "dnfkit/io/lsl_inlet_source.hpp"
 #include "dnfkit/io/lsl_outlet.hpp"
 #include "dnfkit/io/lsl_protocol.hpp"
+#include "dnfkit/io/lsl_query.hpp"
 #include "dnfkit/io/lsl_resolver.hpp"
 
 using namespace dnfkit::io;
@@ -484,11 +485,18 @@ TEST(LslOutlet, ConfigurationErrorsNameTheField) {
 }
 
 TEST(LslResolver, FindsStreamsByNameTypeAndSession) {
-  LslOutlet a(outlet_config("resolve-a"));
+  // A discovery port of this test's own: the unicast check below needs this
+  // process to hold every socket on it (ctest -j runs other tests beside).
+  auto config = test_config();
+  config.multicast_port = 27571;
+  auto config_a = outlet_config("resolve-a");
+  config_a.lsl = config;
+  LslOutlet a(config_a);
   auto config_b = outlet_config("resolve-b");
   config_b.type = "EMG";
+  config_b.lsl = config;
   LslOutlet b(config_b);
-  const LslResolver resolver(test_config());
+  const LslResolver resolver(config);
   // KnownPeers: every outlet is found, though only one holds the discovery port's unicast.
   const auto all = resolver.resolve(resolver.session_query(), 1.0);
   std::vector<std::string> names;
@@ -502,12 +510,12 @@ TEST(LslResolver, FindsStreamsByNameTypeAndSession) {
   EXPECT_THROW((void)resolver.resolve("name=", 0.1), std::invalid_argument);
   // Without KnownPeers a unicast query to the discovery port reaches one of
   // the two outlets' sockets there, which answers for both.
-  auto no_peers = test_config();
+  auto no_peers = config;
   no_peers.known_peers.clear();
   const auto unicast = LslResolver(no_peers).resolve("starts-with(name, 'resolve-')", 1.0, 2);
   EXPECT_EQ(unicast.size(), 2u);
   // KnownPeers by host name; no discovery address: found on the port range only.
-  auto by_name = test_config();
+  auto by_name = config;
   by_name.known_peers = {"localhost"};
   by_name.addresses_override = {"127.0.0.2"};  // nobody listens there
   const auto via_peer = LslResolver(by_name).resolve("name='resolve-a'", 1.0, 1);
@@ -611,4 +619,137 @@ TEST(LslInletSource, RefusesWhatCannotBeASource) {
             std::string::npos);
   EXPECT_EQ(error({.query = "", .lsl = test_config()}), "LSL inlet: no query (for example name='MyAmp' or type='EEG')");
   EXPECT_EQ(error({.query = "name=", .lsl = test_config()}), "query: at column 6: unexpected end of the query");
+}
+
+namespace {
+
+// An outlet that misbehaves on purpose: found and described properly, it
+// answers its first feed with wrong test patterns, its second with five
+// good samples and then a bad tag, its third properly. Its time service
+// never answers.
+class HostileOutlet {
+ public:
+  HostileOutlet() {
+    info_.name = "hostile";
+    info_.type = "EEG";
+    info_.channel_count = 2;
+    info_.nominal_srate = 100;
+    info_.source_id = "hostile-src";
+    info_.uid = "hostile-uid";
+    info_.session_id = "default";
+    info_.hostname = "fake";
+    info_.created_at = 1;
+    auto& channels = info_.desc.add("channels");
+    channels.add("channel").add("label", "x");
+    channels.add("channel").add("label", "y");
+    info_.v4data_port = tcp_.bind_any();
+    info_.v4service_port = silent_.bind_any();
+    ::listen(tcp_.fd, 8);
+    // On a port of the range, found through KnownPeers: the discovery port
+    // may be another test's (ctest -j), and a unicast there reaches one socket.
+    bool bound = false;
+    for (std::uint16_t port = 26572; port < 26572 + 32 && !bound; ++port) {
+      const auto a = Socket::loopback(port);
+      bound = ::bind(responder_.fd, reinterpret_cast<const sockaddr*>(&a), sizeof a) == 0;
+    }
+    EXPECT_TRUE(bound);
+    timeval tv{0, 100000};
+    ::setsockopt(responder_.fd, SOL_SOCKET, SO_RCVTIMEO, &tv, sizeof tv);
+    ::setsockopt(tcp_.fd, SOL_SOCKET, SO_RCVTIMEO, &tv, sizeof tv);
+    discovery_ = std::jthread([this](std::stop_token stop) { answer_queries(stop); });
+    service_ = std::jthread([this](std::stop_token stop) { serve(stop); });
+  }
+
+ private:
+  void answer_queries(const std::stop_token& stop) {
+    while (!stop.stop_requested()) {
+      char buffer[65536];
+      sockaddr_in from{};
+      socklen_t n = sizeof from;
+      const auto got = ::recvfrom(responder_.fd, buffer, sizeof buffer, 0, reinterpret_cast<sockaddr*>(&from), &n);
+      if (got <= 0) continue;
+      try {
+        const auto q = lsl::parse_shortinfo_query(std::string_view(buffer, static_cast<std::size_t>(got)));
+        if (!lsl::Query::parse(q.query).matches(lsl::info_tree(info_, true))) continue;  // other tests' queries (ctest -j)
+        const auto reply = lsl::shortinfo_reply(q.query_id, lsl::info_xml(info_, false));
+        from.sin_port = htons(q.return_port);
+        ::sendto(responder_.fd, reply.data(), reply.size(), 0, reinterpret_cast<const sockaddr*>(&from), sizeof from);
+      } catch (const std::exception&) {
+      }
+    }
+  }
+
+  void serve(const std::stop_token& stop) {
+    int feeds = 0;
+    std::vector<int> open;
+    while (!stop.stop_requested()) {
+      const int c = ::accept(tcp_.fd, nullptr, nullptr);
+      if (c < 0) continue;
+      std::string request;
+      lsl::RequestScan scan;
+      char buffer[4096];
+      while (!(scan = lsl::scan_request(request)).complete) {
+        const auto got = ::recv(c, buffer, sizeof buffer, 0);
+        if (got <= 0) break;
+        request.append(buffer, static_cast<std::size_t>(got));
+      }
+      std::string reply;
+      if (scan.kind == lsl::RequestKind::fullinfo) {
+        reply = lsl::info_xml(info_, true);
+      } else if (scan.kind == lsl::RequestKind::streamfeed) {
+        reply = lsl::answer_feed_request(lsl::parse_feed_request(request), info_).head;
+        const int feed = feeds++;
+        const auto patterns = lsl::test_pattern_bytes(lsl::ChannelFormat::double64, feed == 0 ? 3 : 2);
+        reply.append(patterns.begin(), patterns.end());
+        const int samples = feed == 0 ? 0 : feed == 1 ? 5 : 100;
+        std::vector<std::uint8_t> sample(lsl::numeric_sample_bytes(lsl::ChannelFormat::double64, 2));
+        for (int i = 0; i < samples; ++i) {
+          const double values[] = {static_cast<double>(feed), static_cast<double>(i)};
+          lsl::encode_numeric_sample(lsl::ChannelFormat::double64, 500.0 + feed * 100 + i * 0.01, values, sample.data());
+          reply.append(sample.begin(), sample.end());
+        }
+        if (feed == 1) reply += '\x07';  // neither tag 1 nor 2
+        if (feed >= 2) {
+          ::send(c, reply.data(), reply.size(), MSG_NOSIGNAL);
+          open.push_back(c);  // kept open: the inlet reads on
+          continue;
+        }
+      }
+      ::send(c, reply.data(), reply.size(), MSG_NOSIGNAL);
+      ::close(c);
+    }
+    for (const int c : open) ::close(c);
+  }
+
+  lsl::StreamInfo info_;
+  Socket responder_{SOCK_DGRAM}, silent_{SOCK_DGRAM}, tcp_{SOCK_STREAM};
+  std::jthread discovery_, service_;
+};
+
+}  // namespace
+
+TEST(LslInletSource, AHostileOutletCostsOnlyItsConnections) {
+  HostileOutlet hostile;
+  LslInletSource source({.query = "name='hostile'", .lsl = test_config(), .resolve_timeout_seconds = 5});
+  EXPECT_EQ(source.channels()[1].label, "y");
+  Collector got;
+  std::jthread run([&](std::stop_token stop) { source.run(got, stop); });
+  ASSERT_TRUE(eventually([&] { return got.frames() == 105; }, 40s)) << got.frames();
+  run.request_stop();
+  run.join();
+  // Only the good samples, in order: five of the second feed, then the third's.
+  for (std::size_t i = 0; i < 105; ++i) {
+    EXPECT_EQ(got.values[i][0], i < 5 ? 1.0 : 2.0);
+    EXPECT_EQ(got.values[i][1], static_cast<double>(i < 5 ? i : i - 5));
+  }
+  EXPECT_EQ(source.counters().malformed.load(), 1u);
+  ASSERT_EQ(got.gaps.size(), 1u);  // the second feed's break; the first came before any sample
+  // (Samples count from the connection's first, the two test patterns.)
+  EXPECT_NE(got.gaps[0].reason.find("malformed data: sample 7: tag 7 is neither 1 nor 2"), std::string::npos) << got.gaps[0].reason;
+  std::string log;
+  for (const auto& m : got.messages) log += m + "\n";
+  EXPECT_NE(log.find("test pattern: sample 1: tag 0 is neither 1 nor 2"), std::string::npos) << log;  // 3 channels' patterns, not 2
+  EXPECT_EQ(log.find("0 samples lost"), std::string::npos) << log;  // no recovery news before any sample
+  EXPECT_NE(log.find("does not answer: timestamps uncorrected"), std::string::npos) << log;
+  EXPECT_EQ(source.time_correction(), 0.0);
 }

@@ -193,7 +193,7 @@ def outlet_to_liblsl(peer, partner, env, processes, fmt="double64", channels=8, 
     out.wait_line("ready", 10)
     common = ["--samples", str(samples), "--channels", str(channels), "--rate", str(rate), "--format", fmt, "--t0", "5000"]
     by_name = Process("liblsl-inlet-by-name", [partner, "inlet", "--by", "name", "--value", name] + common, env)
-    by_type = Process("liblsl-inlet-by-type", [partner, "inlet", "--by", "type", "--value", "EEG"] + common, env)
+    by_type = Process("liblsl-inlet-by-type", [partner, "inlet", "--by", "type", "--value", "EEG", "--name", name] + common, env)
     processes += [by_name, by_type]
     for p in (by_name, by_type):
         p.finish(60)
@@ -327,11 +327,14 @@ def list_streams(peer, partner, env, processes, tool=None):
         assert "liblsl-list" in table and "3 streams" in table, table
 
 
-def markers_one_process(peer, partner, env, processes):
+def markers_one_process(peer, partner, env, processes, tool=None):
     """dnfkitd's two outlets in one process (data and Markers) with a configuration without
     KnownPeers: liblsl's resolver, whose unicast query reaches one of the two sockets on the
     discovery port, still finds both; a liblsl inlet reads the markers (strings, irregular
     rate) with their timestamps while another reads the data."""
+    if os.environ.get("DNFKIT_LSL_NETNS") != "1":
+        raise Skip("markers_one_process needs a network namespace of its own: on a shared loopback the newest socket "
+                   "on the discovery port may be another program's")
     env = dict(env, LSLAPICFG=env["LSLAPICFG"] + ".no-peers")
     with open(env["LSLAPICFG"], "w") as f:
         f.write(LOOPBACK_CFG.replace("KnownPeers = {127.0.0.1}", ""))
@@ -371,7 +374,7 @@ def lan_multicast(peer, partner, env, processes, tool=None):
     address, no KnownPeers): they join the group and answer liblsl's resolver, two processes
     at once; a liblsl inlet reads one; dnfkit's resolver finds them and a liblsl outlet. Runs
     only in its own network namespace, where lo may carry multicast."""
-    if os.environ.get("DNFKIT_LSL_NETNS") != "1":
+    if not alone_on_lo():
         raise Skip("lan_multicast needs a network namespace of its own (root, unshare, ip)")
     subprocess.run(["ip", "link", "set", "lo", "multicast", "on"], check=True)
     subprocess.run(["ip", "route", "add", "239.0.0.0/8", "dev", "lo"], check=True)
@@ -410,12 +413,18 @@ class Skip(Exception):
     pass
 
 
+def alone_on_lo():
+    """In the network namespace this script made, with lo its only interface: the scenarios
+    that change interfaces run only there, never on the host."""
+    return os.environ.get("DNFKIT_LSL_NETNS") == "1" and sorted(os.listdir("/sys/class/net")) == ["lo"]
+
+
 def loopback_only(peer, partner, env, processes, tool=None):
     """What loopback only means: with an address of another interface on this host (a veth
     in the namespace), dnfkit's default outlet takes no connection and answers no query
     there, only on 127.0.0.1; with loopback_only = false it does both. Runs only in its own
     network namespace."""
-    if os.environ.get("DNFKIT_LSL_NETNS") != "1":
+    if not alone_on_lo():
         raise Skip("loopback_only needs a network namespace of its own (root, unshare, ip)")
     made = subprocess.run(["ip", "link", "add", "v0", "type", "veth", "peer", "name", "v1"], capture_output=True, text=True)
     if made.returncode != 0:
@@ -487,7 +496,7 @@ def run_scenario(name, peer, partner, tool):
         env = dict(os.environ, LSLAPICFG=cfg)
         processes = []
         try:
-            if name in ("list_streams", "lan_multicast", "loopback_only"):
+            if name in ("list_streams", "lan_multicast", "loopback_only", "markers_one_process"):
                 SCENARIOS[name](peer, partner, env, processes, tool)
             else:
                 SCENARIOS[name](peer, partner, env, processes)

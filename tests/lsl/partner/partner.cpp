@@ -3,7 +3,7 @@
 // driver against the liblsl it builds from ../shared/vendor; never part of
 // dnfkit. Lines it prints start with "ready", "ok", "fail" or "info".
 //
-//   partner inlet --by name|type --value V --samples N --channels C --rate R
+//   partner inlet --by name|type --value V [--name N: of those, this one] --samples N --channels C --rate R
 //       [--format double64|float32] [--t0 T] [--runs K: samples of K runs, recovering between]
 //   partner outlet --name N --source-id S --channels C --rate R --samples N (0: until killed)
 //       [--run K] [--t0 T] [--chunk K: after 1000 single samples, chunks of K] [--pace 0|1]
@@ -55,10 +55,16 @@ bool same_bits(T a, T b) {
   return std::memcmp(&a, &b, sizeof a) == 0;
 }
 
+// By a property; with --name, the stream of that name among those found (on
+// a shared loopback other programs' streams may have the property too).
 lsl::stream_info resolve(const Options& o) {
-  const auto found = lsl::resolve_stream(o.get("by", "name"), o.get("value"), 1, 20.0);
-  if (found.empty()) throw std::runtime_error("no stream with " + o.get("by", "name") + " = " + o.get("value") + " within 20 s");
-  return found.front();
+  const auto end = Clock::now() + std::chrono::seconds(20);
+  do {
+    for (const auto& info : lsl::resolve_stream(o.get("by", "name"), o.get("value"), 1, 5.0)) {
+      if (o.get("name").empty() || info.name() == o.get("name")) return info;
+    }
+  } while (Clock::now() < end);
+  throw std::runtime_error("no stream with " + o.get("by", "name") + " = " + o.get("value") + " within 20 s");
 }
 
 // Checks the fullinfo as a recorder reads it: labels, units, the DNF settings.
