@@ -416,7 +416,11 @@ class Skip(Exception):
 def alone_on_lo():
     """In the network namespace this script made, with lo its only interface: the scenarios
     that change interfaces run only there, never on the host."""
-    return os.environ.get("DNFKIT_LSL_NETNS") == "1" and sorted(os.listdir("/sys/class/net")) == ["lo"]
+    if os.environ.get("DNFKIT_LSL_NETNS") != "1":
+        return False
+    with open("/proc/net/dev") as f:  # this namespace's interfaces (/sys may be the host's)
+        interfaces = [line.split(":")[0].strip() for line in f.readlines()[2:]]
+    return interfaces == ["lo"]
 
 
 def loopback_only(peer, partner, env, processes, tool=None):
