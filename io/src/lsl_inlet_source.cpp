@@ -527,6 +527,7 @@ struct LslInletSource::Session {
       lost = samples > 0 ? static_cast<std::uint64_t>(samples) : 0;
     }
     const std::string reason = outage->reason;
+    const bool after_samples = outage->after_samples;
     outage.reset();
     source.counters_.reconnects.fetch_add(1, std::memory_order_relaxed);
     if (lost > 0) {
@@ -534,8 +535,10 @@ struct LslInletSource::Session {
       listener.on_gap({counter, lost, "LSL outlet lost: " + reason});
       counter += lost;
     }
-    status("receiving " + describe(stream) + " again (uid " + stream.uid + " at " + stream.v4address + "); " +
-           std::to_string(lost) + " samples lost");
+    if (after_samples) {
+      status("receiving " + describe(stream) + " again (uid " + stream.uid + " at " + stream.v4address + "); " +
+             std::to_string(lost) + " samples lost");
+    }
   }
 
   // Delivers every sample in `bytes`; false (with break_reason) for a malformed one.
