@@ -304,7 +304,7 @@ struct LslOutlet::Impl::Feed : std::enable_shared_from_this<Feed> {
 LslOutlet::Impl::Impl(LslOutletConfig c)
     : config((c.validate(), std::move(c))),
       ring_limit(config.nominal_srate > 0 ? std::max<std::size_t>(64, static_cast<std::size_t>(std::ceil(config.buffer_seconds * config.nominal_srate)))
-                                          : 4096),
+                                          : 1024),  // markers: a few a second
       // A margin of an eighth past the limit, so that a reader at the limit
       // is rarely overtaken while it copies.
       ring(power_of_two_at_least(ring_limit + ring_limit / 8 + 1),

@@ -75,7 +75,7 @@ struct LslOutletConfig {
   LslConfig lsl;
   bool loopback_only = true;
   /// The most samples an inlet may fall behind before it loses the oldest:
-  /// this many seconds at the nominal rate (irregular streams: 4096 samples).
+  /// this many seconds at the nominal rate (irregular streams: 1024 samples).
   double buffer_seconds = 10.0;
   /// An inlet that takes no byte for this long is disconnected.
   double stuck_inlet_seconds = 5.0;
