@@ -36,10 +36,59 @@ dnfkit_test(dnfkit_datasets_tests SOURCES datasets/test_datasets.cpp datasets/te
   LINK dnfkit::datasets dnfkit::closed_loop)
 dnfkit_test(dnfkit_io_tests SOURCES io/test_atomic_file.cpp io/test_attys.cpp io/test_attys_link.cpp io/test_live_recorder.cpp io/test_table.cpp
   LINK dnfkit::io)
+# Lab Streaming Layer: the parsers and the XML, then dnfkit's outlet and
+# inlet against each other on loopback (ports of their own, 26571..).
+dnfkit_test(dnfkit_lsl_tests SOURCES io/test_lsl.cpp io/test_lsl_loopback.cpp LINK dnfkit::io)
+dnfkit_test(dnfkit_lsl_no_allocation_tests SOURCES io/test_lsl_no_allocation.cpp LINK dnfkit::io)
 dnfkit_test(dnfkit_pipeline_tests SOURCES pipeline/test_pipeline.cpp LINK dnfkit::pipeline dnfkit::datasets)
 if(DNFKIT_BUILD_TOOLS)
   dnfkit_test(dnfkit_daemon_tests SOURCES daemon/test_daemon_parts.cpp daemon/test_pipeline.cpp daemon/test_sources.cpp
     LINK dnfkit_daemon)
+endif()
+
+# Lab Streaming Layer against the real liblsl (issue 25): tests/lsl/interop.py
+# builds liblsl from ../shared/vendor into lsl-ref/ of this build folder once
+# (the fixture lsl_liblsl_build, about 2 minutes), then the partner programs
+# linking it (tests/lsl/partner/, never one of dnfkit's targets), and runs
+# each scenario between them and dnfkit's peer, in a network namespace of
+# its own where it can. Without ../shared/vendor every one says why and is
+# skipped.
+get_filename_component(DNFKIT_SHARED_VENDOR ${PROJECT_SOURCE_DIR}/../shared/vendor ABSOLUTE)
+add_executable(dnfkit_lsl_peer lsl/peer.cpp)
+target_link_libraries(dnfkit_lsl_peer PRIVATE dnfkit::io Threads::Threads dnfkit_build_flags)
+find_program(DNFKIT_LSL_PYTHON NAMES python3)
+if(DNFKIT_LSL_PYTHON)
+  # Each scenario runs in a network namespace of its own when this works (root).
+  execute_process(COMMAND unshare -n -- true RESULT_VARIABLE _dnfkit_lsl_unshare OUTPUT_QUIET ERROR_QUIET)
+  set(_dnfkit_lsl_netns FALSE)
+  if(_dnfkit_lsl_unshare EQUAL 0)
+    set(_dnfkit_lsl_netns TRUE)
+  endif()
+  set(_dnfkit_lsl_args --vendor ${DNFKIT_SHARED_VENDOR} --cache ${PROJECT_BINARY_DIR}/lsl-ref
+                       --partner-source ${CMAKE_CURRENT_SOURCE_DIR}/lsl/partner)
+  add_test(NAME lsl_liblsl_build COMMAND ${DNFKIT_LSL_PYTHON} ${CMAKE_CURRENT_SOURCE_DIR}/lsl/interop.py build ${_dnfkit_lsl_args})
+  set_tests_properties(lsl_liblsl_build PROPERTIES SKIP_RETURN_CODE 77 FIXTURES_SETUP liblsl TIMEOUT 1200)
+  if(DNFKIT_BUILD_TOOLS)
+    list(APPEND _dnfkit_lsl_args --tool $<TARGET_FILE:dnfkit>)  # `dnfkit lsl list` in list_streams
+  endif()
+  foreach(scenario outlet_to_liblsl outlet_float32 liblsl_to_inlet inlet_recovers liblsl_recovers slow_inlet list_streams
+                   markers_one_process lan_multicast)
+    add_test(NAME lsl_interop_${scenario}
+             COMMAND ${DNFKIT_LSL_PYTHON} ${CMAKE_CURRENT_SOURCE_DIR}/lsl/interop.py run ${scenario} ${_dnfkit_lsl_args}
+                     --peer $<TARGET_FILE:dnfkit_lsl_peer>)
+    set_tests_properties(lsl_interop_${scenario} PROPERTIES SKIP_RETURN_CODE 77 FIXTURES_REQUIRED liblsl TIMEOUT 300)
+    if(NOT _dnfkit_lsl_netns)
+      # On the host's loopback the scenarios would see each other's streams: one at a time.
+      set_tests_properties(lsl_interop_${scenario} PROPERTIES RESOURCE_LOCK lsl_host_loopback)
+    endif()
+  endforeach()
+  # What "loopback only" means, with dnfkit's sockets alone (no liblsl, no ../shared).
+  add_test(NAME lsl_loopback_only
+           COMMAND ${DNFKIT_LSL_PYTHON} ${CMAKE_CURRENT_SOURCE_DIR}/lsl/interop.py run loopback_only ${_dnfkit_lsl_args}
+                   --peer $<TARGET_FILE:dnfkit_lsl_peer>)
+  set_tests_properties(lsl_loopback_only PROPERTIES SKIP_RETURN_CODE 77 TIMEOUT 120)
+else()
+  message(STATUS "python3 not found: the liblsl interoperability tests are not registered")
 endif()
 
 # Debian's python3 with scipy, numpy and MNE: the golden-vector generator

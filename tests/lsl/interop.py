@@ -1,0 +1,565 @@
+#!/usr/bin/env python3
+"""dnfkit's LSL outlet and inlet against the real liblsl (issue 25).
+
+    interop.py build --vendor DIR --cache DIR --partner-source DIR
+    interop.py run SCENARIO --vendor DIR --cache DIR --partner-source DIR --peer PATH
+
+`build` builds liblsl from DIR/liblsl-1.16.2.tar.gz (../shared/vendor/README.md's
+recipe) into the cache once (CACHE/install, stamped with the tarball's
+SHA-256), then the partner programs (tests/lsl/partner/) against it. `run`
+does the same if needed, then runs one scenario between dnfkit's peer
+(tests/lsl/peer.cpp) and liblsl's partner, in a network namespace of its own
+with only `lo` when it can make one (root and unshare), else on the host's
+loopback; LSLAPICFG points both at a loopback configuration. Without the
+tarball it prints why and exits 77 (ctest: skipped).
+
+Scenarios: outlet_to_liblsl, outlet_float32, liblsl_to_inlet, inlet_recovers,
+liblsl_recovers, slow_inlet, list_streams (with --tool, `dnfkit lsl list` too),
+markers_one_process, lan_multicast and loopback_only (in a network namespace only).
+"""
+
+import argparse
+import fcntl
+import hashlib
+import os
+import shutil
+import signal
+import socket
+import subprocess
+import sys
+import tarfile
+import tempfile
+import threading
+import time
+
+TARBALL = "liblsl-1.16.2.tar.gz"
+SKIP = 77
+
+LOOPBACK_CFG = """; dnfkit's interoperability tests: this machine's loopback only
+[ports]
+IPv6 = disable
+[multicast]
+ResolveScope = machine
+AddressesOverride = {127.0.0.1}
+Interfaces = {127.0.0.1}
+; liblsl reads KnownPeers from [lab] (api_config.cpp), not [multicast]
+[lab]
+KnownPeers = {127.0.0.1}
+[log]
+level = -2
+"""
+
+
+def log(*parts):
+    print("interop:", *parts, flush=True)
+
+
+def sha256(path):
+    h = hashlib.sha256()
+    with open(path, "rb") as f:
+        for block in iter(lambda: f.read(1 << 20), b""):
+            h.update(block)
+    return h.hexdigest()
+
+
+def run_step(cmd):
+    """Runs a build step quietly; its output when it fails."""
+    log("$", " ".join(cmd))
+    done = subprocess.run(cmd, stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True, errors="replace")
+    if done.returncode != 0:
+        print(done.stdout[-20000:])
+        raise RuntimeError(f"failed ({done.returncode}): {' '.join(cmd)}")
+
+
+def ensure_built(vendor, cache, partner_source):
+    """liblsl and the partner, built once per tarball; returns the partner's path."""
+    tarball = os.path.join(vendor, TARBALL)
+    os.makedirs(cache, exist_ok=True)
+    with open(os.path.join(cache, "lock"), "w") as lock:
+        fcntl.flock(lock, fcntl.LOCK_EX)  # one build at a time (ctest -j)
+        stamp = os.path.join(cache, "stamp")
+        digest = sha256(tarball)
+        install = os.path.join(cache, "install")
+        if not (os.path.exists(stamp) and open(stamp).read().strip() == digest
+                and os.path.exists(os.path.join(install, "lib", "cmake", "LSL", "LSLConfig.cmake"))):
+            log("building liblsl from", tarball, "into", cache, "(about 2 minutes, once)")
+            for d in ("src", "build", "install", "partner-build"):
+                shutil.rmtree(os.path.join(cache, d), ignore_errors=True)
+            if os.path.exists(stamp):
+                os.remove(stamp)
+            with tarfile.open(tarball) as t:
+                t.extractall(os.path.join(cache, "src"))
+            source = os.path.join(cache, "src", "liblsl-1.16.2")
+            run_step(["cmake", "-S", source, "-B", os.path.join(cache, "build"), "-G", "Ninja",
+                      "-DCMAKE_BUILD_TYPE=Release", "-DLSL_BUNDLED_BOOST=ON", "-DLSL_BUNDLED_PUGIXML=ON",
+                      "-DLSL_BUILD_EXAMPLES=OFF", "-DLSL_UNITTESTS=OFF", "-DCMAKE_INSTALL_PREFIX=" + install])
+            run_step(["cmake", "--build", os.path.join(cache, "build")])
+            run_step(["cmake", "--install", os.path.join(cache, "build")])
+            with open(stamp, "w") as f:
+                f.write(digest + "\n")
+        partner_build = os.path.join(cache, "partner-build")
+        if not os.path.exists(os.path.join(partner_build, "CMakeCache.txt")):
+            run_step(["cmake", "-S", partner_source, "-B", partner_build, "-G", "Ninja", "-DCMAKE_BUILD_TYPE=Release",
+                      "-DCMAKE_PREFIX_PATH=" + install])
+        run_step(["cmake", "--build", partner_build])
+        return os.path.join(partner_build, "partner")
+
+
+class Process:
+    """A peer or partner: its output collected line by line."""
+
+    def __init__(self, name, cmd, env):
+        self.name = name
+        self.lines = []
+        self.eof = False
+        self.cond = threading.Condition()
+        log("start", name + ":", " ".join(cmd))
+        self.proc = subprocess.Popen(cmd, env=env, stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True,
+                                     errors="replace")
+        threading.Thread(target=self._read, daemon=True).start()
+
+    def _read(self):
+        for line in self.proc.stdout:
+            with self.cond:
+                self.lines.append(line.rstrip("\n"))
+                self.cond.notify_all()
+        with self.cond:
+            self.eof = True
+            self.cond.notify_all()
+
+    def wait_line(self, prefix, timeout):
+        """The first line starting with `prefix`; an AssertionError at a 'fail' line, at the
+        end of the output or after `timeout` s."""
+        end = time.monotonic() + timeout
+        with self.cond:
+            while True:
+                for line in self.lines:
+                    if line.startswith(prefix):
+                        return line
+                    if line.startswith("fail"):
+                        raise AssertionError(f"{self.name}: {line}")
+                if self.eof:
+                    raise AssertionError(f"{self.name}: ended without a '{prefix}' line")
+                left = end - time.monotonic()
+                if left <= 0:
+                    raise AssertionError(f"{self.name}: no '{prefix}' line within {timeout} s")
+                self.cond.wait(min(left, 0.2))
+
+    def finish(self, timeout):
+        """Waits for the exit; the 'ok' line, or an AssertionError with the 'fail' line."""
+        try:
+            code = self.proc.wait(timeout)
+        except subprocess.TimeoutExpired:
+            self.kill()
+            raise AssertionError(f"{self.name}: still running after {timeout} s")
+        with self.cond:
+            while not self.eof:
+                self.cond.wait(0.2)
+            lines = list(self.lines)
+        ok = [l for l in lines if l.startswith("ok")]
+        if code != 0 or not ok:
+            failure = [l for l in lines if l.startswith("fail")]
+            raise AssertionError(f"{self.name}: exit {code}: {failure[-1] if failure else '(no ok line)'}")
+        return ok[-1]
+
+    def kill(self, sig=signal.SIGKILL):
+        if self.proc.poll() is None:
+            self.proc.send_signal(sig)
+            if sig == signal.SIGKILL:
+                self.proc.wait()
+
+    def dump(self):
+        with self.cond:
+            for line in self.lines:
+                print(f"  {self.name}| {line}")
+
+
+def fields(line):
+    return dict(part.split("=", 1) for part in line.split()[1:] if "=" in part)
+
+
+# Scenarios ------------------------------------------------------------------------
+
+
+def outlet_to_liblsl(peer, partner, env, processes, fmt="double64", channels=8, rate=1000, samples=3000):
+    """A liblsl inlet resolves dnfkit's outlet by name, another by type, at once; both read it
+    bit for bit with its timestamps, the labels, units and DNF settings from the fullinfo, and
+    a time_correction() near 0 (one host)."""
+    name = f"dnfkit-{fmt}"
+    out = Process("dnfkit-outlet", [peer, "outlet", "--name", name, "--type", "EEG", "--channels", str(channels),
+                                    "--rate", str(rate), "--format", fmt, "--source-id", name + "-src",
+                                    "--samples", str(samples), "--wait-inlets", "2", "--t0", "5000"], env)
+    processes.append(out)
+    out.wait_line("ready", 10)
+    common = ["--samples", str(samples), "--channels", str(channels), "--rate", str(rate), "--format", fmt, "--t0", "5000"]
+    by_name = Process("liblsl-inlet-by-name", [partner, "inlet", "--by", "name", "--value", name] + common, env)
+    by_type = Process("liblsl-inlet-by-type", [partner, "inlet", "--by", "type", "--value", "EEG", "--name", name] + common, env)
+    processes += [by_name, by_type]
+    for p in (by_name, by_type):
+        p.finish(60)
+    result = fields(out.finish(60))
+    assert int(result["inlets_connected"]) >= 2, result
+    assert int(result["samples_dropped"]) == 0, result
+    assert int(result["time_probes"]) >= 12, result  # both inlets' time waves were answered
+    log("dnfkit outlet:", result)
+
+
+def liblsl_to_inlet(peer, partner, env, processes):
+    """A liblsl outlet feeds io::LslInletSource: samples exact (microvolts in volts), the
+    timestamps exact when pushed one by one and deduced within 1e-9 s in chunks."""
+    out = Process("liblsl-outlet", [partner, "outlet", "--name", "liblsl-b", "--source-id", "liblsl-b-src", "--channels", "6",
+                                    "--rate", "500", "--samples", "2500", "--t0", "7000", "--chunk", "10"], env)
+    processes.append(out)
+    out.wait_line("ready", 10)
+    inlet = Process("dnfkit-inlet", [peer, "inlet", "--query", "name='liblsl-b'", "--samples", "2500", "--rate", "500",
+                                     "--channels", "6", "--t0", "7000", "--chunk", "10"], env)
+    processes.append(inlet)
+    log("dnfkit inlet:", inlet.finish(60))
+    out.finish(30)
+
+
+def inlet_recovers(peer, partner, env, processes):
+    """A liblsl outlet killed (-9) and started again with the same source_id: the inlet
+    reports one gap, then receives the new outlet's samples from its first."""
+    cmd = [partner, "outlet", "--name", "liblsl-c", "--source-id", "liblsl-c-src", "--channels", "4", "--rate", "250",
+           "--samples", "0"]
+    first = Process("liblsl-outlet-1", cmd + ["--run", "0"], env)
+    processes.append(first)
+    first.wait_line("ready", 10)
+    inlet = Process("dnfkit-inlet", [peer, "inlet", "--query", "name='liblsl-c'", "--samples", "1000", "--rate", "250",
+                                     "--channels", "4", "--gaps", "1", "--timeout", "60"], env)
+    processes.append(inlet)
+    inlet.wait_line("ready", 30)
+    time.sleep(2.0)
+    first.kill()
+    time.sleep(1.0)
+    second = Process("liblsl-outlet-2", cmd + ["--run", "1"], env)
+    processes.append(second)
+    result = inlet.finish(60)
+    gap = inlet.wait_line("gap", 1)
+    count = int(fields(gap)["count"])
+    # About 1 s of outage plus the restart, at 250 Hz (bounds: an outage, not the whole run).
+    assert 100 <= count <= 2500, gap
+    log("dnfkit inlet:", result, "|", gap)
+    second.kill()
+
+
+def liblsl_recovers(peer, partner, env, processes):
+    """dnfkit's outlet killed (-9) and started again with the same source_id: a liblsl inlet
+    recovers by itself (a new uid, found by source_id) and reads the new run exactly."""
+    cmd = [peer, "outlet", "--name", "dnfkit-c", "--source-id", "dnfkit-c-src", "--channels", "4", "--rate", "250",
+           "--samples", "0", "--wait-inlets", "1"]
+    first = Process("dnfkit-outlet-1", cmd + ["--run", "0"], env)
+    processes.append(first)
+    first.wait_line("ready", 10)
+    inlet = Process("liblsl-inlet", [partner, "inlet", "--by", "name", "--value", "dnfkit-c", "--channels", "4",
+                                     "--rate", "250", "--runs", "2", "--samples", "250"], env)
+    processes.append(inlet)
+    inlet.wait_line("ready", 30)
+    time.sleep(2.0)
+    first.kill()
+    time.sleep(1.0)
+    second = Process("dnfkit-outlet-2", cmd + ["--run", "1"], env)
+    processes.append(second)
+    inlet.finish(60)
+    log("liblsl inlet:", inlet.wait_line("info run 0 ended", 1))
+    second.kill()
+
+
+def slow_inlet(peer, partner, env, processes):
+    """A stopped liblsl inlet (SIGSTOP) and a raw client that never reads: the outlet's pushes
+    go on at 1 kHz, a live liblsl inlet gets every sample exactly, and both stalled ones are
+    closed once their writes make no progress for a second."""
+    out = Process("dnfkit-outlet", [peer, "outlet", "--name", "dnfkit-d", "--channels", "64", "--rate", "1000",
+                                    "--samples", "6000", "--wait-inlets", "3", "--t0", "9000", "--stuck", "1",
+                                    "--source-id", "dnfkit-d-src"], env)
+    processes.append(out)
+    ready = fields(out.wait_line("ready", 10))
+    stalled = Process("liblsl-stalled", [partner, "stall", "--by", "name", "--value", "dnfkit-d"], env)
+    processes.append(stalled)
+    stalled.wait_line("ready", 30)
+    stalled.kill(signal.SIGSTOP)
+    raw = socket.create_connection(("127.0.0.1", int(ready["data_port"])))
+    raw.setsockopt(socket.SOL_SOCKET, socket.SO_RCVBUF, 4096)
+    raw.sendall(("LSL:streamfeed/110 " + ready["uid"] + "\r\nNative-Byte-Order: 1234\r\nValue-Size: 8\r\n"
+                 "Max-Buffer-Length: 1000\r\n\r\n").encode())
+    live = Process("liblsl-inlet", [partner, "inlet", "--by", "name", "--value", "dnfkit-d", "--samples", "6000",
+                                    "--channels", "64", "--rate", "1000", "--t0", "9000"], env)
+    processes.append(live)
+    live.finish(60)
+    result = fields(out.finish(60))
+    log("dnfkit outlet:", result)
+    assert int(result["inlets_disconnected"]) >= 2, result
+    assert int(result["pushed"]) == 6000, result
+    raw.close()
+    stalled.kill(signal.SIGCONT)
+    stalled.kill()
+
+
+def list_streams(peer, partner, env, processes, tool=None):
+    """Two dnfkit outlets and a liblsl outlet on one host: liblsl's resolve_streams finds both
+    dnfkit outlets (one answers on 16571, the other through KnownPeers), and `dnfkit lsl list`
+    finds all three."""
+    for name in ("dnfkit-list-1", "dnfkit-list-2"):
+        p = Process(name, [peer, "outlet", "--name", name, "--channels", "3", "--rate", "100", "--samples", "0",
+                           "--wait-inlets", "0", "--source-id", name + "-src"], env)
+        processes.append(p)
+        p.wait_line("ready", 10)
+    amp = Process("liblsl-outlet", [partner, "outlet", "--name", "liblsl-list", "--source-id", "amp-1", "--channels", "5",
+                                    "--rate", "250", "--samples", "0"], env)
+    processes.append(amp)
+    amp.wait_line("ready", 10)
+    lister = Process("liblsl-list", [partner, "list", "--wait", "2"], env)
+    processes.append(lister)
+    lister.finish(30)
+    with lister.cond:
+        found = {fields(l)["name"] for l in lister.lines if l.startswith("stream")}
+    assert {"dnfkit-list-1", "dnfkit-list-2", "liblsl-list"} <= found, found
+    if tool:
+        import json
+        listed = subprocess.run([tool, "lsl", "list", "--json"], env=env, capture_output=True, text=True, timeout=30)
+        assert listed.returncode == 0, listed.stderr
+        streams = {s["name"]: s for s in json.loads(listed.stdout)}
+        assert {"dnfkit-list-1", "dnfkit-list-2", "liblsl-list"} <= set(streams), listed.stdout
+        assert streams["liblsl-list"]["channel_count"] == 5 and streams["liblsl-list"]["source_id"] == "amp-1", listed.stdout
+        table = subprocess.run([tool, "lsl", "list"], env=env, capture_output=True, text=True, timeout=30).stdout
+        log("dnfkit lsl list:\n" + table)
+        assert "liblsl-list" in table and "3 streams" in table, table
+
+
+def markers_one_process(peer, partner, env, processes, tool=None):
+    """dnfkitd's two outlets in one process (data and Markers) with a configuration without
+    KnownPeers: liblsl's resolver, whose unicast query reaches one of the two sockets on the
+    discovery port, still finds both; a liblsl inlet reads the markers (strings, irregular
+    rate) with their timestamps while another reads the data."""
+    if os.environ.get("DNFKIT_LSL_NETNS") != "1":
+        raise Skip("markers_one_process needs a network namespace of its own: on a shared loopback the newest socket "
+                   "on the discovery port may be another program's")
+    env = dict(env, LSLAPICFG=env["LSLAPICFG"] + ".no-peers")
+    with open(env["LSLAPICFG"], "w") as f:
+        f.write(LOOPBACK_CFG.replace("KnownPeers = {127.0.0.1}", ""))
+    out = Process("dnfkit-outlets", [peer, "outlet", "--name", "dnfkit-m", "--channels", "4", "--rate", "250", "--samples",
+                                     "1000", "--markers", "1", "--wait-inlets", "1", "--t0", "3000",
+                                     "--source-id", "dnfkit-m-src"], env)
+    processes.append(out)
+    out.wait_line("ready", 10)
+    lister = Process("liblsl-list", [partner, "list", "--wait", "1.5"], env)
+    processes.append(lister)
+    lister.finish(30)
+    with lister.cond:
+        found = {fields(l)["name"] for l in lister.lines if l.startswith("stream")}
+    assert {"dnfkit-m", "dnfkit-m-markers"} <= found, found
+    markers = Process("liblsl-markers", [partner, "markers", "--by", "name", "--value", "dnfkit-m-markers", "--count", "10",
+                                         "--rate", "250", "--t0", "3000"], env)
+    data = Process("liblsl-inlet", [partner, "inlet", "--by", "name", "--value", "dnfkit-m", "--samples", "1000",
+                                    "--channels", "4", "--rate", "250", "--t0", "3000"], env)
+    processes += [markers, data]
+    markers.finish(60)
+    data.finish(60)
+    log("dnfkit outlets:", out.finish(60))
+
+
+LAN_CFG = """; multicast only, on lo (in a network namespace of its own)
+[ports]
+IPv6 = disable
+[multicast]
+ResolveScope = site
+AddressesOverride = {239.255.172.215}
+Interfaces = {127.0.0.1}
+"""
+
+
+def lan_multicast(peer, partner, env, processes, tool=None):
+    """dnfkit's outlets with loopback_only = false, found by multicast alone (no unicast
+    address, no KnownPeers): they join the group and answer liblsl's resolver, two processes
+    at once; a liblsl inlet reads one; dnfkit's resolver finds them and a liblsl outlet. Runs
+    only in its own network namespace, where lo may carry multicast."""
+    if not alone_on_lo():
+        raise Skip("lan_multicast needs a network namespace of its own (root, unshare, ip)")
+    subprocess.run(["ip", "link", "set", "lo", "multicast", "on"], check=True)
+    subprocess.run(["ip", "route", "add", "239.0.0.0/8", "dev", "lo"], check=True)
+    env = dict(env, LSLAPICFG=env["LSLAPICFG"] + ".lan")
+    with open(env["LSLAPICFG"], "w") as f:
+        f.write(LAN_CFG)
+    for name in ("dnfkit-lan-1", "dnfkit-lan-2"):
+        first = name.endswith("1")  # read by the inlet; the second pushes until killed
+        p = Process(name, [peer, "outlet", "--name", name, "--channels", "3", "--rate", "200",
+                           "--samples", "600" if first else "0", "--wait-inlets", "1" if first else "0", "--lan", "1", "--t0", "4000",
+                           "--source-id", name + "-src", "--pace", "1"], env)
+        processes.append(p)
+        p.wait_line("ready", 10)
+    amp = Process("liblsl-outlet", [partner, "outlet", "--name", "liblsl-lan", "--source-id", "amp-lan", "--channels", "5",
+                                    "--rate", "250", "--samples", "0"], env)
+    processes.append(amp)
+    amp.wait_line("ready", 10)
+    lister = Process("liblsl-list", [partner, "list", "--wait", "1.5"], env)
+    processes.append(lister)
+    lister.finish(30)
+    with lister.cond:
+        found = {fields(l)["name"] for l in lister.lines if l.startswith("stream")}
+    assert {"dnfkit-lan-1", "dnfkit-lan-2", "liblsl-lan"} <= found, found
+    if tool:
+        import json
+        listed = subprocess.run([tool, "lsl", "list", "--json"], env=env, capture_output=True, text=True, timeout=30)
+        names = {s["name"] for s in json.loads(listed.stdout)}
+        assert {"dnfkit-lan-1", "dnfkit-lan-2", "liblsl-lan"} <= names, listed.stdout
+    inlet = Process("liblsl-inlet", [partner, "inlet", "--by", "name", "--value", "dnfkit-lan-1", "--samples", "600",
+                                     "--channels", "3", "--rate", "200", "--t0", "4000"], env)
+    processes.append(inlet)
+    inlet.finish(60)
+
+
+class Skip(Exception):
+    pass
+
+
+def alone_on_lo():
+    """In the network namespace this script made, with lo its only interface: the scenarios
+    that change interfaces run only there, never on the host."""
+    if os.environ.get("DNFKIT_LSL_NETNS") != "1":
+        return False
+    with open("/proc/net/dev") as f:  # this namespace's interfaces (/sys may be the host's)
+        interfaces = [line.split(":")[0].strip() for line in f.readlines()[2:]]
+    return interfaces == ["lo"]
+
+
+def loopback_only(peer, partner, env, processes, tool=None):
+    """What loopback only means: with an address of another interface on this host (a veth
+    in the namespace), dnfkit's default outlet takes no connection and answers no query
+    there, only on 127.0.0.1; with loopback_only = false it does both. Runs only in its own
+    network namespace."""
+    if not alone_on_lo():
+        raise Skip("loopback_only needs a network namespace of its own (root, unshare, ip)")
+    made = subprocess.run(["ip", "link", "add", "v0", "type", "veth", "peer", "name", "v1"], capture_output=True, text=True)
+    if made.returncode != 0:
+        raise Skip("no veth interface here: " + made.stderr.strip())
+    for cmd in (["ip", "addr", "add", "10.9.9.1/24", "dev", "v0"], ["ip", "link", "set", "v0", "up"], ["ip", "link", "set", "v1", "up"]):
+        subprocess.run(cmd, check=True)
+    other = "10.9.9.1"
+
+    def query(address, port, name):
+        s = socket.socket(socket.AF_INET, socket.SOCK_DGRAM)
+        s.bind(("0.0.0.0", 0))
+        s.settimeout(0.5)
+        s.sendto(f"LSL:shortinfo\r\nname='{name}'\r\n{s.getsockname()[1]} 99\r\n".encode(), (address, port))
+        try:
+            return s.recvfrom(65536)[0].startswith(b"99\r\n")
+        except socket.timeout:
+            return False
+        finally:
+            s.close()
+
+    def fullinfo(address, port):
+        try:
+            with socket.create_connection((address, port), timeout=2) as c:
+                c.sendall(b"LSL:fullinfo\r\n")
+                data = b""
+                while chunk := c.recv(65536):
+                    data += chunk
+                return data
+        except ConnectionRefusedError:
+            return None
+
+    for name, lan in (("dnfkit-lo", "0"), ("dnfkit-wide", "1")):
+        p = Process(name, [peer, "outlet", "--name", name, "--channels", "2", "--rate", "100", "--samples", "0",
+                           "--wait-inlets", "0", "--lan", lan, "--source-id", name], env)
+        processes.append(p)
+        ports = fields(p.wait_line("ready", 10))
+        data_port, service_port = int(ports["data_port"]), int(ports["service_port"])
+        for port in (16571, service_port):
+            assert query("127.0.0.1", port, name), f"{name}: no answer on 127.0.0.1:{port}"
+            assert query(other, port, name) == (lan == "1"), f"{name}: {other}:{port} answered: {lan == '0'}"
+        assert b"<name>" + name.encode() in fullinfo("127.0.0.1", data_port)
+        reached = fullinfo(other, data_port)
+        assert (reached is not None) == (lan == "1"), f"{name}: a connection to {other}:{data_port}: {reached is not None}"
+        log(f"{name}: {'reachable' if lan == '1' else 'not reachable'} on {other}, reachable on 127.0.0.1")
+        p.kill()
+
+
+NO_LIBLSL = {"loopback_only"}  # dnfkit's own sockets only: runs without ../shared
+
+SCENARIOS = {
+    "outlet_to_liblsl": outlet_to_liblsl,
+    "outlet_float32": lambda *a: outlet_to_liblsl(*a, fmt="float32", channels=4, rate=500, samples=1000),
+    "liblsl_to_inlet": liblsl_to_inlet,
+    "inlet_recovers": inlet_recovers,
+    "liblsl_recovers": liblsl_recovers,
+    "slow_inlet": slow_inlet,
+    "list_streams": list_streams,
+    "markers_one_process": markers_one_process,
+    "lan_multicast": lan_multicast,
+    "loopback_only": loopback_only,
+}
+
+
+def run_scenario(name, peer, partner, tool):
+    with tempfile.TemporaryDirectory(prefix="dnfkit-lsl-") as work:
+        cfg = os.path.join(work, "lsl_api.cfg")
+        with open(cfg, "w") as f:
+            f.write(LOOPBACK_CFG)
+        env = dict(os.environ, LSLAPICFG=cfg)
+        processes = []
+        try:
+            if name in ("list_streams", "lan_multicast", "loopback_only", "markers_one_process"):
+                SCENARIOS[name](peer, partner, env, processes, tool)
+            else:
+                SCENARIOS[name](peer, partner, env, processes)
+        except Skip as e:
+            print("skip:", e)
+            return SKIP
+        except AssertionError as e:
+            log("FAILED:", e)
+            for p in processes:
+                p.dump()
+            return 1
+        finally:
+            for p in processes:
+                p.kill(signal.SIGCONT)
+                p.kill()
+        for p in processes:
+            p.dump()
+        log("passed:", name)
+        return 0
+
+
+def can_unshare():
+    if os.geteuid() != 0 or not shutil.which("unshare") or not shutil.which("ip"):
+        return False
+    return subprocess.run(["unshare", "-n", "--", "ip", "link", "set", "lo", "up"],
+                          stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL).returncode == 0
+
+
+def main():
+    parser = argparse.ArgumentParser()
+    parser.add_argument("action", choices=["build", "run"])
+    parser.add_argument("scenario", nargs="?", choices=sorted(SCENARIOS))
+    parser.add_argument("--vendor", required=True)
+    parser.add_argument("--cache", required=True)
+    parser.add_argument("--partner-source", required=True)
+    parser.add_argument("--peer")
+    parser.add_argument("--tool", help="the dnfkit command line, for list_streams")
+    args = parser.parse_args()
+    tarball = os.path.join(args.vendor, TARBALL)
+    partner = None
+    if args.scenario not in NO_LIBLSL:
+        if not os.path.exists(tarball):
+            print(f"skip: {tarball} is missing (the liblsl interoperability tests need ../shared/vendor beside the project)")
+            return SKIP
+        partner = ensure_built(args.vendor, args.cache, args.partner_source)
+    if args.action == "build":
+        log("liblsl and the partner are built:", partner)
+        return 0
+    if args.scenario is None or args.peer is None:
+        parser.error("run needs a scenario and --peer")
+    if os.environ.get("DNFKIT_LSL_NETNS") != "1" and can_unshare():
+        # Alone on a loopback of its own: no other LSL program on the host sees it or is seen.
+        script = 'ip link set lo up && exec "$@"'
+        return subprocess.run(["unshare", "-n", "--", "sh", "-c", script, "sh", sys.executable, os.path.abspath(__file__)]
+                              + sys.argv[1:], env=dict(os.environ, DNFKIT_LSL_NETNS="1")).returncode
+    if os.environ.get("DNFKIT_LSL_NETNS") != "1":
+        log("no network namespace (needs root, unshare and ip): on the host's loopback")
+    return run_scenario(args.scenario, os.path.abspath(args.peer), partner, args.tool and os.path.abspath(args.tool))
+
+
+if __name__ == "__main__":
+    sys.exit(main())
