@@ -176,18 +176,40 @@ std::optional<std::string> cannot_create_in(const std::filesystem::path& folder)
   return std::nullopt;
 }
 
+// A file the daemon writes: absolute (the log and the status name it
+// wherever the daemon runs, e.g. systemd's WorkingDirectory), in a folder
+// that exists and takes new files.
+std::filesystem::path writable_path(const std::string& name, const std::filesystem::path& config_file,
+                                    const toml::node* at, const TomlReader& r, const std::string& key) {
+  std::filesystem::path path = name;
+  if (path.is_relative()) path = std::filesystem::absolute(config_file.parent_path() / path);
+  const auto folder = path.parent_path().empty() ? std::filesystem::path(".") : path.parent_path();
+  if (!std::filesystem::is_directory(folder)) r.fail(at, key, "the folder " + folder.string() + " does not exist");
+  if (const auto why = cannot_create_in(folder)) r.fail(at, key, "cannot create files in " + folder.string() + ": " + *why);
+  return path;
+}
+
 void read_record(const toml::table& t, const TomlReader& r, const std::filesystem::path& file, DaemonConfig& c) {
   const auto* rec = r.table(t, "", "record");
   if (!rec) return;
-  r.only(*rec, "record.", {"file"});
+  r.only(*rec, "record.", {"file", "chains"});
   note_positions(*rec, "record.", r, c);
   const auto f = r.string(*rec, "record.", "file");
-  if (!f || f->empty()) r.fail(rec, "record.file", "missing (a .bdf file to write)");
-  c.record = *f;
-  // Absolute, so that the log and the status name the file wherever the
-  // daemon runs (systemd's WorkingDirectory).
-  if (c.record.is_relative()) c.record = std::filesystem::absolute(file.parent_path() / c.record);
+  const auto chains = r.string(*rec, "record.", "chains");
+  if ((!f || f->empty()) && (!chains || chains->empty())) {
+    r.fail(rec, "record.file", "missing (a .bdf file to write, or chains = a file for the trained chains)");
+  }
+  if (chains) {
+    if (chains->empty()) r.fail(rec->get("chains"), "record.chains", "must name a file");
+    c.chains = writable_path(*chains, file, rec->get("chains"), r, "record.chains");
+    if (std::filesystem::is_directory(c.chains)) {
+      r.fail(rec->get("chains"), "record.chains", c.chains.string() + " is a directory (give a file name in it)");
+    }
+  }
+  if (!f) return;
   const auto* at = rec->get("file");
+  if (f->empty()) r.fail(at, "record.file", "must name a .bdf file");
+  c.record = writable_path(*f, file, at, r, "record.file");
   std::filesystem::path first;
   try {
     first = io::expand_recording_name(c.record, std::time(nullptr));
@@ -195,15 +217,8 @@ void read_record(const toml::table& t, const TomlReader& r, const std::filesyste
     r.fail(at, "record.file", e.what());
   }
   if (first.extension() != ".bdf") r.fail(at, "record.file", "must end in .bdf (BDF+, 24 bit)");
-  const auto folder = c.record.parent_path().empty() ? std::filesystem::path(".") : c.record.parent_path();
-  if (!std::filesystem::is_directory(folder)) {
-    r.fail(at, "record.file", "the folder " + folder.string() + " does not exist");
-  }
   if (std::filesystem::is_directory(first)) {
     r.fail(at, "record.file", first.string() + " is a directory (give a file name in it)");
-  }
-  if (const auto why = cannot_create_in(folder)) {
-    r.fail(at, "record.file", "cannot create files in " + folder.string() + ": " + *why);
   }
 }
 

@@ -59,6 +59,10 @@ struct DaemonConfig {
   /// The recording's name, or a pattern with the start time (%Y%m%d-%H%M%S,
   /// io::RecordingSession); empty: no recording.
   std::filesystem::path record;
+  /// [record] chains: every channel's chain with its whole running state,
+  /// written on SIGHUP and at shutdown, and continued from at start when the
+  /// file exists; empty: none.
+  std::filesystem::path chains;
   std::string stream_id;         ///< default: derived from the source and channel map
   /// "FILE:LINE" of each key given ("source.fs", "channel[0].signal", ...),
   /// for the problems found only once the source is open.

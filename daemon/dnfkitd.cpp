@@ -104,11 +104,13 @@ int run(const std::string& config_file, bool check_only) {
       server.stop();
     }
   });
-  server.run([&] {
-    std::fprintf(stderr, "dnfkitd: stopping\n");
-    acquisition.request_stop();
-    server.stop();
-  });
+  server.run(
+      [&] {
+        std::fprintf(stderr, "dnfkitd: stopping\n");
+        acquisition.request_stop();
+        server.stop();
+      },
+      [&] { (void)pipeline.save_chains("SIGHUP"); });
   acquisition.request_stop();
   acquisition.join();
   pipeline.stop();

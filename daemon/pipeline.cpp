@@ -5,6 +5,7 @@
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
+#include <filesystem>
 #include <limits>
 #include <stdexcept>
 
@@ -22,16 +23,29 @@ std::size_t find_channel(const std::vector<io::ChannelInfo>& channels, const std
   return pipeline::find_channel(labels, spec, config.where(key));
 }
 
-// Each configured channel as a chain of the bank, with the settings it
-// resolves to at the source's rate.
-std::vector<dnf::BankChannel> bank_channels(const DaemonConfig& config, const io::Source& source) {
+// The chains saved in [record] chains, one per configured channel, when
+// that file exists (a first run starts untrained and creates it).
+std::vector<pipeline::LabelledChain> saved_chains(const DaemonConfig& config, const io::Source& source) {
+  if (config.chains.empty() || !std::filesystem::exists(config.chains)) return {};
+  try {
+    return pipeline::load_chains_for(config.chains, config.channels, source.fs(), "the source");
+  } catch (const std::exception& e) {
+    throw std::runtime_error(config.where("record.chains") + ": " + e.what() +
+                             " (move the file away to start untrained)");
+  }
+}
+
+// Each configured channel as a chain of the bank: a saved chain's settings,
+// or those the channel resolves to at the source's rate.
+std::vector<dnf::BankChannel> bank_channels(const DaemonConfig& config, const io::Source& source,
+                                            std::span<const pipeline::LabelledChain> saved) {
   std::vector<dnf::BankChannel> channels;
   for (std::size_t i = 0; i < config.channels.size(); ++i) {
     const auto& spec = config.channels[i];
     const std::string key = "channel[" + std::to_string(i) + "]";
     pipeline::ChainConfig resolved;
     try {
-      resolved = spec.settings.resolve(source.fs(), spec.references.size());
+      resolved = saved.empty() ? spec.settings.resolve(source.fs(), spec.references.size()) : saved[i].chain.config();
     } catch (const std::exception& e) {
       throw std::runtime_error(config.where(key) + ": at the source's " + std::to_string(std::lround(source.fs())) +
                                " Hz: " + e.what());
@@ -45,9 +59,10 @@ std::vector<dnf::BankChannel> bank_channels(const DaemonConfig& config, const io
 
 // The bank over its threads: as configured, or (0) chosen by the bank
 // from the nets' work.
-dnf::CancellerBank make_bank(const DaemonConfig& config, const io::Source& source) {
+dnf::CancellerBank make_bank(const DaemonConfig& config, const io::Source& source,
+                             std::span<const pipeline::LabelledChain> saved) {
   return dnf::CancellerBank(
-      bank_channels(config, source), source.channels().size(),
+      bank_channels(config, source, saved), source.channels().size(),
       config.trigger.empty() ? std::nullopt
                              : std::optional(find_channel(source.channels(), config.trigger, config, "stream.trigger")),
       config.threads);
@@ -80,7 +95,25 @@ Pipeline::Pipeline(const DaemonConfig& config, io::Source& source, Log log)
       source_(source),
       log_(std::move(log)),
       realtime_priority_(realtime_priority_now()),
-      bank_(make_bank(config, source)) {
+      saved_(saved_chains(config, source)),
+      bank_(make_bank(config, source, saved_)) {
+  // A chain saved by dnfkitd goes on where it stopped; one saved by
+  // `dnfkit clean --save-chain` brings its trained weights.
+  for (std::size_t i = 0; i < saved_.size(); ++i) {
+    auto& chain = bank_.chain(i);
+    const auto& loaded = saved_[i].chain.canceller();
+    std::vector<dnf::CancellerState> states;
+    for (std::size_t b = 0; b < loaded.baselines().size(); ++b) states.push_back(loaded.baseline_state(b));
+    chain.restore(loaded.dnf(), states);
+    if (!saved_[i].running.empty()) chain.restore_running(saved_[i].running);
+  }
+  if (!saved_.empty()) {
+    log_("the chains continue from " + config.chains.string() +
+         (saved_[0].running.empty() ? " (trained weights, filters at rest)" : " (where they stopped)"));
+  } else if (!config.chains.empty()) {
+    log_("the chains start untrained; they are saved to " + config.chains.string() + " on SIGHUP and at shutdown");
+  }
+  saved_.clear();
   description_.id = config.stream_id;
   description_.fs = source.fs();
   description_.raw = source.channels();
@@ -132,8 +165,33 @@ void Pipeline::start() {
 }
 
 void Pipeline::stop() {
+  {
+    std::lock_guard lock(mutex_);
+    each_sink("stop", [](FrameSink& s) { s.stop(); });
+  }
+  if (!config_.chains.empty()) save_chains("at shutdown");
+}
+
+bool Pipeline::save_chains(std::string_view why) {
+  if (config_.chains.empty()) {
+    log_(std::string(why) + ": no chains to save ([record] chains is not set)");
+    return false;
+  }
   std::lock_guard lock(mutex_);
-  each_sink("stop", [](FrameSink& s) { s.stop(); });
+  std::vector<std::string> labels;
+  std::vector<const dnf::NoiseCanceller*> chains;
+  for (std::size_t i = 0; i < bank_.size(); ++i) {
+    labels.push_back(config_.channels[i].label);
+    chains.push_back(&bank_.chain(i));
+  }
+  try {
+    pipeline::save_chains(config_.chains, labels, chains, true);
+  } catch (const std::exception& e) {
+    log_(std::string(why) + ": the chains were not saved: " + e.what());
+    return false;
+  }
+  log_(std::string(why) + ": the chains saved to " + config_.chains.string());
+  return true;
 }
 
 // The cleaned values of one instant into frame_, in the stream's order.

@@ -20,6 +20,7 @@
 #include <memory>
 #include <mutex>
 #include <string>
+#include <string_view>
 #include <vector>
 
 #include <nlohmann/json.hpp>
@@ -27,6 +28,7 @@
 #include "config.hpp"
 #include "dnfkit/dnf/noise_canceller.hpp"
 #include "dnfkit/dsp/stats.hpp"
+#include "dnfkit/pipeline/channels.hpp"
 #include "dnfkit/io/source.hpp"
 #include "frame_sink.hpp"
 
@@ -49,8 +51,15 @@ class Pipeline final : public io::SourceListener {
   /// Starts every sink with the stream's description; what a sink's start
   /// throws goes to the caller.
   void start();
-  /// Stops every sink (the recording closes); after the source has stopped.
+  /// Stops every sink (the recording closes) and saves the chains
+  /// ([record] chains); after the source has stopped.
   void stop();
+  /// Writes every channel's chain with its whole running state to [record]
+  /// chains (atomically), from any thread; the frames wait meanwhile. A
+  /// chain continued from it goes on bit for bit. Returns false (logged,
+  /// `why` naming the occasion) when the file cannot be written; nothing
+  /// else stops.
+  bool save_chains(std::string_view why);
 
   void on_frame(const io::SourceFrame& frame) override;
   void on_gap(const io::SourceGap& gap) override;
@@ -84,6 +93,9 @@ class Pipeline final : public io::SourceListener {
   io::Source& source_;
   Log log_;
   int realtime_priority_;  // read on the thread that set it
+  /// The chains continued from ([record] chains, when the file exists);
+  /// emptied once the bank has their state.
+  std::vector<pipeline::LabelledChain> saved_;
   dnf::CancellerBank bank_;
   /// Per cleaned value of a frame: its chain and the chain's output.
   struct Streamed {

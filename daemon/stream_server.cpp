@@ -61,6 +61,9 @@ struct StreamServer::Impl {
   asio::io_context io;
   tcp::acceptor data_acceptor{io}, meta_acceptor{io};
   asio::signal_set signals{io, SIGINT, SIGTERM};
+  asio::signal_set hangup{io, SIGHUP};
+  std::function<void()> on_hangup;
+  void await_hangup();
   std::size_t queue_limit;
   std::atomic<std::uint64_t> dropped{0};
   std::uint64_t next_id = 1;
@@ -420,10 +423,20 @@ void StreamServer::publish_burst(std::uint64_t first, std::span<const double> va
   });
 }
 
-void StreamServer::run(std::function<void()> on_signal) {
+void StreamServer::Impl::await_hangup() {
+  hangup.async_wait([this](const boost::system::error_code& e, int) {
+    if (e) return;
+    if (on_hangup) on_hangup();
+    await_hangup();
+  });
+}
+
+void StreamServer::run(std::function<void()> on_signal, std::function<void()> on_hangup) {
   impl_->signals.async_wait([on_signal](const boost::system::error_code& e, int) {
     if (!e && on_signal) on_signal();
   });
+  impl_->on_hangup = std::move(on_hangup);
+  impl_->await_hangup();
   impl_->io.run();
 }
 
@@ -436,6 +449,7 @@ void StreamServer::stop() {
     impl_->data_acceptor.close(ignored);
     impl_->meta_acceptor.close(ignored);
     impl_->signals.cancel(ignored);
+    impl_->hangup.cancel(ignored);
     impl_->io.stop();
   });
 }

@@ -45,9 +45,10 @@ class StreamServer {
   /// produced at once (a gap): every client queues the whole burst on top of
   /// its bound, so that a fast client loses neither frames nor its link.
   void publish_burst(std::uint64_t first, std::span<const double> values);
-  /// Runs the server (and SIGINT/SIGTERM handling) until stop(); `on_signal`
-  /// is called on a signal.
-  void run(std::function<void()> on_signal);
+  /// Runs the server (and the signals' handling) until stop(): `on_signal`
+  /// is called on SIGINT or SIGTERM, `on_hangup` on every SIGHUP, on the
+  /// server's thread.
+  void run(std::function<void()> on_signal, std::function<void()> on_hangup = {});
   void stop();
   [[nodiscard]] std::vector<ClientStats> clients() const;
   [[nodiscard]] std::uint64_t frames_dropped() const noexcept;

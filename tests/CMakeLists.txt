@@ -171,6 +171,11 @@ elseif(DNFKIT_REFERENCE_PYTHON AND _dnfkit_reference_missing EQUAL 0)
     add_test(NAME dnfkitd_recording_safety
              COMMAND ${DNFKIT_REFERENCE_PYTHON} ${CMAKE_CURRENT_SOURCE_DIR}/daemon/recording_safety.py
                      $<TARGET_FILE:dnfkitd> $<TARGET_FILE:dnfkit> $<TARGET_FILE:attys-emulator>)
+    # Issue 24: [record] chains saved at shutdown and on SIGHUP, continued
+    # from at start, refused where they do not fit; about 15 s.
+    add_test(NAME dnfkitd_saved_chains
+             COMMAND ${DNFKIT_REFERENCE_PYTHON} ${CMAKE_CURRENT_SOURCE_DIR}/daemon/saved_chains.py
+                     $<TARGET_FILE:dnfkitd> $<TARGET_FILE:dnfkit>)
     # The soak and chaos benchmark's short version: 4 rounds, 2 kill -9, about 1 min.
     add_test(NAME dnfkitd_soak_short
              COMMAND ${DNFKIT_REFERENCE_PYTHON} ${CMAKE_CURRENT_SOURCE_DIR}/benchmarks/soak.py

@@ -212,22 +212,11 @@ class Progress {
 
 // The chain for one recording: loaded whole from a saved chain (the
 // settings given must agree with it), or built from the settings.
-void check_fits(const pipeline::Chain& chain, const std::string& file, double fs, std::size_t references) {
-  if (chain.config().canceller.fs != fs) {
-    throw std::runtime_error(file + ": the chain ran at " + dsp::format_number(chain.config().canceller.fs) +
-                             " Hz, the recording is at " + dsp::format_number(fs) + " Hz");
-  }
-  if (chain.config().canceller.dnf.references != references) {
-    throw std::runtime_error(file + ": the chain takes " + std::to_string(chain.config().canceller.dnf.references) +
-                             " reference(s), " + std::to_string(references) + " given");
-  }
-}
-
 pipeline::Chain make_chain(const CleanOptions& o, double fs, std::size_t references) {
   if (o.load_chain.empty()) return pipeline::Chain(o.settings.resolve(fs, references));
   auto chain = pipeline::Chain::load(o.load_chain);
   o.settings.check_matches(chain.config(), o.load_chain);
-  check_fits(chain, o.load_chain, fs, references);
+  pipeline::check_chain_fits(chain, o.load_chain, fs, references);
   return chain;
 }
 
@@ -239,14 +228,7 @@ std::vector<pipeline::Chain> make_chains(const CleanOptions& o, double fs) {
     for (const auto& spec : o.channels) chains.emplace_back(spec.settings.resolve(fs, spec.references.size()));
     return chains;
   }
-  auto loaded = pipeline::load_chains(o.load_chain);
-  for (const auto& spec : o.channels) {
-    const auto it = std::find_if(loaded.begin(), loaded.end(), [&](const auto& l) { return l.label == spec.label; });
-    if (it == loaded.end()) throw std::runtime_error(o.load_chain + ": no chain for the channel '" + spec.label + "'");
-    spec.settings.check_matches(it->chain.config(), o.load_chain + " [" + spec.label + "]");
-    check_fits(it->chain, o.load_chain + " [" + spec.label + "]", fs, spec.references.size());
-    chains.push_back(std::move(it->chain));
-  }
+  for (auto& loaded : pipeline::load_chains_for(o.load_chain, o.channels, fs)) chains.push_back(std::move(loaded.chain));
   return chains;
 }
 

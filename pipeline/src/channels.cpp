@@ -9,6 +9,7 @@
 #include <thread>
 
 #include "dnfkit/dnf/worker_pool.hpp"
+#include "dnfkit/dsp/format.hpp"
 #include "dnfkit/io/atomic_file.hpp"
 
 namespace dnfkit::pipeline {
@@ -182,6 +183,34 @@ std::vector<LabelledChain> load_chains(const std::filesystem::path& file) {
       loaded.running = values_of(hex->get(), reader, running, where + "state.running");
     }
     out.push_back(std::move(loaded));
+  }
+  return out;
+}
+
+void check_chain_fits(const Chain& chain, std::string_view where, double fs, std::size_t references,
+                      std::string_view input) {
+  const auto& c = chain.config().canceller;
+  if (c.fs != fs) {
+    throw std::runtime_error(std::string(where) + ": the chain ran at " + dsp::format_number(c.fs) + " Hz, " + std::string(input) +
+                             " is at " + dsp::format_number(fs) + " Hz");
+  }
+  if (c.dnf.references != references) {
+    throw std::runtime_error(std::string(where) + ": the chain takes " + std::to_string(c.dnf.references) +
+                             " reference(s), " + std::to_string(references) + " given");
+  }
+}
+
+std::vector<LabelledChain> load_chains_for(const std::filesystem::path& file, std::span<const ChannelSpec> specs,
+                                           double fs, std::string_view input) {
+  auto loaded = load_chains(file);
+  std::vector<LabelledChain> out;
+  for (const auto& spec : specs) {
+    const auto it = std::find_if(loaded.begin(), loaded.end(), [&](const auto& l) { return l.label == spec.label; });
+    if (it == loaded.end()) throw std::runtime_error(file.string() + ": no chain for the channel '" + spec.label + "'");
+    const std::string where = file.string() + " [" + spec.label + "]";
+    spec.settings.check_matches(it->chain.config(), where);
+    check_chain_fits(it->chain, where, fs, spec.references.size(), input);
+    out.push_back(std::move(*it));
   }
   return out;
 }

@@ -282,6 +282,111 @@ TEST(Pipeline, AFailingSinkStopsNoOther) {
 
 // The recording as a sink: rows are sample counters from the first lost
 // instant on, the chains clean the values the file stores, gaps are noted.
+// [record] chains: what a daemon saved at shutdown, a daemon started from
+// it continues bit for bit as if it had not stopped (a bridged gap and the
+// LMS baseline in the first part; the cut well past the warm-up).
+TEST(Pipeline, SavedChainsContinueBitForBit) {
+  const auto dir = std::filesystem::temp_directory_path() / ("dnfkit-daemon-chains-" + std::to_string(::getpid()));
+  std::filesystem::create_directories(dir);
+  auto c = config();
+  c.chains = dir / "chains.toml";
+  constexpr std::uint64_t cut = 1003, end = 2000;
+
+  Kept whole;
+  {
+    auto plain = config();
+    ScriptedSource source;
+    source.frames(0, 500);
+    source.gap(500, 10, "drop");
+    source.frames(510, end);
+    Pipeline pipeline(plain, source, keep_log);
+    pipeline.add_sink(std::make_unique<KeepingSink>(whole, "whole"));
+    pipeline.start();
+    source.run(pipeline, {});
+    pipeline.stop();
+  }
+  Kept first, second;
+  {
+    ScriptedSource source;
+    source.frames(0, 500);
+    source.gap(500, 10, "drop");
+    source.frames(510, cut);
+    Pipeline pipeline(c, source, keep_log);
+    pipeline.add_sink(std::make_unique<KeepingSink>(first, "first"));
+    pipeline.start();
+    source.run(pipeline, {});
+    pipeline.stop();  // saves
+  }
+  ASSERT_TRUE(std::filesystem::exists(c.chains));
+  {
+    ScriptedSource source;
+    source.frames(cut, end);
+    Pipeline pipeline(c, source, keep_log);
+    pipeline.add_sink(std::make_unique<KeepingSink>(second, "second"));
+    pipeline.start();
+    source.run(pipeline, {});
+    pipeline.stop();
+  }
+  ASSERT_EQ(whole.cleaned.size(), end - 10);
+  ASSERT_EQ(first.cleaned.size() + second.cleaned.size(), whole.cleaned.size());
+  for (std::size_t k = 0; k < first.cleaned.size(); ++k) ASSERT_EQ(first.cleaned[k], whole.cleaned[k]) << "frame " << k;
+  for (std::size_t k = 0; k < second.cleaned.size(); ++k) {
+    ASSERT_EQ(second.cleaned[k], whole.cleaned[first.cleaned.size() + k]) << "frame " << cut + k << " after the restart";
+  }
+  // The chain had learnt: an untrained one gives other values after the cut.
+  Kept fresh;
+  {
+    ScriptedSource source;
+    source.frames(cut, end);
+    Pipeline pipeline(config(), source, keep_log);
+    pipeline.add_sink(std::make_unique<KeepingSink>(fresh, "fresh"));
+    pipeline.start();
+    source.run(pipeline, {});
+  }
+  EXPECT_NE(fresh.cleaned, second.cleaned);
+  std::filesystem::remove_all(dir);
+}
+
+// A chains file that does not fit the configuration is an error at start
+// naming the key, the file, the channel and what differs.
+TEST(Pipeline, SavedChainsThatDoNotFitAreRefused) {
+  const auto dir = std::filesystem::temp_directory_path() / ("dnfkit-daemon-chains-bad-" + std::to_string(::getpid()));
+  std::filesystem::create_directories(dir);
+  auto c = config();
+  c.chains = dir / "chains.toml";
+  c.positions["record.chains"] = "test.toml:9";
+  {
+    ScriptedSource source;
+    source.frames(0, 100);
+    Pipeline pipeline(c, source, keep_log);
+    pipeline.start();
+    source.run(pipeline, {});
+    pipeline.stop();
+  }
+  ScriptedSource source;
+  auto other_taps = c;
+  other_taps.channels[0].settings = {};  // set() keeps the first value given
+  other_taps.channels[0].settings.set("dnf.taps", std::uint64_t{12}, "the test");
+  try {
+    Pipeline pipeline(other_taps, source, keep_log);
+    ADD_FAILURE() << "a chain of 10 taps continued with 12";
+  } catch (const std::runtime_error& e) {
+    const std::string what = e.what();
+    EXPECT_NE(what.find("test.toml:9: record.chains"), std::string::npos) << what;
+    EXPECT_NE(what.find("[Cz]"), std::string::npos) << what;
+    EXPECT_NE(what.find("taps"), std::string::npos) << what;
+  }
+  auto renamed = c;
+  renamed.channels[0].label = "Pz";
+  try {
+    Pipeline pipeline(renamed, source, keep_log);
+    ADD_FAILURE() << "a chain found for a channel it was not saved for";
+  } catch (const std::runtime_error& e) {
+    EXPECT_NE(std::string(e.what()).find("no chain for the channel 'Pz'"), std::string::npos) << e.what();
+  }
+  std::filesystem::remove_all(dir);
+}
+
 TEST(RecordingSink, RowsNotesAndStoredValues) {
   const auto dir = std::filesystem::temp_directory_path() / ("dnfkit-recording-sink-" + std::to_string(::getpid()));
   std::filesystem::remove_all(dir);

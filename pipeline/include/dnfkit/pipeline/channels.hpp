@@ -69,4 +69,15 @@ struct LabelledChain {
 /// The chains saved by save_chains (throws naming the file and key).
 std::vector<LabelledChain> load_chains(const std::filesystem::path& file);
 
+/// Throws std::runtime_error "`where`: ..." unless `chain` ran at `fs` with
+/// `references` references (`input` names what runs at fs).
+void check_chain_fits(const Chain& chain, std::string_view where, double fs, std::size_t references,
+                      std::string_view input = "the recording");
+/// The saved chain of every spec, in the specs' order: found by label in
+/// `file`, each spec's given settings agreeing with it
+/// (ChainSettings::check_matches), made at `fs` with the spec's number of
+/// references. Throws naming the file, the channel and what differs.
+std::vector<LabelledChain> load_chains_for(const std::filesystem::path& file, std::span<const ChannelSpec> specs,
+                                           double fs, std::string_view input = "the recording");
+
 }  // namespace dnfkit::pipeline
