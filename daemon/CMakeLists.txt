@@ -15,8 +15,8 @@ if(DNFKIT_BUILD_TOOLS)
   # The daemon's parts as a library of their own, for dnfkitd and its tests:
   # the configuration with its source types, the pipeline with its sinks
   # (frame_sink.hpp: a new sink is its file here), the stream server.
-  add_library(dnfkit_daemon STATIC admission.cpp config.cpp ${DNFKIT_DAEMON_SOURCE_TYPES} pipeline.cpp recording_sink.cpp
-                                   requests.cpp stream_server.cpp stream_sink.cpp)
+  add_library(dnfkit_daemon STATIC admission.cpp config.cpp ${DNFKIT_DAEMON_SOURCE_TYPES} lsl_sink.cpp pipeline.cpp
+                                   recording_sink.cpp requests.cpp stream_server.cpp stream_sink.cpp)
   target_include_directories(dnfkit_daemon PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
   target_link_libraries(dnfkit_daemon PUBLIC dnfkit::pipeline nlohmann_json::nlohmann_json Boost::headers
                                               Threads::Threads PRIVATE dnfkit_build_flags)

@@ -222,6 +222,40 @@ void read_record(const toml::table& t, const TomlReader& r, const std::filesyste
   }
 }
 
+void read_lsl(const toml::table& t, const TomlReader& r, const std::filesystem::path& file, DaemonConfig& c) {
+  const auto* l = r.table(t, "", "lsl");
+  if (!l) return;
+  r.only(*l, "lsl.", {"enabled", "name", "type", "source_id", "channel_format", "loopback_only", "config"});
+  note_positions(*l, "lsl.", r, c);
+  auto& s = c.lsl;
+  s.enabled = r.boolean(*l, "lsl.", "enabled").value_or(s.enabled);
+  // Inlets find the streams by these: an empty one matches nothing.
+  for (auto [key, value] : {std::pair{"name", &s.name}, std::pair{"type", &s.type}, std::pair{"source_id", &s.source_id}}) {
+    *value = r.string(*l, "lsl.", key).value_or(*value);
+    if (l->get(key) && value->empty()) r.fail(l->get(key), std::string("lsl.") + key, "must not be empty");
+  }
+  const auto format = r.string(*l, "lsl.", "channel_format").value_or("double64");
+  if (format == "double64") {
+    s.channel_format = io::lsl::ChannelFormat::double64;
+  } else if (format == "float32") {
+    s.channel_format = io::lsl::ChannelFormat::float32;
+  } else {
+    r.fail(l->get("channel_format"), "lsl.channel_format", "'" + format + "': expected \"double64\" or \"float32\"");
+  }
+  s.loopback_only = r.boolean(*l, "lsl.", "loopback_only").value_or(s.loopback_only);
+  if (const auto api = r.string(*l, "lsl.", "config")) {
+    if (api->empty()) r.fail(l->get("config"), "lsl.config", "must name an lsl_api.cfg");
+    s.api_file = *api;
+    if (s.api_file.is_relative()) s.api_file = file.parent_path() / s.api_file;
+    if (!std::filesystem::is_regular_file(s.api_file)) r.fail(l->get("config"), "lsl.config", s.api_file.string() + " does not exist");
+    try {
+      s.api = io::load_lsl_config(s.api_file);
+    } catch (const std::exception& e) {
+      r.fail(l->get("config"), "lsl.config", e.what());
+    }
+  }
+}
+
 // Stable across restarts: a hash of what the stream is.
 std::string derived_stream_id(const DaemonConfig& c) {
   std::string what = std::string(c.source_type->name) + "|" + c.source->identity();
@@ -252,7 +286,7 @@ std::string DaemonConfig::where(std::string_view key) const {
 DaemonConfig load_config(const std::filesystem::path& file) {
   const auto t = TomlReader::parse_file(file);
   const TomlReader r(file.string());
-  r.only(t, "", pipeline::with_chain_sections({"source", "channel", "processing", "stream", "record"}));
+  r.only(t, "", pipeline::with_chain_sections({"source", "channel", "processing", "stream", "record", "lsl"}));
   DaemonConfig c;
   c.file = file;
   read_source(t, r, file, c);
@@ -260,7 +294,9 @@ DaemonConfig load_config(const std::filesystem::path& file) {
   read_processing(t, r, c);
   read_stream(t, r, c);
   read_record(t, r, file, c);
+  read_lsl(t, r, file, c);
   if (c.stream_id.empty()) c.stream_id = derived_stream_id(c);
+  if (c.lsl.source_id.empty()) c.lsl.source_id = c.stream_id;
   return c;
 }
 

@@ -13,6 +13,8 @@
 #include <string_view>
 #include <vector>
 
+#include "dnfkit/io/lsl_config.hpp"
+#include "dnfkit/io/lsl_xml.hpp"
 #include "dnfkit/pipeline/channels.hpp"
 #include "source_types.hpp"
 
@@ -22,6 +24,25 @@ enum class SlowClientPolicy { drop_oldest, disconnect };
 
 /// One cleaned channel: what it is called and where its inputs come from.
 using ChannelSpec = pipeline::ChannelSpec;
+
+/// [lsl]: the streamed frames as a Lab Streaming Layer outlet, with a
+/// second outlet of markers (lsl_sink.hpp).
+struct LslSinkSettings {
+  bool enabled = false;
+  std::string name = "dnfkit";  ///< the markers' outlet: name + "-markers"
+  std::string type = "EEG";
+  /// Stable across restarts, so that inlets recover by themselves: the
+  /// stream id unless given (the markers': source_id + "-markers").
+  std::string source_id;
+  io::lsl::ChannelFormat channel_format = io::lsl::ChannelFormat::double64;  ///< or float32
+  /// Sockets on 127.0.0.1 only, as the TCP stream's default: other
+  /// machines neither find nor reach the outlets.
+  bool loopback_only = true;
+  /// [lsl] config: an lsl_api.cfg (ports, SessionID, the scope) read when
+  /// the configuration is; empty: liblsl's defaults.
+  std::filesystem::path api_file;
+  io::LslConfig api;
+};
 
 struct DaemonConfig {
   std::filesystem::path file;  ///< the configuration file itself
@@ -64,6 +85,7 @@ struct DaemonConfig {
   /// file exists; empty: none.
   std::filesystem::path chains;
   std::string stream_id;         ///< default: derived from the source and channel map
+  LslSinkSettings lsl;
   /// "FILE:LINE" of each key given ("source.fs", "channel[0].signal", ...),
   /// for the problems found only once the source is open.
   std::map<std::string, std::string, std::less<>> positions;

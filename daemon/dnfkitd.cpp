@@ -19,6 +19,7 @@
 
 #include "config.hpp"
 #include "dnfkit/dnf/kernels.hpp"
+#include "lsl_sink.hpp"
 #include "pipeline.hpp"
 #include "recording_sink.hpp"
 #include "stream_server.hpp"
@@ -52,10 +53,16 @@ void print_summary(const DaemonConfig& config, const Pipeline& pipeline) {
     for (const auto& r : c.references) refs += (refs.empty() ? "" : ", ") + r;
     std::printf(" %s = DNF(%s; %s)", c.label.c_str(), c.signal.c_str(), refs.c_str());
   }
-  std::printf("%s%s; %zu streamed value(s) per frame; stream on %s:%u (metadata %u)%s; recording %s\n",
+  std::string lsl = "off";
+  if (config.lsl.enabled) {
+    lsl = "outlets \"" + config.lsl.name + "\" and \"" + config.lsl.name + "-markers\" (source_id " + config.lsl.source_id +
+          ", " + (config.lsl.loopback_only ? "this machine only" : "the network") + ")";
+  }
+  std::printf("%s%s; %zu streamed value(s) per frame; stream on %s:%u (metadata %u)%s; recording %s; LSL %s\n",
               config.trigger.empty() ? "" : " + trigger ", config.trigger.c_str(), stream.frame_width(),
               config.address.c_str(), config.port, config.metadata_port,
-              config.counter ? ", with sample counters" : "", config.record.empty() ? "off" : config.record.c_str());
+              config.counter ? ", with sample counters" : "", config.record.empty() ? "off" : config.record.c_str(),
+              lsl.c_str());
   std::fflush(stdout);
 }
 
@@ -84,11 +91,13 @@ int run(const std::string& config_file, bool check_only) {
                 config.stream_id.c_str());
     return 0;
   }
-  // The sinks: the stream (its ports bound first, so that a taken port
-  // stops the daemon before a recording is opened), then the recording.
+  // The sinks: the stream and the LSL outlets ([lsl]) (their ports bound
+  // first, so that a taken port stops the daemon before a recording is
+  // opened), then the recording.
   StreamServer server(config, source->fs(), pipeline.description().frame_width(),
                       [&] { return stream_metadata(config, pipeline, server).dump(); });
   pipeline.add_sink(std::make_unique<StreamSink>(server, config.counter));
+  if (auto lsl = make_lsl_sink(config)) pipeline.add_sink(std::move(lsl));
   if (!config.record.empty()) pipeline.add_sink(std::make_unique<RecordingSink>(config.record, log_to_stderr));
   pipeline.start();
   print_summary(config, pipeline);

@@ -44,6 +44,10 @@ struct StreamDescription {
   /// channel its DNF output ("Cz"), then each baseline it computes
   /// ("Cz_lms"); full_scale 0.
   std::vector<io::ChannelInfo> cleaned;
+  /// Per cleaned value, what computes it: "signal", "reference", "output"
+  /// ("dnf" or the baseline's column) and "filter", the chain's settings as
+  /// the metadata reply gives them.
+  std::vector<nlohmann::json> cleaned_settings;
   /// The source channel streamed after the cleaned values ([stream] trigger).
   std::optional<io::ChannelInfo> trigger;
   /// Values per streamed frame: the cleaned ones and the trigger.
@@ -54,6 +58,9 @@ struct StreamDescription {
 struct SinkFrame {
   std::uint64_t sample = 0;  ///< the source's counter: 0, 1, 2, ... counting lost samples too
   std::chrono::steady_clock::time_point arrival;  ///< at the source, on the host's monotonic clock
+  /// The source's own time stamp on lsl::local_clock() seconds (an LSL
+  /// inlet's), 0 when it has none (io::SourceFrame::timestamp).
+  double timestamp = 0;
   /// The source's values as the chains cleaned them: as a recording stores
   /// them when a sink records (FrameSink::raw_quantiser), else as received.
   std::span<const double> raw;

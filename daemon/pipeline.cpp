@@ -81,6 +81,11 @@ nlohmann::json filter_metadata(const dnf::NoiseCanceller& chain) {
           {"arithmetic", chain.single_precision() ? "float" : "double"}};
 }
 
+// One reference as a name, as it always was; several as a list.
+nlohmann::json references_metadata(const ChannelSpec& spec) {
+  return spec.references.size() == 1 ? nlohmann::json(spec.references[0]) : nlohmann::json(spec.references);
+}
+
 // The SCHED_FIFO priority this thread runs at, 0 under the ordinary
 // scheduler (whoever set it: the configuration, chrt or systemd).
 int realtime_priority_now() {
@@ -122,10 +127,16 @@ Pipeline::Pipeline(const DaemonConfig& config, io::Source& source, Log log)
   for (std::size_t i = 0; i < bank_.size(); ++i) {
     const auto& spec = config.channels[i];
     const auto& chain = bank_.chain(i);
+    const auto settings = [&](const std::string& output) {
+      return nlohmann::json{{"signal", spec.signal}, {"reference", references_metadata(spec)}, {"output", output},
+                            {"filter", filter_metadata(chain)}};
+    };
     description_.cleaned.push_back({spec.label, spec.unit, 0.0});
+    description_.cleaned_settings.push_back(settings("dnf"));
     streamed_.push_back({i, dnf::NoiseCanceller::kDnf});
     for (std::size_t c = dnf::NoiseCanceller::kRemover + 1; c < chain.trigger_index(); ++c) {
       description_.cleaned.push_back({spec.label + "_" + chain.columns()[c], spec.unit, 0.0});
+      description_.cleaned_settings.push_back(settings(chain.columns()[c]));
       streamed_.push_back({i, c});
     }
   }
@@ -207,7 +218,7 @@ void Pipeline::on_frame(const io::SourceFrame& f) {
   for (std::size_t c = 0; c < raw_.size(); ++c) raw_[c] = quantiser_ ? quantiser_->quantise(c, f.values[c]) : f.values[c];
   fill_frame(bank_.process(raw_));
   last_sample_ = f.sample;
-  const SinkFrame frame{f.sample, f.arrival, raw_, frame_};
+  const SinkFrame frame{f.sample, f.arrival, f.timestamp, raw_, frame_};
   each_sink("frame", [&](FrameSink& s) { s.frame(frame); });
   if (f.sample % guard_check_interval_ == 0) note_guard_changes(f.sample);
   // From the frame's arrival at the source to its hand-over to the sinks:
@@ -316,9 +327,7 @@ nlohmann::json Pipeline::metadata() {
     j["channels"].push_back({{"label", description_.cleaned[k].label},
                              {"unit", description_.cleaned[k].unit},
                              {"signal", spec.signal},
-                             // One reference as a name, as it always was; several as a list.
-                             {"reference", spec.references.size() == 1 ? nlohmann::json(spec.references[0])
-                                                                       : nlohmann::json(spec.references)},
+                             {"reference", references_metadata(spec)},
                              {"filter", filter_metadata(bank_.chain(chain))}});
   }
   if (description_.trigger) j["channels"].push_back({{"label", description_.trigger->label}, {"unit", ""}, {"trigger", true}});

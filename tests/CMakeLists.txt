@@ -42,7 +42,7 @@ dnfkit_test(dnfkit_lsl_tests SOURCES io/test_lsl.cpp io/test_lsl_loopback.cpp LI
 dnfkit_test(dnfkit_lsl_no_allocation_tests SOURCES io/test_lsl_no_allocation.cpp LINK dnfkit::io)
 dnfkit_test(dnfkit_pipeline_tests SOURCES pipeline/test_pipeline.cpp LINK dnfkit::pipeline dnfkit::datasets)
 if(DNFKIT_BUILD_TOOLS)
-  dnfkit_test(dnfkit_daemon_tests SOURCES daemon/test_daemon_parts.cpp daemon/test_pipeline.cpp daemon/test_sources.cpp
+  dnfkit_test(dnfkit_daemon_tests SOURCES daemon/test_daemon_parts.cpp daemon/test_lsl_sink.cpp daemon/test_pipeline.cpp daemon/test_sources.cpp
     LINK dnfkit_daemon)
 endif()
 
@@ -82,6 +82,16 @@ if(DNFKIT_LSL_PYTHON)
       set_tests_properties(lsl_interop_${scenario} PROPERTIES RESOURCE_LOCK lsl_host_loopback)
     endif()
   endforeach()
+  if(DNFKIT_BUILD_TOOLS)
+    # dnfkitd's [lsl] outlets read by liblsl beside a TCP client of the same daemon.
+    add_test(NAME lsl_interop_daemon_outlet
+             COMMAND ${DNFKIT_LSL_PYTHON} ${CMAKE_CURRENT_SOURCE_DIR}/lsl/interop.py run daemon_outlet ${_dnfkit_lsl_args}
+                     --peer $<TARGET_FILE:dnfkit_lsl_peer> --daemon $<TARGET_FILE:dnfkitd>)
+    set_tests_properties(lsl_interop_daemon_outlet PROPERTIES SKIP_RETURN_CODE 77 FIXTURES_REQUIRED liblsl TIMEOUT 300)
+    if(NOT _dnfkit_lsl_netns)
+      set_tests_properties(lsl_interop_daemon_outlet PROPERTIES RESOURCE_LOCK lsl_host_loopback)
+    endif()
+  endif()
   # What "loopback only" means, with dnfkit's sockets alone (no liblsl, no ../shared).
   add_test(NAME lsl_loopback_only
            COMMAND ${DNFKIT_LSL_PYTHON} ${CMAKE_CURRENT_SOURCE_DIR}/lsl/interop.py run loopback_only ${_dnfkit_lsl_args}

@@ -15,22 +15,28 @@ tarball it prints why and exits 77 (ctest: skipped).
 
 Scenarios: outlet_to_liblsl, outlet_float32, liblsl_to_inlet, inlet_recovers,
 liblsl_recovers, slow_inlet, list_streams (with --tool, `dnfkit lsl list` too),
-markers_one_process, lan_multicast and loopback_only (in a network namespace only).
+markers_one_process, lan_multicast and loopback_only (in a network namespace only);
+daemon_outlet (with --daemon and --tool: dnfkitd's [lsl] outlets read by liblsl beside a TCP client).
 """
 
 import argparse
 import fcntl
+import json
 import hashlib
 import os
 import shutil
 import signal
 import socket
+import struct
 import subprocess
 import sys
 import tarfile
 import tempfile
 import threading
 import time
+
+sys.path.insert(0, os.path.join(os.path.dirname(os.path.abspath(__file__)), "..", "support"))
+from loopback import connect, free_ports  # noqa: E402
 
 TARBALL = "liblsl-1.16.2.tar.gz"
 SKIP = 77
@@ -409,6 +415,154 @@ def lan_multicast(peer, partner, env, processes, tool=None):
     inlet.finish(60)
 
 
+class TcpReader:
+    """A client of dnfkitd's TCP stream (../shared/docs/stream-protocol.md): the 32-byte
+    preamble, then frames of a uint64 sample counter and N float64, little endian."""
+
+    def __init__(self, port):
+        self.sock = connect(port)
+        self.sock.settimeout(0.2)
+        self.data = bytearray()
+        self.done = threading.Event()
+        self.thread = threading.Thread(target=self._read, daemon=True)
+        self.thread.start()
+
+    def _read(self):
+        while not self.done.is_set():
+            try:
+                chunk = self.sock.recv(1 << 16)
+            except socket.timeout:
+                continue
+            if not chunk:
+                break
+            self.data += chunk
+
+    def frames(self):
+        """(rate, [(counter, values as 8-byte strings)]) once stopped."""
+        self.done.set()
+        self.thread.join()
+        self.sock.close()
+        version, little = struct.unpack(">II", self.data[:8])
+        rate, n, chunk = struct.unpack("<III", self.data[8:20])
+        assert (version, little, chunk) == (1, 1, 1), (version, little, chunk)
+        size = 8 + 8 * n
+        body = self.data[32:]
+        frames = []
+        for i in range(len(body) // size):
+            frame = body[i * size:(i + 1) * size]
+            frames.append((struct.unpack("<Q", frame[:8])[0], tuple(bytes(frame[8 + 8 * k:16 + 8 * k]) for k in range(n))))
+        return rate, frames
+
+
+def exact(hex_float):
+    """The 8 bytes of a double printed with C's %a, as the TCP stream sends them."""
+    return struct.pack("<d", float.fromhex(hex_float))
+
+
+def daemon_outlet(peer, partner, env, processes, tool=None, daemon=None):
+    """dnfkitd replaying a simulated file in real time with [lsl] enabled: a liblsl inlet
+    resolves the outlet "dnfkit" by name and finds in its fullinfo the TCP stream's channels
+    (labels, units, types, the DNF settings), its rate and its stream id as source_id; the
+    values it reads equal bit for bit what a TCP client of the same daemon gets for the same
+    sample instants; its timestamps rise by 1/fs on average; and a liblsl inlet of
+    "dnfkit-markers" gets a marker for each rise of the streamed trigger, stamped as that
+    data sample."""
+    if not daemon or not tool:
+        raise Skip("daemon_outlet needs --daemon (dnfkitd) and --tool (dnfkit)")
+    work = os.path.dirname(env["LSLAPICFG"])
+    table = os.path.join(work, "x.tsv")
+    subprocess.run([tool, "sim", "-o", table, "--seconds", "20"], check=True, capture_output=True, timeout=60)
+    # A trigger every second (the simulation's come every 7-13 s), so that a few
+    # seconds of markers hold some: column 4, "trigger".
+    with open(table) as f:
+        lines = f.read().splitlines()
+    header = lines[0].split("\t")
+    column = header.index("trigger")
+    for i in range(1, len(lines)):
+        cells = lines[i].split("\t")
+        cells[column] = "1" if (i - 1) % 250 == 125 else "0"
+        lines[i] = "\t".join(cells)
+    with open(table, "w") as f:
+        f.write("\n".join(lines) + "\n")
+    port, meta = free_ports(2)
+    config = os.path.join(work, "d.toml")
+    with open(config, "w") as f:
+        f.write(f'[source]\ntype = "replay"\nfile = "{table}"\nfs = 250\nreal_time = true\n'
+                '[[channel]]\nlabel = "Cz"\nsignal = "inner"\nreference = "outer"\n'
+                f'[stream]\nport = {port}\nmetadata_port = {meta}\ncounter = true\ntrigger = "trigger"\n'
+                f'[lsl]\nenabled = true\nconfig = "{env["LSLAPICFG"]}"\n')
+    d = Process("dnfkitd", [daemon, "--config", config], env)
+    processes.append(d)
+    summary = d.wait_line("dnfkitd ", 10)
+    assert 'LSL outlets "dnfkit" and "dnfkit-markers"' in summary, summary
+    tcp = TcpReader(port)
+    samples = 750  # 3 s
+    data = Process("liblsl-record", [partner, "record", "--by", "name", "--value", "dnfkit", "--samples", str(samples)], env)
+    markers = Process("liblsl-markers", [partner, "strings", "--by", "name", "--value", "dnfkit-markers", "--count", "3",
+                                         "--seconds", "8"], env)
+    processes += [data, markers]
+    data.finish(40)
+    markers.finish(40)
+    time.sleep(0.3)  # the TCP client has the last samples too
+    m = connect(meta)
+    m.sendall(b'{"request": "metadata"}\n')
+    metadata = json.loads(m.makefile().readline())
+    m.close()
+    rate, frames = tcp.frames()
+    d.kill(signal.SIGTERM)
+
+    info = fields(data.wait_line("info name=", 1))
+    assert info["name"] == "dnfkit" and info["type"] == "EEG" and info["format"] == "double64", info
+    assert float(info["rate"]) == 250.0 and rate == 250, (info, rate)
+    assert info["source_id"] == metadata["stream_id"] and info["manufacturer"] == "dnfkit", (info, metadata["stream_id"])
+    assert int(info["channels"]) == 2, info
+    with data.cond:
+        channels = [fields(l) for l in data.lines if l.startswith("channel ")]
+        lsl = [l.split()[1:] for l in data.lines if l.startswith("sample ")]
+    assert [c["label"] for c in channels] == [c["label"] for c in metadata["channels"]] == ["Cz", "trigger"], channels
+    assert [c["unit"] for c in channels] == ["volts", ""] and [c["type"] for c in channels] == ["EEG", "Trigger"], channels
+    filt = metadata["channels"][0]["filter"]
+    cz = channels[0]
+    assert cz["dnf_signal"] == "inner" and cz["dnf_reference"] == "outer" and cz["dnf_output"] == "dnf", cz
+    assert int(cz["dnf_taps"]) == filt["taps"] and float(cz["dnf_learning_rate"]) == filt["learning_rate"], (cz, filt)
+    assert "dnf_taps" not in channels[1], channels[1]
+    log("fullinfo:", info, channels)
+
+    # The same sample instants: where the whole LSL sequence lies in the TCP one (once).
+    assert len(lsl) == samples, len(lsl)
+    stamps = [float.fromhex(s[0]) for s in lsl]
+    values = [tuple(exact(v) for v in s[1:]) for s in lsl]
+    tcp_values = [f[1] for f in frames]
+    starts = [j for j in range(len(tcp_values) - samples + 1) if tcp_values[j] == values[0]
+              and tcp_values[j:j + samples] == values]
+    assert len(starts) == 1, f"the LSL samples lie {len(starts)} times in the {len(frames)} TCP frames"
+    first = frames[starts[0]][0]
+    log(f"{samples} LSL samples equal bit for bit the TCP frames of sample counters {first}..{first + samples - 1}")
+
+    steps = [b - a for a, b in zip(stamps, stamps[1:])]
+    assert all(s > 0 for s in steps), "timestamps do not increase"
+    mean = (stamps[-1] - stamps[0]) / (samples - 1)
+    median = sorted(steps)[len(steps) // 2]
+    assert abs(mean - 1 / 250) < 0.05 / 250 and abs(median - 1 / 250) < 0.25 / 250, (mean, median)
+    now = time.clock_gettime(time.CLOCK_MONOTONIC)
+    assert 0 < now - stamps[-1] < 10, (now, stamps[-1])  # lsl_local_clock: CLOCK_MONOTONIC seconds
+    log(f"timestamps: mean step {mean * 1e3:.4f} ms, median {median * 1e3:.4f} ms")
+
+    # Markers: those inside the data's window stand on a rise of the streamed trigger.
+    with markers.cond:
+        got = [l.split(" ", 2)[1:] for l in markers.lines if l.startswith("marker ")]
+    assert got, "no marker in 8 s with a trigger every second"
+    rises = {stamps[i] for i in range(1, samples) if values[i][1] != exact("0x0p+0") and values[i - 1][1] == exact("0x0p+0")}
+    inside = [(float.fromhex(ts), text) for ts, text in got if stamps[0] < float.fromhex(ts) <= stamps[-1]]
+    assert all(text == "trigger 1" for _, text in got), got
+    assert all(ts in rises for ts, _ in inside), (inside, sorted(rises))
+    assert inside or not rises, (got, sorted(rises))
+    log(f"markers: {got}; {len(inside)} of them inside the data's window, on its {len(rises)} trigger rises")
+    lsl_counters = metadata["counters"]["lsl"]
+    assert lsl_counters["name"] == "dnfkit" and lsl_counters["pushed"] >= samples, lsl_counters
+    log("status:", lsl_counters)
+
+
 class Skip(Exception):
     pass
 
@@ -489,10 +643,11 @@ SCENARIOS = {
     "markers_one_process": markers_one_process,
     "lan_multicast": lan_multicast,
     "loopback_only": loopback_only,
+    "daemon_outlet": daemon_outlet,
 }
 
 
-def run_scenario(name, peer, partner, tool):
+def run_scenario(name, peer, partner, tool, daemon):
     with tempfile.TemporaryDirectory(prefix="dnfkit-lsl-") as work:
         cfg = os.path.join(work, "lsl_api.cfg")
         with open(cfg, "w") as f:
@@ -500,7 +655,9 @@ def run_scenario(name, peer, partner, tool):
         env = dict(os.environ, LSLAPICFG=cfg)
         processes = []
         try:
-            if name in ("list_streams", "lan_multicast", "loopback_only", "markers_one_process"):
+            if name == "daemon_outlet":
+                SCENARIOS[name](peer, partner, env, processes, tool, daemon)
+            elif name in ("list_streams", "lan_multicast", "loopback_only", "markers_one_process"):
                 SCENARIOS[name](peer, partner, env, processes, tool)
             else:
                 SCENARIOS[name](peer, partner, env, processes)
@@ -537,7 +694,8 @@ def main():
     parser.add_argument("--cache", required=True)
     parser.add_argument("--partner-source", required=True)
     parser.add_argument("--peer")
-    parser.add_argument("--tool", help="the dnfkit command line, for list_streams")
+    parser.add_argument("--tool", help="the dnfkit command line, for list_streams and daemon_outlet")
+    parser.add_argument("--daemon", help="dnfkitd, for daemon_outlet")
     args = parser.parse_args()
     tarball = os.path.join(args.vendor, TARBALL)
     partner = None
@@ -558,7 +716,8 @@ def main():
                               + sys.argv[1:], env=dict(os.environ, DNFKIT_LSL_NETNS="1")).returncode
     if os.environ.get("DNFKIT_LSL_NETNS") != "1":
         log("no network namespace (needs root, unshare and ip): on the host's loopback")
-    return run_scenario(args.scenario, os.path.abspath(args.peer), partner, args.tool and os.path.abspath(args.tool))
+    return run_scenario(args.scenario, os.path.abspath(args.peer), partner, args.tool and os.path.abspath(args.tool),
+                        args.daemon and os.path.abspath(args.daemon))
 
 
 if __name__ == "__main__":

@@ -11,6 +11,9 @@
 //   partner list [--wait S]              (the streams resolve_streams finds)
 //   partner markers --by name --value V --count N --rate R --t0 T   (a Markers stream's strings)
 //   partner latency --by name --value V --samples N   (push-to-pull latency p50/p99/max)
+//   partner record --by name --value V --samples N    (the fullinfo's channels, then each sample:
+//       "sample TS V1 V2 ..." in C's %a, exact; for dnfkitd's outlet, checked by the driver)
+//   partner strings --by name --value V --count N --seconds S   (a Markers stream: "marker TS TEXT")
 
 #include <lsl_cpp.h>
 
@@ -211,6 +214,82 @@ int run_latency(const Options& o) {
   return 0;
 }
 
+// A stream as a recorder sees it, printed for the driver to check: the
+// fullinfo's header and channels (label, unit, type, the <dnf> settings),
+// the time correction, then every sample with its timestamp, exactly.
+int run_record(const Options& o) {
+  const auto info = resolve(o);
+  lsl::stream_inlet inlet(info, 360, 0, true);
+  auto full = inlet.info(10.0);  // desc() is not const in liblsl
+  const char* formats[] = {"undefined", "float32", "double64", "string", "int32", "int16", "int8", "int64"};
+  const int format = static_cast<int>(full.channel_format());
+  char text[400];
+  std::snprintf(text, sizeof text, "info name=%s type=%s channels=%d rate=%.17g format=%s source_id=%s manufacturer=%s",
+                full.name().c_str(), full.type().c_str(), full.channel_count(), full.nominal_srate(),
+                format >= 0 && format < 8 ? formats[format] : "?", full.source_id().c_str(),
+                full.desc().child_value("manufacturer"));
+  say(text);
+  auto ch = full.desc().child("channels").child("channel");
+  for (int k = 0; k < full.channel_count(); ++k, ch = ch.next_sibling("channel")) {
+    std::string line = "channel index=" + std::to_string(k) + " label=" + ch.child_value("label") +
+                       " unit=" + ch.child_value("unit") + " type=" + ch.child_value("type");
+    for (auto setting = ch.child("dnf").first_child(); !setting.empty(); setting = setting.next_sibling()) {
+      line += std::string(" dnf_") + setting.name() + "=" + setting.child_value();
+    }
+    say(line);
+  }
+  inlet.open_stream(10.0);
+  say("ready uid=" + full.uid());
+  double remote = 0, uncertainty = 0;
+  const double correction = inlet.time_correction(&remote, &uncertainty, 10.0);
+  std::snprintf(text, sizeof text, "info time_correction=%.9f uncertainty=%.9f", correction, uncertainty);
+  say(text);
+  if (!std::isfinite(correction) || std::abs(correction) > 0.01 || !(uncertainty >= 0) || uncertainty > 0.1) {
+    throw std::runtime_error("time_correction " + std::to_string(correction) + " +- " + std::to_string(uncertainty) + " on one host");
+  }
+  const auto samples = static_cast<std::uint64_t>(o.number("samples", 1000));
+  std::vector<double> sample(static_cast<std::size_t>(full.channel_count()));
+  for (std::uint64_t k = 0; k < samples; ++k) {
+    const double ts = inlet.pull_sample(sample, 20.0);
+    if (ts == 0.0) throw std::runtime_error("no sample within 20 s after " + std::to_string(k));
+    std::string line = "sample";
+    std::snprintf(text, sizeof text, " %a", ts);
+    line += text;
+    for (const double v : sample) {
+      std::snprintf(text, sizeof text, " %a", v);
+      line += text;
+    }
+    say(line);
+  }
+  say("ok");
+  return 0;
+}
+
+// A Markers stream's strings with their timestamps, as they come.
+int run_strings(const Options& o) {
+  const auto info = resolve(o);
+  if (info.channel_format() != lsl::cf_string || info.type() != "Markers" || info.nominal_srate() != lsl::IRREGULAR_RATE ||
+      info.channel_count() != 1) {
+    throw std::runtime_error("not a Markers stream of one string channel at an irregular rate");
+  }
+  lsl::stream_inlet inlet(info);
+  inlet.open_stream(10.0);
+  say("ready source_id=" + info.source_id());
+  const auto count = static_cast<std::uint64_t>(o.number("count", 1));
+  const auto end = Clock::now() + std::chrono::duration_cast<Clock::duration>(std::chrono::duration<double>(o.number("seconds", 10)));
+  std::vector<std::string> marker(1);
+  char text[64];
+  for (std::uint64_t k = 0; k < count && Clock::now() < end;) {
+    const double ts = inlet.pull_sample(marker, 0.2);
+    if (ts == 0.0) continue;
+    std::snprintf(text, sizeof text, "marker %a ", ts);
+    say(text + marker[0]);
+    ++k;
+  }
+  say("ok");
+  return 0;
+}
+
 int run_stall(const Options& o) {
   lsl::stream_inlet inlet(resolve(o), 360, 0, true);
   inlet.open_stream(10.0);
@@ -280,6 +359,8 @@ int main(int argc, char** argv) {
     if (mode == "list") return run_list(o);
     if (mode == "markers") return run_markers(o);
     if (mode == "latency") return run_latency(o);
+    if (mode == "record") return run_record(o);
+    if (mode == "strings") return run_strings(o);
     return 2;
   } catch (const std::exception& e) {
     say(std::string("fail ") + e.what());

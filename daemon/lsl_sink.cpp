@@ -1,0 +1,154 @@
+#include "lsl_sink.hpp"
+
+#include <cmath>
+#include <cstdio>
+#include <stdexcept>
+
+#include "dnfkit/io/live_recorder.hpp"
+#include "dnfkit/io/lsl_protocol.hpp"
+
+namespace dnfkit::daemon {
+namespace {
+
+using io::lsl::XmlNode;
+
+// A metadata value as an element's text: strings as they are, numbers as
+// the metadata reply writes them, lists comma-separated.
+std::string text_of(const nlohmann::json& value) {
+  if (value.is_string()) return value.get<std::string>();
+  if (value.is_array()) {
+    std::string text;
+    for (const auto& item : value) text += (text.empty() ? "" : ",") + text_of(item);
+    return text;
+  }
+  return value.dump();
+}
+
+XmlNode text_element(std::string name, std::string text) {
+  XmlNode node{.name = std::move(name)};
+  if (!text.empty()) node.children.push_back(XmlNode{.text = std::move(text)});
+  return node;
+}
+
+// <dnf>: what computes a cleaned value (signal, reference, output) and the
+// chain's settings, one element each, as the metadata reply names them.
+XmlNode dnf_element(const nlohmann::json& settings) {
+  XmlNode dnf{.name = "dnf"};
+  for (const auto& [key, value] : settings.items()) {
+    if (key == "filter") continue;
+    dnf.children.push_back(text_element(key, text_of(value)));
+  }
+  if (const auto filter = settings.find("filter"); filter != settings.end()) {
+    for (const auto& [key, value] : filter->items()) dnf.children.push_back(text_element(key, text_of(value)));
+  }
+  return dnf;
+}
+
+}  // namespace
+
+std::string lsl_unit(std::string_view unit) {
+  if (unit == "V") return "volts";
+  if (unit == "mV") return "millivolts";
+  if (unit == "uV" || unit == "\u00b5V") return "microvolts";
+  if (unit == "nV") return "nanovolts";
+  return std::string(unit);
+}
+
+io::LslOutletConfig lsl_outlet_config(const LslSinkSettings& settings, const StreamDescription& stream) {
+  io::LslOutletConfig c;
+  c.name = settings.name;
+  c.type = settings.type;
+  c.channel_format = settings.channel_format;
+  c.nominal_srate = stream.fs;
+  c.source_id = settings.source_id;
+  c.lsl = settings.api;
+  c.loopback_only = settings.loopback_only;
+  for (std::size_t k = 0; k < stream.cleaned.size(); ++k) {
+    io::LslChannel ch{.label = stream.cleaned[k].label, .unit = lsl_unit(stream.cleaned[k].unit), .type = "EEG"};
+    if (k < stream.cleaned_settings.size()) ch.extra.push_back(dnf_element(stream.cleaned_settings[k]));
+    c.channels.push_back(std::move(ch));
+  }
+  if (stream.trigger) c.channels.push_back({.label = stream.trigger->label, .unit = lsl_unit(stream.trigger->unit), .type = "Trigger"});
+  c.desc.push_back(text_element("manufacturer", "dnfkit"));
+  c.desc.push_back(text_element("stream_id", stream.id));
+  return c;
+}
+
+LslSink::LslSink(LslSinkSettings settings) : settings_(std::move(settings)) {}
+
+void LslSink::start(const StreamDescription& stream) {
+  fs_ = stream.fs;
+  width_ = stream.frame_width();
+  has_trigger_ = stream.trigger.has_value();
+  data_ = std::make_unique<io::LslOutlet>(lsl_outlet_config(settings_, stream));
+  auto markers = io::LslOutletConfig::markers(settings_.name + "-markers", settings_.source_id + "-markers");
+  markers.lsl = settings_.api;
+  markers.loopback_only = settings_.loopback_only;
+  markers.desc.push_back(text_element("manufacturer", "dnfkit"));
+  markers.desc.push_back(text_element("stream_id", stream.id));
+  markers_ = std::make_unique<io::LslOutlet>(std::move(markers));
+}
+
+double LslSink::stamp_of(std::uint64_t sample) const {
+  if (!last_sample_) return io::lsl::local_clock();  // nothing to count from: now
+  const double steps = sample >= *last_sample_ ? static_cast<double>(sample - *last_sample_)
+                                               : -static_cast<double>(*last_sample_ - sample);
+  return last_stamp_ + steps / fs_;
+}
+
+void LslSink::push_marker(const std::string& text, double timestamp) { markers_->push_marker(text, timestamp); }
+
+void LslSink::push_frame(std::span<const double> values, double stamp) {
+  data_->push(values, stamp);
+  if (!has_trigger_) return;
+  const double trigger = values.back();
+  // A change to a non-zero value is an event; its end (back to 0) is not.
+  if (trigger != 0.0 && !std::isnan(trigger) && trigger != trigger_) {
+    char text[48];
+    std::snprintf(text, sizeof text, "trigger %.17g", trigger);
+    push_marker(text, stamp);
+  }
+  trigger_ = trigger;
+}
+
+void LslSink::frame(const SinkFrame& f) {
+  const double stamp = f.timestamp != 0.0 ? f.timestamp : io::lsl::to_local_clock(f.arrival);
+  push_frame(f.cleaned, stamp);
+  last_sample_ = f.sample;
+  last_stamp_ = stamp;
+}
+
+void LslSink::gap(const SinkGap& g) {
+  push_marker(io::gap_annotation(g.count, std::string(g.reason), g.bridged), stamp_of(g.first));
+  if (!g.bridged || g.frames.empty()) return;
+  // Bridged frames exist only after a frame (the pipeline bridges nothing
+  // before the first sample), so last_sample_ is set. The streamed trigger
+  // is the chains' (delayed with the output), so it may rise in them too.
+  for (std::uint64_t k = 0; k < g.count; ++k) push_frame(g.frames.subspan(k * width_, width_), stamp_of(g.first + k));
+  last_stamp_ = stamp_of(g.first + g.count - 1);
+  last_sample_ = g.first + g.count - 1;
+}
+
+void LslSink::note(std::uint64_t sample, const std::string& text) { push_marker(text, stamp_of(sample)); }
+
+void LslSink::status(nlohmann::json& counters) const {
+  if (!data_) return;
+  const auto d = data_->counters();
+  const auto m = markers_->counters();
+  counters["lsl"] = {{"name", settings_.name},
+                     {"source_id", settings_.source_id},
+                     {"inlets", data_->inlets().size()},
+                     {"pushed", d.pushed},
+                     {"dropped", d.samples_dropped},
+                     {"markers", {{"name", settings_.name + "-markers"},
+                                  {"inlets", markers_->inlets().size()},
+                                  {"pushed", m.pushed},
+                                  {"dropped", m.samples_dropped}}}};
+}
+
+std::unique_ptr<FrameSink> make_lsl_sink(const DaemonConfig& config) {
+  if (!config.lsl.enabled) return nullptr;
+  return std::make_unique<LslSink>(config.lsl);
+}
+
+}  // namespace dnfkit::daemon

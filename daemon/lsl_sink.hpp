@@ -1,0 +1,81 @@
+#pragma once
+// The streamed frames as a Lab Streaming Layer outlet ([lsl], issue 25), so
+// that LabRecorder, OpenViBE, MNE-LSL, ... read the cleaned stream:
+//
+//  - the data outlet: the TCP stream's values in its order (each cleaned
+//    value, then the trigger), at the nominal rate fs, double64 or float32;
+//    desc/channels gives each channel's label, unit (LSL's spelling:
+//    "volts", "microvolts"), type ("EEG", "Trigger") and, for the cleaned
+//    ones, <dnf> with the settings of the chain that computes it;
+//  - the markers outlet (type "Markers", name + "-markers", source_id +
+//    "-markers"): "trigger V" when the trigger changes to a non-zero V, the
+//    gaps as the recording annotates them ("gap N samples (REASON),
+//    bridged"), and the do-no-harm guard's notes.
+//
+// Timestamps are lsl::local_clock() seconds (CLOCK_MONOTONIC, liblsl's
+// clock): the source's own when it has one (an LSL inlet), else the
+// frame's arrival at the source. A bridged gap's frames go out too, one per
+// lost instant, stamped at 1/fs steps after the last frame, so that an
+// inlet gets one sample per sample instant as a TCP client does; a
+// restarted gap sends no frames (the timestamps jump, and a marker says
+// why), as the TCP stream with sample counters.
+//
+// LslOutlet::push never waits for an inlet: a slow inlet loses its oldest
+// samples (counted under "dropped"), the daemon goes on.
+
+#include <memory>
+#include <optional>
+#include <vector>
+
+#include "config.hpp"
+#include "dnfkit/io/lsl_outlet.hpp"
+#include "frame_sink.hpp"
+
+namespace dnfkit::daemon {
+
+class LslSink final : public FrameSink {
+ public:
+  explicit LslSink(LslSinkSettings settings);
+
+  [[nodiscard]] std::string_view name() const override { return "lsl"; }
+  /// Builds both outlets (binds their sockets); throws when it cannot.
+  void start(const StreamDescription& stream) override;
+  void frame(const SinkFrame& frame) override;
+  void gap(const SinkGap& gap) override;
+  void note(std::uint64_t sample, const std::string& text) override;
+  /// Adds "lsl": the outlets' names, inlets connected, samples pushed and
+  /// dropped (over all inlets), markers pushed.
+  void status(nlohmann::json& counters) const override;
+
+  /// The outlets' descriptions, for the tests (valid after start()).
+  [[nodiscard]] const io::LslOutlet& data() const { return *data_; }
+  [[nodiscard]] const io::LslOutlet& markers() const { return *markers_; }
+
+ private:
+  // Stamp of sample `sample`, counted from the last frame's.
+  [[nodiscard]] double stamp_of(std::uint64_t sample) const;
+  void push_marker(const std::string& text, double timestamp);
+  // One streamed frame, and its trigger's marker when it rises.
+  void push_frame(std::span<const double> values, double stamp);
+
+  LslSinkSettings settings_;
+  double fs_ = 0;
+  std::size_t width_ = 0;
+  bool has_trigger_ = false;
+  std::unique_ptr<io::LslOutlet> data_, markers_;
+  // The last frame's counter and stamp: gaps and notes are stamped from it.
+  std::optional<std::uint64_t> last_sample_;
+  double last_stamp_ = 0;
+  double trigger_ = 0;  // the last frame's trigger value
+};
+
+/// The outlet's configuration for `stream`: channels, units, types, desc.
+io::LslOutletConfig lsl_outlet_config(const LslSinkSettings& settings, const StreamDescription& stream);
+
+/// LSL's spelling of a unit ("V" -> "volts", "uV" -> "microvolts"); others as given.
+std::string lsl_unit(std::string_view unit);
+
+/// The [lsl] outlet, or nothing when [lsl] enabled is not true.
+std::unique_ptr<FrameSink> make_lsl_sink(const DaemonConfig& config);
+
+}  // namespace dnfkit::daemon

@@ -1,0 +1,334 @@
+// The daemon's LSL outlet ([lsl], daemon/lsl_sink.hpp): its configuration
+// (defaults, errors naming FILE:LINE: lsl.KEY), the outlet's description
+// built from the pipeline's stream, and the sink read back by dnfkit's own
+// inlet on loopback (ports of their own, 28571..): every frame and a
+// bridged gap's frames, bit for bit, stamped from the arrivals at 1/fs
+// steps across the gap; the markers counted. Against the real liblsl:
+// tests/lsl/interop.py, scenario daemon_outlet.
+
+#include <gtest/gtest.h>
+#include <unistd.h>
+
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <cstring>
+#include <filesystem>
+#include <fstream>
+#include <mutex>
+#include <stdexcept>
+#include <string>
+#include <thread>
+#include <vector>
+
+#include "config.hpp"
+#include "dnfkit/io/lsl_inlet_source.hpp"
+#include "dnfkit/io/lsl_protocol.hpp"
+#include "lsl_sink.hpp"
+#include "pipeline.hpp"
+
+using namespace dnfkit;
+using namespace dnfkit::daemon;
+namespace fs = std::filesystem;
+
+namespace {
+
+fs::path scratch() {
+  static const fs::path dir = [] {
+    auto d = fs::temp_directory_path() / ("dnfkit-lsl-sink-" + std::to_string(::getpid()));
+    fs::remove_all(d);
+    fs::create_directories(d);
+    return d;
+  }();
+  return dir;
+}
+
+fs::path write(const std::string& name, const std::string& text) {
+  const auto p = scratch() / name;
+  std::ofstream(p) << text;
+  return p;
+}
+
+// A replay of a small table (inner, outer, trigger) with Cz = DNF(inner; outer).
+std::string replay_config() {
+  static const bool written = [] {
+    std::string text = "inner\touter\ttrigger\n";
+    for (int k = 0; k < 50; ++k) text += std::to_string(1e-5 * (k % 7)) + "\t" + std::to_string(1e-5 * (k % 5)) + "\t0\n";
+    write("table.tsv", text);
+    return true;
+  }();
+  (void)written;
+  return "[source]\ntype = \"replay\"\nfile = \"table.tsv\"\nfs = 250\n"
+         "[[channel]]\nlabel = \"Cz\"\nsignal = \"inner\"\nreference = \"outer\"\n"
+         "[stream]\ntrigger = \"trigger\"\n";
+}
+
+std::string message_of(const fs::path& config) {
+  try {
+    (void)load_config(config);
+  } catch (const std::exception& e) {
+    return e.what();
+  }
+  return "";
+}
+
+void no_log(const std::string&) {}
+
+}  // namespace
+
+TEST(LslSinkConfig, DefaultsWithoutTheTableAndWithIt) {
+  const auto none = load_config(write("none.toml", replay_config()));
+  EXPECT_FALSE(none.lsl.enabled);
+  EXPECT_EQ(none.lsl.name, "dnfkit");
+  EXPECT_EQ(none.lsl.type, "EEG");
+  EXPECT_EQ(none.lsl.source_id, none.stream_id);  // stable across restarts, as the id
+  EXPECT_EQ(none.lsl.channel_format, io::lsl::ChannelFormat::double64);
+  EXPECT_TRUE(none.lsl.loopback_only);
+  EXPECT_TRUE(none.lsl.api_file.empty());
+  EXPECT_EQ(none.lsl.api.multicast_port, 16571);
+  EXPECT_EQ(none.lsl.api.session_id, "default");
+  EXPECT_EQ(make_lsl_sink(none), nullptr);
+
+  const auto on = load_config(write("on.toml", replay_config() + "[lsl]\nenabled = true\n"));
+  EXPECT_TRUE(on.lsl.enabled);
+  EXPECT_EQ(on.lsl.source_id, on.stream_id);
+  EXPECT_TRUE(on.stream_id.starts_with("dnfkit-"));
+  EXPECT_NE(make_lsl_sink(on), nullptr);
+  // A given stream id is the source_id too.
+  const auto named = load_config(write("named.toml", replay_config() + "id = \"lab-amp-1\"\n[lsl]\nenabled = true\n"));
+  EXPECT_EQ(named.lsl.source_id, "lab-amp-1");
+}
+
+TEST(LslSinkConfig, EveryKeyIsRead) {
+  write("lab_api.cfg", "[ports]\nBasePort = 17000\n[lab]\nSessionID = lab7\n");
+  const auto c = load_config(write("all.toml", replay_config() +
+                                                   "[lsl]\nenabled = true\nname = \"clean\"\ntype = \"ExG\"\n"
+                                                   "source_id = \"bench-3\"\nchannel_format = \"float32\"\n"
+                                                   "loopback_only = false\nconfig = \"lab_api.cfg\"\n"));
+  EXPECT_TRUE(c.lsl.enabled);
+  EXPECT_EQ(c.lsl.name, "clean");
+  EXPECT_EQ(c.lsl.type, "ExG");
+  EXPECT_EQ(c.lsl.source_id, "bench-3");
+  EXPECT_EQ(c.lsl.channel_format, io::lsl::ChannelFormat::float32);
+  EXPECT_FALSE(c.lsl.loopback_only);
+  EXPECT_EQ(c.lsl.api_file, scratch() / "lab_api.cfg");  // beside the configuration
+  EXPECT_EQ(c.lsl.api.base_port, 17000);
+  EXPECT_EQ(c.lsl.api.session_id, "lab7");
+}
+
+TEST(LslSinkConfig, ErrorsNameFileLineAndKey) {
+  const auto head = replay_config() + "[lsl]\nenabled = true\n";
+  const int line = static_cast<int>(std::count(head.begin(), head.end(), '\n')) + 1;  // of the next key
+  const auto at = [&](const fs::path& file, const std::string& key) {
+    return file.string() + ":" + std::to_string(line) + ": lsl." + key + ": ";
+  };
+  const auto unknown = write("unknown.toml", head + "colour = \"blue\"\n");
+  EXPECT_EQ(message_of(unknown), at(unknown, "colour") + "unknown key");
+  const auto format = write("format.toml", head + "channel_format = \"int16\"\n");
+  EXPECT_EQ(message_of(format), at(format, "channel_format") + "'int16': expected \"double64\" or \"float32\"");
+  for (const std::string key : {"name", "type", "source_id"}) {
+    const auto empty = write("empty-" + key + ".toml", head + key + " = \"\"\n");
+    EXPECT_EQ(message_of(empty), at(empty, key) + "must not be empty");
+  }
+  const auto enabled = write("enabled.toml", replay_config() + "[lsl]\nenabled = \"yes\"\n");
+  EXPECT_TRUE(message_of(enabled).starts_with(enabled.string() + ":" + std::to_string(line - 1) +
+                                              ": lsl.enabled: expected true or false"))
+      << message_of(enabled);
+  const auto loopback = write("loopback.toml", head + "loopback_only = 1\n");
+  EXPECT_TRUE(message_of(loopback).starts_with(at(loopback, "loopback_only") + "expected true or false")) << message_of(loopback);
+  const auto missing = write("missing.toml", head + "config = \"nowhere.cfg\"\n");
+  EXPECT_EQ(message_of(missing), at(missing, "config") + (scratch() / "nowhere.cfg").string() + " does not exist");
+  // A bad lsl_api.cfg: its own file and line after the key's.
+  const auto cfg = write("bad_api.cfg", "[ports]\nBasePort = many\n");
+  const auto bad = write("bad-api.toml", head + "config = \"bad_api.cfg\"\n");
+  const auto message = message_of(bad);
+  EXPECT_TRUE(message.starts_with(at(bad, "config") + cfg.string() + ":2: ports.BasePort: expected a whole number")) << message;
+  // Wrong types are the reader's errors, with the key.
+  const auto number = write("number.toml", head + "name = 5\n");
+  EXPECT_TRUE(message_of(number).starts_with(at(number, "name"))) << message_of(number);
+}
+
+// The outlet's description from a pipeline's stream: the TCP frame's
+// channels in its order, LSL's units, the trigger typed, the chain's
+// settings under <dnf>.
+TEST(LslSink, OutletDescribesTheStreamedChannels) {
+  auto c = load_config(write("desc.toml", "[baselines]\nlms = true\n[dnf]\ntaps = 12\n" + replay_config() +
+                                              "[lsl]\nenabled = true\nchannel_format = \"float32\"\n"));
+  const auto source = c.source->open(c, false);
+  Pipeline pipeline(c, *source, no_log);
+  const auto& stream = pipeline.description();
+  const auto outlet = lsl_outlet_config(c.lsl, stream);
+  EXPECT_EQ(outlet.name, "dnfkit");
+  EXPECT_EQ(outlet.type, "EEG");
+  EXPECT_EQ(outlet.source_id, c.stream_id);
+  EXPECT_EQ(outlet.channel_format, io::lsl::ChannelFormat::float32);
+  EXPECT_EQ(outlet.nominal_srate, 250.0);
+  EXPECT_TRUE(outlet.loopback_only);
+  ASSERT_EQ(outlet.channels.size(), stream.frame_width());
+  ASSERT_EQ(outlet.channels.size(), 3u);
+  const std::vector<std::string> labels{"Cz", "Cz_lms", "trigger"}, types{"EEG", "EEG", "Trigger"},
+      units{"volts", "volts", ""}, outputs{"dnf", "lms"};
+  for (std::size_t k = 0; k < 3; ++k) {
+    EXPECT_EQ(outlet.channels[k].label, labels[k]);
+    EXPECT_EQ(outlet.channels[k].type, types[k]);
+    EXPECT_EQ(outlet.channels[k].unit, units[k]);
+  }
+  for (std::size_t k = 0; k < 2; ++k) {
+    ASSERT_EQ(outlet.channels[k].extra.size(), 1u);
+    const auto& dnf = outlet.channels[k].extra[0];
+    EXPECT_EQ(dnf.name, "dnf");
+    EXPECT_EQ(dnf.child_text("signal"), "inner");
+    EXPECT_EQ(dnf.child_text("reference"), "outer");
+    EXPECT_EQ(dnf.child_text("output"), outputs[k]);
+    EXPECT_EQ(dnf.child_text("taps"), "12");
+    EXPECT_EQ(dnf.child_text("baselines"), "lms");
+    EXPECT_EQ(dnf.child_text("arithmetic"), "double");
+  }
+  EXPECT_TRUE(outlet.channels[2].extra.empty());
+  EXPECT_EQ(lsl_unit("uV"), "microvolts");
+  EXPECT_EQ(lsl_unit("m/s^2"), "m/s^2");
+  EXPECT_NO_THROW(outlet.validate());
+}
+
+namespace {
+
+constexpr double kFs = 250.0;
+
+// Frames at exact 4 ms arrivals, a bridged gap, more frames; the trigger
+// goes to 1 every 100 samples.
+class PacedSource final : public io::Source {
+ public:
+  explicit PacedSource(std::chrono::steady_clock::time_point t0) : t0_(t0), channels_{{"inner", "V", 0}, {"outer", "V", 0}, {"trigger", "", 0}} {}
+  [[nodiscard]] double fs() const override { return kFs; }
+  [[nodiscard]] const std::vector<io::ChannelInfo>& channels() const override { return channels_; }
+  static std::vector<double> values(std::uint64_t k) {
+    const double t = static_cast<double>(k) / kFs, noise = 2e-5 * std::sin(2 * 3.14159 * 50 * t);
+    return {1e-5 * std::sin(2 * 3.14159 * 3 * t) + noise, 0.9 * noise, k % 100 == 0 ? 1.0 : 0.0};
+  }
+  [[nodiscard]] std::chrono::steady_clock::time_point arrival(std::uint64_t k) const {
+    return t0_ + std::chrono::microseconds(4000 * k);
+  }
+  void run(io::SourceListener& listener, std::stop_token) override {
+    for (std::uint64_t k = 0; k < 400; ++k) {
+      if (k == 250) {
+        listener.on_gap({250, 10, "drop"});
+        k = 259;
+        continue;
+      }
+      const auto v = values(k);
+      listener.on_frame({k, arrival(k), v});
+    }
+  }
+
+ private:
+  std::chrono::steady_clock::time_point t0_;
+  std::vector<io::ChannelInfo> channels_;
+};
+
+// What the TCP stream carries, frame by frame (bridged frames included).
+class StreamedFrames final : public FrameSink {
+ public:
+  explicit StreamedFrames(std::vector<std::vector<double>>& frames) : frames_(frames) {}
+  [[nodiscard]] std::string_view name() const override { return "kept"; }
+  void start(const StreamDescription& s) override { width_ = s.frame_width(); }
+  void frame(const SinkFrame& f) override { frames_.emplace_back(f.cleaned.begin(), f.cleaned.end()); }
+  void gap(const SinkGap& g) override {
+    for (std::size_t k = 0; k < g.count && g.bridged; ++k) {
+      frames_.emplace_back(g.frames.begin() + static_cast<std::ptrdiff_t>(k * width_),
+                           g.frames.begin() + static_cast<std::ptrdiff_t>((k + 1) * width_));
+    }
+  }
+
+ private:
+  std::vector<std::vector<double>>& frames_;
+  std::size_t width_ = 0;
+};
+
+// What dnfkit's inlet gets, with the outlet's own timestamps.
+struct Received final : io::SourceListener {
+  io::LslInletSource* source = nullptr;
+  std::mutex mutex;
+  std::vector<std::vector<double>> frames;
+  std::vector<double> stamps;
+  std::size_t gaps = 0;
+  void on_frame(const io::SourceFrame& f) override {
+    std::lock_guard lock(mutex);
+    frames.emplace_back(f.values.begin(), f.values.end());
+    stamps.push_back(source->last_source_timestamp());
+  }
+  void on_gap(const io::SourceGap&) override { ++gaps; }
+  std::size_t count() {
+    std::lock_guard lock(mutex);
+    return frames.size();
+  }
+};
+
+bool same_bits(double a, double b) { return std::memcmp(&a, &b, sizeof a) == 0; }
+
+}  // namespace
+
+TEST(LslSink, AnInletGetsEveryStreamedFrameWithItsArrivalStamp) {
+  auto c = load_config(write("sink.toml", replay_config() + "[lsl]\nenabled = true\nname = \"dnfkit-sink-test\"\n"));
+  c.bridge_seconds = 0.1;
+  // Ports of this test's own, and KnownPeers on loopback (as interop.py's configuration).
+  c.lsl.api = io::loopback_lsl_config();
+  c.lsl.api.multicast_port = 28571;
+  c.lsl.api.base_port = 28572;
+  const auto t0 = std::chrono::steady_clock::now();
+  PacedSource source(t0);
+  Pipeline pipeline(c, source, no_log);
+  std::vector<std::vector<double>> streamed;
+  pipeline.add_sink(std::make_unique<StreamedFrames>(streamed));
+  auto owned = std::make_unique<LslSink>(c.lsl);
+  const auto& sink = *owned;
+  pipeline.add_sink(std::move(owned));
+  pipeline.start();
+  EXPECT_EQ(sink.data().info().name, "dnfkit-sink-test");
+  EXPECT_EQ(sink.markers().info().name, "dnfkit-sink-test-markers");
+  EXPECT_EQ(sink.markers().info().type, "Markers");
+  EXPECT_EQ(sink.markers().info().source_id, c.stream_id + "-markers");
+
+  io::LslInletConfig inlet_config{.query = "name='dnfkit-sink-test'", .lsl = c.lsl.api, .resolve_timeout_seconds = 10};
+  io::LslInletSource inlet(inlet_config);
+  ASSERT_EQ(inlet.channels().size(), 2u);  // Cz, trigger
+  EXPECT_EQ(inlet.channels()[0].label, "Cz");
+  EXPECT_EQ(inlet.channels()[1].label, "trigger");
+  EXPECT_EQ(inlet.fs(), kFs);
+  Received received;
+  received.source = &inlet;
+  std::jthread reader([&](std::stop_token stop) { inlet.run(received, stop); });
+  // No history in LSL: push once the inlet is connected.
+  for (int k = 0; k < 500 && sink.data().inlets().empty(); ++k) std::this_thread::sleep_for(std::chrono::milliseconds(10));
+  ASSERT_EQ(sink.data().inlets().size(), 1u);
+  source.run(pipeline, {});
+  for (int k = 0; k < 500 && received.count() < 400; ++k) std::this_thread::sleep_for(std::chrono::milliseconds(10));
+  reader.request_stop();
+  reader.join();
+
+  ASSERT_EQ(streamed.size(), 400u);  // 390 frames and 10 bridged ones
+  ASSERT_EQ(received.frames.size(), 400u);
+  for (std::size_t k = 0; k < 400; ++k) {
+    for (std::size_t v = 0; v < 2; ++v) {
+      ASSERT_TRUE(same_bits(received.frames[k][v], streamed[k][v])) << "sample " << k << " value " << v;
+    }
+    // Real frames: their arrival; bridged ones: 1/fs after the frame before.
+    const double expected = k >= 250 && k < 260 ? io::lsl::to_local_clock(source.arrival(249)) + static_cast<double>(k - 249) / kFs
+                                                : io::lsl::to_local_clock(source.arrival(k));
+    ASSERT_TRUE(same_bits(received.stamps[k], expected)) << "sample " << k << ": " << received.stamps[k] << " vs " << expected;
+  }
+  // Markers: each rise of the streamed (delayed) trigger, bridged frames
+  // included, and the gap.
+  std::size_t rises = 0;
+  for (std::size_t k = 0; k < 400; ++k) {
+    if (streamed[k][1] != 0.0 && (k == 0 || streamed[k - 1][1] == 0.0)) ++rises;
+  }
+  EXPECT_GE(rises, 3u);
+  const auto status = pipeline.status();
+  ASSERT_TRUE(status.contains("lsl"));
+  EXPECT_EQ(status["lsl"]["name"], "dnfkit-sink-test");
+  EXPECT_EQ(status["lsl"]["pushed"], 400);
+  EXPECT_EQ(status["lsl"]["dropped"], 0);
+  EXPECT_EQ(status["lsl"]["markers"]["pushed"], rises + 1);
+  EXPECT_EQ(received.gaps, 0u);
+  pipeline.stop();
+}
