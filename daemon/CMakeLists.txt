@@ -5,7 +5,7 @@
 # The source types of [source] (source_types.hpp): a new one is its file
 # here and its line in source_types.cpp. The configuration's fuzzer
 # (tests/fuzz) compiles config.cpp with the same list.
-set(DNFKIT_DAEMON_SOURCE_TYPES source_types.cpp sources/attys.cpp sources/replay.cpp)
+set(DNFKIT_DAEMON_SOURCE_TYPES source_types.cpp sources/attys.cpp sources/lsl.cpp sources/replay.cpp)
 list(TRANSFORM DNFKIT_DAEMON_SOURCE_TYPES PREPEND ${CMAKE_CURRENT_SOURCE_DIR}/)
 set(DNFKIT_DAEMON_SOURCE_TYPES "${DNFKIT_DAEMON_SOURCE_TYPES}" PARENT_SCOPE)
 

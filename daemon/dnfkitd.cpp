@@ -1,7 +1,7 @@
 // dnfkitd: acquisition, cleaning, recording and streaming. main's part:
 // the process (signals, limits, real-time priority), the configured source
 // (source_types.hpp) and the pipeline (pipeline.hpp) with its sinks, the
-// TCP stream and the recording.
+// TCP stream, the LSL outlets and the recording.
 
 #include <sched.h>
 #include <sys/resource.h>
@@ -131,7 +131,7 @@ int run(const std::string& config_file, bool check_only) {
 }  // namespace dnfkit::daemon
 
 int main(int argc, char** argv) {
-  CLI::App app{"dnfkitd: real-time EEG noise cancellation daemon (Attys or a replayed file -> DNF -> TCP + BDF+)"};
+  CLI::App app{"dnfkitd: real-time EEG noise cancellation daemon (Attys, a replayed file or an LSL stream -> DNF -> TCP, BDF+, LSL)"};
   std::string config;
   bool check = false;
   app.add_option("--config", config, "TOML configuration (see daemon/example.toml)")->required()->check(CLI::ExistingFile);

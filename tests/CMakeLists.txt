@@ -84,13 +84,16 @@ if(DNFKIT_LSL_PYTHON)
   endforeach()
   if(DNFKIT_BUILD_TOOLS)
     # dnfkitd's [lsl] outlets read by liblsl beside a TCP client of the same daemon.
-    add_test(NAME lsl_interop_daemon_outlet
-             COMMAND ${DNFKIT_LSL_PYTHON} ${CMAKE_CURRENT_SOURCE_DIR}/lsl/interop.py run daemon_outlet ${_dnfkit_lsl_args}
-                     --peer $<TARGET_FILE:dnfkit_lsl_peer> --daemon $<TARGET_FILE:dnfkitd>)
-    set_tests_properties(lsl_interop_daemon_outlet PROPERTIES SKIP_RETURN_CODE 77 FIXTURES_REQUIRED liblsl TIMEOUT 300)
-    if(NOT _dnfkit_lsl_netns)
-      set_tests_properties(lsl_interop_daemon_outlet PROPERTIES RESOURCE_LOCK lsl_host_loopback)
-    endif()
+    # and a liblsl outlet feeding dnfkitd's [source] type = "lsl".
+    foreach(scenario daemon_outlet daemon_inlet)
+      add_test(NAME lsl_interop_${scenario}
+               COMMAND ${DNFKIT_LSL_PYTHON} ${CMAKE_CURRENT_SOURCE_DIR}/lsl/interop.py run ${scenario} ${_dnfkit_lsl_args}
+                       --peer $<TARGET_FILE:dnfkit_lsl_peer> --daemon $<TARGET_FILE:dnfkitd>)
+      set_tests_properties(lsl_interop_${scenario} PROPERTIES SKIP_RETURN_CODE 77 FIXTURES_REQUIRED liblsl TIMEOUT 300)
+      if(NOT _dnfkit_lsl_netns)
+        set_tests_properties(lsl_interop_${scenario} PROPERTIES RESOURCE_LOCK lsl_host_loopback)
+      endif()
+    endforeach()
   endif()
   # What "loopback only" means, with dnfkit's sockets alone (no liblsl, no ../shared).
   add_test(NAME lsl_loopback_only

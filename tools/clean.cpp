@@ -61,7 +61,7 @@ struct Columns {
 
 // The daemon's own sections: a dnfkitd configuration is also a `clean`
 // configuration, so that its recording can be cleaned as it streamed.
-constexpr std::string_view daemon_sections[] = {"source", "stream", "record", "channel"};
+constexpr std::string_view daemon_sections[] = {"source", "channel", "processing", "stream", "record", "lsl"};
 
 void read_input_section(const toml::table& root, const pipeline::TomlReader& reader, CleanOptions& o) {
   const auto* input = reader.table(root, "", "input");

@@ -1,10 +1,12 @@
-// The daemon's LSL outlet ([lsl], daemon/lsl_sink.hpp): its configuration
+// The daemon's LSL outlet ([lsl], daemon/lsl_sink.hpp) and source ([source] type =
+// "lsl", daemon/sources/lsl.cpp). The outlet: its configuration
 // (defaults, errors naming FILE:LINE: lsl.KEY), the outlet's description
 // built from the pipeline's stream, and the sink read back by dnfkit's own
 // inlet on loopback (ports of their own, 28571..): every frame and a
 // bridged gap's frames, bit for bit, stamped from the arrivals at 1/fs
-// steps across the gap; the markers counted. Against the real liblsl:
-// tests/lsl/interop.py, scenario daemon_outlet.
+// steps across the gap; the markers counted. The source: its keys, and a
+// stream resolved from dnfkit's own outlet (ports 28581..). Against the
+// real liblsl: tests/lsl/interop.py, scenarios daemon_outlet, daemon_inlet.
 
 #include <gtest/gtest.h>
 #include <unistd.h>
@@ -331,4 +333,59 @@ TEST(LslSink, AnInletGetsEveryStreamedFrameWithItsArrivalStamp) {
   EXPECT_EQ(status["lsl"]["markers"]["pushed"], rises + 1);
   EXPECT_EQ(received.gaps, 0u);
   pipeline.stop();
+}
+
+// [source] type = "lsl" (daemon/sources/lsl.cpp): its keys read and checked
+// with the configuration; opening it resolves the stream, whose rate and
+// labels the source then has.
+TEST(LslSource, KeysAreCheckedWithTheConfiguration) {
+  const std::string channel = "[[channel]]\nlabel = \"Cz\"\nsignal = \"inner\"\nreference = \"outer\"\n";
+  const auto missing = write("lsl-no-query.toml", "[source]\ntype = \"lsl\"\n" + channel);
+  EXPECT_TRUE(message_of(missing).starts_with(missing.string() + ":1: source.query: missing")) << message_of(missing);
+  const auto bad = write("lsl-bad-query.toml", "[source]\ntype = \"lsl\"\nquery = \"name=\"\n" + channel);
+  EXPECT_TRUE(message_of(bad).starts_with(bad.string() + ":3: source.query: ")) << message_of(bad);
+  const auto timeout = write("lsl-timeout.toml", "[source]\ntype = \"lsl\"\nquery = \"name='a'\"\ntimeout = 0\n" + channel);
+  EXPECT_EQ(message_of(timeout), timeout.string() + ":4: source.timeout: must be in (0, 600] s");
+  const auto cfg = write("lsl-cfg.toml", "[source]\ntype = \"lsl\"\nquery = \"name='a'\"\nconfig = \"none.cfg\"\n" + channel);
+  EXPECT_EQ(message_of(cfg), cfg.string() + ":4: source.config: '" + (scratch() / "none.cfg").string() + "': no such lsl_api.cfg");
+  const auto other = write("lsl-other.toml", "[source]\ntype = \"lsl\"\nquery = \"name='a'\"\nfile = \"x.tsv\"\n" + channel);
+  EXPECT_TRUE(message_of(other).starts_with(other.string() + ":4: source.file: a key of the \"replay\" source, not of type = \"lsl\""))
+      << message_of(other);
+  const auto c = load_config(write("lsl-ok.toml", "[source]\ntype = \"lsl\"\nquery = \"name='a'\"\n" + channel));
+  EXPECT_EQ(c.source_type->name, "lsl");
+  EXPECT_FALSE(c.source->nominal_fs());  // only the stream tells
+  EXPECT_EQ(c.source->origin(), "name='a'");
+}
+
+TEST(LslSource, TheResolvedStreamGivesRateAndChannels) {
+  // An amplifier: dnfkit's own outlet, on ports of this test's own.
+  write("amp_api.cfg", "[ports]\nMulticastPort = 28581\nBasePort = 28582\n[multicast]\nResolveScope = machine\n"
+                       "AddressesOverride = {127.0.0.1}\n[lab]\nKnownPeers = {127.0.0.1}\n");
+  io::LslOutletConfig amp;
+  amp.name = "amp-test";
+  amp.nominal_srate = 500;
+  amp.source_id = "amp-test-1";
+  amp.lsl = io::load_lsl_config(scratch() / "amp_api.cfg");
+  amp.channels = {{.label = "inner", .unit = "microvolts", .type = "EEG"}, {.label = "outer", .unit = "microvolts", .type = "EEG"}};
+  io::LslOutlet outlet(amp);
+  const std::string channel = "[[channel]]\nlabel = \"Cz\"\nsignal = \"inner\"\nreference = \"outer\"\n";
+  const auto c = load_config(write("lsl-amp.toml", "[source]\ntype = \"lsl\"\nquery = \"name='amp-test'\"\ntimeout = 5\n"
+                                                   "config = \"amp_api.cfg\"\n" + channel));
+  const auto source = c.source->open(c, false);
+  EXPECT_EQ(source->fs(), 500.0);
+  ASSERT_EQ(source->channels().size(), 2u);
+  EXPECT_EQ(source->channels()[0].label, "inner");
+  EXPECT_EQ(source->channels()[1].label, "outer");
+  EXPECT_EQ(source->channels()[0].unit, "V");  // microvolts delivered in volts
+  const Pipeline pipeline(c, *source, no_log);  // the channels found by label, the chains built at 500 Hz
+  EXPECT_EQ(pipeline.description().fs, 500.0);
+  // No stream of that name: the message names the key and the query.
+  const auto none = load_config(write("lsl-none.toml", "[source]\ntype = \"lsl\"\nquery = \"name='nobody'\"\ntimeout = 0.3\n"
+                                                       "config = \"amp_api.cfg\"\n" + channel));
+  try {
+    (void)none.source->open(none, false);
+    ADD_FAILURE() << "a stream that is not there was opened";
+  } catch (const std::runtime_error& e) {
+    EXPECT_TRUE(std::string(e.what()).starts_with(none.where("source.query") + ": LSL: no stream matches name='nobody'")) << e.what();
+  }
 }

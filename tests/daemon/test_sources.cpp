@@ -64,13 +64,14 @@ void no_log(const std::string&) {}
 }  // namespace
 
 TEST(SourceTable, TypesAreNamedFromTheTable) {
-  ASSERT_EQ(source_types().size(), 2u);
+  ASSERT_EQ(source_types().size(), 3u);
   EXPECT_EQ(find_source_type("attys"), source_types()[0]);
-  EXPECT_EQ(find_source_type("lsl"), nullptr);
-  const auto bad = write("bad-type.toml", "[source]\ntype = \"lsl\"\n" + kChannel);
-  EXPECT_EQ(message_of(bad), bad.string() + ":2: source.type: 'lsl': expected \"attys\" or \"replay\"");
+  EXPECT_EQ(find_source_type("lsl"), source_types()[2]);
+  EXPECT_EQ(find_source_type("usb"), nullptr);
+  const auto bad = write("bad-type.toml", "[source]\ntype = \"usb\"\n" + kChannel);
+  EXPECT_EQ(message_of(bad), bad.string() + ":2: source.type: 'usb': expected \"attys\", \"replay\" or \"lsl\"");
   const auto none = write("no-source.toml", kChannel);
-  EXPECT_EQ(message_of(none), none.string() + ": source: missing: the [source] table (type = \"attys\" or \"replay\")");
+  EXPECT_EQ(message_of(none), none.string() + ": source: missing: the [source] table (type = \"attys\", \"replay\" or \"lsl\")");
   const auto data = clean_output("keys.tsv", 250, 10);
   const auto other = write("other-key.toml", "[source]\ntype = \"replay\"\nfile = \"keys.tsv\"\nrate = 500\n" + kChannel);
   EXPECT_EQ(message_of(other), other.string() +

@@ -16,7 +16,8 @@ tarball it prints why and exits 77 (ctest: skipped).
 Scenarios: outlet_to_liblsl, outlet_float32, liblsl_to_inlet, inlet_recovers,
 liblsl_recovers, slow_inlet, list_streams (with --tool, `dnfkit lsl list` too),
 markers_one_process, lan_multicast and loopback_only (in a network namespace only);
-daemon_outlet (with --daemon and --tool: dnfkitd's [lsl] outlets read by liblsl beside a TCP client).
+daemon_outlet (with --daemon and --tool: dnfkitd's [lsl] outlets read by liblsl beside a TCP client),
+daemon_inlet (with --daemon and --tool: a liblsl outlet feeds dnfkitd's [source] type = "lsl").
 """
 
 import argparse
@@ -470,20 +471,7 @@ def daemon_outlet(peer, partner, env, processes, tool=None, daemon=None):
     if not daemon or not tool:
         raise Skip("daemon_outlet needs --daemon (dnfkitd) and --tool (dnfkit)")
     work = os.path.dirname(env["LSLAPICFG"])
-    table = os.path.join(work, "x.tsv")
-    subprocess.run([tool, "sim", "-o", table, "--seconds", "20"], check=True, capture_output=True, timeout=60)
-    # A trigger every second (the simulation's come every 7-13 s), so that a few
-    # seconds of markers hold some: column 4, "trigger".
-    with open(table) as f:
-        lines = f.read().splitlines()
-    header = lines[0].split("\t")
-    column = header.index("trigger")
-    for i in range(1, len(lines)):
-        cells = lines[i].split("\t")
-        cells[column] = "1" if (i - 1) % 250 == 125 else "0"
-        lines[i] = "\t".join(cells)
-    with open(table, "w") as f:
-        f.write("\n".join(lines) + "\n")
+    table = simulated_table(tool, work, 20, trigger_every=250)
     port, meta = free_ports(2)
     config = os.path.join(work, "d.toml")
     with open(config, "w") as f:
@@ -561,6 +549,103 @@ def daemon_outlet(peer, partner, env, processes, tool=None, daemon=None):
     lsl_counters = metadata["counters"]["lsl"]
     assert lsl_counters["name"] == "dnfkit" and lsl_counters["pushed"] >= samples, lsl_counters
     log("status:", lsl_counters)
+
+
+def simulated_table(tool, work, seconds, trigger_every=None):
+    """`dnfkit sim` in work/x.tsv (sample, inner, outer, trigger, ...); with trigger_every,
+    its trigger column set to 1 every that many samples instead (the simulation's come
+    every 7-13 s), so that a few seconds hold some."""
+    table = os.path.join(work, "x.tsv")
+    subprocess.run([tool, "sim", "-o", table, "--seconds", str(seconds)], check=True, capture_output=True, timeout=60)
+    if trigger_every:
+        with open(table) as f:
+            lines = f.read().splitlines()
+        column = lines[0].split("\t").index("trigger")
+        for i in range(1, len(lines)):
+            cells = lines[i].split("\t")
+            cells[column] = "1" if (i - 1) % trigger_every == trigger_every // 2 else "0"
+            lines[i] = "\t".join(cells)
+        with open(table, "w") as f:
+            f.write("\n".join(lines) + "\n")
+    return table
+
+
+def daemon_inlet(peer, partner, env, processes, tool=None, daemon=None):
+    """A liblsl outlet as an amplifier (a simulated recording's inner, outer and trigger in
+    volts, stamped t0 + i / 250 from t0 = 1000 s) feeds dnfkitd's [source] type = "lsl"
+    (query by name): the daemon takes the stream's rate and labels, its TCP stream equals bit
+    for bit `dnfkit clean` of the same samples (the same configuration file), and its own LSL
+    outlet, read by a liblsl inlet, keeps the amplifier's timestamps (to within the time
+    correction), not the arrival times."""
+    if not daemon or not tool:
+        raise Skip("daemon_inlet needs --daemon (dnfkitd) and --tool (dnfkit)")
+    work = os.path.dirname(env["LSLAPICFG"])
+    table = simulated_table(tool, work, 12, trigger_every=250)
+    samples, t0 = 1500, 1000.0  # 6 s
+    amp = Process("liblsl-amp", [partner, "outlet", "--name", "amp-sim", "--source-id", "amp-sim-1", "--table", table,
+                                 "--columns", "inner,outer,trigger", "--rate", "250", "--samples", str(samples),
+                                 "--t0", str(t0)], env)
+    processes.append(amp)
+    amp.wait_line("ready", 10)
+    port, meta = free_ports(2)
+    config = os.path.join(work, "d.toml")
+    with open(config, "w") as f:
+        f.write(f'[source]\ntype = "lsl"\nquery = "name=\'amp-sim\'"\ntimeout = 10\nconfig = "{env["LSLAPICFG"]}"\n'
+                '[[channel]]\nlabel = "Cz"\nsignal = "inner"\nreference = "outer"\n'
+                f'[stream]\nport = {port}\nmetadata_port = {meta}\ncounter = true\ntrigger = "trigger"\n'
+                '[lsl]\nenabled = true\nname = "dnfkit-clean"\n'
+                f'config = "{env["LSLAPICFG"]}"\n')
+    d = Process("dnfkitd", [daemon, "--config", config], env)
+    processes.append(d)
+    summary = d.wait_line("dnfkitd ", 20)
+    assert "lsl source name='amp-sim' at 250 Hz" in summary, summary
+    tcp = TcpReader(port)
+    record = Process("liblsl-record", [partner, "record", "--by", "name", "--value", "dnfkit-clean", "--samples", "500"], env)
+    processes.append(record)
+    record.finish(40)
+    # Every sample in, and read before the amplifier's outlet closes: liblsl's outlet, closing,
+    # may send one more sample of no meaning (tcp_server::end_serving's wake-up "ping").
+    amp.wait_line("info pushed", 20)
+    deadline = time.monotonic() + 10
+    while True:
+        m = connect(meta)
+        m.sendall(b'{"request": "metadata"}\n')
+        metadata = json.loads(m.makefile().readline())
+        m.close()
+        if metadata["counters"]["samples_received"] >= samples or time.monotonic() > deadline:
+            break
+        time.sleep(0.1)
+    time.sleep(0.1)  # the TCP client has the last frame too
+    rate, frames = tcp.frames()
+    d.kill(signal.SIGTERM)
+    counters = metadata["counters"]
+    assert rate == 250 and metadata["fs"] == 250, (rate, metadata["fs"])
+    assert counters["samples_received"] == samples and counters["samples_lost"] == 0, counters
+    assert [c["label"] for c in metadata["channels"]] == ["Cz", "trigger"], metadata["channels"]
+
+    # The reference: `dnfkit clean` of the same samples with the same configuration.
+    cleaned = os.path.join(work, "clean.tsv")
+    subprocess.run([tool, "clean", table, "-o", cleaned, "--fs", "250", "--config", config, "-q"], check=True,
+                   capture_output=True, timeout=120)
+    with open(cleaned) as f:
+        header = f.readline().rstrip("\n").split("\t")
+        dnf = [struct.pack("<d", float(line.split("\t")[header.index("Cz")])) for line in f]
+    assert frames and frames[-1][0] == samples - 1, (len(frames), frames[-1][0] if frames else None)
+    differ = [c for c, v in frames if v[0] != dnf[c]]
+    assert not differ, f"{len(differ)} of {len(frames)} TCP frames differ from dnfkit clean (first at sample {differ[0]})"
+    log(f"TCP frames of samples {frames[0][0]}..{frames[-1][0]} equal bit for bit `dnfkit clean` of the amplifier's samples")
+
+    # The daemon's outlet: the amplifier's timestamps, carried through.
+    with record.cond:
+        lsl = [l.split()[1:] for l in record.lines if l.startswith("sample ")]
+    values = [tuple(exact(v) for v in s[1:]) for s in lsl]
+    first = [c for c in range(len(frames) - len(values) + 1) if [v for _, v in frames[c:c + len(values)]] == values]
+    assert len(first) == 1, f"the daemon outlet's samples lie {len(first)} times in the TCP frames"
+    counter = frames[first[0]][0]
+    offsets = [float.fromhex(s[0]) - (t0 + (counter + i) / 250) for i, s in enumerate(lsl)]
+    assert max(abs(o) for o in offsets) < 0.005, (min(offsets), max(offsets))
+    log(f"daemon outlet: samples {counter}..{counter + len(lsl) - 1} stamped as the amplifier's, "
+        f"offsets {min(offsets):.2e}..{max(offsets):.2e} s (the time correction)")
 
 
 class Skip(Exception):
@@ -644,6 +729,7 @@ SCENARIOS = {
     "lan_multicast": lan_multicast,
     "loopback_only": loopback_only,
     "daemon_outlet": daemon_outlet,
+    "daemon_inlet": daemon_inlet,
 }
 
 
@@ -655,7 +741,7 @@ def run_scenario(name, peer, partner, tool, daemon):
         env = dict(os.environ, LSLAPICFG=cfg)
         processes = []
         try:
-            if name == "daemon_outlet":
+            if name in ("daemon_outlet", "daemon_inlet"):
                 SCENARIOS[name](peer, partner, env, processes, tool, daemon)
             elif name in ("list_streams", "lan_multicast", "loopback_only", "markers_one_process"):
                 SCENARIOS[name](peer, partner, env, processes, tool)

@@ -90,6 +90,10 @@ out=$("$dnfkit" clean sim.tsv -o y.tsv --fs 250 -q --config d.toml --channel Pz 
   && pass "another channel, the file's settings" || fail "--channel Pz: $out"
 out=$("$dnfkit" clean sim.tsv -o z.tsv --fs 250 -q --config d.toml --channel Fz 2>&1) && fail "unknown channel accepted" \
   || { grep -q "d.toml: no \[\[channel\]\] labelled 'Fz'" <<<"$out" && pass "unknown channel refused" || fail "$out"; }
+# Every section of the daemon's is one of a `clean` configuration ([processing], [lsl] too).
+printf '[processing]\nthreads = 1\n[stream]\ncounter = true\n[lsl]\nenabled = true\n' >> d.toml
+out=$("$dnfkit" clean sim.tsv -o w.tsv --fs 250 -q --config d.toml --channel Cz 2>&1) && grep -q "DNF 30 taps" <<<"$out" \
+  && pass "the daemon's [processing], [stream] and [lsl] sections are taken" || fail "daemon sections: $out"
 
 echo "$failures failure(s)"
 [ "$failures" -eq 0 ]

@@ -7,6 +7,8 @@
 //       [--format double64|float32] [--t0 T] [--runs K: samples of K runs, recovering between]
 //   partner outlet --name N --source-id S --channels C --rate R --samples N (0: until killed)
 //       [--run K] [--t0 T] [--chunk K: after 1000 single samples, chunks of K] [--pace 0|1]
+//       [--table FILE --columns a,b,c: those columns of a tab-separated table with a header, in volts,
+//        instead of the test values; --samples at most its rows]
 //   partner stall --by name --value V   (opens the stream, then pulls nothing)
 //   partner list [--wait S]              (the streams resolve_streams finds)
 //   partner markers --by name --value V --count N --rate R --t0 T   (a Markers stream's strings)
@@ -23,7 +25,9 @@
 #include <cmath>
 #include <cstdio>
 #include <cstring>
+#include <fstream>
 #include <map>
+#include <sstream>
 #include <string>
 #include <thread>
 #include <vector>
@@ -298,21 +302,55 @@ int run_stall(const Options& o) {
   return 0;
 }
 
+std::vector<std::string> split(const std::string& text, char by) {
+  std::vector<std::string> parts;
+  std::stringstream in(text);
+  for (std::string part; std::getline(in, part, by);) parts.push_back(part);
+  return parts;
+}
+
+// The named columns of a tab-separated table with a header line, row by row.
+std::vector<std::vector<double>> read_columns(const std::string& file, const std::vector<std::string>& names) {
+  std::ifstream in(file);
+  std::string line;
+  if (!std::getline(in, line)) throw std::runtime_error("cannot read " + file);
+  const auto header = split(line, '\t');
+  std::vector<std::size_t> index;
+  for (const auto& name : names) {
+    const auto at = std::find(header.begin(), header.end(), name);
+    if (at == header.end()) throw std::runtime_error(file + ": no column " + name);
+    index.push_back(static_cast<std::size_t>(at - header.begin()));
+  }
+  std::vector<std::vector<double>> rows;
+  while (std::getline(in, line)) {
+    const auto cells = split(line, '\t');
+    std::vector<double> row;
+    for (const auto i : index) row.push_back(std::strtod(cells.at(i).c_str(), nullptr));
+    rows.push_back(std::move(row));
+  }
+  return rows;
+}
+
 int run_outlet(const Options& o) {
-  const int channels = static_cast<int>(o.number("channels", 4));
+  const bool from_table = !o.get("table").empty();
+  const auto columns = from_table ? split(o.get("columns"), ',') : std::vector<std::string>{};
+  const auto table = from_table ? read_columns(o.get("table"), columns) : std::vector<std::vector<double>>{};
+  const int channels = from_table ? static_cast<int>(columns.size()) : static_cast<int>(o.number("channels", 4));
   const double rate = o.number("rate", 500);
   lsl::stream_info info(o.get("name"), "EEG", channels, rate, lsl::cf_double64, o.get("source-id"));
   auto chans = info.desc().append_child("channels");
   for (int k = 0; k < channels; ++k) {
+    const auto c = static_cast<std::size_t>(k);
     chans.append_child("channel")
-        .append_child_value("label", "A" + std::to_string(k + 1))
-        .append_child_value("unit", k < 2 ? "" : "microvolts")
+        .append_child_value("label", from_table ? columns[c] : "A" + std::to_string(k + 1))
+        .append_child_value("unit", from_table ? "volts" : k < 2 ? "" : "microvolts")
         .append_child_value("type", "EEG");
   }
   lsl::stream_outlet outlet(info);
   say("ready uid=" + outlet.info().uid());
   if (!outlet.wait_for_consumers(30.0)) throw std::runtime_error("no consumer within 30 s");
-  const auto samples = static_cast<std::uint64_t>(o.number("samples", 1000));
+  auto samples = static_cast<std::uint64_t>(o.number("samples", 1000));
+  if (from_table && (samples == 0 || samples > table.size())) samples = table.size();
   const auto run = static_cast<std::uint64_t>(o.number("run", 0));
   const auto chunk = static_cast<std::uint64_t>(o.number("chunk", 0));
   const bool pace = o.number("pace", 1) != 0;
@@ -325,7 +363,9 @@ int run_outlet(const Options& o) {
     if (pace) std::this_thread::sleep_until(start + std::chrono::duration_cast<Clock::duration>(std::chrono::duration<double>(static_cast<double>(i) / rate)));
     buffer.clear();
     for (std::uint64_t j = 0; j < n; ++j) {
-      for (int k = 0; k < channels; ++k) buffer.push_back(value(run, i + j, static_cast<std::uint32_t>(k)));
+      for (int k = 0; k < channels; ++k) {
+        buffer.push_back(from_table ? table[i + j][static_cast<std::size_t>(k)] : value(run, i + j, static_cast<std::uint32_t>(k)));
+      }
     }
     // A chunk's timestamp is its last sample's (liblsl's convention).
     const double ts = fixed_t0 ? timestamp(t0, i + n - 1, rate) : lsl::local_clock();
@@ -336,6 +376,7 @@ int run_outlet(const Options& o) {
     }
     i += n;
   }
+  say("info pushed " + std::to_string(samples));
   // Until the consumer has it all (liblsl sends from its own thread).
   std::this_thread::sleep_for(std::chrono::seconds(2));
   say("ok pushed " + std::to_string(samples));
