@@ -1,5 +1,6 @@
 #include "lsl_sink.hpp"
 
+#include <algorithm>
 #include <cmath>
 #include <cstdio>
 #include <stdexcept>
@@ -112,7 +113,11 @@ void LslSink::push_frame(std::span<const double> values, double stamp) {
 }
 
 void LslSink::frame(const SinkFrame& f) {
-  const double stamp = f.timestamp != 0.0 ? f.timestamp : io::lsl::to_local_clock(f.arrival);
+  const double given = f.timestamp != 0.0 ? f.timestamp : io::lsl::to_local_clock(f.arrival);
+  // Never before the stamp of the frame before: a bridged gap's stamps run
+  // on from the frame before the gap, and the frames after it may have
+  // arrived sooner (read together with the line that showed the loss).
+  const double stamp = last_sample_ ? std::max(given, last_stamp_) : given;
   push_frame(f.cleaned, stamp);
   last_sample_ = f.sample;
   last_stamp_ = stamp;

@@ -14,11 +14,14 @@
 //
 // Timestamps are lsl::local_clock() seconds (CLOCK_MONOTONIC, liblsl's
 // clock): the source's own when it has one (an LSL inlet), else the
-// frame's arrival at the source. A bridged gap's frames go out too, one per
-// lost instant, stamped at 1/fs steps after the last frame, so that an
-// inlet gets one sample per sample instant as a TCP client does; a
-// restarted gap sends no frames (the timestamps jump, and a marker says
-// why), as the TCP stream with sample counters.
+// frame's arrival at the source (frames read together from a link share
+// it, as with liblsl drivers that stamp each sample on arrival). A bridged
+// gap's frames go out too, one per lost instant, stamped at 1/fs steps
+// after the last frame, so that an inlet gets one sample per sample
+// instant as a TCP client does; a restarted gap sends no frames (the
+// timestamps jump, and a marker says why), as the TCP stream with sample
+// counters. Stamps never decrease: a frame that arrived before the last
+// bridged stamp takes that stamp.
 //
 // LslOutlet::push never waits for an inlet: a slow inlet loses its oldest
 // samples (counted under "dropped"), the daemon goes on.

@@ -84,11 +84,13 @@ if(DNFKIT_LSL_PYTHON)
   endforeach()
   if(DNFKIT_BUILD_TOOLS)
     # dnfkitd's [lsl] outlets read by liblsl beside a TCP client of the same daemon.
-    # and a liblsl outlet feeding dnfkitd's [source] type = "lsl".
-    foreach(scenario daemon_outlet daemon_inlet)
+    # and a liblsl outlet feeding dnfkitd's [source] type = "lsl"; the outlets of a daemon on
+    # a lossy (emulated) Attys link.
+    foreach(scenario daemon_outlet daemon_inlet daemon_gaps)
       add_test(NAME lsl_interop_${scenario}
                COMMAND ${DNFKIT_LSL_PYTHON} ${CMAKE_CURRENT_SOURCE_DIR}/lsl/interop.py run ${scenario} ${_dnfkit_lsl_args}
-                       --peer $<TARGET_FILE:dnfkit_lsl_peer> --daemon $<TARGET_FILE:dnfkitd>)
+                       --peer $<TARGET_FILE:dnfkit_lsl_peer> --daemon $<TARGET_FILE:dnfkitd>
+                       --emulator $<TARGET_FILE:attys-emulator>)
       set_tests_properties(lsl_interop_${scenario} PROPERTIES SKIP_RETURN_CODE 77 FIXTURES_REQUIRED liblsl TIMEOUT 300)
       if(NOT _dnfkit_lsl_netns)
         set_tests_properties(lsl_interop_${scenario} PROPERTIES RESOURCE_LOCK lsl_host_loopback)

@@ -3,10 +3,11 @@
 // (defaults, errors naming FILE:LINE: lsl.KEY), the outlet's description
 // built from the pipeline's stream, and the sink read back by dnfkit's own
 // inlet on loopback (ports of their own, 28571..): every frame and a
-// bridged gap's frames, bit for bit, stamped from the arrivals at 1/fs
-// steps across the gap; the markers counted. The source: its keys, and a
-// stream resolved from dnfkit's own outlet (ports 28581..). Against the
-// real liblsl: tests/lsl/interop.py, scenarios daemon_outlet, daemon_inlet.
+// bridged gap's frames, bit for bit, stamped from the arrivals (never
+// decreasing) and at 1/fs steps across the gap; the markers counted. The
+// source: its keys, and a stream resolved from dnfkit's own outlet (ports
+// 28581..). Against the real liblsl: tests/lsl/interop.py, scenarios
+// daemon_outlet, daemon_inlet and daemon_gaps.
 
 #include <gtest/gtest.h>
 #include <unistd.h>
@@ -207,8 +208,9 @@ class PacedSource final : public io::Source {
     const double t = static_cast<double>(k) / kFs, noise = 2e-5 * std::sin(2 * 3.14159 * 50 * t);
     return {1e-5 * std::sin(2 * 3.14159 * 3 * t) + noise, 0.9 * noise, k % 100 == 0 ? 1.0 : 0.0};
   }
+  // Every 4 ms, but frame 300 arrives before 299 (as if read with it, late).
   [[nodiscard]] std::chrono::steady_clock::time_point arrival(std::uint64_t k) const {
-    return t0_ + std::chrono::microseconds(4000 * k);
+    return t0_ + std::chrono::microseconds(k == 300 ? 4000 * 299 - 1000 : 4000 * k);
   }
   void run(io::SourceListener& listener, std::stop_token) override {
     for (std::uint64_t k = 0; k < 400; ++k) {
@@ -313,8 +315,10 @@ TEST(LslSink, AnInletGetsEveryStreamedFrameWithItsArrivalStamp) {
     for (std::size_t v = 0; v < 2; ++v) {
       ASSERT_TRUE(same_bits(received.frames[k][v], streamed[k][v])) << "sample " << k << " value " << v;
     }
-    // Real frames: their arrival; bridged ones: 1/fs after the frame before.
+    // Real frames: their arrival, but never before the stamp of the frame
+    // before; bridged ones: 1/fs after the frame before the gap.
     const double expected = k >= 250 && k < 260 ? io::lsl::to_local_clock(source.arrival(249)) + static_cast<double>(k - 249) / kFs
+                            : k == 300          ? io::lsl::to_local_clock(source.arrival(299))
                                                 : io::lsl::to_local_clock(source.arrival(k));
     ASSERT_TRUE(same_bits(received.stamps[k], expected)) << "sample " << k << ": " << received.stamps[k] << " vs " << expected;
   }

@@ -17,7 +17,8 @@ Scenarios: outlet_to_liblsl, outlet_float32, liblsl_to_inlet, inlet_recovers,
 liblsl_recovers, slow_inlet, list_streams (with --tool, `dnfkit lsl list` too),
 markers_one_process, lan_multicast and loopback_only (in a network namespace only);
 daemon_outlet (with --daemon and --tool: dnfkitd's [lsl] outlets read by liblsl beside a TCP client),
-daemon_inlet (with --daemon and --tool: a liblsl outlet feeds dnfkitd's [source] type = "lsl").
+daemon_inlet (with --daemon and --tool: a liblsl outlet feeds dnfkitd's [source] type = "lsl"),
+daemon_gaps (with --daemon and --emulator: dnfkitd on a lossy Attys link, its outlets read by liblsl).
 """
 
 import argparse
@@ -648,6 +649,92 @@ def daemon_inlet(peer, partner, env, processes, tool=None, daemon=None):
         f"offsets {min(offsets):.2e}..{max(offsets):.2e} s (the time correction)")
 
 
+def daemon_gaps(peer, partner, env, processes, tool=None, daemon=None, emulator=None):
+    """dnfkitd on an emulated Attys link that loses one line in 25: each gap is bridged, and a
+    liblsl inlet of the outlet gets one sample per sample instant as a TCP client does (the
+    bridged frames too, bit for bit), stamped at 1/fs steps after the frame before the gap,
+    the timestamps never decreasing and 1/fs apart on average; a liblsl inlet of the markers
+    gets each gap as "gap N samples (REASON), bridged", stamped as the gap's first sample."""
+    if not daemon or not emulator:
+        raise Skip("daemon_gaps needs --daemon (dnfkitd) and --emulator (attys-emulator)")
+    work = os.path.dirname(env["LSLAPICFG"])
+    link = os.path.join(work, "attys.pty")
+    emu = Process("attys-emulator", [emulator, "--link", link, "--seconds", "30", "--seed", "7", "--drop", "0.04"], env)
+    processes.append(emu)
+    for _ in range(50):
+        if os.path.exists(link):
+            break
+        time.sleep(0.1)
+    port, meta = free_ports(2)
+    config = os.path.join(work, "d.toml")
+    with open(config, "w") as f:
+        f.write(f'[source]\ntype = "attys"\ndevice = "{link}"\nrate = 250\n'
+                '[[channel]]\nlabel = "Cz"\nsignal = "ch1"\nreference = "ch2"\n'
+                f'[stream]\nport = {port}\nmetadata_port = {meta}\ncounter = true\n'
+                f'[lsl]\nenabled = true\nname = "dnfkit-lossy"\nconfig = "{env["LSLAPICFG"]}"\n')
+    d = Process("dnfkitd", [daemon, "--config", config], env)
+    processes.append(d)
+    d.wait_line("dnfkitd ", 10)
+    tcp = TcpReader(port)
+    samples = 750  # 3 s
+    data = Process("liblsl-record", [partner, "record", "--by", "name", "--value", "dnfkit-lossy", "--samples", str(samples)], env)
+    markers = Process("liblsl-markers", [partner, "strings", "--by", "name", "--value", "dnfkit-lossy-markers", "--count", "20",
+                                         "--seconds", "5"], env)
+    processes += [data, markers]
+    data.finish(40)
+    markers.finish(40)
+    time.sleep(0.3)
+    m = connect(meta)
+    m.sendall(b'{"request": "metadata"}\n')
+    metadata = json.loads(m.makefile().readline())
+    m.close()
+    rate, frames = tcp.frames()
+    d.kill(signal.SIGTERM)
+
+    counters = [c for c, _ in frames]
+    assert counters == list(range(counters[0], counters[0] + len(counters))), "TCP counters not contiguous"
+    gaps = {g["first"]: g for g in metadata["counters"]["gaps"]}
+    assert metadata["counters"]["samples_lost"] > 0 and gaps, metadata["counters"]
+    with data.cond:
+        lsl = [l.split()[1:] for l in data.lines if l.startswith("sample ")]
+    assert len(lsl) == samples, len(lsl)
+    stamps = [float.fromhex(s[0]) for s in lsl]
+    values = [tuple(exact(v) for v in s[1:]) for s in lsl]
+    tcp_values = [v for _, v in frames]
+    starts = [j for j in range(len(tcp_values) - samples + 1) if tcp_values[j:j + samples] == values]
+    assert len(starts) == 1, f"the LSL samples lie {len(starts)} times in the {len(frames)} TCP frames"
+    first = counters[starts[0]]
+    bridged = [g for g in gaps.values() if first < g["first"] and g["first"] + g["count"] <= first + samples]
+    assert bridged, (first, sorted(gaps))
+    log(f"{samples} LSL samples equal bit for bit the TCP frames {first}..{first + samples - 1}, "
+        f"{sum(g['count'] for g in bridged)} bridged samples of {len(bridged)} gaps among them")
+    for g in bridged:
+        before = g["first"] - 1 - first  # the frame before the gap, in the LSL samples
+        for k in range(g["count"]):
+            assert stamps[before + 1 + k] == stamps[before] + (k + 1) / 250, (g, k, stamps[before], stamps[before + 1 + k])
+    # Lines read together from the link share their arrival; stamps never decrease, and
+    # keep to 1/fs on average.
+    steps = [b - a for a, b in zip(stamps, stamps[1:])]
+    assert min(steps) >= 0, f"a timestamp decreases by {-min(steps)} s"
+    mean = (stamps[-1] - stamps[0]) / (samples - 1)
+    assert abs(mean - 1 / 250) < 0.05 / 250, mean
+    log(f"timestamps: mean step {mean * 1e3:.4f} ms, {sum(1 for s in steps if s == 0)} equal to the one before")
+
+    with markers.cond:
+        got = [l.split(" ", 2)[1:] for l in markers.lines if l.startswith("marker ")]
+    by_stamp = {stamps[g["first"] - first]: g for g in bridged}
+    matched = 0
+    for ts, text in got:
+        assert text.startswith("gap ") and text.endswith(", bridged"), text
+        if float.fromhex(ts) in by_stamp:
+            g = by_stamp[float.fromhex(ts)]
+            assert text == f"gap {g['count']} samples ({g['reason']}), bridged", (text, g)
+            matched += 1
+    assert matched > 0, (got, sorted(by_stamp))
+    log(f"markers: {len(got)} gaps, {matched} of them stamped as the first bridged sample of a gap the data shows: {got[:3]}")
+    log("status:", metadata["counters"]["lsl"])
+
+
 class Skip(Exception):
     pass
 
@@ -730,10 +817,11 @@ SCENARIOS = {
     "loopback_only": loopback_only,
     "daemon_outlet": daemon_outlet,
     "daemon_inlet": daemon_inlet,
+    "daemon_gaps": daemon_gaps,
 }
 
 
-def run_scenario(name, peer, partner, tool, daemon):
+def run_scenario(name, peer, partner, tool, daemon, emulator):
     with tempfile.TemporaryDirectory(prefix="dnfkit-lsl-") as work:
         cfg = os.path.join(work, "lsl_api.cfg")
         with open(cfg, "w") as f:
@@ -741,7 +829,9 @@ def run_scenario(name, peer, partner, tool, daemon):
         env = dict(os.environ, LSLAPICFG=cfg)
         processes = []
         try:
-            if name in ("daemon_outlet", "daemon_inlet"):
+            if name == "daemon_gaps":
+                SCENARIOS[name](peer, partner, env, processes, tool, daemon, emulator)
+            elif name in ("daemon_outlet", "daemon_inlet"):
                 SCENARIOS[name](peer, partner, env, processes, tool, daemon)
             elif name in ("list_streams", "lan_multicast", "loopback_only", "markers_one_process"):
                 SCENARIOS[name](peer, partner, env, processes, tool)
@@ -781,7 +871,8 @@ def main():
     parser.add_argument("--partner-source", required=True)
     parser.add_argument("--peer")
     parser.add_argument("--tool", help="the dnfkit command line, for list_streams and daemon_outlet")
-    parser.add_argument("--daemon", help="dnfkitd, for daemon_outlet")
+    parser.add_argument("--daemon", help="dnfkitd, for the daemon_* scenarios")
+    parser.add_argument("--emulator", help="attys-emulator, for daemon_gaps")
     args = parser.parse_args()
     tarball = os.path.join(args.vendor, TARBALL)
     partner = None
@@ -803,7 +894,7 @@ def main():
     if os.environ.get("DNFKIT_LSL_NETNS") != "1":
         log("no network namespace (needs root, unshare and ip): on the host's loopback")
     return run_scenario(args.scenario, os.path.abspath(args.peer), partner, args.tool and os.path.abspath(args.tool),
-                        args.daemon and os.path.abspath(args.daemon))
+                        args.daemon and os.path.abspath(args.daemon), args.emulator and os.path.abspath(args.emulator))
 
 
 if __name__ == "__main__":
