@@ -7,7 +7,7 @@
 // decreasing) and at 1/fs steps across the gap; the markers counted. The
 // source: its keys, and a stream resolved from dnfkit's own outlet (ports
 // 28581..). Against the real liblsl: tests/lsl/interop.py, scenarios
-// daemon_outlet, daemon_inlet and daemon_gaps.
+// daemon_outlet, daemon_inlet, daemon_gaps and daemon_restart.
 
 #include <gtest/gtest.h>
 #include <unistd.h>

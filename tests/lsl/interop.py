@@ -18,7 +18,8 @@ liblsl_recovers, slow_inlet, list_streams (with --tool, `dnfkit lsl list` too),
 markers_one_process, lan_multicast and loopback_only (in a network namespace only);
 daemon_outlet (with --daemon and --tool: dnfkitd's [lsl] outlets read by liblsl beside a TCP client),
 daemon_inlet (with --daemon and --tool: a liblsl outlet feeds dnfkitd's [source] type = "lsl"),
-daemon_gaps (with --daemon and --emulator: dnfkitd on a lossy Attys link, its outlets read by liblsl).
+daemon_gaps (with --daemon and --emulator: dnfkitd on a lossy Attys link, its outlets read by liblsl),
+daemon_restart (with --daemon and --tool: dnfkitd killed and started again, a liblsl inlet recovers it).
 """
 
 import argparse
@@ -735,6 +736,64 @@ def daemon_gaps(peer, partner, env, processes, tool=None, daemon=None, emulator=
     log("status:", metadata["counters"]["lsl"])
 
 
+def daemon_restart(peer, partner, env, processes, tool=None, daemon=None):
+    """dnfkitd killed (-9) and started again with the same configuration: its outlet keeps its
+    source_id (the stream id), so a liblsl inlet (recover on, as LabRecorder's) finds the new
+    outlet by itself and reads on; what it reads of each run equals bit for bit what a TCP
+    client of that run gets."""
+    if not daemon or not tool:
+        raise Skip("daemon_restart needs --daemon (dnfkitd) and --tool (dnfkit)")
+    work = os.path.dirname(env["LSLAPICFG"])
+    table = simulated_table(tool, work, 20)
+    port, meta = free_ports(2)
+    config = os.path.join(work, "d.toml")
+    with open(config, "w") as f:
+        f.write(f'[source]\ntype = "replay"\nfile = "{table}"\nfs = 250\nreal_time = true\n'
+                '[[channel]]\nlabel = "Cz"\nsignal = "inner"\nreference = "outer"\n'
+                f'[stream]\nport = {port}\nmetadata_port = {meta}\ncounter = true\n'
+                f'[lsl]\nenabled = true\nname = "dnfkit-restarted"\nconfig = "{env["LSLAPICFG"]}"\n')
+
+    def start(run):
+        d = Process(f"dnfkitd-{run}", [daemon, "--config", config], env)
+        processes.append(d)
+        summary = d.wait_line("dnfkitd ", 10)
+        return d, TcpReader(port), summary.split()[1].rstrip(":")
+
+    first, tcp1, id1 = start(1)
+    samples = 1500  # 6 s over both runs
+    record = Process("liblsl-record", [partner, "record", "--by", "name", "--value", "dnfkit-restarted", "--samples",
+                                       str(samples)], env)
+    processes.append(record)
+    record.wait_line("ready", 20)
+    time.sleep(2.0)
+    first.kill()
+    _, frames1 = tcp1.frames()
+    time.sleep(0.5)
+    second, tcp2, id2 = start(2)
+    record.finish(60)
+    _, frames2 = tcp2.frames()
+    second.kill(signal.SIGTERM)
+    assert id1 == id2, (id1, id2)
+    info = fields(record.wait_line("info name=", 1))
+    assert info["source_id"] == id1, (info, id1)
+
+    with record.cond:
+        lsl = [l.split()[1:] for l in record.lines if l.startswith("sample ")]
+    stamps = [float.fromhex(s[0]) for s in lsl]
+    values = [tuple(exact(v) for v in s[1:]) for s in lsl]
+    # The restart: the one step of more than 0.2 s.
+    breaks = [i + 1 for i in range(len(stamps) - 1) if stamps[i + 1] - stamps[i] > 0.2]
+    assert len(breaks) == 1, f"{len(breaks)} breaks in the timestamps"
+    cut = breaks[0]
+    for name, part, frames in (("first run", values[:cut], frames1), ("second run", values[cut:], frames2)):
+        tcp_values = [v for _, v in frames]
+        at = [j for j in range(len(tcp_values) - len(part) + 1) if tcp_values[j:j + len(part)] == part]
+        assert len(at) == 1 and part, f"{name}: the LSL samples lie {len(at)} times in its TCP frames"
+        log(f"{name}: {len(part)} LSL samples equal bit for bit its TCP frames {frames[at[0]][0]}.."
+            f"{frames[at[0]][0] + len(part) - 1}")
+    log(f"recovered after {stamps[cut] - stamps[cut - 1]:.2f} s without samples (source_id {id1})")
+
+
 class Skip(Exception):
     pass
 
@@ -818,6 +877,7 @@ SCENARIOS = {
     "daemon_outlet": daemon_outlet,
     "daemon_inlet": daemon_inlet,
     "daemon_gaps": daemon_gaps,
+    "daemon_restart": daemon_restart,
 }
 
 
@@ -831,7 +891,7 @@ def run_scenario(name, peer, partner, tool, daemon, emulator):
         try:
             if name == "daemon_gaps":
                 SCENARIOS[name](peer, partner, env, processes, tool, daemon, emulator)
-            elif name in ("daemon_outlet", "daemon_inlet"):
+            elif name in ("daemon_outlet", "daemon_inlet", "daemon_restart"):
                 SCENARIOS[name](peer, partner, env, processes, tool, daemon)
             elif name in ("list_streams", "lan_multicast", "loopback_only", "markers_one_process"):
                 SCENARIOS[name](peer, partner, env, processes, tool)
