@@ -85,8 +85,9 @@ if(DNFKIT_LSL_PYTHON)
   if(DNFKIT_BUILD_TOOLS)
     # dnfkitd's [lsl] outlets read by liblsl beside a TCP client of the same daemon.
     # and a liblsl outlet feeding dnfkitd's [source] type = "lsl"; the outlets of a daemon on
-    # a lossy (emulated) Attys link; a restarted daemon recovered by a liblsl inlet.
-    foreach(scenario daemon_outlet daemon_inlet daemon_gaps daemon_restart)
+    # a lossy (emulated) Attys link; a restarted daemon recovered by a liblsl inlet, and a
+    # restarted amplifier by the daemon.
+    foreach(scenario daemon_outlet daemon_inlet daemon_inlet_recovers daemon_gaps daemon_restart)
       add_test(NAME lsl_interop_${scenario}
                COMMAND ${DNFKIT_LSL_PYTHON} ${CMAKE_CURRENT_SOURCE_DIR}/lsl/interop.py run ${scenario} ${_dnfkit_lsl_args}
                        --peer $<TARGET_FILE:dnfkit_lsl_peer> --daemon $<TARGET_FILE:dnfkitd>

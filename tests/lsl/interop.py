@@ -19,7 +19,8 @@ markers_one_process, lan_multicast and loopback_only (in a network namespace onl
 daemon_outlet (with --daemon and --tool: dnfkitd's [lsl] outlets read by liblsl beside a TCP client),
 daemon_inlet (with --daemon and --tool: a liblsl outlet feeds dnfkitd's [source] type = "lsl"),
 daemon_gaps (with --daemon and --emulator: dnfkitd on a lossy Attys link, its outlets read by liblsl),
-daemon_restart (with --daemon and --tool: dnfkitd killed and started again, a liblsl inlet recovers it).
+daemon_restart (with --daemon and --tool: dnfkitd killed and started again, a liblsl inlet recovers it),
+daemon_inlet_recovers (with --daemon and --tool: the amplifier's liblsl outlet killed and started again).
 """
 
 import argparse
@@ -794,6 +795,68 @@ def daemon_restart(peer, partner, env, processes, tool=None, daemon=None):
     log(f"recovered after {stamps[cut] - stamps[cut - 1]:.2f} s without samples (source_id {id1})")
 
 
+def daemon_inlet_recovers(peer, partner, env, processes, tool=None, daemon=None):
+    """The amplifier (a liblsl outlet) of dnfkitd's [source] type = "lsl" killed (-9) and
+    started again with the same source_id a second later: the daemon finds it again, counts
+    the outage as one gap that restarts the chains (longer than bridge_seconds), says so on
+    its markers outlet ("gap N samples (...), restarted", read by liblsl), and streams on."""
+    if not daemon or not tool:
+        raise Skip("daemon_inlet_recovers needs --daemon (dnfkitd) and --tool (dnfkit)")
+    work = os.path.dirname(env["LSLAPICFG"])
+    table = simulated_table(tool, work, 12)
+    amp_cmd = [partner, "outlet", "--name", "amp-flaky", "--source-id", "amp-flaky-1", "--table", table,
+               "--columns", "inner,outer", "--rate", "250", "--samples", "0"]
+    first = Process("liblsl-amp-1", amp_cmd + ["--run", "0"], env)
+    processes.append(first)
+    first.wait_line("ready", 10)
+    port, meta = free_ports(2)
+    config = os.path.join(work, "d.toml")
+    with open(config, "w") as f:
+        f.write(f'[source]\ntype = "lsl"\nquery = "name=\'amp-flaky\'"\nconfig = "{env["LSLAPICFG"]}"\n'
+                '[[channel]]\nlabel = "Cz"\nsignal = "inner"\nreference = "outer"\n'
+                f'[stream]\nport = {port}\nmetadata_port = {meta}\ncounter = true\n'
+                f'[lsl]\nenabled = true\nname = "dnfkit-amp"\nconfig = "{env["LSLAPICFG"]}"\n')
+    d = Process("dnfkitd", [daemon, "--config", config], env)
+    processes.append(d)
+    d.wait_line("dnfkitd ", 20)
+    markers = Process("liblsl-markers", [partner, "strings", "--by", "name", "--value", "dnfkit-amp-markers", "--count", "4",
+                                         "--seconds", "10"], env)
+    processes.append(markers)
+    markers.wait_line("ready", 20)
+
+    def status():
+        m = connect(meta)
+        m.sendall(b'{"request": "status"}\n')
+        reply = json.loads(m.makefile().readline())
+        m.close()
+        return reply.get("counters", reply)
+
+    time.sleep(2.0)
+    first.kill()
+    time.sleep(1.0)
+    second = Process("liblsl-amp-2", amp_cmd + ["--run", "1"], env)
+    processes.append(second)
+    deadline = time.monotonic() + 20
+    while True:
+        counters = status()
+        gaps = counters.get("gaps", [])
+        if (gaps and counters["last_sample"] > gaps[-1]["first"] + gaps[-1]["count"] + 250) or time.monotonic() > deadline:
+            break
+        time.sleep(0.2)
+    markers.finish(30)
+    d.kill(signal.SIGTERM)
+    assert len(gaps) == 1, counters
+    gap = gaps[0]
+    # About 1 s of outage and the finding again, at 250 Hz: longer than bridge_seconds (0.5 s).
+    assert 200 <= gap["count"] <= 2500 and gap["count"] == counters["samples_lost"], counters
+    assert counters["last_sample"] > gap["first"] + gap["count"] + 250, counters  # streaming on
+    with markers.cond:
+        got = [l.split(" ", 2)[2] for l in markers.lines if l.startswith("marker ")]
+    expected = f"gap {gap['count']} samples ({gap['reason']}), restarted"
+    assert expected in got, (expected, got)
+    log(f"the outage: {gap}; markers: {got}")
+
+
 class Skip(Exception):
     pass
 
@@ -878,6 +941,7 @@ SCENARIOS = {
     "daemon_inlet": daemon_inlet,
     "daemon_gaps": daemon_gaps,
     "daemon_restart": daemon_restart,
+    "daemon_inlet_recovers": daemon_inlet_recovers,
 }
 
 
@@ -891,7 +955,7 @@ def run_scenario(name, peer, partner, tool, daemon, emulator):
         try:
             if name == "daemon_gaps":
                 SCENARIOS[name](peer, partner, env, processes, tool, daemon, emulator)
-            elif name in ("daemon_outlet", "daemon_inlet", "daemon_restart"):
+            elif name in ("daemon_outlet", "daemon_inlet", "daemon_restart", "daemon_inlet_recovers"):
                 SCENARIOS[name](peer, partner, env, processes, tool, daemon)
             elif name in ("list_streams", "lan_multicast", "loopback_only", "markers_one_process"):
                 SCENARIOS[name](peer, partner, env, processes, tool)
