@@ -9,9 +9,15 @@ the same host, p50/p99/max, for the four pairs of dnfkit's and liblsl's
 outlets and inlets. Builds liblsl from ../shared/vendor into BUILD/lsl-ref
 as the interoperability tests do (tests/lsl/interop.py), and runs in a
 network namespace of its own when it can. A benchmark, not a test: it
-asserts nothing. The daemon's end-to-end figure (a liblsl outlet into
-dnfkitd's inlet source, cleaned, out of its outlet to a liblsl inlet) needs
-the daemon's LSL sink and source (the lead's wiring).
+asserts nothing. Then the daemon's path: a liblsl outlet of C channels as the
+amplifier, dnfkitd's [source] type = "lsl" cleaning C/2 channels (signal
+2k+1, reference 2k+2, the 1 kHz defaults: 200 taps, 3 layers) and its
+[lsl] outlet read by a liblsl inlet: the outlet keeps the amplifier's
+timestamps, so the figure is from the push at the amplifier to the cleaned
+value's pull, the daemon's chains and both hops included. (The TCP stream
+carries no timestamps; its figure is not measured here.)
+
+    python3 tests/benchmarks/lsl_latency.py --daemon build/daemon/dnfkitd
 """
 
 import argparse
@@ -55,10 +61,41 @@ def measure(outlet_kind, inlet_kind, channels, seconds, peer, partner, env):
             p.kill()
 
 
+def measure_daemon(channels, seconds, partner, daemon, env, work):
+    rate = 1000
+    samples = seconds * rate
+    name = f"lat-amp-{channels}"
+    processes = []
+    try:
+        amp = interop.Process("liblsl-amp", [partner, "outlet", "--name", name, "--source-id", name, "--channels",
+                                             str(channels), "--rate", str(rate), "--samples", "0"], env)
+        processes.append(amp)
+        amp.wait_line("ready", 10)
+        port, meta = interop.free_ports(2)
+        config = os.path.join(work, f"lat-{channels}.toml")
+        with open(config, "w") as f:
+            f.write(f'[source]\ntype = "lsl"\nquery = "name=\'{name}\'"\ntimeout = 10\nconfig = "{env["LSLAPICFG"]}"\n')
+            for k in range(channels // 2):
+                f.write(f'[[channel]]\nlabel = "C{k + 1}"\nsignal = "{2 * k + 1}"\nreference = "{2 * k + 2}"\n')
+            f.write(f'[stream]\nport = {port}\nmetadata_port = {meta}\n'
+                    f'[lsl]\nenabled = true\nname = "{name}-clean"\nconfig = "{env["LSLAPICFG"]}"\n')
+        d = interop.Process("dnfkitd", [daemon, "--config", config], env)
+        processes.append(d)
+        d.wait_line("dnfkitd ", 30)
+        inlet = interop.Process("liblsl-inlet", [partner, "latency", "--by", "name", "--value", f"{name}-clean",
+                                                 "--samples", str(samples)], env)
+        processes.append(inlet)
+        return fields(inlet.finish(seconds + 60))
+    finally:
+        for p in processes:
+            p.kill()
+
+
 def main():
     parser = argparse.ArgumentParser()
     parser.add_argument("--build", default="build")
     parser.add_argument("--seconds", type=int, default=5)
+    parser.add_argument("--daemon", help="dnfkitd: also measure through it")
     parser.add_argument("--vendor", default=os.path.join(here, "..", "..", "..", "shared", "vendor"))
     args = parser.parse_args()
     build = os.path.abspath(args.build)
@@ -84,6 +121,12 @@ def main():
             for outlet_kind, inlet_kind in (("liblsl", "liblsl"), ("dnfkit", "liblsl"), ("liblsl", "dnfkit"), ("dnfkit", "dnfkit")):
                 r = measure(outlet_kind, inlet_kind, channels, args.seconds, peer, partner, env)
                 print(f"{outlet_kind:8} {inlet_kind:8} {channels:8d} {float(r['p50_ms']):8.3f} {float(r['p99_ms']):8.3f} "
+                      f"{float(r['max_ms']):8.3f}", flush=True)
+        if args.daemon:
+            print("through dnfkitd (liblsl amplifier -> [source] lsl -> C/2 chains -> [lsl] outlet -> liblsl inlet)")
+            for channels in (8, 64):
+                r = measure_daemon(channels, args.seconds, partner, os.path.abspath(args.daemon), env, work)
+                print(f"{'dnfkitd':8} {'liblsl':8} {channels:8d} {float(r['p50_ms']):8.3f} {float(r['p99_ms']):8.3f} "
                       f"{float(r['max_ms']):8.3f}", flush=True)
     return 0
 
