@@ -14,16 +14,23 @@ amplifier, dnfkitd's [source] type = "lsl" cleaning C/2 channels (signal
 2k+1, reference 2k+2, the 1 kHz defaults: 200 taps, 3 layers) and its
 [lsl] outlet read by a liblsl inlet: the outlet keeps the amplifier's
 timestamps, so the figure is from the push at the amplifier to the cleaned
-value's pull, the daemon's chains and both hops included. (The TCP stream
-carries no timestamps; its figure is not measured here.)
+value's pull, the daemon's chains and both hops included. Beside it the
+same frames through the TCP stream: a Python client stamps each frame's
+arrival (CLOCK_MONOTONIC, liblsl's clock) and a liblsl inlet of the outlet
+gives each frame's amplifier stamp, matched by the cleaned values (the TCP
+frames carry none; the Python client's own reading adds to its figure).
 
     python3 tests/benchmarks/lsl_latency.py --daemon build/daemon/dnfkitd
 """
 
 import argparse
 import os
+import socket
+import struct
 import subprocess
 import sys
+import threading
+import time
 
 here = os.path.dirname(os.path.abspath(__file__))
 sys.path.insert(0, os.path.join(here, "..", "lsl"))
@@ -61,6 +68,52 @@ def measure(outlet_kind, inlet_kind, channels, seconds, peer, partner, env):
             p.kill()
 
 
+class TimedTcpReader:
+    """dnfkitd's TCP stream (32-byte preamble, frames of a uint64 counter and N float64),
+    each frame stamped with the arrival of the read that completed it."""
+
+    def __init__(self, port):
+        self.sock = interop.connect(port)
+        self.sock.settimeout(0.2)
+        self.data = bytearray()
+        self.reads = []  # (bytes so far, time.monotonic())
+        self.done = threading.Event()
+        self.thread = threading.Thread(target=self._read, daemon=True)
+        self.thread.start()
+
+    def _read(self):
+        while not self.done.is_set():
+            try:
+                chunk = self.sock.recv(1 << 16)
+            except socket.timeout:
+                continue
+            if not chunk:
+                break
+            self.data += chunk
+            self.reads.append((len(self.data), time.monotonic()))
+
+    def arrivals(self):
+        """{first two values' bytes: arrival time} once stopped."""
+        self.done.set()
+        self.thread.join()
+        self.sock.close()
+        n = struct.unpack("<I", self.data[12:16])[0]
+        size = 8 + 8 * n
+        out, r = {}, 0
+        for i in range((len(self.data) - 32) // size):
+            end = 32 + (i + 1) * size
+            while self.reads[r][0] < end:
+                r += 1
+            out[bytes(self.data[end - size + 8:end - size + 24])] = self.reads[r][1]
+        return out
+
+
+def percentiles(latencies):
+    latencies = sorted(latencies)
+    return {"p50_ms": 1e3 * latencies[len(latencies) // 2], "p99_ms": 1e3 * latencies[len(latencies) * 99 // 100],
+            "max_ms": 1e3 * latencies[-1], "matched": len(latencies)}
+
+
 def measure_daemon(channels, seconds, partner, daemon, env, work):
     rate = 1000
     samples = seconds * rate
@@ -77,21 +130,41 @@ def measure_daemon(channels, seconds, partner, daemon, env, work):
             f.write(f'[source]\ntype = "lsl"\nquery = "name=\'{name}\'"\ntimeout = 10\nconfig = "{env["LSLAPICFG"]}"\n')
             for k in range(channels // 2):
                 f.write(f'[[channel]]\nlabel = "C{k + 1}"\nsignal = "{2 * k + 1}"\nreference = "{2 * k + 2}"\n')
-            f.write(f'[stream]\nport = {port}\nmetadata_port = {meta}\n'
+            f.write(f'[stream]\nport = {port}\nmetadata_port = {meta}\ncounter = true\n'
                     f'[lsl]\nenabled = true\nname = "{name}-clean"\nconfig = "{env["LSLAPICFG"]}"\n')
         d = interop.Process("dnfkitd", [daemon, "--config", config], env)
         processes.append(d)
         d.wait_line("dnfkitd ", 30)
+        tcp = TimedTcpReader(port)
+        record = interop.Process("liblsl-record", [partner, "record", "--by", "name", "--value", f"{name}-clean",
+                                                   "--samples", str(samples)], env)
+        processes.append(record)
         inlet = interop.Process("liblsl-inlet", [partner, "latency", "--by", "name", "--value", f"{name}-clean",
                                                  "--samples", str(samples)], env)
         processes.append(inlet)
-        return fields(inlet.finish(seconds + 60))
+        lsl = fields(inlet.finish(seconds + 60))
+        record.finish(seconds + 60)
+        time.sleep(0.2)
+        arrived = tcp.arrivals()
+        matched = []  # (amplifier stamp, TCP arrival)
+        for line in record.lines:
+            parts = line.split()
+            if parts[:1] != ["sample"] or len(parts) < 4:
+                continue
+            key = struct.pack("<d", float.fromhex(parts[2])) + struct.pack("<d", float.fromhex(parts[3]))
+            if key in arrived:
+                matched.append((float.fromhex(parts[1]), arrived[key]))
+        # The first half second is the Python client's start (its reads wait while the
+        # inlets' processes are forked), not the stream's: left out.
+        first = min(stamp for stamp, _ in matched)
+        return lsl, percentiles([arrival - stamp for stamp, arrival in matched if stamp >= first + 0.5])
     finally:
         for p in processes:
             p.kill()
 
 
 def main():
+    sys.setswitchinterval(1e-4)  # the TCP client thread stamps arrivals: let it run when data comes
     parser = argparse.ArgumentParser()
     parser.add_argument("--build", default="build")
     parser.add_argument("--seconds", type=int, default=5)
@@ -125,9 +198,11 @@ def main():
         if args.daemon:
             print("through dnfkitd (liblsl amplifier -> [source] lsl -> C/2 chains -> [lsl] outlet -> liblsl inlet)")
             for channels in (8, 64):
-                r = measure_daemon(channels, args.seconds, partner, os.path.abspath(args.daemon), env, work)
-                print(f"{'dnfkitd':8} {'liblsl':8} {channels:8d} {float(r['p50_ms']):8.3f} {float(r['p99_ms']):8.3f} "
-                      f"{float(r['max_ms']):8.3f}", flush=True)
+                lsl, tcp = measure_daemon(channels, args.seconds, partner, os.path.abspath(args.daemon), env, work)
+                for label, r in (("liblsl", lsl), ("tcp", tcp)):
+                    print(f"{'dnfkitd':8} {label:8} {channels:8d} {float(r['p50_ms']):8.3f} {float(r['p99_ms']):8.3f} "
+                          f"{float(r['max_ms']):8.3f}" + (f"  ({r['matched']} frames matched)" if 'matched' in r else ""),
+                          flush=True)
     return 0
 
 
