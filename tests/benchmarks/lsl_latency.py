@@ -25,11 +25,9 @@ frames carry none; the Python client's own reading adds to its figure).
 
 import argparse
 import os
-import socket
 import struct
 import subprocess
 import sys
-import threading
 import time
 
 here = os.path.dirname(os.path.abspath(__file__))
@@ -68,46 +66,6 @@ def measure(outlet_kind, inlet_kind, channels, seconds, peer, partner, env):
             p.kill()
 
 
-class TimedTcpReader:
-    """dnfkitd's TCP stream (32-byte preamble, frames of a uint64 counter and N float64),
-    each frame stamped with the arrival of the read that completed it."""
-
-    def __init__(self, port):
-        self.sock = interop.connect(port)
-        self.sock.settimeout(0.2)
-        self.data = bytearray()
-        self.reads = []  # (bytes so far, time.monotonic())
-        self.done = threading.Event()
-        self.thread = threading.Thread(target=self._read, daemon=True)
-        self.thread.start()
-
-    def _read(self):
-        while not self.done.is_set():
-            try:
-                chunk = self.sock.recv(1 << 16)
-            except socket.timeout:
-                continue
-            if not chunk:
-                break
-            self.data += chunk
-            self.reads.append((len(self.data), time.monotonic()))
-
-    def arrivals(self):
-        """{first two values' bytes: arrival time} once stopped."""
-        self.done.set()
-        self.thread.join()
-        self.sock.close()
-        n = struct.unpack("<I", self.data[12:16])[0]
-        size = 8 + 8 * n
-        out, r = {}, 0
-        for i in range((len(self.data) - 32) // size):
-            end = 32 + (i + 1) * size
-            while self.reads[r][0] < end:
-                r += 1
-            out[bytes(self.data[end - size + 8:end - size + 24])] = self.reads[r][1]
-        return out
-
-
 def percentiles(latencies):
     latencies = sorted(latencies)
     return {"p50_ms": 1e3 * latencies[len(latencies) // 2], "p99_ms": 1e3 * latencies[len(latencies) * 99 // 100],
@@ -135,7 +93,7 @@ def measure_daemon(channels, seconds, partner, daemon, env, work):
         d = interop.Process("dnfkitd", [daemon, "--config", config], env)
         processes.append(d)
         d.wait_line("dnfkitd ", 30)
-        tcp = TimedTcpReader(port)
+        tcp = interop.TcpReader(port)
         record = interop.Process("liblsl-record", [partner, "record", "--by", "name", "--value", f"{name}-clean",
                                                    "--samples", str(samples)], env)
         processes.append(record)

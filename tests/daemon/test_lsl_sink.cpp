@@ -29,6 +29,7 @@
 #include "dnfkit/io/lsl_protocol.hpp"
 #include "lsl_sink.hpp"
 #include "pipeline.hpp"
+#include "support/reference.hpp"
 
 using namespace dnfkit;
 using namespace dnfkit::daemon;
@@ -36,28 +37,12 @@ namespace fs = std::filesystem;
 
 namespace {
 
-fs::path scratch() {
-  static const fs::path dir = [] {
-    auto d = fs::temp_directory_path() / ("dnfkit-lsl-sink-" + std::to_string(::getpid()));
-    fs::remove_all(d);
-    fs::create_directories(d);
-    return d;
-  }();
-  return dir;
-}
-
-fs::path write(const std::string& name, const std::string& text) {
-  const auto p = scratch() / name;
-  std::ofstream(p) << text;
-  return p;
-}
-
 // A replay of a small table (inner, outer, trigger) with Cz = DNF(inner; outer).
 std::string replay_config() {
   static const bool written = [] {
     std::string text = "inner\touter\ttrigger\n";
     for (int k = 0; k < 50; ++k) text += std::to_string(1e-5 * (k % 7)) + "\t" + std::to_string(1e-5 * (k % 5)) + "\t0\n";
-    write("table.tsv", text);
+    test::write_scratch_file("table.tsv", text);
     return true;
   }();
   (void)written;
@@ -80,7 +65,7 @@ void no_log(const std::string&) {}
 }  // namespace
 
 TEST(LslSinkConfig, DefaultsWithoutTheTableAndWithIt) {
-  const auto none = load_config(write("none.toml", replay_config()));
+  const auto none = load_config(test::write_scratch_file("none.toml", replay_config()));
   EXPECT_FALSE(none.lsl.enabled);
   EXPECT_EQ(none.lsl.name, "dnfkit");
   EXPECT_EQ(none.lsl.type, "EEG");
@@ -92,19 +77,19 @@ TEST(LslSinkConfig, DefaultsWithoutTheTableAndWithIt) {
   EXPECT_EQ(none.lsl.api.session_id, "default");
   EXPECT_EQ(make_lsl_sink(none), nullptr);
 
-  const auto on = load_config(write("on.toml", replay_config() + "[lsl]\nenabled = true\n"));
+  const auto on = load_config(test::write_scratch_file("on.toml", replay_config() + "[lsl]\nenabled = true\n"));
   EXPECT_TRUE(on.lsl.enabled);
   EXPECT_EQ(on.lsl.source_id, on.stream_id);
   EXPECT_TRUE(on.stream_id.starts_with("dnfkit-"));
   EXPECT_NE(make_lsl_sink(on), nullptr);
   // A given stream id is the source_id too.
-  const auto named = load_config(write("named.toml", replay_config() + "id = \"lab-amp-1\"\n[lsl]\nenabled = true\n"));
+  const auto named = load_config(test::write_scratch_file("named.toml", replay_config() + "id = \"lab-amp-1\"\n[lsl]\nenabled = true\n"));
   EXPECT_EQ(named.lsl.source_id, "lab-amp-1");
 }
 
 TEST(LslSinkConfig, EveryKeyIsRead) {
-  write("lab_api.cfg", "[ports]\nBasePort = 17000\n[lab]\nSessionID = lab7\n");
-  const auto c = load_config(write("all.toml", replay_config() +
+  test::write_scratch_file("lab_api.cfg", "[ports]\nBasePort = 17000\n[lab]\nSessionID = lab7\n");
+  const auto c = load_config(test::write_scratch_file("all.toml", replay_config() +
                                                    "[lsl]\nenabled = true\nname = \"clean\"\ntype = \"ExG\"\n"
                                                    "source_id = \"bench-3\"\nchannel_format = \"float32\"\n"
                                                    "loopback_only = false\nconfig = \"lab_api.cfg\"\n"));
@@ -114,7 +99,7 @@ TEST(LslSinkConfig, EveryKeyIsRead) {
   EXPECT_EQ(c.lsl.source_id, "bench-3");
   EXPECT_EQ(c.lsl.channel_format, io::lsl::ChannelFormat::float32);
   EXPECT_FALSE(c.lsl.loopback_only);
-  EXPECT_EQ(c.lsl.api_file, scratch() / "lab_api.cfg");  // beside the configuration
+  EXPECT_EQ(c.lsl.api_file, test::scratch_file("lab_api.cfg"));  // beside the configuration
   EXPECT_EQ(c.lsl.api.base_port, 17000);
   EXPECT_EQ(c.lsl.api.session_id, "lab7");
 }
@@ -125,29 +110,29 @@ TEST(LslSinkConfig, ErrorsNameFileLineAndKey) {
   const auto at = [&](const fs::path& file, const std::string& key) {
     return file.string() + ":" + std::to_string(line) + ": lsl." + key + ": ";
   };
-  const auto unknown = write("unknown.toml", head + "colour = \"blue\"\n");
+  const auto unknown = test::write_scratch_file("unknown.toml", head + "colour = \"blue\"\n");
   EXPECT_EQ(message_of(unknown), at(unknown, "colour") + "unknown key");
-  const auto format = write("format.toml", head + "channel_format = \"int16\"\n");
+  const auto format = test::write_scratch_file("format.toml", head + "channel_format = \"int16\"\n");
   EXPECT_EQ(message_of(format), at(format, "channel_format") + "'int16': expected \"double64\" or \"float32\"");
   for (const std::string key : {"name", "type", "source_id"}) {
-    const auto empty = write("empty-" + key + ".toml", head + key + " = \"\"\n");
+    const auto empty = test::write_scratch_file("empty-" + key + ".toml", head + key + " = \"\"\n");
     EXPECT_EQ(message_of(empty), at(empty, key) + "must not be empty");
   }
-  const auto enabled = write("enabled.toml", replay_config() + "[lsl]\nenabled = \"yes\"\n");
+  const auto enabled = test::write_scratch_file("enabled.toml", replay_config() + "[lsl]\nenabled = \"yes\"\n");
   EXPECT_TRUE(message_of(enabled).starts_with(enabled.string() + ":" + std::to_string(line - 1) +
                                               ": lsl.enabled: expected true or false"))
       << message_of(enabled);
-  const auto loopback = write("loopback.toml", head + "loopback_only = 1\n");
+  const auto loopback = test::write_scratch_file("loopback.toml", head + "loopback_only = 1\n");
   EXPECT_TRUE(message_of(loopback).starts_with(at(loopback, "loopback_only") + "expected true or false")) << message_of(loopback);
-  const auto missing = write("missing.toml", head + "config = \"nowhere.cfg\"\n");
-  EXPECT_EQ(message_of(missing), at(missing, "config") + (scratch() / "nowhere.cfg").string() + " does not exist");
+  const auto missing = test::write_scratch_file("missing.toml", head + "config = \"nowhere.cfg\"\n");
+  EXPECT_EQ(message_of(missing), at(missing, "config") + (test::scratch_file("nowhere.cfg")).string() + " does not exist");
   // A bad lsl_api.cfg: its own file and line after the key's.
-  const auto cfg = write("bad_api.cfg", "[ports]\nBasePort = many\n");
-  const auto bad = write("bad-api.toml", head + "config = \"bad_api.cfg\"\n");
+  const auto cfg = test::write_scratch_file("bad_api.cfg", "[ports]\nBasePort = many\n");
+  const auto bad = test::write_scratch_file("bad-api.toml", head + "config = \"bad_api.cfg\"\n");
   const auto message = message_of(bad);
   EXPECT_TRUE(message.starts_with(at(bad, "config") + cfg.string() + ":2: ports.BasePort: expected a whole number")) << message;
   // Wrong types are the reader's errors, with the key.
-  const auto number = write("number.toml", head + "name = 5\n");
+  const auto number = test::write_scratch_file("number.toml", head + "name = 5\n");
   EXPECT_TRUE(message_of(number).starts_with(at(number, "name"))) << message_of(number);
 }
 
@@ -155,7 +140,7 @@ TEST(LslSinkConfig, ErrorsNameFileLineAndKey) {
 // channels in its order, LSL's units, the trigger typed, the chain's
 // settings under <dnf>.
 TEST(LslSink, OutletDescribesTheStreamedChannels) {
-  auto c = load_config(write("desc.toml", "[baselines]\nlms = true\n[dnf]\ntaps = 12\n" + replay_config() +
+  auto c = load_config(test::write_scratch_file("desc.toml", "[baselines]\nlms = true\n[dnf]\ntaps = 12\n" + replay_config() +
                                               "[lsl]\nenabled = true\nchannel_format = \"float32\"\n"));
   const auto source = c.source->open(c, false);
   Pipeline pipeline(c, *source, no_log);
@@ -272,7 +257,7 @@ bool same_bits(double a, double b) { return std::memcmp(&a, &b, sizeof a) == 0; 
 }  // namespace
 
 TEST(LslSink, AnInletGetsEveryStreamedFrameWithItsArrivalStamp) {
-  auto c = load_config(write("sink.toml", replay_config() + "[lsl]\nenabled = true\nname = \"dnfkit-sink-test\"\n"));
+  auto c = load_config(test::write_scratch_file("sink.toml", replay_config() + "[lsl]\nenabled = true\nname = \"dnfkit-sink-test\"\n"));
   c.bridge_seconds = 0.1;
   // Ports of this test's own, and KnownPeers on loopback (as interop.py's configuration).
   c.lsl.api = io::loopback_lsl_config();
@@ -344,18 +329,18 @@ TEST(LslSink, AnInletGetsEveryStreamedFrameWithItsArrivalStamp) {
 // labels the source then has.
 TEST(LslSource, KeysAreCheckedWithTheConfiguration) {
   const std::string channel = "[[channel]]\nlabel = \"Cz\"\nsignal = \"inner\"\nreference = \"outer\"\n";
-  const auto missing = write("lsl-no-query.toml", "[source]\ntype = \"lsl\"\n" + channel);
+  const auto missing = test::write_scratch_file("lsl-no-query.toml", "[source]\ntype = \"lsl\"\n" + channel);
   EXPECT_TRUE(message_of(missing).starts_with(missing.string() + ":1: source.query: missing")) << message_of(missing);
-  const auto bad = write("lsl-bad-query.toml", "[source]\ntype = \"lsl\"\nquery = \"name=\"\n" + channel);
+  const auto bad = test::write_scratch_file("lsl-bad-query.toml", "[source]\ntype = \"lsl\"\nquery = \"name=\"\n" + channel);
   EXPECT_TRUE(message_of(bad).starts_with(bad.string() + ":3: source.query: ")) << message_of(bad);
-  const auto timeout = write("lsl-timeout.toml", "[source]\ntype = \"lsl\"\nquery = \"name='a'\"\ntimeout = 0\n" + channel);
+  const auto timeout = test::write_scratch_file("lsl-timeout.toml", "[source]\ntype = \"lsl\"\nquery = \"name='a'\"\ntimeout = 0\n" + channel);
   EXPECT_EQ(message_of(timeout), timeout.string() + ":4: source.timeout: must be in (0, 600] s");
-  const auto cfg = write("lsl-cfg.toml", "[source]\ntype = \"lsl\"\nquery = \"name='a'\"\nconfig = \"none.cfg\"\n" + channel);
-  EXPECT_EQ(message_of(cfg), cfg.string() + ":4: source.config: '" + (scratch() / "none.cfg").string() + "': no such lsl_api.cfg");
-  const auto other = write("lsl-other.toml", "[source]\ntype = \"lsl\"\nquery = \"name='a'\"\nfile = \"x.tsv\"\n" + channel);
+  const auto cfg = test::write_scratch_file("lsl-cfg.toml", "[source]\ntype = \"lsl\"\nquery = \"name='a'\"\nconfig = \"none.cfg\"\n" + channel);
+  EXPECT_EQ(message_of(cfg), cfg.string() + ":4: source.config: '" + (test::scratch_file("none.cfg")).string() + "': no such lsl_api.cfg");
+  const auto other = test::write_scratch_file("lsl-other.toml", "[source]\ntype = \"lsl\"\nquery = \"name='a'\"\nfile = \"x.tsv\"\n" + channel);
   EXPECT_TRUE(message_of(other).starts_with(other.string() + ":4: source.file: a key of the \"replay\" source, not of type = \"lsl\""))
       << message_of(other);
-  const auto c = load_config(write("lsl-ok.toml", "[source]\ntype = \"lsl\"\nquery = \"name='a'\"\n" + channel));
+  const auto c = load_config(test::write_scratch_file("lsl-ok.toml", "[source]\ntype = \"lsl\"\nquery = \"name='a'\"\n" + channel));
   EXPECT_EQ(c.source_type->name, "lsl");
   EXPECT_FALSE(c.source->nominal_fs());  // only the stream tells
   EXPECT_EQ(c.source->origin(), "name='a'");
@@ -363,17 +348,17 @@ TEST(LslSource, KeysAreCheckedWithTheConfiguration) {
 
 TEST(LslSource, TheResolvedStreamGivesRateAndChannels) {
   // An amplifier: dnfkit's own outlet, on ports of this test's own.
-  write("amp_api.cfg", "[ports]\nMulticastPort = 28581\nBasePort = 28582\n[multicast]\nResolveScope = machine\n"
+  test::write_scratch_file("amp_api.cfg", "[ports]\nMulticastPort = 28581\nBasePort = 28582\n[multicast]\nResolveScope = machine\n"
                        "AddressesOverride = {127.0.0.1}\n[lab]\nKnownPeers = {127.0.0.1}\n");
   io::LslOutletConfig amp;
   amp.name = "amp-test";
   amp.nominal_srate = 500;
   amp.source_id = "amp-test-1";
-  amp.lsl = io::load_lsl_config(scratch() / "amp_api.cfg");
+  amp.lsl = io::load_lsl_config(test::scratch_file("amp_api.cfg"));
   amp.channels = {{.label = "inner", .unit = "microvolts", .type = "EEG"}, {.label = "outer", .unit = "microvolts", .type = "EEG"}};
   io::LslOutlet outlet(amp);
   const std::string channel = "[[channel]]\nlabel = \"Cz\"\nsignal = \"inner\"\nreference = \"outer\"\n";
-  const auto c = load_config(write("lsl-amp.toml", "[source]\ntype = \"lsl\"\nquery = \"name='amp-test'\"\ntimeout = 5\n"
+  const auto c = load_config(test::write_scratch_file("lsl-amp.toml", "[source]\ntype = \"lsl\"\nquery = \"name='amp-test'\"\ntimeout = 5\n"
                                                    "config = \"amp_api.cfg\"\n" + channel));
   const auto source = c.source->open(c, false);
   EXPECT_EQ(source->fs(), 500.0);
@@ -384,7 +369,7 @@ TEST(LslSource, TheResolvedStreamGivesRateAndChannels) {
   const Pipeline pipeline(c, *source, no_log);  // the channels found by label, the chains built at 500 Hz
   EXPECT_EQ(pipeline.description().fs, 500.0);
   // No stream of that name: the message names the key and the query.
-  const auto none = load_config(write("lsl-none.toml", "[source]\ntype = \"lsl\"\nquery = \"name='nobody'\"\ntimeout = 0.3\n"
+  const auto none = load_config(test::write_scratch_file("lsl-none.toml", "[source]\ntype = \"lsl\"\nquery = \"name='nobody'\"\ntimeout = 0.3\n"
                                                        "config = \"amp_api.cfg\"\n" + channel));
   try {
     (void)none.source->open(none, false);

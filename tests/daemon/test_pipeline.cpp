@@ -22,6 +22,7 @@
 #include "dnfkit/io/source.hpp"
 #include "pipeline.hpp"
 #include "recording_sink.hpp"
+#include "support/reference.hpp"
 
 using namespace dnfkit;
 using namespace dnfkit::daemon;
@@ -286,10 +287,9 @@ TEST(Pipeline, AFailingSinkStopsNoOther) {
 // it continues bit for bit as if it had not stopped (a bridged gap and the
 // LMS baseline in the first part; the cut well past the warm-up).
 TEST(Pipeline, SavedChainsContinueBitForBit) {
-  const auto dir = std::filesystem::temp_directory_path() / ("dnfkit-daemon-chains-" + std::to_string(::getpid()));
-  std::filesystem::create_directories(dir);
   auto c = config();
-  c.chains = dir / "chains.toml";
+  c.chains = test::scratch_file("saved-chains.toml");
+  std::filesystem::remove(c.chains);
   constexpr std::uint64_t cut = 1003, end = 2000;
 
   Kept whole;
@@ -344,16 +344,14 @@ TEST(Pipeline, SavedChainsContinueBitForBit) {
     source.run(pipeline, {});
   }
   EXPECT_NE(fresh.cleaned, second.cleaned);
-  std::filesystem::remove_all(dir);
 }
 
 // A chains file that does not fit the configuration is an error at start
 // naming the key, the file, the channel and what differs.
 TEST(Pipeline, SavedChainsThatDoNotFitAreRefused) {
-  const auto dir = std::filesystem::temp_directory_path() / ("dnfkit-daemon-chains-bad-" + std::to_string(::getpid()));
-  std::filesystem::create_directories(dir);
   auto c = config();
-  c.chains = dir / "chains.toml";
+  c.chains = test::scratch_file("unfit-chains.toml");
+  std::filesystem::remove(c.chains);
   c.positions["record.chains"] = "test.toml:9";
   {
     ScriptedSource source;
@@ -384,7 +382,6 @@ TEST(Pipeline, SavedChainsThatDoNotFitAreRefused) {
   } catch (const std::runtime_error& e) {
     EXPECT_NE(std::string(e.what()).find("no chain for the channel 'Pz'"), std::string::npos) << e.what();
   }
-  std::filesystem::remove_all(dir);
 }
 
 TEST(RecordingSink, RowsNotesAndStoredValues) {

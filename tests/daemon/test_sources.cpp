@@ -14,28 +14,13 @@
 
 #include "config.hpp"
 #include "pipeline.hpp"
+#include "support/reference.hpp"
 
 using namespace dnfkit;
 using namespace dnfkit::daemon;
 namespace fs = std::filesystem;
 
 namespace {
-
-fs::path scratch() {
-  static const fs::path dir = [] {
-    auto d = fs::temp_directory_path() / ("dnfkit-sources-" + std::to_string(::getpid()));
-    fs::remove_all(d);
-    fs::create_directories(d);
-    return d;
-  }();
-  return dir;
-}
-
-fs::path write(const std::string& name, const std::string& text) {
-  const auto p = scratch() / name;
-  std::ofstream(p) << text;
-  return p;
-}
 
 // A table as `dnfkit clean` writes it: time = sample / fs first.
 fs::path clean_output(const std::string& name, double fs, int samples) {
@@ -45,7 +30,7 @@ fs::path clean_output(const std::string& name, double fs, int samples) {
     std::snprintf(line, sizeof line, "%.17g\t%g\t0\t0\t0\t%g\n", k / fs, 1e-5 * (k % 7), 1e-5 * (k % 5));
     text += line;
   }
-  return write(name, text);
+  return test::write_scratch_file(name, text);
 }
 
 const std::string kChannel = "[[channel]]\nlabel = \"Cz\"\nsignal = \"signal\"\nreference = \"reference\"\n";
@@ -68,16 +53,16 @@ TEST(SourceTable, TypesAreNamedFromTheTable) {
   EXPECT_EQ(find_source_type("attys"), source_types()[0]);
   EXPECT_EQ(find_source_type("lsl"), source_types()[2]);
   EXPECT_EQ(find_source_type("usb"), nullptr);
-  const auto bad = write("bad-type.toml", "[source]\ntype = \"usb\"\n" + kChannel);
+  const auto bad = test::write_scratch_file("bad-type.toml", "[source]\ntype = \"usb\"\n" + kChannel);
   EXPECT_EQ(message_of(bad), bad.string() + ":2: source.type: 'usb': expected \"attys\", \"replay\" or \"lsl\"");
-  const auto none = write("no-source.toml", kChannel);
+  const auto none = test::write_scratch_file("no-source.toml", kChannel);
   EXPECT_EQ(message_of(none), none.string() + ": source: missing: the [source] table (type = \"attys\", \"replay\" or \"lsl\")");
   const auto data = clean_output("keys.tsv", 250, 10);
-  const auto other = write("other-key.toml", "[source]\ntype = \"replay\"\nfile = \"keys.tsv\"\nrate = 500\n" + kChannel);
+  const auto other = test::write_scratch_file("other-key.toml", "[source]\ntype = \"replay\"\nfile = \"keys.tsv\"\nrate = 500\n" + kChannel);
   EXPECT_EQ(message_of(other), other.string() +
                                    ":4: source.rate: a key of the \"attys\" source, not of type = \"replay\" (which takes "
                                    "type, bridge_seconds, file, fs, real_time, loop)");
-  const auto unknown = write("unknown-key.toml", "[source]\ntype = \"attys\"\ndevice = \"/dev/null\"\nspeed = 1\n" + kChannel);
+  const auto unknown = test::write_scratch_file("unknown-key.toml", "[source]\ntype = \"attys\"\ndevice = \"/dev/null\"\nspeed = 1\n" + kChannel);
   EXPECT_EQ(message_of(unknown), unknown.string() +
                                      ":4: source.speed: unknown key (a \"attys\" source takes type, bridge_seconds, device, "
                                      "rate, gain, accel_range)");
@@ -95,9 +80,9 @@ TEST(SourceTable, DerivedStreamIdsAreKept) {
     return std::string(id);
   };
   (void)clean_output("id.tsv", 250, 10);
-  const auto replay = load_config(write("id-replay.toml", "[source]\ntype = \"replay\"\nfile = \"id.tsv\"\n" + kChannel));
-  EXPECT_EQ(replay.stream_id, fnv("replay||" + (scratch() / "id.tsv").string() + "|Cz:signal-reference"));
-  const auto attys = load_config(write("id-attys.toml", "[source]\ntype = \"attys\"\ndevice = \"/dev/rfcomm0\"\n" + kChannel));
+  const auto replay = load_config(test::write_scratch_file("id-replay.toml", "[source]\ntype = \"replay\"\nfile = \"id.tsv\"\n" + kChannel));
+  EXPECT_EQ(replay.stream_id, fnv("replay||" + (test::scratch_file("id.tsv")).string() + "|Cz:signal-reference"));
+  const auto attys = load_config(test::write_scratch_file("id-attys.toml", "[source]\ntype = \"attys\"\ndevice = \"/dev/rfcomm0\"\n" + kChannel));
   EXPECT_EQ(attys.stream_id, fnv("attys|/dev/rfcomm0||Cz:signal-reference"));
   EXPECT_EQ(attys.source->nominal_fs(), 250.0);
   EXPECT_EQ(attys.source->origin(), "/dev/rfcomm0");
@@ -108,7 +93,7 @@ TEST(SourceTable, DerivedStreamIdsAreKept) {
 // reference high-pass, which the 250 Hz default would refuse).
 TEST(SourceTable, ReplayOfACleanOutputTakesItsTimeColumnsRate) {
   (void)clean_output("clean-1k.tsv", 1000, 3000);
-  const auto file = write("clean-1k.toml", "[source]\ntype = \"replay\"\nfile = \"clean-1k.tsv\"\n" + kChannel +
+  const auto file = test::write_scratch_file("clean-1k.toml", "[source]\ntype = \"replay\"\nfile = \"clean-1k.tsv\"\n" + kChannel +
                                                "[prefilter]\nreference_highpass = 200\n");
   const auto config = load_config(file);
   EXPECT_FALSE(config.source->nominal_fs());
@@ -118,7 +103,7 @@ TEST(SourceTable, ReplayOfACleanOutputTakesItsTimeColumnsRate) {
   EXPECT_NEAR(pipeline.description().fs, 1000.0, 1e-6);
 
   // Checked at the source's rate: 600 Hz does not fit 1000 Hz.
-  const auto high = write("clean-1k-high.toml", "[source]\ntype = \"replay\"\nfile = \"clean-1k.tsv\"\n" + kChannel +
+  const auto high = test::write_scratch_file("clean-1k-high.toml", "[source]\ntype = \"replay\"\nfile = \"clean-1k.tsv\"\n" + kChannel +
                                                     "[prefilter]\nreference_highpass = 600\n");
   const auto high_config = load_config(high);
   const auto high_source = high_config.source->open(high_config, true);
@@ -132,28 +117,28 @@ TEST(SourceTable, ReplayOfACleanOutputTakesItsTimeColumnsRate) {
 }
 
 TEST(SourceTable, ReplayOfATableWithoutItsRateSaysWhy) {
-  write("gap.tsv", "time\tsignal\treference\n0\t0\t0\n0.004\t0\t0\n0.012\t0\t0\n");
-  const auto gap = write("gap.toml", "[source]\ntype = \"replay\"\nfile = \"gap.tsv\"\n" + kChannel);
+  test::write_scratch_file("gap.tsv", "time\tsignal\treference\n0\t0\t0\n0.004\t0\t0\n0.012\t0\t0\n");
+  const auto gap = test::write_scratch_file("gap.toml", "[source]\ntype = \"replay\"\nfile = \"gap.tsv\"\n" + kChannel);
   const auto config = load_config(gap);
   try {
     (void)config.source->open(config, true);
     ADD_FAILURE() << "a non-uniform time column gave a rate";
   } catch (const std::runtime_error& e) {
-    EXPECT_EQ(std::string(e.what()), gap.string() + ": source.fs: " + (scratch() / "gap.tsv").string() +
+    EXPECT_EQ(std::string(e.what()), gap.string() + ": source.fs: " + (test::scratch_file("gap.tsv")).string() +
                                          ":4: the time column is not uniform (step 0.008 s after 0.004 s; the first step "
                                          "is 0.004 s), so it gives no sampling rate: set fs");
   }
   // Given, fs wins over the column (as --fs does for the analysis commands).
-  const auto given = load_config(write("given.toml", "[source]\ntype = \"replay\"\nfile = \"gap.tsv\"\nfs = 250\n" + kChannel));
+  const auto given = load_config(test::write_scratch_file("given.toml", "[source]\ntype = \"replay\"\nfile = \"gap.tsv\"\nfs = 250\n" + kChannel));
   EXPECT_EQ(given.source->open(given, true)->fs(), 250.0);
-  write("plain.tsv", "1\t0\t0\n2\t0\t0\n");
-  const auto plain = write("plain.toml", "[source]\ntype = \"replay\"\nfile = \"plain.tsv\"\n" + kChannel);
+  test::write_scratch_file("plain.tsv", "1\t0\t0\n2\t0\t0\n");
+  const auto plain = test::write_scratch_file("plain.toml", "[source]\ntype = \"replay\"\nfile = \"plain.tsv\"\n" + kChannel);
   const auto plain_config = load_config(plain);
   try {
     (void)plain_config.source->open(plain_config, true);
     ADD_FAILURE() << "a table without rate or time column gave a rate";
   } catch (const std::runtime_error& e) {
     EXPECT_EQ(std::string(e.what()),
-              plain.string() + ": source.fs: " + (scratch() / "plain.tsv").string() + " does not give its sampling rate: set fs");
+              plain.string() + ": source.fs: " + (test::scratch_file("plain.tsv")).string() + " does not give its sampling rate: set fs");
   }
 }

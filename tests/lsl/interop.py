@@ -427,6 +427,7 @@ class TcpReader:
         self.sock = connect(port)
         self.sock.settimeout(0.2)
         self.data = bytearray()
+        self.reads = []  # (bytes so far, time.monotonic()) after each read
         self.done = threading.Event()
         self.thread = threading.Thread(target=self._read, daemon=True)
         self.thread.start()
@@ -440,6 +441,7 @@ class TcpReader:
             if not chunk:
                 break
             self.data += chunk
+            self.reads.append((len(self.data), time.monotonic()))
 
     def frames(self):
         """(rate, [(counter, values as 8-byte strings)]) once stopped."""
@@ -456,6 +458,19 @@ class TcpReader:
             frame = body[i * size:(i + 1) * size]
             frames.append((struct.unpack("<Q", frame[:8])[0], tuple(bytes(frame[8 + 8 * k:16 + 8 * k]) for k in range(n))))
         return rate, frames
+
+    def arrivals(self):
+        """{the first two values' 16 bytes: arrival time of the read that completed the frame}
+        once stopped (the stream's frames carry no timestamps; tests/benchmarks/lsl_latency.py)."""
+        _, frames = self.frames()
+        out, r = {}, 0
+        size = 8 + 8 * len(frames[0][1]) if frames else 0
+        for i, (_, values) in enumerate(frames):
+            end = 32 + (i + 1) * size
+            while self.reads[r][0] < end:
+                r += 1
+            out[values[0] + values[1]] = self.reads[r][1]
+        return out
 
 
 def exact(hex_float):
