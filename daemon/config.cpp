@@ -21,6 +21,16 @@ namespace {
 
 using pipeline::TomlReader;
 
+// The keys of each table, for the readers below and config_keys().
+constexpr std::string_view stream_keys[] = {"address", "port",        "metadata_port", "counter",
+                                            "max_clients", "queue_seconds", "slow_client", "stuck_client_seconds",
+                                            "token", "auth_seconds", "trigger", "id"};
+constexpr std::string_view processing_keys[] = {"threads", "realtime_priority"};
+constexpr std::string_view record_keys[] = {"file", "chains"};
+constexpr std::string_view lsl_keys[] = {"enabled", "name", "type", "source_id", "channel_format", "loopback_only", "config"};
+constexpr std::string_view web_keys[] = {"enabled", "address", "port", "token", "max_viewers"};
+constexpr std::string_view source_common_keys[] = {"type", "bridge_seconds"};
+
 // Where each key of `table` stands, for messages given once the source is open.
 void note_positions(const toml::table& table, std::string_view where, const TomlReader& r, DaemonConfig& c) {
   for (const auto& [key, node] : table) c.positions[std::string(where) + std::string(key.str())] = r.position(&node);
@@ -44,11 +54,11 @@ bool has_key(std::span<const std::string_view> keys, std::string_view key) {
 // a mistake (which rate did the user mean?), not something to ignore.
 void check_source_keys(const toml::table& source, const TomlReader& r, const SourceType& type) {
   const std::string name(type.name);
-  std::string keys = "type, bridge_seconds";
+  std::string keys = std::string(source_common_keys[0]) + ", " + std::string(source_common_keys[1]);
   for (const auto key : type.keys) keys += ", " + std::string(key);
   for (const auto& [k, v] : source) {
     const auto key = k.str();
-    if (key == "type" || key == "bridge_seconds" || has_key(type.keys, key)) continue;
+    if (has_key(source_common_keys, key) || has_key(type.keys, key)) continue;
     const auto types = source_types();
     const auto other = std::find_if(types.begin(), types.end(), [&](const SourceType* t) { return has_key(t->keys, key); });
     r.fail(&v, "source." + std::string(key),
@@ -104,8 +114,7 @@ void read_channels(const toml::table& t, const TomlReader& r, DaemonConfig& c) {
 
 void read_stream(const toml::table& t, const TomlReader& r, DaemonConfig& c) {
   if (const auto* s = r.table(t, "", "stream")) {
-    r.only(*s, "stream.", {"address", "port", "metadata_port", "counter", "max_clients", "queue_seconds", "slow_client", "stuck_client_seconds",
-                           "token", "auth_seconds", "trigger", "id"});
+    r.only(*s, "stream.", stream_keys);
     note_positions(*s, "stream.", r, c);
     c.address = r.string(*s, "stream.", "address").value_or(c.address);
     boost::system::error_code e;
@@ -155,7 +164,7 @@ void read_stream(const toml::table& t, const TomlReader& r, DaemonConfig& c) {
 void read_processing(const toml::table& t, const TomlReader& r, DaemonConfig& c) {
   const auto* p = r.table(t, "", "processing");
   if (!p) return;
-  r.only(*p, "processing.", {"threads", "realtime_priority"});
+  r.only(*p, "processing.", processing_keys);
   c.threads = r.count(*p, "processing.", "threads").value_or(c.threads);
   if (c.threads > 256) r.fail(p->get("threads"), "processing.threads", "must be 0 (automatic) .. 256");
   const auto priority = r.count(*p, "processing.", "realtime_priority").value_or(0);
@@ -192,7 +201,7 @@ std::filesystem::path writable_path(const std::string& name, const std::filesyst
 void read_record(const toml::table& t, const TomlReader& r, const std::filesystem::path& file, DaemonConfig& c) {
   const auto* rec = r.table(t, "", "record");
   if (!rec) return;
-  r.only(*rec, "record.", {"file", "chains"});
+  r.only(*rec, "record.", record_keys);
   note_positions(*rec, "record.", r, c);
   const auto f = r.string(*rec, "record.", "file");
   const auto chains = r.string(*rec, "record.", "chains");
@@ -225,7 +234,7 @@ void read_record(const toml::table& t, const TomlReader& r, const std::filesyste
 void read_lsl(const toml::table& t, const TomlReader& r, const std::filesystem::path& file, DaemonConfig& c) {
   const auto* l = r.table(t, "", "lsl");
   if (!l) return;
-  r.only(*l, "lsl.", {"enabled", "name", "type", "source_id", "channel_format", "loopback_only", "config"});
+  r.only(*l, "lsl.", lsl_keys);
   note_positions(*l, "lsl.", r, c);
   auto& s = c.lsl;
   s.enabled = r.boolean(*l, "lsl.", "enabled").value_or(s.enabled);
@@ -256,6 +265,32 @@ void read_lsl(const toml::table& t, const TomlReader& r, const std::filesystem::
   }
 }
 
+void read_web(const toml::table& t, const TomlReader& r, DaemonConfig& c) {
+  const auto* w = r.table(t, "", "web");
+  if (!w) return;
+  r.only(*w, "web.", web_keys);
+  note_positions(*w, "web.", r, c);
+  auto& s = c.web;
+  s.enabled = r.boolean(*w, "web.", "enabled").value_or(s.enabled);
+  s.address = r.string(*w, "web.", "address").value_or(s.address);
+  boost::system::error_code e;
+  boost::asio::ip::make_address(s.address, e);
+  if (e) r.fail(w->get("address"), "web.address", "'" + s.address + "' is not an IP address");
+  const auto port = r.count(*w, "web.", "port").value_or(s.port);
+  if (port < 1 || port > 65535 || (s.enabled && (port == c.port || port == c.metadata_port))) {
+    r.fail(w->get("port"), "web.port", "must be 1..65535 and differ from the stream's ports");
+  }
+  s.port = static_cast<unsigned short>(port);
+  s.max_viewers = r.count(*w, "web.", "max_viewers", 1).value_or(s.max_viewers);
+  if (s.max_viewers > 64) r.fail(w->get("max_viewers"), "web.max_viewers", "must be 1..64");
+  // The stream's token unless the view has its own: one secret to hand out.
+  s.token = r.string(*w, "web.", "token").value_or(c.token);
+  if (s.enabled && !is_loopback(s.address) && s.token.size() < 16) {
+    r.fail(w->get("address"), "web.token",
+           "serving the view on " + s.address + " (not loopback) needs a token of at least 16 characters");
+  }
+}
+
 // Stable across restarts: a hash of what the stream is.
 std::string derived_stream_id(const DaemonConfig& c) {
   std::string what = std::string(c.source_type->name) + "|" + c.source->identity();
@@ -278,6 +313,25 @@ bool is_loopback(const std::string& address) {
   return !e && a.is_loopback();
 }
 
+std::vector<std::string> config_keys() {
+  std::vector<std::string> keys;
+  const auto add = [&](std::string_view table, std::span<const std::string_view> names) {
+    for (const auto name : names) keys.push_back(std::string(table) + "." + std::string(name));
+  };
+  add("source", source_common_keys);
+  for (const auto* type : source_types()) add("source", type->keys);
+  add("channel", pipeline::channel_keys);
+  for (auto& k : pipeline::chain_keys()) keys.push_back(std::move(k));
+  add("processing", processing_keys);
+  add("stream", stream_keys);
+  add("record", record_keys);
+  add("lsl", lsl_keys);
+  add("web", web_keys);
+  std::sort(keys.begin(), keys.end());
+  keys.erase(std::unique(keys.begin(), keys.end()), keys.end());
+  return keys;
+}
+
 std::string DaemonConfig::where(std::string_view key) const {
   const auto it = positions.find(key);
   return (it != positions.end() ? it->second : file.string()) + ": " + std::string(key);
@@ -286,7 +340,7 @@ std::string DaemonConfig::where(std::string_view key) const {
 DaemonConfig load_config(const std::filesystem::path& file) {
   const auto t = TomlReader::parse_file(file);
   const TomlReader r(file.string());
-  r.only(t, "", pipeline::with_chain_sections({"source", "channel", "processing", "stream", "record", "lsl"}));
+  r.only(t, "", pipeline::with_chain_sections(pipeline::daemon_sections));
   DaemonConfig c;
   c.file = file;
   read_source(t, r, file, c);
@@ -295,6 +349,7 @@ DaemonConfig load_config(const std::filesystem::path& file) {
   read_stream(t, r, c);
   read_record(t, r, file, c);
   read_lsl(t, r, file, c);
+  read_web(t, r, c);
   if (c.stream_id.empty()) c.stream_id = derived_stream_id(c);
   if (c.lsl.source_id.empty()) c.lsl.source_id = c.stream_id;
   return c;

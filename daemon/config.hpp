@@ -44,6 +44,17 @@ struct LslSinkSettings {
   io::LslConfig api;
 };
 
+/// [web]: the live view in the browser (web_sink.hpp).
+struct WebSinkSettings {
+  bool enabled = false;
+  std::string address = "127.0.0.1";
+  unsigned short port = 8080;
+  /// Needed on every page and WebSocket request when set (or when the
+  /// address is not loopback): [stream] token unless [web] gives its own.
+  std::string token;
+  std::size_t max_viewers = 8;  ///< WebSocket viewers at once; more are refused (503)
+};
+
 struct DaemonConfig {
   std::filesystem::path file;  ///< the configuration file itself
   /// [source]: its type (source_types.hpp) and what that type read.
@@ -86,6 +97,7 @@ struct DaemonConfig {
   std::filesystem::path chains;
   std::string stream_id;         ///< default: derived from the source and channel map
   LslSinkSettings lsl;
+  WebSinkSettings web;
   /// "FILE:LINE" of each key given ("source.fs", "channel[0].signal", ...),
   /// for the problems found only once the source is open.
   std::map<std::string, std::string, std::less<>> positions;
@@ -97,5 +109,10 @@ struct DaemonConfig {
 DaemonConfig load_config(const std::filesystem::path& file);
 
 bool is_loopback(const std::string& address);
+
+/// Every key a configuration may hold, as "table.key" (a source type's keys
+/// under "source.", a chain setting as "dnf.taps"; a [[channel]] may also
+/// hold the chain settings), sorted: `dnfkitd --list-keys`.
+std::vector<std::string> config_keys();
 
 }  // namespace dnfkit::daemon

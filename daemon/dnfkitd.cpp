@@ -134,6 +134,14 @@ int main(int argc, char** argv) {
   CLI::App app{"dnfkitd: real-time EEG noise cancellation daemon (Attys, a replayed file or an LSL stream -> DNF -> TCP, BDF+, LSL)"};
   std::string config;
   bool check = false;
+  app.add_flag_callback(
+         "--list-keys",
+         [] {
+           for (const auto& key : dnfkit::daemon::config_keys()) std::printf("%s\n", key.c_str());
+           throw CLI::Success();
+         },
+         "Print every key a configuration may hold (table.key), and exit")
+      ->trigger_on_parse();
   app.add_option("--config", config, "TOML configuration (see daemon/example.toml)")->required()->check(CLI::ExistingFile);
   app.add_flag("--check", check, "Check the configuration and exit");
   try {

@@ -59,14 +59,24 @@ struct Columns {
   std::vector<std::size_t> references;
 };
 
-// The daemon's own sections: a dnfkitd configuration is also a `clean`
-// configuration, so that its recording can be cleaned as it streamed.
-constexpr std::string_view daemon_sections[] = {"source", "channel", "processing", "stream", "record", "lsl"};
+
+constexpr std::string_view input_keys[] = {"fs", "signal_column", "reference_column", "trigger_column"};
+
+// Every key --config accepts (a dnfkitd configuration's other tables aside:
+// `dnfkitd --list-keys`), as "table.key".
+void print_config_keys() {
+  std::vector<std::string> keys;
+  for (const auto k : input_keys) keys.push_back("input." + std::string(k));
+  for (const auto k : pipeline::channel_keys) keys.push_back("channel." + std::string(k));
+  for (auto& k : pipeline::chain_keys()) keys.push_back(std::move(k));
+  std::sort(keys.begin(), keys.end());
+  for (const auto& k : keys) std::printf("%s\n", k.c_str());
+}
 
 void read_input_section(const toml::table& root, const pipeline::TomlReader& reader, CleanOptions& o) {
   const auto* input = reader.table(root, "", "input");
   if (!input) return;
-  reader.only(*input, "input.", {"fs", "signal_column", "reference_column", "trigger_column"});
+  reader.only(*input, "input.", input_keys);
   if (!o.fs) o.fs = reader.number(*input, "input.", "fs");
   if (o.fs && !(*o.fs > 0)) reader.fail(input->get("fs"), "input.fs", "must be positive");
   const auto take = [&](const char* key, std::optional<std::size_t>& into, std::uint64_t minimum) {
@@ -138,7 +148,7 @@ void read_config_file(CleanOptions& o) {
     const bool known = name == "input" ||
                        std::find(std::begin(pipeline::chain_sections), std::end(pipeline::chain_sections), name) !=
                            std::end(pipeline::chain_sections) ||
-                       std::find(std::begin(daemon_sections), std::end(daemon_sections), name) != std::end(daemon_sections);
+                       std::find(std::begin(pipeline::daemon_sections), std::end(pipeline::daemon_sections), name) != std::end(pipeline::daemon_sections);
     if (!known) reader.fail(&node, std::string(name), "unknown section");
   }
   read_input_section(root, reader, o);
@@ -530,6 +540,9 @@ Action add_clean_command(CLI::App& app) {
   cmd->add_option("--config", o->config_file,
                   "TOML settings ([input], [dnf], [prefilter], [baselines]; a dnfkitd configuration too)")
       ->check(CLI::ExistingFile);
+  cmd->add_flag_callback(
+         "--list-keys", [] { print_config_keys(); throw CLI::Success(); }, "Print every TOML key --config accepts, and exit")
+      ->trigger_on_parse();
   cmd->add_option("--channel", o->channel, "With a dnfkitd --config: the [[channel]] whose own settings apply");
   cmd->add_option("--fs", o->fs, "Sampling rate in Hz (required for text files)")->check(CLI::PositiveNumber);
   cmd->add_option("--signal-column", o->signal_column, "1-based column/channel of the signal (default 2 text, 1 audio/EDF)");

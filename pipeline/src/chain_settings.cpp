@@ -276,8 +276,14 @@ toml::table chain_table(const ChainConfig& config) {
   return root;
 }
 
-std::vector<std::string_view> with_chain_sections(std::initializer_list<std::string_view> own) {
-  std::vector<std::string_view> keys(own);
+std::vector<std::string> chain_keys() {
+  std::vector<std::string> keys;
+  for (const auto& s : chain_schema()) keys.push_back(std::string(s.section) + "." + std::string(s.key));
+  return keys;
+}
+
+std::vector<std::string_view> with_chain_sections(std::span<const std::string_view> own) {
+  std::vector<std::string_view> keys(own.begin(), own.end());
   keys.insert(keys.end(), std::begin(chain_sections), std::end(chain_sections));
   return keys;
 }

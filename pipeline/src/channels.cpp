@@ -47,7 +47,7 @@ std::vector<ChannelSpec> read_channel_specs(const toml::table& root, const TomlR
     const auto* ch = (*channels)[i].as_table();
     const std::string where = "channel[" + std::to_string(i) + "].";
     if (!ch) r.fail(&(*channels)[i], where.substr(0, where.size() - 1), "must be a table");
-    r.only(*ch, where, with_chain_sections({"label", "signal", "reference", "unit"}));
+    r.only(*ch, where, with_chain_sections(channel_keys));
     ChannelSpec spec;
     spec.signal = r.string(*ch, where, "signal").value_or("");
     spec.references = references_of(*ch, r, where);

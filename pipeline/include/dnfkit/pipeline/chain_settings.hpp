@@ -94,6 +94,11 @@ std::string channel_label(const toml::table& channel, const TomlReader& reader, 
 /// The sections of the schema, for readers that accept them beside their own.
 inline constexpr std::string_view chain_sections[] = {"dnf", "prefilter", "guard", "baselines"};
 /// `own` keys of a reader followed by the schema's sections.
-std::vector<std::string_view> with_chain_sections(std::initializer_list<std::string_view> own);
+std::vector<std::string_view> with_chain_sections(std::span<const std::string_view> own);
+inline std::vector<std::string_view> with_chain_sections(std::initializer_list<std::string_view> own) {
+  return with_chain_sections(std::span<const std::string_view>(own.begin(), own.size()));
+}
+/// Every key of the schema as "section.key" ("dnf.taps", "baselines.lms").
+std::vector<std::string> chain_keys();
 
 }  // namespace dnfkit::pipeline
