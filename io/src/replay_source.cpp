@@ -7,6 +7,8 @@
 #include <string>
 #include <thread>
 
+#include "dnfkit/io/live_recorder.hpp"
+
 namespace dnfkit::io {
 
 ReplaySource::ReplaySource(const ReplayConfig& config) : config_(config), recording_(read_recording(config.file)) {
@@ -33,6 +35,45 @@ ReplaySource::ReplaySource(const ReplayConfig& config) : config_(config), record
     channels_.push_back({recording_.labels[c], digital ? "" : "V", peak > 0 ? peak : 1.0});
   }
   if (recording_.samples() == 0) throw std::runtime_error(config_.file.string() + ": no samples");
+  find_gaps();
+}
+
+void ReplaySource::find_gaps() {
+  const std::size_t n = recording_.samples();
+  std::vector<Gap> found;
+  for (const auto& e : recording_.events) {
+    if (const auto note = parse_gap_annotation(e.text); note && note->count > 0 && e.sample < n) {
+      found.push_back({e.sample, std::min<std::size_t>(static_cast<std::size_t>(note->count), n - e.sample)});
+    }
+  }
+  const auto lost = [&](std::size_t i) {
+    bool any = false;
+    for (std::size_t c = 0; c < channels_.size(); ++c) {
+      if (channels_[c].unit.empty()) continue;  // a trigger
+      if (std::isfinite(recording_.channels[c][i])) return false;
+      any = true;
+    }
+    return any;
+  };
+  for (std::size_t i = 0; i < n;) {
+    if (!lost(i)) {
+      ++i;
+      continue;
+    }
+    std::size_t end = i + 1;
+    while (end < n && lost(end)) ++end;
+    found.push_back({i, end - i});
+    i = end;
+  }
+  // One gap where an annotated gap's rows are also non-finite.
+  std::sort(found.begin(), found.end(), [](const Gap& a, const Gap& b) { return a.first < b.first; });
+  for (const auto& g : found) {
+    if (!gaps_.empty() && g.first <= gaps_.back().first + gaps_.back().count) {
+      gaps_.back().count = std::max(gaps_.back().count, g.first + g.count - gaps_.back().first);
+    } else {
+      gaps_.push_back(g);
+    }
+  }
 }
 
 void ReplaySource::run(SourceListener& listener, std::stop_token stop) {
@@ -47,9 +88,24 @@ void ReplaySource::run(SourceListener& listener, std::stop_token stop) {
                        " ns");
   }
   const std::size_t n = recording_.samples();
+  std::size_t next_gap = 0;
   for (std::uint64_t sample = 0; !stop.stop_requested(); ++sample) {
     const std::size_t i = static_cast<std::size_t>(sample % n);
     if (sample >= n && !config_.loop) break;
+    if (i == 0) next_gap = 0;
+    if (next_gap < gaps_.size() && gaps_[next_gap].first == i) {
+      // Told when the first sample after it is due, as a live source tells it.
+      const auto count = std::min<std::size_t>(gaps_[next_gap].count, n - i);
+      ++next_gap;
+      if (config_.real_time) {
+        std::this_thread::sleep_until(start + std::chrono::duration_cast<Clock::duration>(std::chrono::duration<double>(
+                                                  static_cast<double>(sample + count) / fs_)));
+      }
+      counters_.lost += count;
+      listener.on_gap({sample, count, "replayed gap"});
+      sample += count - 1;
+      continue;
+    }
     if (config_.real_time) {
       std::this_thread::sleep_until(start + std::chrono::duration_cast<Clock::duration>(
                                                 std::chrono::duration<double>(static_cast<double>(sample) / fs_)));

@@ -142,3 +142,42 @@ TEST(SourceTable, ReplayOfATableWithoutItsRateSaysWhy) {
               plain.string() + ": source.fs: " + (test::scratch_file("plain.tsv")).string() + " does not give its sampling rate: set fs");
   }
 }
+
+namespace {
+
+struct Collected final : io::SourceListener {
+  std::vector<std::uint64_t> frames;
+  std::vector<io::SourceGap> gaps;
+  void on_frame(const io::SourceFrame& f) override { frames.push_back(f.sample); }
+  void on_gap(const io::SourceGap& g) override { gaps.push_back(g); }
+  void on_status(std::string_view) override {}
+};
+
+}  // namespace
+
+// Rows where every channel but the trigger is non-finite are lost samples:
+// the replay tells them as one gap each, as a live source would, and counts
+// them; a NaN in one channel alone is a sample (the chains guard against it).
+TEST(SourceTable, ReplayTellsTheRecordingsGapsAsGaps) {
+  std::string text = "signal\treference\ttrigger\n";
+  for (int k = 0; k < 100; ++k) {
+    const bool lost = (k >= 20 && k < 27) || k == 99;
+    const bool one_nan = k == 50;
+    text += (lost || one_nan ? std::string("nan") : std::to_string(k)) + "\t" + (lost ? "nan" : "1") + "\t" + (k == 23 ? "1" : "0") + "\n";
+  }
+  test::write_scratch_file("holes.tsv", text);
+  const auto config = load_config(test::write_scratch_file(
+      "holes.toml", "[source]\ntype = \"replay\"\nfile = \"holes.tsv\"\nfs = 250\nreal_time = false\n" + kChannel));
+  const auto source = config.source->open(config, false);
+  Collected got;
+  source->run(got, std::stop_token{});
+  ASSERT_EQ(got.gaps.size(), 2u);
+  EXPECT_EQ(got.gaps[0].first, 20u);
+  EXPECT_EQ(got.gaps[0].count, 7u);
+  EXPECT_EQ(got.gaps[1].first, 99u);
+  EXPECT_EQ(got.gaps[1].count, 1u);
+  EXPECT_EQ(got.frames.size(), 92u);
+  EXPECT_EQ(got.frames[20], 27u);  // the counter goes on over the gap
+  EXPECT_EQ(source->counters().lost.load(), 8u);
+  EXPECT_EQ(source->counters().received.load(), 92u);
+}

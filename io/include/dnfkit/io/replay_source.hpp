@@ -1,6 +1,13 @@
 #pragma once
 // A recording played back as a source, at real-time pace or as fast as
 // possible, from any format `dnfkit clean` reads: the daemon without hardware.
+//
+// The recording's own gaps are replayed as gaps (SourceListener::on_gap),
+// not as samples: the instants a dnfkitd recording annotates as a gap
+// ("gap N samples (...)"), and in any file a run of instants where every
+// channel but a trigger is non-finite (how a restarted gap is streamed and
+// how a table marks lost samples). The counter goes on over them, as a live
+// source's does.
 
 #include <filesystem>
 #include <optional>
@@ -29,10 +36,15 @@ class ReplaySource final : public Source {
   void run(SourceListener& listener, std::stop_token stop) override;
 
  private:
+  void find_gaps();
   ReplayConfig config_;
   Recording recording_;
   double fs_ = 0;
   std::vector<ChannelInfo> channels_;
+  struct Gap {
+    std::size_t first, count;
+  };
+  std::vector<Gap> gaps_;  ///< sorted, disjoint
 };
 
 }  // namespace dnfkit::io
