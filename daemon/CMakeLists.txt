@@ -15,8 +15,16 @@ if(DNFKIT_BUILD_TOOLS)
   # The daemon's parts as a library of their own, for dnfkitd and its tests:
   # the configuration with its source types, the pipeline with its sinks
   # (frame_sink.hpp: a new sink is its file here), the stream server.
+  # The live view's page ([web], web_sink.hpp), built into the binary.
+  set(_web_files ${CMAKE_CURRENT_SOURCE_DIR}/web/index.html ${CMAKE_CURRENT_SOURCE_DIR}/web/view.js
+                 ${CMAKE_CURRENT_SOURCE_DIR}/web/view.css ${CMAKE_CURRENT_SOURCE_DIR}/web/refused.html)
+  add_custom_command(OUTPUT ${CMAKE_CURRENT_BINARY_DIR}/web_assets.cpp
+                     COMMAND ${CMAKE_COMMAND} "-DFILES=${_web_files}" -DOUTPUT=${CMAKE_CURRENT_BINARY_DIR}/web_assets.cpp
+                             -P ${CMAKE_CURRENT_SOURCE_DIR}/web/embed.cmake
+                     DEPENDS ${_web_files} ${CMAKE_CURRENT_SOURCE_DIR}/web/embed.cmake VERBATIM)
   add_library(dnfkit_daemon STATIC admission.cpp config.cpp ${DNFKIT_DAEMON_SOURCE_TYPES} lsl_sink.cpp pipeline.cpp
-                                   recording_sink.cpp requests.cpp stream_server.cpp stream_sink.cpp)
+                                   recording_sink.cpp requests.cpp stream_server.cpp stream_sink.cpp web_sink.cpp
+                                   ${CMAKE_CURRENT_BINARY_DIR}/web_assets.cpp)
   target_include_directories(dnfkit_daemon PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
   target_link_libraries(dnfkit_daemon PUBLIC dnfkit::pipeline nlohmann_json::nlohmann_json Boost::headers
                                               Threads::Threads PRIVATE dnfkit_build_flags)

@@ -24,6 +24,7 @@
 #include "recording_sink.hpp"
 #include "stream_server.hpp"
 #include "stream_sink.hpp"
+#include "web_sink.hpp"
 
 namespace dnfkit::daemon {
 namespace {
@@ -58,11 +59,12 @@ void print_summary(const DaemonConfig& config, const Pipeline& pipeline) {
     lsl = "outlets \"" + config.lsl.name + "\" and \"" + config.lsl.name + "-markers\" (source_id " + config.lsl.source_id +
           ", " + (config.lsl.loopback_only ? "this machine only" : "the network") + ")";
   }
-  std::printf("%s%s; %zu streamed value(s) per frame; stream on %s:%u (metadata %u)%s; recording %s; LSL %s\n",
+  const std::string web = config.web.enabled ? "http://" + config.web.address + ":" + std::to_string(config.web.port) + "/" : "off";
+  std::printf("%s%s; %zu streamed value(s) per frame; stream on %s:%u (metadata %u)%s; recording %s; LSL %s; web view %s\n",
               config.trigger.empty() ? "" : " + trigger ", config.trigger.c_str(), stream.frame_width(),
               config.address.c_str(), config.port, config.metadata_port,
               config.counter ? ", with sample counters" : "", config.record.empty() ? "off" : config.record.c_str(),
-              lsl.c_str());
+              lsl.c_str(), web.c_str());
   std::fflush(stdout);
 }
 
@@ -98,6 +100,16 @@ int run(const std::string& config_file, bool check_only) {
                       [&] { return stream_metadata(config, pipeline, server).dump(); });
   pipeline.add_sink(std::make_unique<StreamSink>(server, config.counter));
   if (auto lsl = make_lsl_sink(config)) pipeline.add_sink(std::move(lsl));
+  if (auto web = make_web_sink(
+          config,
+          [&] {
+            auto j = stream_metadata(config, pipeline, server);
+            j["source"] = {{"type", config.source_type->name}, {"origin", config.source->origin()}};
+            return j;
+          },
+          log_to_stderr)) {
+    pipeline.add_sink(std::move(web));
+  }
   if (!config.record.empty()) pipeline.add_sink(std::make_unique<RecordingSink>(config.record, log_to_stderr));
   pipeline.start();
   print_summary(config, pipeline);

@@ -66,6 +66,9 @@ struct SinkFrame {
   std::span<const double> raw;
   /// The streamed frame: StreamDescription::cleaned, then the trigger.
   std::span<const double> cleaned;
+  /// Per configured channel, what its DNF subtracted (the remover), in the
+  /// chains' order.
+  std::span<const double> removers;
 };
 
 /// Samples lost by the source, as the pipeline handled them (one decision
@@ -102,6 +105,9 @@ class FrameSink {
   virtual void status(nlohmann::json& /*counters*/) const {}
   /// After the last frame (the recording pads and closes its file).
   virtual void stop() {}
+  /// After stop(), outside the pipeline's lock: waits for the sink's own
+  /// threads (which may be asking the pipeline for its status).
+  virtual void join() {}
   /// The values this sink stores for the raw channels, when it stores them
   /// with fewer digits than it gets (a BDF's 24-bit steps). The pipeline
   /// then cleans those values, so that the stored file reproduces the

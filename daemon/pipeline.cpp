@@ -143,6 +143,7 @@ Pipeline::Pipeline(const DaemonConfig& config, io::Source& source, Log log)
   if (bank_.trigger()) description_.trigger = io::ChannelInfo{config.trigger, "", 0.0};
   raw_.resize(description_.raw.size());
   frame_.resize(description_.frame_width());
+  removers_.resize(bank_.size());
   guard_notes_.resize(bank_.size());
   guard_check_interval_ = std::max<std::uint64_t>(1, static_cast<std::uint64_t>(std::lround(source.fs() / 10)));
 }
@@ -159,6 +160,10 @@ void Pipeline::each_sink(const char* call, F&& f) {
            "; it gets nothing more, the other sinks go on");
     }
   }
+}
+
+Pipeline::~Pipeline() {
+  for (auto& s : sinks_) s.sink->join();
 }
 
 void Pipeline::add_sink(std::unique_ptr<FrameSink> sink) { sinks_.push_back({std::move(sink)}); }
@@ -180,6 +185,7 @@ void Pipeline::stop() {
     std::lock_guard lock(mutex_);
     each_sink("stop", [](FrameSink& s) { s.stop(); });
   }
+  for (auto& s : sinks_) s.sink->join();
   if (!config_.chains.empty()) save_chains("at shutdown");
 }
 
@@ -209,6 +215,7 @@ bool Pipeline::save_chains(std::string_view why) {
 void Pipeline::fill_frame(std::span<const std::span<const double>> rows) {
   for (std::size_t k = 0; k < streamed_.size(); ++k) frame_[k] = rows[streamed_[k].chain][streamed_[k].column];
   if (bank_.trigger()) frame_.back() = rows[0][bank_.chain(0).trigger_index()];
+  for (std::size_t i = 0; i < removers_.size(); ++i) removers_[i] = rows[i][dnf::NoiseCanceller::kRemover];
 }
 
 void Pipeline::on_frame(const io::SourceFrame& f) {
@@ -218,7 +225,7 @@ void Pipeline::on_frame(const io::SourceFrame& f) {
   for (std::size_t c = 0; c < raw_.size(); ++c) raw_[c] = quantiser_ ? quantiser_->quantise(c, f.values[c]) : f.values[c];
   fill_frame(bank_.process(raw_));
   last_sample_ = f.sample;
-  const SinkFrame frame{f.sample, f.arrival, f.timestamp, raw_, frame_};
+  const SinkFrame frame{f.sample, f.arrival, f.timestamp, raw_, frame_, removers_};
   each_sink("frame", [&](FrameSink& s) { s.frame(frame); });
   if (f.sample % guard_check_interval_ == 0) note_guard_changes(f.sample);
   // From the frame's arrival at the source to its hand-over to the sinks:
@@ -285,6 +292,14 @@ nlohmann::json Pipeline::status() {
   j["divergence_events"] = nlohmann::json::object();
   for (std::size_t i = 0; i < bank_.size(); ++i) {
     j["divergence_events"][config_.channels[i].label] = bank_.divergence_events(i);
+  }
+  // How far each net has moved from its first weights, per layer: still
+  // moving is still learning.
+  j["weight_distance"] = nlohmann::json::object();
+  for (std::size_t i = 0; i < bank_.size(); ++i) {
+    auto& layers = j["weight_distance"][config_.channels[i].label] = nlohmann::json::array();
+    const auto& chain = bank_.chain(i);
+    for (std::size_t l = 0; l < chain.dnf().layers(); ++l) layers.push_back(chain.dnf().weight_distance(l));
   }
   // The do-no-harm guard (dnf::SignalGuard), over its last time constant:
   // how much of the remover it applies, the signal band's estimated SNR,

@@ -43,6 +43,7 @@ class Pipeline final : public io::SourceListener {
   /// setting that does not fit the rate). `log` takes the source's news and
   /// the sinks' failures.
   Pipeline(const DaemonConfig& config, io::Source& source, Log log);
+  ~Pipeline();
   Pipeline(const Pipeline&) = delete;
   Pipeline& operator=(const Pipeline&) = delete;
 
@@ -114,7 +115,7 @@ class Pipeline final : public io::SourceListener {
   std::vector<GuardNote> guard_notes_;
   std::uint64_t guard_check_interval_ = 1;  // frames between looks at the guards (0.1 s)
   bool delivered_ = false;  // a valid sample has arrived
-  std::vector<double> raw_, frame_, burst_;
+  std::vector<double> raw_, frame_, removers_, burst_;
   std::vector<io::SourceGap> gaps_;
   std::uint64_t last_sample_ = 0;
   // 0-20 ms in 10 us bins (longer ones: the maximum is exact).
