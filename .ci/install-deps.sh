@@ -15,6 +15,8 @@ packages=(
   # recommendation of clang-14): the fuzz targets, tests/fuzz/
   clang-14 libclang-rt-14-dev
   python3 python3-numpy python3-scipy python3-mne
+  # the documentation's figures (docs/make_figures.py, the ctest docs_figures)
+  python3-matplotlib
   # the Python bindings (python/) and their tests (tests/python/)
   python3-dev pybind11-dev python3-pybind11 python3-pytest
   # `ip`, to bring up lo in the network namespace of each liblsl

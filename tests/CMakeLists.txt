@@ -236,3 +236,8 @@ endif()
 if(DNFKIT_BUILD_BENCHMARKS)
   add_subdirectory(benchmarks)
 endif()
+
+# The documentation: drift, links, figures and the README's examples (tests/docs/).
+if(DNFKIT_BUILD_TOOLS)
+  add_subdirectory(docs)
+endif()
