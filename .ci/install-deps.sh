@@ -22,6 +22,9 @@ packages=(
   # `ip`, to bring up lo in the network namespace of each liblsl
   # interoperability test (tests/lsl/interop.py; unshare is util-linux's)
   iproute2
+  # dnfkitd's live view ([web]): Debian's dygraphs, which the daemon serves;
+  # the browser test drives Debian's chromium (tests/daemon/web_view.py)
+  libjs-dygraphs chromium chromium-driver python3-selenium
 )
 
 missing=()

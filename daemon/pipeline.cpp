@@ -277,57 +277,90 @@ void Pipeline::note_guard_changes(std::uint64_t sample) {
 }
 
 nlohmann::json Pipeline::status() {
-  std::lock_guard lock(mutex_);
-  nlohmann::json j;
+  // The numbers under the lock, the JSON after it: the frames wait for the
+  // copy only (the reply for 64 channels built under it held the chains
+  // 1.4-2 ms, once a second with the web view).
+  struct Channel {
+    std::size_t divergences = 0;
+    std::vector<double> distances;
+    bool has_guard = false, guard_enabled = false;
+    double below_hz = 0;
+    dnf::GuardReading reading{};
+  };
+  std::vector<Channel> channels(bank_.size());
+  for (std::size_t i = 0; i < channels.size(); ++i) channels[i].distances.resize(bank_.chain(i).dnf().layers());
+  std::vector<io::SourceGap> gaps;
+  gaps.reserve(kGapsKept + 1);
+  nlohmann::json j = nlohmann::json::object();
+  std::uint64_t last_sample = 0, frames = 0;
+  double p50 = 0, p99 = 0, p999 = 0, max = 0;
+  {
+    std::lock_guard lock(mutex_);
+    last_sample = last_sample_;
+    gaps = gaps_;
+    for (std::size_t i = 0; i < channels.size(); ++i) {
+      auto& c = channels[i];
+      c.divergences = bank_.divergence_events(i);
+      if (const auto& g = bank_.guard(i)) {
+        c.has_guard = true;
+        c.guard_enabled = g->config().enabled;
+        c.below_hz = g->reference_highpass();
+        c.reading = g->recent();
+      }
+    }
+    for (const auto& s : sinks_) {
+      if (!started_) continue;  // a sink has nothing to say before its start
+      if (s.failed) {
+        j["sinks_failed"].push_back(std::string(s.sink->name()));
+      } else {
+        s.sink->status(j);
+      }
+    }
+    frames = handling_ms_.count();
+    p50 = handling_ms_.quantile(0.5);
+    p99 = handling_ms_.quantile(0.99);
+    p999 = handling_ms_.quantile(0.999);
+    max = handling_ms_.max();
+  }
+  // A net's distance reads all its weights (43 000 at 1 kHz: 30 us): one
+  // chain at a time, so that a frame waits for one at most.
+  for (std::size_t i = 0; i < channels.size(); ++i) {
+    std::lock_guard lock(mutex_);
+    const auto& dnf = bank_.chain(i).dnf();
+    for (std::size_t l = 0; l < channels[i].distances.size(); ++l) channels[i].distances[l] = dnf.weight_distance(l);
+  }
   const auto& c = source_.counters();
   j["samples_received"] = c.received.load();
   j["samples_lost"] = c.lost.load();
   j["lines_malformed"] = c.malformed.load();
   j["reconnects"] = c.reconnects.load();
-  j["last_sample"] = last_sample_;
+  j["last_sample"] = last_sample;
   j["threads"] = bank_.threads();
   j["realtime_priority"] = realtime_priority_;
   j["gaps"] = nlohmann::json::array();
-  for (const auto& g : gaps_) j["gaps"].push_back({{"first", g.first}, {"count", g.count}, {"reason", g.reason}});
+  for (const auto& g : gaps) j["gaps"].push_back({{"first", g.first}, {"count", g.count}, {"reason", g.reason}});
   j["divergence_events"] = nlohmann::json::object();
-  for (std::size_t i = 0; i < bank_.size(); ++i) {
-    j["divergence_events"][config_.channels[i].label] = bank_.divergence_events(i);
-  }
   // How far each net has moved from its first weights, per layer: still
   // moving is still learning.
   j["weight_distance"] = nlohmann::json::object();
-  for (std::size_t i = 0; i < bank_.size(); ++i) {
-    auto& layers = j["weight_distance"][config_.channels[i].label] = nlohmann::json::array();
-    const auto& chain = bank_.chain(i);
-    for (std::size_t l = 0; l < chain.dnf().layers(); ++l) layers.push_back(chain.dnf().weight_distance(l));
-  }
   // The do-no-harm guard (dnf::SignalGuard), over its last time constant:
   // how much of the remover it applies, the signal band's estimated SNR,
   // and whether the output probably loses signal.
   j["do_no_harm"] = nlohmann::json::object();
-  for (std::size_t i = 0; i < bank_.size(); ++i) {
-    if (const auto& g = bank_.guard(i)) {
-      const auto r = g->recent();
-      j["do_no_harm"][config_.channels[i].label] = {{"guard", g->config().enabled},
-                                                    {"below_hz", g->reference_highpass()},
-                                                    {"applied", r.applied},
-                                                    {"signal_band_snr_db", r.snr_db},
-                                                    {"loss_db", r.loss_db},
-                                                    {"added", r.added},
-                                                    {"warning", r.harm()}};
+  for (std::size_t i = 0; i < channels.size(); ++i) {
+    const auto& label = config_.channels[i].label;
+    const auto& ch = channels[i];
+    j["divergence_events"][label] = ch.divergences;
+    j["weight_distance"][label] = ch.distances;
+    if (ch.has_guard) {
+      const auto& r = ch.reading;
+      j["do_no_harm"][label] = {{"guard", ch.guard_enabled},   {"below_hz", ch.below_hz},
+                                {"applied", r.applied},        {"signal_band_snr_db", r.snr_db},
+                                {"loss_db", r.loss_db},        {"added", r.added},
+                                {"warning", r.harm()}};
     }
   }
-  for (const auto& s : sinks_) {
-    if (!started_) continue;  // a sink has nothing to say before its start
-    if (s.failed) {
-      j["sinks_failed"].push_back(std::string(s.sink->name()));
-    } else {
-      s.sink->status(j);
-    }
-  }
-  j["frame_handling_ms"] = {{"frames", handling_ms_.count()},  {"p50", handling_ms_.quantile(0.5)},
-                            {"p99", handling_ms_.quantile(0.99)}, {"p999", handling_ms_.quantile(0.999)},
-                            {"max", handling_ms_.max()}};
+  j["frame_handling_ms"] = {{"frames", frames}, {"p50", p50}, {"p99", p99}, {"p999", p999}, {"max", max}};
   return j;
 }
 

@@ -1,5 +1,8 @@
 #include "web_sink.hpp"
 
+#include <pthread.h>
+#include <sched.h>
+
 #include <algorithm>
 #include <atomic>
 #include <bit>
@@ -35,8 +38,10 @@ namespace websocket = beast::websocket;
 using tcp = asio::ip::tcp;
 
 constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
-constexpr auto kTick = std::chrono::milliseconds(100);  // traces to the viewers 10 times a second
-constexpr int kTicksPerSpectrum = 10;                   // spectra and status once a second
+// Traces to the viewers 5 times a second, as often as the page redraws: each
+// message costs the machine a wake-up of the network stack, whatever its size.
+constexpr auto kTick = std::chrono::milliseconds(200);
+constexpr int kTicksPerSpectrum = 5;                    // spectra and status once a second
 constexpr std::size_t kMaxHttpSessions = 64;            // connections not (yet) viewers
 constexpr std::size_t kMaxRequestBytes = 8192;          // a request's header
 constexpr std::size_t kMaxViewerMessage = 4096;         // what a viewer may send
@@ -179,16 +184,18 @@ struct WebSink::Impl {
   bool have_frame = false;
   // The last kSpectrumSegments s of each channel's signal and output.
   std::size_t nperseg = 256, spectrum_length = 1024;
-  std::vector<std::vector<double>> spectrum_rings;  // [2 * channel + 0 signal / 1 output]
+  std::vector<std::vector<float>> spectrum_rings;  // [2 * channel + 0 signal / 1 output]; float: half the cache
   std::size_t spectrum_at = 0, spectrum_filled = 0;
   std::optional<dsp::Welch> welch;
+  std::vector<float> spectra;  // [channel][signal, output][bin], filled a group of channels each tick
+  std::vector<double> spectrum_input;
   double last_trigger = 0;
   std::deque<std::uint64_t> trigger_onsets;
   std::deque<GapMark> gaps;
   std::deque<std::pair<std::uint64_t, std::string>> notes;
   bool marks_changed = false;
   std::uint64_t restarts = 0, bridged = 0;
-  Message history_message;  // for viewers joining before the next tick
+  std::vector<bool> spectrum_shown;  // channels some viewer shows: their spectra are computed
   std::list<std::shared_ptr<Viewer>> viewers;
   std::string dygraph_js, dygraph_css;
 
@@ -201,8 +208,11 @@ struct WebSink::Impl {
   void take_frame(const double* rec);
   void finish_bucket();
   void tick();
+  void compute_spectra(int group);
   void send_spectra_and_status();
-  Message traces_message(std::size_t from) const;
+  Message traces_message(std::size_t from, const std::vector<bool>& shown) const;
+  Message spectra_message(const std::vector<bool>& shown) const;
+  void update_spectrum_channels();
   Message marks_message() const;
   void broadcast(const Message& m, bool binary);
   void accept();
@@ -217,8 +227,14 @@ struct WebSink::Impl::Viewer : std::enable_shared_from_this<Viewer> {
   beast::flat_buffer in;
   std::deque<std::pair<Message, bool>> out;  // message, binary
   bool writing = false, closed = false;
+  /// The channels whose traces and spectra it gets: those the page has on
+  /// screen ({"visible": [0, 1, ...]}), the first kDefaultShown until it says.
+  std::vector<bool> shown;
 
-  Viewer(Impl& i, beast::tcp_stream&& stream) : impl(i), ws(std::move(stream)) {}
+  Viewer(Impl& i, beast::tcp_stream&& stream) : impl(i), ws(std::move(stream)) {
+    shown.assign(i.channels.size(), false);
+    for (std::size_t c = 0; c < std::min(kDefaultShown, shown.size()); ++c) shown[c] = true;
+  }
 
   void run(http::request<http::empty_body> req) {
     beast::get_lowest_layer(ws).expires_never();
@@ -227,6 +243,7 @@ struct WebSink::Impl::Viewer : std::enable_shared_from_this<Viewer> {
     timeouts.keep_alive_pings = true;
     ws.set_option(timeouts);
     ws.read_message_max(kMaxViewerMessage);
+    ws.write_buffer_bytes(1 << 16);  // a message in few writes
     ws.async_accept(req, [self = shared_from_this()](beast::error_code e) {
       if (e) return self->close();
       self->impl.viewers.push_back(self);
@@ -242,9 +259,27 @@ struct WebSink::Impl::Viewer : std::enable_shared_from_this<Viewer> {
   void read() {
     ws.async_read(in, [self = shared_from_this()](beast::error_code e, std::size_t) {
       if (e) return self->close();
+      self->take_request(beast::buffers_to_string(self->in.data()));
       self->in.consume(self->in.size());
       self->read();
     });
+  }
+
+  // {"visible": [channel indices]}: from then on those channels, and their
+  // history at once for those newly shown. Anything else is ignored.
+  void take_request(const std::string& text) {
+    const auto j = nlohmann::json::parse(text, nullptr, false);
+    if (!j.is_object() || !j.contains("visible") || !j["visible"].is_array()) return;
+    std::vector<bool> now(shown.size(), false);
+    for (const auto& c : j["visible"]) {
+      if (c.is_number_unsigned() && c.get<std::size_t>() < now.size()) now[c.get<std::size_t>()] = true;
+    }
+    std::vector<bool> added(now.size(), false);
+    bool any = false;
+    for (std::size_t c = 0; c < now.size(); ++c) any = any || (added[c] = now[c] && !shown[c]);
+    shown = std::move(now);
+    impl.update_spectrum_channels();
+    if (any) send(impl.traces_message(0, added), true);
   }
 
   void send(const Message& m, bool binary) {
@@ -283,6 +318,7 @@ struct WebSink::Impl::Viewer : std::enable_shared_from_this<Viewer> {
     if (it != list.end()) {
       list.erase(it);
       --impl.viewers_now;
+      impl.update_spectrum_channels();
     }
   }
 };
@@ -432,9 +468,10 @@ void WebSink::Impl::layout(const StreamDescription& stream) {
   if (stream.trigger) trigger = stream.cleaned.size();
   hello["trigger"] = stream.trigger ? nlohmann::json(stream.trigger->label) : nlohmann::json();
   record_width = 2 + series + (trigger ? 1 : 0);
-  // Two seconds of frames may wait for the view's thread.
+  // Half a second of frames may wait for the view's thread (it takes them
+  // every 0.2 s): a small footprint beside the chains' weights in the cache.
   queue = std::make_unique<boost::lockfree::spsc_queue<double>>(
-      static_cast<std::size_t>(std::ceil(2 * fs)) * record_width + record_width);
+      static_cast<std::size_t>(std::ceil(0.5 * fs)) * record_width + record_width);
   record.resize(record_width);
   drained.resize(record_width);
   delays.resize(series);
@@ -445,7 +482,9 @@ void WebSink::Impl::layout(const StreamDescription& stream) {
   last_values.assign(series, kNaN);
   nperseg = std::bit_ceil(static_cast<std::size_t>(std::max(16.0, std::round(fs))));
   spectrum_length = static_cast<std::size_t>(kSpectrumSegments) * nperseg;
-  spectrum_rings.assign(2 * channels.size(), std::vector<double>(spectrum_length, 0.0));
+  spectrum_rings.assign(2 * channels.size(), std::vector<float>(spectrum_length, 0.0F));
+  spectra.assign(2 * channels.size() * (nperseg / 2 + 1), std::numeric_limits<float>::quiet_NaN());
+  spectrum_shown.assign(channels.size(), false);
   welch.emplace(dsp::WelchConfig{.fs = fs, .window = {}, .nperseg = nperseg, .noverlap = {}, .nfft = {},
                                  .detrend = dsp::Detrend::constant, .scaling = dsp::SpectrumScaling::density,
                                  .average = dsp::SpectrumAverage::mean});
@@ -483,8 +522,8 @@ void WebSink::Impl::take_frame(const double* rec) {
     if (std::isnan(hi) || f > hi) hi = f;
   }
   for (std::size_t c = 0; c < channels.size(); ++c) {
-    spectrum_rings[2 * c][spectrum_at] = values[channels[c].first_series];
-    spectrum_rings[2 * c + 1][spectrum_at] = values[channels[c].first_series + 1 + channels[c].references.size()];
+    spectrum_rings[2 * c][spectrum_at] = static_cast<float>(values[channels[c].first_series]);
+    spectrum_rings[2 * c + 1][spectrum_at] = static_cast<float>(values[channels[c].first_series + 1 + channels[c].references.size()]);
   }
   spectrum_at = (spectrum_at + 1) % spectrum_length;
   spectrum_filled = std::min(spectrum_filled + 1, spectrum_length);
@@ -500,21 +539,68 @@ void WebSink::Impl::take_frame(const double* rec) {
   have_frame = true;
 }
 
-Message WebSink::Impl::traces_message(std::size_t from) const {
+// The channels' indices, padded to 8 bytes.
+void put_channels(std::string& m, const std::vector<std::size_t>& list) {
+  for (const auto c : list) put<std::uint32_t>(m, static_cast<std::uint32_t>(c));
+  if (list.size() % 2 == 1) put<std::uint32_t>(m, 0);
+}
+
+std::vector<std::size_t> chosen(const std::vector<bool>& shown) {
+  std::vector<std::size_t> list;
+  for (std::size_t c = 0; c < shown.size(); ++c) {
+    if (shown[c]) list.push_back(c);
+  }
+  return list;
+}
+
+Message WebSink::Impl::traces_message(std::size_t from, const std::vector<bool>& shown) const {
+  const auto list = chosen(shown);
+  std::vector<std::size_t> picked;  // the series of those channels
+  for (const auto c : list) {
+    const auto& ch = channels[c];
+    for (std::size_t k = 0; k < ch.references.size() + 3; ++k) picked.push_back(ch.first_series + k);
+  }
   const std::size_t b = history.size() - from;
   auto m = std::make_shared<std::string>();
-  m->reserve(16 + 8 * (1 + series + b) + 8 * b * series);
+  m->reserve(24 + 4 * list.size() + 8 * (picked.size() + b) + 8 * b * picked.size());
   put<std::uint32_t>(*m, 1);
-  put<std::uint32_t>(*m, static_cast<std::uint32_t>(series));
+  put<std::uint32_t>(*m, static_cast<std::uint32_t>(picked.size()));
   put<std::uint32_t>(*m, static_cast<std::uint32_t>(b));
-  put<std::uint32_t>(*m, 0);
+  put<std::uint32_t>(*m, static_cast<std::uint32_t>(list.size()));
+  put_channels(*m, list);
   put<double>(*m, static_cast<double>(last_sample));
-  for (const double v : last_values) put<double>(*m, v);
+  for (const auto s : picked) put<double>(*m, last_values[s]);
   for (std::size_t k = from; k < history.size(); ++k) put<double>(*m, history[k].first);
   for (std::size_t k = from; k < history.size(); ++k) {
-    m->append(reinterpret_cast<const char*>(history[k].minmax.data()), history[k].minmax.size() * sizeof(float));
+    for (const auto s : picked) {
+      put<float>(*m, history[k].minmax[2 * s]);
+      put<float>(*m, history[k].minmax[2 * s + 1]);
+    }
   }
   return m;
+}
+
+Message WebSink::Impl::spectra_message(const std::vector<bool>& shown) const {
+  const auto list = chosen(shown);
+  const std::size_t bins = nperseg / 2 + 1;
+  auto m = std::make_shared<std::string>();
+  put<std::uint32_t>(*m, 2);
+  put<std::uint32_t>(*m, static_cast<std::uint32_t>(list.size()));
+  put<std::uint32_t>(*m, static_cast<std::uint32_t>(bins));
+  put<std::uint32_t>(*m, 0);
+  put_channels(*m, list);
+  for (std::size_t k = 0; k < bins; ++k) put<float>(*m, static_cast<float>(static_cast<double>(k) * fs / static_cast<double>(nperseg)));
+  for (const auto c : list) {
+    m->append(reinterpret_cast<const char*>(spectra.data() + 2 * c * bins), 2 * bins * sizeof(float));
+  }
+  return m;
+}
+
+void WebSink::Impl::update_spectrum_channels() {
+  std::fill(spectrum_shown.begin(), spectrum_shown.end(), false);
+  for (const auto& v : viewers) {
+    for (std::size_t c = 0; c < spectrum_shown.size(); ++c) spectrum_shown[c] = spectrum_shown[c] || v->shown[c];
+  }
 }
 
 Message WebSink::Impl::marks_message() const {
@@ -535,9 +621,9 @@ void WebSink::Impl::broadcast(const Message& m, bool binary) {
 
 void WebSink::Impl::welcome(const std::shared_ptr<Viewer>& v) {
   v->send(std::make_shared<std::string>(hello.dump()), false);
-  if (!history_message) history_message = traces_message(0);
-  v->send(history_message, true);
+  v->send(traces_message(0, v->shown), true);
   v->send(marks_message(), false);
+  update_spectrum_channels();
 }
 
 void WebSink::Impl::tick() {
@@ -563,38 +649,48 @@ void WebSink::Impl::tick() {
   while (!trigger_onsets.empty() && static_cast<double>(trigger_onsets.front()) < oldest) trigger_onsets.pop_front();
   while (!gaps.empty() && static_cast<double>(gaps.front().first + gaps.front().count) < oldest) gaps.pop_front();
   while (notes.size() > 20) notes.pop_front();
-  history_message.reset();
-  if (new_buckets > 0 && !viewers.empty()) broadcast(traces_message(history.size() - new_buckets), true);
+  if (new_buckets > 0) {
+    for (const auto& v : std::vector(viewers.begin(), viewers.end())) v->send(traces_message(history.size() - new_buckets, v->shown), true);
+  }
   new_buckets = 0;
   if (marks_changed && !viewers.empty()) broadcast(marks_message(), false);
   marks_changed = false;
-  if (++ticks % kTicksPerSpectrum == 0 && !viewers.empty()) send_spectra_and_status();
+  if (viewers.empty()) return;
+  const int group = ticks++ % kTicksPerSpectrum;
+  compute_spectra(group);
+  if (group == kTicksPerSpectrum - 1) send_spectra_and_status();
+}
+
+// A fifth of the channels' spectra each tick, so that the view's thread
+// never takes a core for long at once.
+void WebSink::Impl::compute_spectra(int group) {
+  if (spectrum_filled < nperseg) return;
+  const std::size_t n = spectrum_filled, bins = nperseg / 2 + 1;
+  spectrum_input.resize(n);
+  const std::size_t c0 = channels.size() * static_cast<std::size_t>(group) / kTicksPerSpectrum;
+  const std::size_t c1 = channels.size() * static_cast<std::size_t>(group + 1) / kTicksPerSpectrum;
+  for (std::size_t r = 2 * c0; r < 2 * c1; ++r) {
+    if (!spectrum_shown[r / 2]) continue;
+    const auto& ring = spectrum_rings[r];
+    // The ring from its oldest sample on.
+    bool finite = true;
+    for (std::size_t k = 0; k < n; ++k) {
+      spectrum_input[k] = ring[(spectrum_at + spectrum_length - n + k) % spectrum_length];
+      finite = finite && std::isfinite(spectrum_input[k]);
+    }
+    float* out = spectra.data() + r * bins;
+    if (!finite) {
+      std::fill(out, out + bins, std::numeric_limits<float>::quiet_NaN());
+      continue;
+    }
+    const auto psd = welch->estimate(spectrum_input);
+    for (std::size_t k = 0; k < bins; ++k) out[k] = static_cast<float>(psd.power[k]);
+  }
 }
 
 void WebSink::Impl::send_spectra_and_status() {
   if (spectrum_filled >= nperseg) {
-    const std::size_t n = spectrum_filled;
-    std::vector<double> x(n);
-    auto m = std::make_shared<std::string>();
-    const std::size_t bins = nperseg / 2 + 1;
-    put<std::uint32_t>(*m, 2);
-    put<std::uint32_t>(*m, static_cast<std::uint32_t>(channels.size()));
-    put<std::uint32_t>(*m, static_cast<std::uint32_t>(bins));
-    put<std::uint32_t>(*m, 0);
-    for (std::size_t k = 0; k < bins; ++k) put<float>(*m, static_cast<float>(static_cast<double>(k) * fs / static_cast<double>(nperseg)));
-    for (const auto& ring : spectrum_rings) {
-      // The ring from its oldest sample on.
-      for (std::size_t k = 0; k < n; ++k) x[k] = ring[(spectrum_at + spectrum_length - n + k) % spectrum_length];
-      bool finite = true;
-      for (const double v : x) finite = finite && std::isfinite(v);
-      if (finite) {
-        const auto psd = welch->estimate(x);
-        for (const double p : psd.power) put<float>(*m, static_cast<float>(p));
-      } else {
-        for (std::size_t k = 0; k < bins; ++k) put<float>(*m, std::numeric_limits<float>::quiet_NaN());
-      }
-    }
-    broadcast(m, true);
+    for (const auto& v : std::vector(viewers.begin(), viewers.end())) v->send(spectra_message(v->shown), true);
   }
   nlohmann::json j{{"type", "status"}};
   try {
@@ -670,6 +766,14 @@ void WebSink::start(const StreamDescription& stream) {
   i.timer.emplace(i.io);
   i.running = true;
   i.thread = std::jthread([&i] {
+    // The view is best effort: SCHED_IDLE, whatever scheduling the daemon
+    // runs with ([processing] realtime_priority), so that any thread of the
+    // chains or the source that wakes takes its core at once (a nice value
+    // alone left the chains' p99 handling time 25 % higher with a viewer).
+    // On a machine with no idle time the view falls behind and drops
+    // frames for itself only (counted), never for the stream.
+    const sched_param idle{};
+    (void)pthread_setschedparam(pthread_self(), SCHED_IDLE, &idle);
     std::function<void(beast::error_code)> on_tick = [&](beast::error_code e) {
       if (e) return;
       i.tick();

@@ -22,11 +22,19 @@
 // request must carry ?token=... .
 //
 // The binary messages (little endian), for daemon/web/view.js:
-//  - traces: u32 1, u32 series S, u32 buckets B, u32 0, f64 last sample,
-//    f64[S] the last values, f64[B] each bucket's first sample,
-//    f32[B][S][2] min, max (NaN where a series had no finite value);
-//  - spectra: u32 2, u32 channels C, u32 bins N, u32 0, f32[N] frequencies,
-//    f32[C][2][N] power (V^2/Hz) of the signal, then of the output.
+//  - traces: u32 1, u32 series S, u32 buckets B, u32 channels C,
+//    u32[C] the channels (then u32 0 if C is odd), f64 last sample, f64[S]
+//    the last values, f64[B] each bucket's first sample, f32[B][S][2] min,
+//    max (NaN where a series had no finite value), S being the series of
+//    those C channels in order;
+//  - spectra: u32 2, u32 channels C, u32 bins N, u32 0, u32[C] (then u32 0
+//    if C is odd), f32[N] frequencies, f32[C][2][N] power (V^2/Hz) of the
+//    signal, then of the output.
+// Each viewer gets the channels its page has on screen (it sends
+// {"visible": [indices]}; the first kDefaultShown until then), and the 10 s
+// history of a channel when it comes into view: at 64 channels a browser
+// showing 5 panels gets a twelfth of the data, and only the spectra some
+// viewer shows are computed.
 // Text messages are JSON: {"type": "hello"|"marks"|"status", ...}.
 
 #include <functional>
@@ -45,6 +53,8 @@ class WebSink final : public FrameSink {
   static constexpr double kBucketsPerSecond = 100;
   static constexpr double kHistorySeconds = 10;
   static constexpr std::size_t kMaxQueued = 64;
+  /// Channels a viewer gets until its page says which it has on screen.
+  static constexpr std::size_t kDefaultShown = 8;
   /// The dygraphs of Debian's libjs-dygraphs.
   static constexpr const char* kDygraphsDir = "/usr/share/javascript/dygraphs";
 

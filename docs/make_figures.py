@@ -11,10 +11,12 @@ the traces and spectra with matplotlib (Debian's python3-matplotlib). The
 data are the public recordings in ../shared/datasets (see its README);
 without them the script says so and exits 77 (ctest's SKIP_RETURN_CODE).
 
-Images that other programs make (listed in PRODUCED_ELSEWHERE below) are not
-written here; tests/docs/check_docs.py checks that they are committed.
-    web-view.png: a browser screenshot of dnfkitd's live web view, written by
-                  the web-view browser test, tests/daemon/web_view.py --screenshot.
+Images that other programs make (listed in PRODUCED_ELSEWHERE below) are
+written only when asked (tests/docs/check_docs.py checks that they are committed):
+    web-view.png: a browser screenshot of dnfkitd's live web view, taken by
+                  the web-view browser test (tests/daemon/web_view.py, which
+                  also leaves it in the build folder); written here with
+                  --dnfkitd build/daemon/dnfkitd (about 40 s more).
 
 Runs in about 15 s on two cores. The output folder is created; its images
 are replaced.
@@ -32,7 +34,7 @@ from pathlib import Path
 
 # Linked from the docs but produced by another program (name: what makes it).
 PRODUCED_ELSEWHERE = {
-    "web-view.png": "tests/daemon/web_view.py --screenshot (the web-view browser test)",
+    "web-view.png": "tests/daemon/web_view.py (the web-view browser test; make_figures.py --dnfkitd)",
 }
 
 # Every image this script writes, and where it is linked (checked by tests/docs/check_docs.py).
@@ -248,6 +250,7 @@ def main() -> int:
     p.add_argument("--datasets", default=str(here.parent.parent / "shared" / "datasets"),
                    help="the shared recordings (default ../shared/datasets)")
     p.add_argument("--out", default=str(here / "images"), help="output folder (default docs/images)")
+    p.add_argument("--dnfkitd", help="the dnfkitd binary: also take web-view.png with the browser test")
     p.add_argument("--list", action="store_true", help="print the images this script writes and exit")
     args = p.parse_args()
     if args.list:
@@ -280,6 +283,12 @@ def main() -> int:
         print("guard-quiet-eeg.png:", figure_guard_quiet(ctx, out / "guard-quiet-eeg.png"))
         figures_report(ctx, out)
         figures_robot(ctx, out)
+    if args.dnfkitd:
+        done = subprocess.run([sys.executable, str(here.parent / "tests" / "daemon" / "web_view.py"), args.dnfkitd,
+                               str(datasets), str(out / "web-view.png")], capture_output=True, text=True)
+        if done.returncode != 0:
+            sys.exit(f"make_figures: the web-view browser test failed:\n{done.stdout[-3000:]}")
+        print("web-view.png: the live view of a replayed ring-eeg recording, in chromium")
     missing = [f for f in FIGURES if not (out / f).is_file() or (out / f).stat().st_size == 0]
     if missing:
         sys.exit(f"make_figures: not written: {', '.join(missing)}")

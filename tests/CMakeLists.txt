@@ -205,6 +205,17 @@ else()
   message(STATUS "python3 with scipy/numpy/mne not found: the golden-vector reproducibility test is not registered")
 endif()
 
+# Issue 26: dnfkitd's live view in Debian's chromium (chromedriver, python3-selenium):
+# what the page shows against the TCP stream, and its bad-input cases (malformed
+# HTTP, oversized and fragmented WebSocket messages, viewers that vanish), also
+# under the sanitizers; about 40 s. The screenshot is left in this build folder.
+if(DNFKIT_BUILD_TOOLS AND DNFKIT_REFERENCE_PYTHON)
+  add_test(NAME dnfkitd_web_view
+           COMMAND ${DNFKIT_REFERENCE_PYTHON} ${CMAKE_CURRENT_SOURCE_DIR}/daemon/web_view.py $<TARGET_FILE:dnfkitd>
+                   ${DNFKIT_SHARED_DATASETS} ${PROJECT_BINARY_DIR}/web-view.png)
+  set_tests_properties(dnfkitd_web_view PROPERTIES SKIP_RETURN_CODE 77 TIMEOUT 240)
+endif()
+
 # The Python bindings (python/, issue 14): pytest with Debian's python3,
 # the package from this build and the dnfkit command line of the same tree
 # (every comparison is against it, never against stored numbers).

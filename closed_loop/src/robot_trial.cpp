@@ -15,7 +15,7 @@ double line_follower_modulation(const LineWorld& world, double error, double pre
   return dnf::pam_modulation(e, de, cue);
 }
 
-// Measured (dnf/README.md, "Default learning rates"): on a grid of rates
+// Measured (docs/design/closed-loop.md, "Default learning rates"): on a grid of rates
 // e^-8 .. e^-0.5 in half steps, 10 seeds with and without motor noise,
 // each rate is half a step of e below the lowest at which any trial failed
 // (never succeeded, got lost, or diverged after an early success). ICO has

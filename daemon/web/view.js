@@ -12,8 +12,7 @@
 
   const view = {
     hello: null,
-    starts: [],        // each bucket's first sample
-    minmax: [],        // each bucket's Float32Array [series][2]
+    data: [],          // per channel: {starts: each bucket's first sample, minmax: each bucket's Float32Array [series][2]}
     lastSample: -1,
     lastValues: [],
     spectra: null,     // {frequencies, channels: [{signal, output}]}
@@ -24,6 +23,8 @@
     windowSeconds: 10,
     panels: [],
     previousDistance: {},
+    renderTimes: [],   // ms of the last redraws
+    messageTimes: [],  // ms spent taking the last messages
   };
 
   // What the page holds, for people debugging it and for the browser test.
@@ -37,7 +38,10 @@
         channel: view.hello.channels[s.channel].label, kind: s.kind, source: s.source, value: view.lastValues[i],
       })) : [],
     }),
-    buckets: () => view.starts.length,
+    buckets: label => {
+      const i = view.hello ? view.hello.channels.findIndex(c => c.label === label) : -1;
+      return i < 0 ? 0 : view.data[i].starts.length;
+    },
     shownWindow: label => {
       const p = view.panels.find(x => x.label === label);
       return p && p.traces ? p.traces.xAxisRange() : null;
@@ -46,13 +50,16 @@
       if (!view.spectra || !view.hello) return null;
       const i = view.hello.channels.findIndex(c => c.label === label);
       if (i < 0) return null;
-      return { frequencies: Array.from(view.spectra.frequencies), signal: Array.from(view.spectra.channels[i].signal),
-               output: Array.from(view.spectra.channels[i].output) };
+      const s = view.spectra.channels[i];
+      if (!s) return null;
+      return { frequencies: Array.from(view.spectra.frequencies), signal: Array.from(s.signal), output: Array.from(s.output) };
     },
     marks: () => view.marks,
     hello: () => view.hello,
     status: () => view.status,
     messages: () => view.messages,
+    costs: () => ({ render: view.renderTimes.slice(), take: view.messageTimes.slice(),
+                    visible: view.panels.filter(p => p.visible).length }),
   };
 
   // A unit for a span of values in volts: uV, mV or V.
@@ -76,7 +83,7 @@
     document.getElementById('stream-id').textContent = h.stream_id + ' · ' + h.fs + ' Hz';
     const delays = h.channels.map(c => c.delay_samples);
     document.getElementById('legend-note').textContent =
-      'Traces: min/max of every ' + h.bucket_samples + ' sample(s) (spikes kept); the inner signal and reference ' +
+      'Traces: each ' + h.bucket_samples + ' sample(s) drawn from their minimum to their maximum (spikes kept); the inner signal and reference ' +
       'are delayed by the DNF\'s delay (' + Array.from(new Set(delays)).join(', ') + ' samples) to line up with the ' +
       'output, and drawn without their mean over the window. Marks: red = gap (restarted), orange = gap (bridged), ' +
       'blue = trigger, green = guard note. Spectra: Welch, computed by the daemon every second over the last 4 s.';
@@ -92,6 +99,7 @@
       view.panels.push(panel);
       new IntersectionObserver(entries => {
         panel.visible = entries.some(e => e.isIntersecting);
+        tellVisible();
       }, { rootMargin: '200px' }).observe(div);
     });
   }
@@ -122,19 +130,20 @@
   function drawTraces(panel) {
     const h = view.hello, c = panel.channel;
     const list = seriesOf(c);
-    const n = view.starts.length;
+    const store = view.data[panel.index];
+    const n = store.starts.length;
     if (n === 0) return;
-    const tEnd = (view.starts[n - 1] + h.bucket_samples) / h.fs;
+    const tEnd = (store.starts[n - 1] + h.bucket_samples) / h.fs;
     const tStart = tEnd - view.windowSeconds;
     let first = 0;
-    while (first < n && view.starts[first] / h.fs < tStart) ++first;
+    while (first < n && store.starts[first] / h.fs < tStart) ++first;
     // Means over the window (of the inputs: their DC offset) and the peak, for the axis' unit.
     const kinds = list.map(s => h.series[s].kind);
     const means = list.map((s, k) => {
       if (kinds[k] !== 'signal' && kinds[k] !== 'reference') return 0;
       let sum = 0, count = 0;
       for (let b = first; b < n; ++b) {
-        const lo = view.minmax[b][2 * s], hi = view.minmax[b][2 * s + 1];
+        const lo = store.minmax[b][2 * (s - c.first_series)], hi = store.minmax[b][2 * (s - c.first_series) + 1];
         if (!Number.isNaN(lo)) { sum += (lo + hi) / 2; ++count; }
       }
       return count ? sum / count : 0;
@@ -143,24 +152,39 @@
     list.forEach((s, k) => {
       if (!shown(kinds[k])) return;
       for (let b = first; b < n; ++b) {
-        const lo = view.minmax[b][2 * s], hi = view.minmax[b][2 * s + 1];
+        const lo = store.minmax[b][2 * (s - c.first_series)], hi = store.minmax[b][2 * (s - c.first_series) + 1];
         if (!Number.isNaN(lo)) peak = Math.max(peak, Math.abs(lo - means[k]), Math.abs(hi - means[k]));
       }
     });
     const scale = scaleFor(c.unit, peak);
+    // At most one bucket per pixel: neighbouring buckets merge (min of the
+    // minima, max of the maxima), and each is drawn as its minimum then its
+    // maximum, one line through both (as an oscilloscope draws a min/max
+    // decimation): a one-sample spike still reaches the screen.
+    const width = Math.max(100, panel.div.querySelector('.traces').clientWidth || 800);
+    const merge = Math.max(1, Math.ceil((n - first) / width));
+    const half = merge * h.bucket_samples / h.fs / 2;
     const rows = [];
-    for (let b = first; b < n; ++b) {
-      if (b > first && view.starts[b] - view.starts[b - 1] > h.bucket_samples) {
-        rows.push([view.starts[b - 1] / h.fs + h.bucket_samples / h.fs].concat(list.map(() => null)));  // a gap: no line across
+    const lows = new Array(list.length), highs = new Array(list.length);
+    for (let b = first; b < n; b += merge) {
+      if (b > first && store.starts[b] - store.starts[b - 1] > h.bucket_samples) {
+        rows.push([store.starts[b - 1] / h.fs + h.bucket_samples / h.fs].concat(list.map(() => null)));  // a gap: no line across
       }
-      const row = [view.starts[b] / h.fs];
+      const end = Math.min(n, b + merge);
       list.forEach((s, k) => {
-        const lo = view.minmax[b][2 * s], hi = view.minmax[b][2 * s + 1];
-        if (Number.isNaN(lo)) { row.push(null); return; }
-        const l = (lo - means[k]) * scale.factor, u = (hi - means[k]) * scale.factor;
-        row.push([l, (l + u) / 2, u]);
+        let lo = NaN, hi = NaN;
+        for (let q = b; q < end; ++q) {
+          const a = store.minmax[q][2 * (s - c.first_series)], z = store.minmax[q][2 * (s - c.first_series) + 1];
+          if (Number.isNaN(a)) continue;
+          if (Number.isNaN(lo) || a < lo) lo = a;
+          if (Number.isNaN(hi) || z > hi) hi = z;
+        }
+        lows[k] = Number.isNaN(lo) ? null : (lo - means[k]) * scale.factor;
+        highs[k] = Number.isNaN(hi) ? null : (hi - means[k]) * scale.factor;
       });
-      rows.push(row);
+      const t = store.starts[b] / h.fs;
+      rows.push([t].concat(lows));
+      rows.push([t + half].concat(highs));
     }
     const labels = ['t'].concat(list.map(s => {
       const x = h.series[s];
@@ -168,10 +192,10 @@
     }));
     const span = Math.max(peak * scale.factor * 1.05, 1e-9);
     const options = {
-      file: rows, labels, customBars: true, dateWindow: [tStart, tEnd], valueRange: [-span, span],
+      file: rows, labels, dateWindow: [tStart, tEnd], valueRange: [-span, span],
       visibility: kinds.map(k => shown(k)), colors: kinds.map(k => colours[k]),
       ylabel: scale.unit, xlabel: 's', legend: 'never', underlayCallback: marksUnderlay,
-      axes: { x: { valueFormatter: v => v.toFixed(2) + ' s' } }, fillAlpha: 0.5, strokeWidth: 1,
+      axes: { x: { valueFormatter: v => v.toFixed(2) + ' s' } }, strokeWidth: 1,
     };
     if (!panel.traces) {
       panel.traces = new Dygraph(panel.div.querySelector('.traces'), rows, options);
@@ -187,6 +211,7 @@
   function drawSpectrum(panel) {
     if (!view.spectra || panel.div.classList.contains('no-spectra')) return;
     const s = view.spectra.channels[panel.index];
+    if (!s) return;
     const unit = panel.channel.unit === 'V' ? 'µV' : panel.channel.unit;
     const f2 = panel.channel.unit === 'V' ? 1e12 : 1;
     const rows = [];
@@ -250,14 +275,25 @@
 
   function render() {
     if (!view.hello) return;
+    const began = performance.now();
+    try { renderNow(); } finally { view.renderTimes.push(performance.now() - began); if (view.renderTimes.length > 50) view.renderTimes.shift(); }
+  }
+
+  function renderNow() {
     if (!view.paused) {
       for (const p of view.panels) {
         if (!p.visible && p.traces) continue;  // off screen: drawn when scrolled to
         drawTraces(p);
       }
     }
-    for (const p of view.panels) describeChannel(p);
-    describeStatus();
+    if (view.statusShown !== view.status || view.marksShown !== view.marks) {
+      for (const p of view.panels) {
+        if (p.visible || !p.described) { describeChannel(p); p.described = true; }
+      }
+      describeStatus();
+      view.statusShown = view.status;
+      view.marksShown = view.marks;
+    }
   }
 
   function renderSpectra() {
@@ -270,51 +306,88 @@
 
   function takeTraces(buffer) {
     const d = new DataView(buffer);
-    const series = d.getUint32(4, true), buckets = d.getUint32(8, true);
+    const series = d.getUint32(4, true), buckets = d.getUint32(8, true), count = d.getUint32(12, true);
     let at = 16;
+    const list = [];
+    for (let k = 0; k < count; ++k, at += 4) list.push(d.getUint32(at, true));
+    if (count % 2 === 1) at += 4;
     view.lastSample = d.getFloat64(at, true); at += 8;
-    view.lastValues = [];
-    for (let s = 0; s < series; ++s, at += 8) view.lastValues.push(d.getFloat64(at, true));
+    const global = [];  // the message's series as the hello numbers them
+    for (const c of list) {
+      const ch = view.hello.channels[c];
+      for (let k = 0; k < ch.series; ++k) global.push(ch.first_series + k);
+    }
+    for (let s = 0; s < series; ++s, at += 8) view.lastValues[global[s]] = d.getFloat64(at, true);
     const starts = [];
     for (let b = 0; b < buckets; ++b, at += 8) starts.push(d.getFloat64(at, true));
-    for (let b = 0; b < buckets; ++b) {
-      const mm = new Float32Array(buffer.slice(at, at + 8 * series));
-      at += 8 * series;
-      if (view.starts.length && starts[b] <= view.starts[view.starts.length - 1]) continue;  // already held
-      view.starts.push(starts[b]);
-      view.minmax.push(mm);
-    }
+    const all = new Float32Array(buffer.slice(at, at + 8 * series * buckets));
     const keep = Math.ceil(view.hello.history_seconds * view.hello.fs / view.hello.bucket_samples) + 1;
-    if (view.starts.length > keep) {
-      view.starts.splice(0, view.starts.length - keep);
-      view.minmax.splice(0, view.minmax.length - keep);
+    let offset = 0;  // the channel's first series in the message
+    for (const c of list) {
+      const n = view.hello.channels[c].series, store = view.data[c];
+      for (let b = 0; b < buckets; ++b) {
+        if (store.starts.length && starts[b] <= store.starts[store.starts.length - 1]) continue;  // already held
+        store.starts.push(starts[b]);
+        store.minmax.push(all.slice(2 * (series * b + offset), 2 * (series * b + offset + n)));
+      }
+      if (store.starts.length > keep) {
+        store.starts.splice(0, store.starts.length - keep);
+        store.minmax.splice(0, store.minmax.length - keep);
+      }
+      offset += n;
     }
   }
 
   function takeSpectra(buffer) {
     const d = new DataView(buffer);
-    const channels = d.getUint32(4, true), bins = d.getUint32(8, true);
-    const all = new Float32Array(buffer.slice(16));
-    const out = { frequencies: all.subarray(0, bins), channels: [] };
-    for (let c = 0; c < channels; ++c) {
-      const base = bins + 2 * c * bins;
-      out.channels.push({ signal: all.subarray(base, base + bins), output: all.subarray(base + bins, base + 2 * bins) });
-    }
-    view.spectra = out;
+    const count = d.getUint32(4, true), bins = d.getUint32(8, true);
+    let at = 16;
+    const list = [];
+    for (let k = 0; k < count; ++k, at += 4) list.push(d.getUint32(at, true));
+    if (count % 2 === 1) at += 4;
+    const all = new Float32Array(buffer.slice(at));
+    if (!view.spectra) view.spectra = { frequencies: null, channels: [] };
+    view.spectra.frequencies = all.subarray(0, bins);
+    list.forEach((c, k) => {
+      const base = bins + 2 * k * bins;
+      view.spectra.channels[c] = { signal: all.subarray(base, base + bins), output: all.subarray(base + bins, base + 2 * bins) };
+    });
+  }
+
+  // The daemon sends the channels on screen only: tell it which they are.
+  let socket = null, visibleTold = '', visibleTimer = null;
+  function tellVisible() {
+    if (visibleTimer) return;
+    visibleTimer = setTimeout(() => {
+      visibleTimer = null;
+      const list = view.panels.filter(p => p.visible).map(p => p.index);
+      const text = JSON.stringify({ visible: list });
+      if (socket && socket.readyState === WebSocket.OPEN && text !== visibleTold) {
+        socket.send(text);
+        visibleTold = text;
+      }
+    }, 100);
   }
 
   function connect() {
-    const ws = new WebSocket((location.protocol === 'https:' ? 'wss://' : 'ws://') + location.host + '/ws' +
+    const ws = socket = new WebSocket((location.protocol === 'https:' ? 'wss://' : 'ws://') + location.host + '/ws' +
                              (token ? '?token=' + encodeURIComponent(token) : ''));
     ws.binaryType = 'arraybuffer';
-    ws.onopen = () => { window.dnfkitView.connected = true; };
+    ws.onopen = () => { window.dnfkitView.connected = true; visibleTold = ''; };
     ws.onmessage = e => {
+      const began = performance.now();
+      try { take(e); } finally { view.messageTimes.push(performance.now() - began); if (view.messageTimes.length > 50) view.messageTimes.shift(); }
+    };
+    const take = e => {
       ++view.messages;
       if (typeof e.data === 'string') {
         const m = JSON.parse(e.data);
         if (m.type === 'hello') {
-          view.hello = m; view.starts = []; view.minmax = [];
+          view.hello = m;
+          view.data = m.channels.map(() => ({ starts: [], minmax: [] }));
+          view.spectra = null;
           buildPanels();
+          tellVisible();
         } else if (m.type === 'marks') {
           view.marks = m;
         } else if (m.type === 'status') {
@@ -341,7 +414,14 @@
   document.getElementById('show-spectra').addEventListener('change', e => {
     for (const p of view.panels) p.div.classList.toggle('no-spectra', !e.target.checked);
   });
-  // A redraw five times a second: smooth enough, and cheap at 64 channels.
-  setInterval(() => requestAnimationFrame(render), 200);
+  // A redraw five times a second at most: smooth enough, and cheap at 64
+  // channels (one frame asked for at a time, so that a slow page skips
+  // redraws instead of queueing them).
+  let frameAsked = false;
+  setInterval(() => {
+    if (frameAsked) return;
+    frameAsked = true;
+    requestAnimationFrame(() => { frameAsked = false; render(); });
+  }, 200);
   connect();
 })();

@@ -105,7 +105,7 @@ NetworkLearner::NetworkLearner(const ControllerConfig& config)
     // respond to the predictors with the sign of its forward gain from the
     // first layer. With weights of both signs that sign is the seed's: the
     // learned action opposes the reflex on most seeds and the error grows
-    // (dnf/README.md, "FCL and the authors' implementation"). Non-negative
+    // (docs/design/closed-loop.md, "FCL and the authors' implementation"). Non-negative
     // weights, as the thesis' own simulator draws them, make every forward
     // gain positive.
     for (std::size_t l = 0; l < net_.size(); ++l) {

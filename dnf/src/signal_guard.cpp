@@ -159,8 +159,8 @@ std::string guard_summary(const SignalGuard& guard) {
   if (r.harm()) {
     std::snprintf(text, sizeof text,
                   " WARNING: the output probably lost signal: below %g Hz it took %.1f dB more power out than the "
-                  "noise there explains, and added %.1f %% of the signal's power beyond it (see dnf/README.md, "
-                  "\"The guard\").",
+                  "noise there explains, and added %.1f %% of the signal's power beyond it (see docs/troubleshooting.md "
+                  "and docs/design/guard.md).",
                   fr, -r.loss_db, 100.0 * r.added);
   } else {
     std::snprintf(text, sizeof text, " No sign of signal loss (%.1f dB beyond the noise, %.1f %% added): ok.", r.loss_db,

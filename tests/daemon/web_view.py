@@ -320,7 +320,10 @@ try:
     state = browser.find_element(By.CSS_SELECTOR, 'section.channel[data-label="Cz"] .state').text
     check("gaps bridged 1, restarts 1" in state, f"the panel counts the gaps ({state[-60:]})")
     os.makedirs(os.path.dirname(SCREENSHOT), exist_ok=True)
+    browser.set_window_size(1400, 420)  # the one panel, without the empty page below it
+    time.sleep(0.5)
     browser.save_screenshot(SCREENSHOT)
+    browser.set_window_size(1400, 820)
     check(os.path.getsize(SCREENSHOT) > 20000, f"screenshot saved: {SCREENSHOT} ({os.path.getsize(SCREENSHOT)} bytes)")
 
     # ------------------------------------------------------------ bad input

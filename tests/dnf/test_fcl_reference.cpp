@@ -102,7 +102,7 @@ TEST(FclReference, EveryStepMatchesTheAuthorsImplementation) {
 // output is dnfkit's divided by the peak of dnfkit's own step response
 // over that window. (The two banks also space their filters differently:
 // the reference evenly in frequency, dnfkit evenly in period; the ends
-// agree. dnf/README.md has what that changes.)
+// agree. docs/design/closed-loop.md has what that changes.)
 TEST(FclReference, ResonatorsMatchUpToTheReferencesGain) {
   const auto ref = test::load_reference("fcl.json");
   ASSERT_GE(ref["resonators"].size(), 5u);

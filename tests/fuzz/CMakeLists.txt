@@ -1,4 +1,4 @@
-# libFuzzer targets for every parser of outside input (README.md, "Fuzzing").
+# libFuzzer targets for every parser of outside input (docs/design/architecture.md, "Fuzzing").
 # Configure with clang: -DCMAKE_CXX_COMPILER=clang++-14 -DDNFKIT_FUZZ=ON.
 if(NOT CMAKE_CXX_COMPILER_ID STREQUAL "Clang")
   message(FATAL_ERROR "DNFKIT_FUZZ needs clang's libFuzzer: configure with -DCMAKE_CXX_COMPILER=clang++-14")

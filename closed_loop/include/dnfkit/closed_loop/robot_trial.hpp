@@ -62,7 +62,7 @@ TrialResult run_trial(const TrialConfig& config, const TrialLog& log = {});
 /// The learning rate at which `learner` meets the success condition in the
 /// default trial (C-loop, hidden layers 11,11, 3 outputs, gain 10), on
 /// every seed tried, and keeps the error near zero afterwards, with and
-/// without +-5 % motor noise; the measurements are in dnf/README.md. The
+/// without +-5 % motor noise; the measurements are in docs/design/closed-loop.md. The
 /// rules differ by orders of magnitude (SaR, PaM and Echo change the weights
 /// far more per unit error than CLDL), so one rate cannot serve them all.
 /// none: 0 (nothing learns).

@@ -10,7 +10,7 @@
 // type, default, help: the TOML schema rows, saved chains and the Python
 // keyword arguments all come from them), how to check them, its cost for
 // the bank's thread split, and how to make one. Adding a canceller is its
-// own source file plus a line in canceller_registry.cpp (README.md,
+// own source file plus a line in canceller_registry.cpp (docs/design/architecture.md,
 // "Extending dnfkit").
 //
 // Settings of the registered types live in CancellerSettings by their

@@ -30,7 +30,7 @@ struct DnfConfig {
   /// layer sees K x taps inputs (each reference in units of its own RMS).
   std::size_t references = 1;
   /// Including the output neuron. The paper uses 6; 3 learns faster and
-  /// scored better on every simulation we measured (dnf/README.md).
+  /// scored better on every simulation we measured (docs/design/signal-preservation.md).
   std::size_t layers = 3;
   std::optional<std::size_t> signal_delay;  ///< samples; default taps / 2
   double learning_rate = 0.01;
@@ -63,7 +63,7 @@ struct DnfConfig {
   /// samples), clipped at burst_weight_max. The filter then fits the loud
   /// stretches of noise, where a trace of the signal in the reference matters
   /// least, instead of the quiet ones, where cancelling the signal through
-  /// that trace is all that is left to gain (dnf/README.md). 0 = off.
+  /// that trace is all that is left to gain (docs/design/signal-preservation.md). 0 = off.
   double burst_exponent = 0.0;
   double burst_time_constant = 250.0;
   double burst_weight_max = 20.0;
@@ -138,7 +138,7 @@ class BasicDeepNeuronalFilter {
   void archive(dsp::StateArchive& a);
 
   /// Settings and weights, so a trained filter can be resumed (format in
-  /// dnf/README.md).
+  /// docs/design/signal-preservation.md).
   void save(std::ostream& out) const;
   static BasicDeepNeuronalFilter load(std::istream& in);
 

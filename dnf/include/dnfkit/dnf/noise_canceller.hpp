@@ -44,7 +44,7 @@ struct PrefilterConfig {
   /// output power is reached by cancelling the signal through that trace;
   /// EEG and the ECG's QRS lie mostly below 40 Hz and muscle noise mostly
   /// above, so 40 keeps the trace out (ECG recording 3: -8.3 dB at 20 Hz,
-  /// +0.3 dB at 40 Hz; dnf/README.md "Signal preservation").
+  /// +0.3 dB at 40 Hz; docs/design/signal-preservation.md).
   double reference_highpass = 40.0;
   double mains = 50.0;               ///< Hz; 0 = no band-stop
   double mains_width = 2.5;          ///< Hz, the width of the band-stop

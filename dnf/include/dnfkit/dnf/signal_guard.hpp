@@ -7,7 +7,7 @@
 // holds little noise, there is little to gain, and what the remover does
 // then is mostly harm: it cancels the signal through its trace in the
 // reference and adds its own misadjustment, which at a high input SNR is
-// larger than the noise it removes (dnf/README.md, "The guard": quiet EEG
+// larger than the noise it removes (docs/design/guard.md: quiet EEG
 // and ECG lose up to 17 dB). Doing nothing is then the right answer. The
 // guard estimates, from the chain's own signals, how much noise the signal
 // band holds, and applies the remover only in proportion to it.
