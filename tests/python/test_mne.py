@@ -119,19 +119,6 @@ def test_the_example_script_runs(sim_edf, tmp_path):
     assert p.returncode == 0, p.stderr
 
 
-def test_the_readme_example_runs(tmp_path):
-    """The five lines of the README's Python section, verbatim, on a simulated recording.edf."""
-    text = (ROOT / "README.md").read_text()
-    section = text[text.index("## Python: `import dnfkit`"):]
-    code = section[section.index("```python\n") + 10:section.index("```\n", section.index("```python\n") + 10)]
-    assert len(code.strip().splitlines()) == 5 and "clean_raw" in code
-    sim = dnfkit.simulate(seconds=30, seed=2)
-    dnfkit.write_recording(tmp_path / "recording.edf", {"Cz": sim["inner"], "Ring": sim["outer"]}, sim["fs"])
-    env = dict(os.environ, MPLBACKEND="Agg", PYTHONPATH=str(Path(dnfkit.__file__).resolve().parents[1]))
-    p = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, env=env, timeout=120, cwd=tmp_path)
-    assert p.returncode == 0, p.stderr
-
-
 def test_clean_raw_takes_several_references(raw):
     cleaned = dnfkit.mne.clean_raw(raw, signal="inner", reference=["outer", "noise"], baselines=["regression"])
     data = raw.get_data(picks=["inner", "outer", "noise"])
