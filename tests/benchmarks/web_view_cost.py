@@ -6,10 +6,11 @@ usage: web_view_cost.py --dnfkitd build/daemon/dnfkitd --dnfkit build/tools/dnfk
 
 A simulated cap of N compound electrodes (`dnfkit sim --electrodes`) is
 replayed at real-time pace through N chains with the view on. Each round runs
-the daemon three ways, one after the other: nobody watching; a viewer that
+the daemon, one way after the other: nobody watching; a viewer that
 reads every WebSocket message, in a process under SCHED_IDLE (a browser elsewhere
 on the network: what the daemon itself does for a viewer); and, with --browser, Debian's chromium on
-this machine showing every panel (which also shares this machine's cores).
+this machine showing every panel (which also shares this machine's cores);
+and without [web] at all.
 Each run reports the daemon's handling time (frame_handling_ms: a frame's
 arrival at the source to its hand-over to the sinks) p50 and p99 over the
 whole run, samples lost and the view's dropped frames; with the browser, the
@@ -85,7 +86,9 @@ def run_once(args, work, edf, mode):
         f.write(f'[source]\ntype = "replay"\nfile = "{edf}"\n')
         for k in range(1, args.channels + 1):
             f.write(f'[[channel]]\nlabel = "E{k}"\nsignal = "inner{k}"\nreference = "outer{k}"\n')
-        f.write(f'[stream]\nport = {port}\nmetadata_port = {meta}\n[web]\nenabled = true\nport = {web}\n')
+        f.write(f'[stream]\nport = {port}\nmetadata_port = {meta}\n')
+        if mode != "web off":
+            f.write(f'[web]\nenabled = true\nport = {web}\n')
     log = open(os.path.join(work, f"{mode}.log"), "w")
     daemon = subprocess.Popen([args.dnfkitd, "--config", config], stdout=log, stderr=subprocess.STDOUT)
     result = {"mode": mode}
@@ -121,8 +124,8 @@ def run_once(args, work, edf, mode):
         result["p99_ms"] = status["frame_handling_ms"]["p99"]
         result["frames"] = status["frame_handling_ms"]["frames"]
         result["lost"] = status["samples_lost"]
-        result["view_dropped"] = status["web"]["frames_dropped"]
-        result["viewers"] = status["web"]["viewers"]
+        result["view_dropped"] = status.get("web", {}).get("frames_dropped", 0)
+        result["viewers"] = status.get("web", {}).get("viewers", 0)
         if viewer:
             viewer.stop()
             result["viewer_kB_per_s"] = viewer.bytes / 1000 / args.seconds
@@ -149,7 +152,7 @@ def main():
         edf = os.path.join(work, "cap.edf")
         subprocess.run([args.dnfkit, "sim", "--electrodes", str(args.channels), "--fs", str(args.fs), "--seconds",
                         str(args.seconds + 40), "-o", edf], check=True, capture_output=True)
-        modes = ["no viewer", "socket viewer"] + (["chromium"] if args.browser else [])
+        modes = ["no viewer", "socket viewer", "web off"] + (["chromium"] if args.browser else [])
         runs = {m: [] for m in modes}
         for r in range(args.rounds):
             for m in modes:
