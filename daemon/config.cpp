@@ -112,14 +112,19 @@ void read_channels(const toml::table& t, const TomlReader& r, DaemonConfig& c) {
   }
 }
 
+// `table`'s address key over `value`, which must be an IP address.
+void read_address(const toml::table& table, std::string_view where, const TomlReader& r, std::string& value) {
+  value = r.string(table, where, "address").value_or(value);
+  boost::system::error_code e;
+  boost::asio::ip::make_address(value, e);
+  if (e) r.fail(table.get("address"), std::string(where) + "address", "'" + value + "' is not an IP address");
+}
+
 void read_stream(const toml::table& t, const TomlReader& r, DaemonConfig& c) {
   if (const auto* s = r.table(t, "", "stream")) {
     r.only(*s, "stream.", stream_keys);
     note_positions(*s, "stream.", r, c);
-    c.address = r.string(*s, "stream.", "address").value_or(c.address);
-    boost::system::error_code e;
-    boost::asio::ip::make_address(c.address, e);
-    if (e) r.fail(s->get("address"), "stream.address", "'" + c.address + "' is not an IP address");
+    read_address(*s, "stream.", r, c.address);
     const auto port = r.count(*s, "stream.", "port").value_or(c.port);
     const auto meta = r.count(*s, "stream.", "metadata_port").value_or(c.metadata_port);
     if (port < 1 || port > 65535) r.fail(s->get("port"), "stream.port", "must be 1..65535");
@@ -272,10 +277,7 @@ void read_web(const toml::table& t, const TomlReader& r, DaemonConfig& c) {
   note_positions(*w, "web.", r, c);
   auto& s = c.web;
   s.enabled = r.boolean(*w, "web.", "enabled").value_or(s.enabled);
-  s.address = r.string(*w, "web.", "address").value_or(s.address);
-  boost::system::error_code e;
-  boost::asio::ip::make_address(s.address, e);
-  if (e) r.fail(w->get("address"), "web.address", "'" + s.address + "' is not an IP address");
+  read_address(*w, "web.", r, s.address);
   const auto port = r.count(*w, "web.", "port").value_or(s.port);
   if (port < 1 || port > 65535 || (s.enabled && (port == c.port || port == c.metadata_port))) {
     r.fail(w->get("port"), "web.port", "must be 1..65535 and differ from the stream's ports");

@@ -24,7 +24,9 @@
 #include <stdexcept>
 #include <thread>
 
+#include "dnfkit/dsp/delay_line.hpp"
 #include "dnfkit/dsp/welch.hpp"
+#include "dnfkit/pipeline/channels.hpp"
 #include "requests.hpp"
 #include "web_assets.hpp"
 
@@ -125,7 +127,7 @@ struct WebSink::Impl {
   std::vector<Channel> channels;
   std::size_t series = 0;
   std::optional<std::size_t> trigger;  // in SinkFrame::cleaned
-  std::size_t record_width = 0;        // sample, bridged, the series' values, the trigger
+  std::size_t record_width = 0;        // sample, the series' values, the trigger
   std::size_t bucket_samples = 1;
   nlohmann::json hello;
 
@@ -157,19 +159,9 @@ struct WebSink::Impl {
   std::jthread thread;
   int ticks = 0;
   std::vector<double> drained;
-  struct DelayLine {
-    std::vector<double> values;
-    std::size_t at = 0;
-    // The value `values.size()` samples ago (NaN until then).
-    double push(double v) {
-      if (values.empty()) return v;
-      const double out = values[at];
-      values[at] = v;
-      at = (at + 1) % values.size();
-      return out;
-    }
-  };
-  std::vector<DelayLine> delays;  // per series (the output and remover: none)
+  /// Per series, its last delay + 1 values: the inputs are shown `delay`
+  /// samples late, lined up with the output (whose lines have length 1).
+  std::vector<dsp::DelayLine<double>> delays;
   std::vector<float> bucket_minmax;
   std::uint64_t bucket_index = ~std::uint64_t{0};
   std::uint64_t bucket_first = 0;
@@ -205,6 +197,8 @@ struct WebSink::Impl {
   [[nodiscard]] bool token_ok(const std::string& given) const { return !needs_token() || same_token(given, settings.token); }
 
   void layout(const StreamDescription& stream);
+  void push_record(std::uint64_t sample, std::span<const double> raw, std::span<const double> cleaned,
+                   std::span<const double> removers);
   void take_frame(const double* rec);
   void finish_bucket();
   void tick();
@@ -214,6 +208,8 @@ struct WebSink::Impl {
   Message spectra_message(const std::vector<bool>& shown) const;
   void update_spectrum_channels();
   Message marks_message() const;
+  template <class F>
+  void each_viewer(F&& f);
   void broadcast(const Message& m, bool binary);
   void accept();
   void welcome(const std::shared_ptr<Viewer>& v);
@@ -431,12 +427,9 @@ void WebSink::Impl::layout(const StreamDescription& stream) {
            {"history_seconds", kHistorySeconds}, {"token_required", needs_token()}};
   auto& jc = hello["channels"] = nlohmann::json::array();
   auto& js = hello["series"] = nlohmann::json::array();
-  const auto raw_index = [&](const std::string& name) {
-    for (std::size_t i = 0; i < stream.raw.size(); ++i) {
-      if (stream.raw[i].label == name) return i;
-    }
-    return static_cast<std::size_t>(std::stoul(name) - 1);  // the configuration named it by number
-  };
+  std::vector<std::string> labels;
+  for (const auto& r : stream.raw) labels.push_back(r.label);
+  const auto raw_index = [&](const std::string& name) { return pipeline::find_channel(labels, name, "web view"); };
   double mains = 0;
   for (std::size_t k = 0; k < stream.cleaned.size(); ++k) {
     const auto& s = stream.cleaned_settings[k];
@@ -467,16 +460,19 @@ void WebSink::Impl::layout(const StreamDescription& stream) {
   hello["mains_hz"] = mains;
   if (stream.trigger) trigger = stream.cleaned.size();
   hello["trigger"] = stream.trigger ? nlohmann::json(stream.trigger->label) : nlohmann::json();
-  record_width = 2 + series + (trigger ? 1 : 0);
+  record_width = 1 + series + (trigger ? 1 : 0);
   // Half a second of frames may wait for the view's thread (it takes them
   // every 0.2 s): a small footprint beside the chains' weights in the cache.
   queue = std::make_unique<boost::lockfree::spsc_queue<double>>(
       static_cast<std::size_t>(std::ceil(0.5 * fs)) * record_width + record_width);
   record.resize(record_width);
   drained.resize(record_width);
-  delays.resize(series);
   for (const auto& c : channels) {
-    for (std::size_t s = c.first_series; s < c.first_series + 1 + c.references.size(); ++s) delays[s].values.assign(c.delay, kNaN);
+    for (std::size_t k = 0; k < c.references.size() + 3; ++k) {
+      const bool input = k < 1 + c.references.size();
+      auto& line = delays.emplace_back(input ? c.delay + 1 : 1);
+      for (std::size_t n = 0; n < line.size(); ++n) line.push(kNaN);  // nothing to show until the line is full
+    }
   }
   bucket_minmax.assign(2 * series, std::numeric_limits<float>::quiet_NaN());
   last_values.assign(series, kNaN);
@@ -503,7 +499,7 @@ void WebSink::Impl::finish_bucket() {
 
 void WebSink::Impl::take_frame(const double* rec) {
   const auto sample = static_cast<std::uint64_t>(rec[0]);
-  const double* values = rec + 2;
+  const double* values = rec + 1;
   // Buckets are aligned to the counter, so that a gap ends one.
   const auto index = sample / bucket_samples;
   if (index != bucket_index) {
@@ -512,7 +508,8 @@ void WebSink::Impl::take_frame(const double* rec) {
     bucket_first = sample;
   }
   for (std::size_t s = 0; s < series; ++s) {
-    const double v = delays[s].push(values[s]);
+    delays[s].push(values[s]);
+    const double v = delays[s][delays[s].size() - 1];
     last_values[s] = v;
     if (!std::isfinite(v)) continue;
     const auto f = static_cast<float>(v);
@@ -613,10 +610,14 @@ Message WebSink::Impl::marks_message() const {
   return std::make_shared<std::string>(j.dump());
 }
 
-void WebSink::Impl::broadcast(const Message& m, bool binary) {
+template <class F>
+void WebSink::Impl::each_viewer(F&& f) {
   // send() may close a viewer, which leaves the list.
-  const auto now = std::vector(viewers.begin(), viewers.end());
-  for (const auto& v : now) v->send(m, binary);
+  for (const auto& v : std::vector(viewers.begin(), viewers.end())) f(*v);
+}
+
+void WebSink::Impl::broadcast(const Message& m, bool binary) {
+  each_viewer([&](Viewer& v) { v.send(m, binary); });
 }
 
 void WebSink::Impl::welcome(const std::shared_ptr<Viewer>& v) {
@@ -650,7 +651,7 @@ void WebSink::Impl::tick() {
   while (!gaps.empty() && static_cast<double>(gaps.front().first + gaps.front().count) < oldest) gaps.pop_front();
   while (notes.size() > 20) notes.pop_front();
   if (new_buckets > 0) {
-    for (const auto& v : std::vector(viewers.begin(), viewers.end())) v->send(traces_message(history.size() - new_buckets, v->shown), true);
+    each_viewer([&](Viewer& v) { v.send(traces_message(history.size() - new_buckets, v.shown), true); });
   }
   new_buckets = 0;
   if (marks_changed && !viewers.empty()) broadcast(marks_message(), false);
@@ -690,7 +691,7 @@ void WebSink::Impl::compute_spectra(int group) {
 
 void WebSink::Impl::send_spectra_and_status() {
   if (spectrum_filled >= nperseg) {
-    for (const auto& v : std::vector(viewers.begin(), viewers.end())) v->send(spectra_message(v->shown), true);
+    each_viewer([&](Viewer& v) { v.send(spectra_message(v.shown), true); });
   }
   nlohmann::json j{{"type", "status"}};
   try {
@@ -786,26 +787,30 @@ void WebSink::start(const StreamDescription& stream) {
   });
 }
 
-void WebSink::frame(const SinkFrame& f) {
-  auto& i = *impl_;
-  if (!i.running) return;
-  double* r = i.record.data();
-  r[0] = static_cast<double>(f.sample);
-  r[1] = 0;
-  double* v = r + 2;
-  for (std::size_t c = 0; c < i.channels.size(); ++c) {
-    const auto& ch = i.channels[c];
-    *v++ = f.raw[ch.signal];
-    for (const auto ref : ch.references) *v++ = f.raw[ref];
-    *v++ = f.cleaned[ch.output];
-    *v++ = f.removers[c];
+// One instant into the queue (the source's thread): the series' values and
+// the trigger. No removers: a bridged instant's, shown as none.
+void WebSink::Impl::push_record(std::uint64_t sample, std::span<const double> raw, std::span<const double> cleaned,
+                                std::span<const double> removers) {
+  double* r = record.data();
+  r[0] = static_cast<double>(sample);
+  double* v = r + 1;
+  for (std::size_t c = 0; c < channels.size(); ++c) {
+    const auto& ch = channels[c];
+    *v++ = raw[ch.signal];
+    for (const auto ref : ch.references) *v++ = raw[ref];
+    *v++ = cleaned[ch.output];
+    *v++ = removers.empty() ? kNaN : removers[c];
   }
-  if (i.trigger) *v = f.cleaned[*i.trigger];
-  if (i.queue->write_available() < i.record_width) {
-    ++i.frames_dropped;
+  if (trigger) *v = cleaned[*trigger];
+  if (queue->write_available() < record_width) {
+    ++frames_dropped;
     return;
   }
-  i.queue->push(r, i.record_width);
+  queue->push(r, record_width);
+}
+
+void WebSink::frame(const SinkFrame& f) {
+  if (impl_->running) impl_->push_record(f.sample, f.raw, f.cleaned, f.removers);
 }
 
 void WebSink::gap(const SinkGap& g) {
@@ -818,25 +823,7 @@ void WebSink::gap(const SinkGap& g) {
   if (!g.bridged || g.frames.empty()) return;
   // The frames the chains made for a bridged gap: held inputs, no remover.
   const std::size_t width = g.frames.size() / g.count;
-  for (std::uint64_t k = 0; k < g.count; ++k) {
-    double* r = i.record.data();
-    r[0] = static_cast<double>(g.first + k);
-    r[1] = 1;
-    double* v = r + 2;
-    const auto frame = g.frames.subspan(k * width, width);
-    for (const auto& ch : i.channels) {
-      *v++ = g.held_raw[ch.signal];
-      for (const auto ref : ch.references) *v++ = g.held_raw[ref];
-      *v++ = frame[ch.output];
-      *v++ = kNaN;
-    }
-    if (i.trigger) *v = frame[*i.trigger];
-    if (i.queue->write_available() < i.record_width) {
-      ++i.frames_dropped;
-      continue;
-    }
-    i.queue->push(r, i.record_width);
-  }
+  for (std::uint64_t k = 0; k < g.count; ++k) i.push_record(g.first + k, g.held_raw, g.frames.subspan(k * width, width), {});
 }
 
 void WebSink::note(std::uint64_t sample, const std::string& text) {

@@ -38,7 +38,7 @@ import threading
 import time
 
 sys.path.insert(0, os.path.join(os.path.dirname(os.path.abspath(__file__)), "..", "support"))
-from checks import Checks  # noqa: E402
+from checks import Checks, wait_for  # noqa: E402
 from loopback import connect, free_ports  # noqa: E402
 
 check = Checks()
@@ -80,16 +80,6 @@ def stop(p, sig=signal.SIGTERM):
 def text(path):
     with open(path, errors="replace") as f:
         return f.read()
-
-
-def wait_for(predicate, seconds):
-    end = time.time() + seconds
-    while time.time() < end:
-        value = predicate()
-        if value:
-            return value
-        time.sleep(0.1)
-    return predicate()
 
 
 def request(port, what="status", token=None):

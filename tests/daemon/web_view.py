@@ -32,7 +32,7 @@ import threading
 import time
 
 sys.path.insert(0, os.path.join(os.path.dirname(os.path.abspath(__file__)), "..", "support"))
-from checks import Checks  # noqa: E402
+from checks import Checks, wait_for  # noqa: E402
 from loopback import connect, free_ports  # noqa: E402
 
 DNFKITD, DATASETS, SCREENSHOT = (os.path.abspath(p) for p in sys.argv[1:4])
@@ -89,16 +89,6 @@ log = os.path.join(work, "dnfkitd.log")
 daemon = subprocess.Popen([DNFKITD, "--config", config], stdout=open(log, "w"), stderr=subprocess.STDOUT)
 children.append(daemon)
 started = time.monotonic()
-
-
-def wait_for(predicate, seconds):
-    end = time.monotonic() + seconds
-    while time.monotonic() < end:
-        value = predicate()
-        if value:
-            return value
-        time.sleep(0.1)
-    return predicate()
 
 
 class Stream(threading.Thread):

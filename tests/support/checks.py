@@ -1,6 +1,18 @@
 """What the Python end-to-end checks share: a pass/fail line per check and
 the exit status."""
 import sys
+import time
+
+
+def wait_for(predicate, seconds):
+    """predicate()'s first true value within `seconds` (polled every 0.1 s), else its last value."""
+    end = time.monotonic() + seconds
+    while time.monotonic() < end:
+        value = predicate()
+        if value:
+            return value
+        time.sleep(0.1)
+    return predicate()
 
 
 class Checks:
