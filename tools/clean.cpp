@@ -9,6 +9,7 @@
 #include <cmath>
 #include <cstdio>
 #include <filesystem>
+#include <future>
 #include <memory>
 #include <mutex>
 #include <optional>
@@ -280,8 +281,13 @@ std::string channel_summary(const std::string& what, const pipeline::Chain& chai
   const std::size_t n = cleaned.output.samples();
   // Noise-band figures on the signal and DNF columns.
   const std::size_t skip = std::min(n, config.dnf.warmup);
-  const double before = noise_band_power(pipeline::column(cleaned.output, dnf::signal_column), fs, skip);
+  // The two estimates at once: a summary after the run is time the run's
+  // cores otherwise spend idle.
+  auto before_estimate = std::async(std::launch::async, [&] {
+    return noise_band_power(pipeline::column(cleaned.output, dnf::signal_column), fs, skip);
+  });
   const double after = noise_band_power(pipeline::column(cleaned.output, dnf::dnf_column), fs, skip);
+  const double before = before_estimate.get();
   const std::string harm =
       cleaned.guard ? " " + dnf::guard_summary(*cleaned.guard) : " Do-no-harm guard: none (it needs the pre-filter).";
   char text[2000];
@@ -302,29 +308,163 @@ std::string timing(std::chrono::steady_clock::time_point start, std::size_t samp
   return text;
 }
 
+// Rows a block of a streamed text table holds: large enough that handing
+// blocks between threads costs nothing beside the chain, small enough to
+// stay in the caches' reach (2 x 32768 rows x 4 columns x 8 bytes).
+constexpr std::size_t kBlockRows = std::size_t{1} << 15;
+
+// The input of clean_one a block of rows at a time. A text table with its
+// rate given (--fs) is read as it is cleaned: the next block on another
+// thread while the chain cleans this one (reading 30 minutes at 500 Hz took
+// 0.2 s of 2.4). Any other input, and a table whose rate its time column
+// gives (from its whole span), is loaded whole: one block.
+class InputBlocks {
+ public:
+  InputBlocks(const fs::path& file, std::optional<double> fs) {
+    if (io::file_kind(file) == io::FileKind::text && fs) {
+      table_.emplace(file);
+      fs_ = *fs;
+    } else {
+      auto loaded = load_recording(file, fs);
+      fs_ = loaded.fs;
+      whole_ = std::move(loaded.data);
+    }
+  }
+  [[nodiscard]] double fs() const noexcept { return fs_; }
+  [[nodiscard]] bool streamed() const noexcept { return table_.has_value(); }
+  /// The next block into `into`; false at the end.
+  bool read(io::Recording& into) {
+    if (!table_) {
+      if (!whole_) return false;
+      into = std::move(*whole_);
+      whole_.reset();
+      return true;
+    }
+    if (table_->read(block_, kBlockRows) == 0) return false;
+    if (into.labels.empty()) into.labels = block_.labels();
+    into.channels.swap(block_.columns);
+    into.lines.swap(block_.lines);
+    return true;
+  }
+  /// Bytes read of the table, and its size (0: unknown, or not streamed).
+  [[nodiscard]] std::size_t done() const noexcept { return table_ ? table_->bytes_read() : 0; }
+  [[nodiscard]] std::size_t total() const noexcept { return table_ ? table_->file_size() : 0; }
+
+ private:
+  double fs_ = 0.0;
+  std::optional<io::TableReader> table_;
+  io::Table block_;
+  std::optional<io::Recording> whole_;
+};
+
+// Where clean_one's cleaned blocks go: a text table row by row as they come,
+// any other format whole at the end. It keeps what the summary and the
+// weight distances need: the signal and DNF columns (every column when the
+// file is written at the end), the distances and the last counts.
+class OutputBlocks {
+ public:
+  explicit OutputBlocks(fs::path file) : file_(std::move(file)), text_(io::file_kind(file_) == io::FileKind::text) {}
+  void add(pipeline::CleanedRecording&& block) {
+    auto& out = block.output;
+    if (kept_.output.labels.empty()) {
+      // Other formats carry their rate and are written without the time column.
+      for (std::size_t c = 0; c < out.labels.size(); ++c) {
+        const auto& label = out.labels[c];
+        if (text_ ? label == dnf::signal_column || label == dnf::dnf_column : label != pipeline::time_label) {
+          kept_columns_.push_back(c);
+        }
+      }
+      for (const auto c : kept_columns_) kept_.output.labels.push_back(out.labels[c]);
+      kept_.output.channels.resize(kept_columns_.size());
+      kept_.output.fs = out.fs;
+      if (text_) {
+        file_out_.emplace(file_);
+        io::write_table_header(file_out_->stream(), out.labels);
+      }
+    }
+    if (text_) {
+      std::vector<const std::vector<double>*> columns;
+      for (const auto& c : out.channels) columns.push_back(&c);
+      io::write_table_rows(file_out_->stream(), columns);
+    }
+    for (std::size_t k = 0; k < kept_columns_.size(); ++k) {
+      const auto& from = out.channels[kept_columns_[k]];
+      kept_.output.channels[k].insert(kept_.output.channels[k].end(), from.begin(), from.end());
+    }
+    for (auto& e : out.events) kept_.output.events.push_back({e.sample + rows_, std::move(e.text)});
+    rows_ += out.samples();
+    kept_.distance_times.insert(kept_.distance_times.end(), block.distance_times.begin(), block.distance_times.end());
+    kept_.distances.resize(block.distances.size());
+    for (std::size_t l = 0; l < block.distances.size(); ++l) {
+      kept_.distances[l].insert(kept_.distances[l].end(), block.distances[l].begin(), block.distances[l].end());
+    }
+    kept_.delay = block.delay;
+    kept_.divergences = block.divergences;  // the chain's counts so far
+    kept_.nonfinite = block.nonfinite;
+    kept_.guard = std::move(block.guard);
+  }
+  /// Writes the file (text: commits it); kept() stays as it is.
+  void finish() {
+    if (text_) {
+      if (file_out_) file_out_->commit();
+      return;
+    }
+    io::write_recording(file_, kept_.output);
+  }
+  [[nodiscard]] const pipeline::CleanedRecording& kept() const noexcept { return kept_; }
+
+ private:
+  fs::path file_;
+  bool text_;
+  std::optional<io::AtomicFile> file_out_;
+  std::vector<std::size_t> kept_columns_;
+  pipeline::CleanedRecording kept_;
+  std::size_t rows_ = 0;
+};
+
 std::string clean_one(const CleanOptions& o, const fs::path& input, const fs::path& output, bool show_progress) {
   const auto start = std::chrono::steady_clock::now();
-  const auto loaded = load_recording(input, o.fs);
-  const io::Recording& in = loaded.data;
-  const auto cols = columns_for(o, input, in);
-  const auto& signal = channel(in, cols.signal, "signal", input);
-  std::vector<std::span<const double>> references;
-  for (const auto r : cols.references) references.emplace_back(channel(in, r, "reference", input));
-  const auto trigger = trigger_of(in, cols.trigger, input);
-  // A dnfkitd recording: its gaps are bridged or restart the chain as they did live.
-  const auto gaps = pipeline::link_gaps(in);
-
-  auto chain = make_chain(o, loaded.fs, references.size());
+  InputBlocks blocks(input, o.fs);
+  io::Recording block, next;
+  if (!blocks.read(block)) throw std::runtime_error(input.string() + ": no data rows");
+  const auto cols = columns_for(o, input, block);
+  // A dnfkitd recording: its gaps are bridged or restart the chain as they
+  // did live (only recordings read whole carry them: text tables have no
+  // annotations).
+  const auto gaps = pipeline::link_gaps(block);
+  auto chain = make_chain(o, blocks.fs(), cols.references.size());
   chain.sample_weight_distances(!o.weight_distances.empty());  // only what is written
   Progress progress(show_progress && !o.quiet, input.filename().string());
-  auto cleaned = chain.run(
-      signal, references, trigger, [&](std::size_t done, std::size_t total) { progress.update(done, total); }, gaps);
-  const auto summary = channel_summary(input.string() + " -> " + output.string(), chain, cleaned, o.load_chain);
-  drop_time_unless_text(cleaned.output, output);
-  io::write_recording(output, cleaned.output);
-  if (!o.weight_distances.empty()) write_weight_distances(o.weight_distances, cleaned);
+  const auto in_block = [&](std::size_t done, std::size_t total) {
+    if (!blocks.streamed()) progress.update(done, total);
+  };
+  OutputBlocks written(output);
+  std::size_t samples = 0;
+  // Declared after the blocks they fill: destroyed (and so waited for) first.
+  std::future<bool> reading;
+  std::future<void> writing;
+  for (bool more = true; more;) {
+    reading = std::async(std::launch::async, [&] { return blocks.read(next); });
+    const auto& signal = channel(block, cols.signal, "signal", input);
+    std::vector<std::span<const double>> references;
+    for (const auto r : cols.references) references.emplace_back(channel(block, r, "reference", input));
+    const auto trigger = trigger_of(block, cols.trigger, input);
+    auto cleaned = chain.run(signal, references, trigger, in_block, gaps);
+    samples += signal.size();
+    if (writing.valid()) writing.get();
+    writing = std::async(std::launch::async, [&written, c = std::move(cleaned)]() mutable { written.add(std::move(c)); });
+    more = reading.get();
+    std::swap(block, next);
+    if (blocks.streamed()) progress.update(more ? blocks.done() : blocks.total(), blocks.total());
+  }
+  writing.get();
+  // The file is finished while the summary's spectra are estimated.
+  auto finishing = std::async(std::launch::async, [&written] { written.finish(); });
+  const auto summary = channel_summary(input.string() + " -> " + output.string(), chain, written.kept(), o.load_chain);
+  finishing.get();
+  if (!o.weight_distances.empty()) write_weight_distances(o.weight_distances, written.kept());
   if (!o.save_chain.empty()) chain.save(o.save_chain);
-  return summary + timing(start, signal.size());
+  return summary + timing(start, samples);
 }
 
 // Every [[channel]] of the --config over one recording in one pass. With

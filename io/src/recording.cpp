@@ -243,10 +243,9 @@ Recording read_recording(const std::filesystem::path& file) {
   }
   Table t = read_table(file);
   Recording r;
-  r.labels = t.header;
+  r.labels = t.labels();
   r.channels = std::move(t.columns);
   r.lines = std::move(t.lines);
-  for (std::size_t c = r.labels.size(); c < r.channels.size(); ++c) r.labels.push_back("column" + std::to_string(c + 1));
   infer_rate_from_time_column(file, r);
   return r;
 }

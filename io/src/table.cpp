@@ -51,27 +51,33 @@ bool parse_number(std::string_view text, double& value) {
 
 }  // namespace
 
-Table read_table(const std::filesystem::path& file) {
-  // No std::ios::ate: a pipe or FIFO (no end to seek to) must open too; its
-  // size is then unknown (0) and only the column reserve is smaller.
-  std::ifstream in(file, std::ios::binary);
-  if (!in) throw std::runtime_error(file.string() + ": cannot open for reading");
-  std::error_code size_error;
-  const auto size = std::filesystem::file_size(file, size_error);
-  const std::size_t file_size = size_error ? 0 : static_cast<std::size_t>(size);
+std::vector<std::string> Table::labels() const {
+  std::vector<std::string> all = header;
+  for (std::size_t c = all.size(); c < columns.size(); ++c) all.push_back("column" + std::to_string(c + 1));
+  return all;
+}
+
+struct TableReader::State {
+  std::filesystem::path file;
+  std::ifstream in;
+  std::size_t file_size = 0;
   // Read in blocks of 1 MiB (a line longer than that grows the block): no
   // copy of the whole file in memory, and its pages are touched only once.
   // A smaller file gets a block its size (at least 4 KiB): allocating and
   // clearing 1 MiB cost a small table more than reading it.
-  constexpr std::size_t kBlock = std::size_t{1} << 20, kSmallest = 4096;
-  std::vector<char> block(file_size > 0 ? std::clamp(file_size + 1, kSmallest, kBlock) : kBlock);
-  std::size_t filled = 0, pos = 0;
+  std::vector<char> block;
+  std::size_t filled = 0, pos = 0, consumed = 0;  // consumed: bytes before block[0]
   // The next LF in the block at or after pos (filled: none), kept across
   // lines so that a file of CR line ends is not scanned to the block's end
   // for every line.
   std::size_t next_lf = 0;
   bool lf_known = false, at_end = false;
-  const auto next_line = [&](std::string_view& line) {
+  std::size_t line_number = 0, rows = 0, columns = 0;
+  bool first_row = true;
+  std::vector<std::string> header;
+  std::vector<std::string_view> fields;
+
+  bool next_line(std::string_view& line) {
     for (;;) {
       if (!lf_known || next_lf < pos) {
         lf_known = true;
@@ -98,6 +104,7 @@ Table read_table(const std::filesystem::path& file) {
       // Keep the unfinished line, then fill the rest of the block.
       std::copy(block.begin() + static_cast<std::ptrdiff_t>(pos), block.begin() + static_cast<std::ptrdiff_t>(filled),
                 block.begin());
+      consumed += pos;
       filled -= pos;
       pos = 0;
       next_lf = 0;
@@ -108,58 +115,98 @@ Table read_table(const std::filesystem::path& file) {
       if (in.bad()) throw std::runtime_error(file.string() + ": cannot read");
       at_end = in.eof() || in.gcount() == 0;  // 0 bytes without eof: a read error, not more data
     }
-  };
+  }
+};
 
-  Table table;
-  std::vector<std::string_view> fields;
-  std::size_t line_number = 0;
-  bool first_row = true;
-  const auto where = [&] { return file.string() + ":" + std::to_string(line_number) + ": "; };
+TableReader::TableReader(const std::filesystem::path& file) : state_(std::make_unique<State>()) {
+  auto& s = *state_;
+  s.file = file;
+  // No std::ios::ate: a pipe or FIFO (no end to seek to) must open too; its
+  // size is then unknown (0) and only the column reserve is smaller.
+  s.in.open(file, std::ios::binary);
+  if (!s.in) throw std::runtime_error(file.string() + ": cannot open for reading");
+  std::error_code size_error;
+  const auto size = std::filesystem::file_size(file, size_error);
+  s.file_size = size_error ? 0 : static_cast<std::size_t>(size);
+  constexpr std::size_t kBlock = std::size_t{1} << 20, kSmallest = 4096;
+  s.block.resize(s.file_size > 0 ? std::clamp(s.file_size + 1, kSmallest, kBlock) : kBlock);
+}
+
+TableReader::~TableReader() = default;
+
+std::size_t TableReader::bytes_read() const noexcept { return state_->consumed + state_->pos; }
+std::size_t TableReader::file_size() const noexcept { return state_->file_size; }
+
+std::size_t TableReader::read(Table& table, std::size_t max_rows) {
+  auto& s = *state_;
+  for (auto& column : table.columns) column.clear();
+  table.lines.clear();
+  const auto where = [&] { return s.file.string() + ":" + std::to_string(s.line_number) + ": "; };
+  std::size_t rows = 0;
   std::string_view line;
-  while (next_line(line)) {
-    ++line_number;
+  while (rows < max_rows && s.next_line(line)) {
+    ++s.line_number;
     const auto first = line.find_first_not_of(" \t");
     if (first == std::string_view::npos || line[first] == '#' || line[first] == '%') continue;
-    split(line, fields);
-    if (first_row) {
-      first_row = false;
+    split(line, s.fields);
+    if (s.first_row) {
+      s.first_row = false;
       double v = 0;
       bool numeric = true;
-      for (const auto f : fields) numeric = numeric && parse_number(f, v);
-      table.columns.resize(fields.size());
+      for (const auto f : s.fields) numeric = numeric && parse_number(f, v);
+      s.columns = s.fields.size();
       if (!numeric) {
-        for (const auto f : fields) table.header.emplace_back(f);
+        for (const auto f : s.fields) s.header.emplace_back(f);
         continue;
       }
     }
-    if (fields.size() != table.columns.size()) {
-      throw std::runtime_error(where() + std::to_string(fields.size()) + " columns, but the file started with " +
-                               std::to_string(table.columns.size()));
+    if (s.fields.size() != s.columns) {
+      throw std::runtime_error(where() + std::to_string(s.fields.size()) + " columns, but the file started with " +
+                               std::to_string(s.columns));
     }
-    if (table.lines.empty()) {
-      // Rows of about the first one's length: the columns rarely reallocate.
-      const std::size_t rows = file_size / (line.size() + 1) + 16;
-      for (auto& column : table.columns) column.reserve(rows);
-      table.lines.reserve(rows);
+    if (rows == 0) {
+      table.header = s.header;
+      table.columns.resize(s.columns);
+      // Rows of about this one's length: the columns rarely reallocate.
+      const std::size_t expected = std::min(max_rows, (s.file_size - std::min(s.file_size, bytes_read())) / (line.size() + 1) + 16);
+      for (auto& column : table.columns) column.reserve(expected);
+      table.lines.reserve(expected);
     }
-    for (std::size_t c = 0; c < fields.size(); ++c) {
+    for (std::size_t c = 0; c < s.fields.size(); ++c) {
       double v = 0;
-      if (!parse_number(fields[c], v)) {
-        throw std::runtime_error(where() + "column " + std::to_string(c + 1) + ": '" + std::string(fields[c]) +
+      if (!parse_number(s.fields[c], v)) {
+        throw std::runtime_error(where() + "column " + std::to_string(c + 1) + ": '" + std::string(s.fields[c]) +
                                  "' is not a number");
       }
       table.columns[c].push_back(v);
     }
-    table.lines.push_back(line_number);
+    table.lines.push_back(s.line_number);
+    ++rows;
   }
-  if (table.rows() == 0) throw std::runtime_error(file.string() + ": no data rows");
+  s.rows += rows;
+  if (s.rows == 0) throw std::runtime_error(s.file.string() + ": no data rows");
+  return rows;
+}
+
+Table read_table(const std::filesystem::path& file) {
+  TableReader reader(file);
+  Table table;
+  reader.read(table, std::numeric_limits<std::size_t>::max());
   return table;
 }
 
 void write_table(std::ostream& out, const std::vector<std::string>& header,
                  const std::vector<const std::vector<double>*>& columns) {
+  write_table_header(out, header);
+  write_table_rows(out, columns);
+}
+
+void write_table_header(std::ostream& out, const std::vector<std::string>& header) {
   for (std::size_t c = 0; c < header.size(); ++c) out << (c ? "\t" : "") << header[c];
   out << '\n';
+}
+
+void write_table_rows(std::ostream& out, const std::vector<const std::vector<double>*>& columns) {
   const std::size_t rows = columns.empty() ? 0 : columns.front()->size();
   char buffer[32];
   std::string line;

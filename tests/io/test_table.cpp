@@ -37,6 +37,46 @@ TEST(Table, ReadsAllLineEndingsCommentsAndHeaders) {
   EXPECT_EQ(spaces.columns[0], (std::vector<double>{1.0, 3.0}));
 }
 
+// TableReader hands the rows out in blocks of any size: together the rows,
+// lines and header of read_table, whatever the line ends; a bad value in a
+// later block names its line; the bytes read reach the file's size.
+TEST(Table, BlocksOfRowsMakeTheWholeTable) {
+  for (const std::string eol : {"\n", "\r\n", "\r"}) {
+    std::string text = "# comment" + eol + "a\tb" + eol;
+    for (int r = 0; r < 1000; ++r) text += std::to_string(r) + "\t" + std::to_string(r * 0.25) + eol + (r % 97 == 0 ? "% note" + eol : "");
+    const auto p = write_file("blocks-of-rows.tsv", text);
+    const auto whole = read_table(p);
+    for (const std::size_t rows : {1u, 7u, 999u, 1000u, 4096u}) {
+      SCOPED_TRACE(eol.size() * 10000 + rows);
+      TableReader reader(p);
+      Table block, joined;
+      joined.columns.resize(2);
+      while (const auto n = reader.read(block, rows)) {
+        ASSERT_LE(n, rows);
+        ASSERT_EQ(block.rows(), n);
+        EXPECT_EQ(block.header, whole.header);
+        for (std::size_t c = 0; c < 2; ++c) joined.columns[c].insert(joined.columns[c].end(), block.columns[c].begin(), block.columns[c].end());
+        joined.lines.insert(joined.lines.end(), block.lines.begin(), block.lines.end());
+      }
+      EXPECT_EQ(joined.columns, whole.columns);
+      EXPECT_EQ(joined.lines, whole.lines);
+      EXPECT_EQ(reader.bytes_read(), text.size());
+      EXPECT_EQ(reader.file_size(), text.size());
+    }
+  }
+  TableReader late(write_file("late-bad.tsv", "1\t2\n3\t4\n5\tx\n"));
+  Table block;
+  EXPECT_EQ(late.read(block, 2), 2u);
+  try {
+    late.read(block, 2);
+    ADD_FAILURE() << "a bad value in the second block was read";
+  } catch (const std::runtime_error& e) {
+    EXPECT_NE(std::string(e.what()).find("late-bad.tsv:3: column 2: 'x'"), std::string::npos) << e.what();
+  }
+  TableReader empty(write_file("no-rows.tsv", "a\tb\n"));
+  EXPECT_THROW(empty.read(block, 10), std::runtime_error);
+}
+
 // The reader works in blocks of 1 MiB: a CRLF split by a block's end, and
 // a line longer than a block, read as anywhere else; a bad value far into
 // the file still names its line.

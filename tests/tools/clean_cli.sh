@@ -68,6 +68,36 @@ else
   echo "skip: '${python:-no python}' cannot import mne, the EDF is not checked with MNE"
 fi
 
+# Issue 24: a text table with --fs is cleaned block by block as it is read
+# (32768 rows a block); one whose rate its time column gives is read whole.
+# The same table both ways (times at 1/512 s are exact, so the column gives
+# 512 Hz exactly): every output byte for byte, the chain, the weight
+# distances and the EDF (its start time aside: bytes 169-184) alike, over
+# three blocks with a trigger in each.
+"$dnfkit" sim -o long.tsv --seconds 140 --fs 512 --seed 6 >/dev/null \
+  && "$dnfkit" clean long.tsv -o timed.tsv --fs 512 --baselines none --taps 20 -q >/dev/null || fail "long recording"
+for mode in streamed whole; do
+  rate=(); [ $mode = streamed ] && rate=(--fs 512)
+  "$dnfkit" clean timed.tsv "${rate[@]}" -o $mode.tsv --signal-column 2 --reference-column 6 --trigger-column 5 \
+    --save-chain $mode.toml --weight-distances $mode.distances.tsv -q >/dev/null 2>&1 \
+    && "$dnfkit" clean timed.tsv "${rate[@]}" -o $mode.edf --signal-column 2 --reference-column 6 --trigger-column 5 \
+      -q >/dev/null 2>&1 || fail "clean $mode"
+done
+if [ "$(wc -l < whole.tsv)" -eq 71681 ] && cmp -s streamed.tsv whole.tsv && cmp -s streamed.toml whole.toml \
+  && cmp -s streamed.distances.tsv whole.distances.tsv && cmp -s <(head -c 168 streamed.edf) <(head -c 168 whole.edf) \
+  && cmp -s -i 184 streamed.edf whole.edf; then
+  pass "a table cleaned block by block as it is read equals it read whole"
+else
+  fail "block by block differs: $(cmp streamed.tsv whole.tsv; cmp streamed.toml whole.toml; cmp -i 184 streamed.edf whole.edf)"
+fi
+{ head -40000 timed.tsv; printf '39999\t1\tx\t0\t0\t0\n'; tail -n +40002 timed.tsv; } > late.tsv
+if out=$("$dnfkit" clean late.tsv --fs 512 -o late-out.tsv --signal-column 2 --reference-column 6 2>&1); then
+  fail "a bad row in the second block accepted"
+else
+  grep -q "late.tsv:40001: column 3: 'x'" <<<"$out" && [ ! -e late-out.tsv ] && [ -z "$(ls -A | grep '\.tmp-')" ] \
+    && pass "a bad row in a later block: named, nothing written" || fail "later block: $out $(ls -A)"
+fi
+
 # A Glasgow-layout participant folder, cleaned with that layout's columns.
 "$dnfkit" sim --glasgow participant --seconds 20 --seed 6 >/dev/null || fail "sim --glasgow"
 "$dnfkit" clean participant/rawp300.tsv -o p300.tsv --fs 250 --signal-column 1 --reference-column 2 --trigger-column 3 \
