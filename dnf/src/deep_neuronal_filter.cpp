@@ -9,6 +9,7 @@
 #include <string>
 
 #include "dnfkit/dnf/backprop.hpp"
+#include "dnfkit/dnf/dnf_fields.hpp"
 #include "dnfkit/dnf/text_format.hpp"
 #include "dnfkit/dsp/format.hpp"
 
@@ -30,6 +31,10 @@ NetworkConfig network_config(const DnfConfig& c) {
   return n;
 }
 
+
+// Version 3 added the references; a one-reference filter keeps writing 2,
+// which every earlier reader reads.
+int format_version(const DnfConfig& c) { return c.references == 1 ? 2 : 3; }
 
 }  // namespace
 
@@ -258,29 +263,12 @@ void BasicDeepNeuronalFilter<T>::archive(dsp::StateArchive& a) {
 
 template <class T>
 void BasicDeepNeuronalFilter<T>::save(std::ostream& stream) const {
-  const auto& c = config_;
   TextWriter out(stream);
-  // Version 3 adds the references; a one-reference filter keeps writing 2.
-  out.line("dnfkit-dnf", c.references == 1 ? 2 : 3).line("taps", c.taps);
-  if (c.references != 1) out.line("references", c.references);
-  out
-      .line("layers", c.layers)
-      .line("signal_delay", c.delay())
-      .line("learning_rate", c.learning_rate)
-      .line("warmup", c.warmup)
-      .line("activation", to_string(c.activation))
-      .line("output_activation", to_string(c.output_activation))
-      .line("normalise", c.normalise)
-      .line("power_time_constant", c.power_time_constant)
-      .line("input_gain", c.input_gain)
-      .line("bias", c.bias)
-      .line("seed", c.seed)
-      .line("divergence_bound", c.divergence_bound)
-      .line("zero_output_weights", c.zero_output_weights)
-      .line("burst_exponent", c.burst_exponent)
-      .line("burst_time_constant", c.burst_time_constant)
-      .line("burst_weight_max", c.burst_weight_max)
-      .line("linear_rate", c.linear_rate);
+  out.line("dnfkit-dnf", format_version(config_));
+  for (const auto& field : dnf_fields()) {
+    if (field.since > format_version(config_)) continue;
+    std::visit([&](const auto& v) { out.line(field.name, v); }, field.get(config_));
+  }
   net_.save(stream);
   out.sequence("linear", linear_);
 }
@@ -290,31 +278,21 @@ BasicDeepNeuronalFilter<T> BasicDeepNeuronalFilter<T>::load(std::istream& stream
   TextReader in(stream, "DNF file");
   // Version 1 had neither adaptation mode control nor the linear path; 3 has K references.
   const int version = in.header("dnfkit-dnf", 1, 3);
-  const auto activation = [&](const char* key) {
-    in.expect(key);
-    return in.parsed("an activation (" + std::string(activation_names) + ")", parse_activation);
-  };
   DnfConfig c;
-  c.taps = in.field<std::size_t>("taps");
-  if (version >= 3) c.references = in.field<std::size_t>("references");
-  c.layers = in.field<std::size_t>("layers");
-  c.signal_delay = in.field<std::size_t>("signal_delay");
-  c.learning_rate = in.field<double>("learning_rate");
-  c.warmup = in.field<std::size_t>("warmup");
-  c.activation = activation("activation");
-  c.output_activation = activation("output_activation");
-  c.normalise = in.field<bool>("normalise");
-  c.power_time_constant = in.field<double>("power_time_constant");
-  c.input_gain = in.field<double>("input_gain");
-  c.bias = in.field<bool>("bias");
-  c.seed = in.field<std::uint64_t>("seed");
-  c.divergence_bound = in.field<double>("divergence_bound");
-  c.zero_output_weights = in.field<bool>("zero_output_weights");
-  if (version >= 2) {
-    c.burst_exponent = in.field<double>("burst_exponent");
-    c.burst_time_constant = in.field<double>("burst_time_constant");
-    c.burst_weight_max = in.field<double>("burst_weight_max");
-    c.linear_rate = in.field<double>("linear_rate");
+  for (const auto& field : dnf_fields()) {
+    if (field.since > version) continue;  // a field the file predates keeps its default
+    in.expect(field.name);
+    switch (field.type) {
+      case SettingType::count: field.set(c, in.value<std::uint64_t>(field.name)); break;
+      case SettingType::number: field.set(c, in.value<double>(field.name)); break;
+      case SettingType::boolean: field.set(c, in.value<bool>(field.name)); break;
+      case SettingType::activation:
+        field.set(c, in.parsed("an activation (" + std::string(activation_names) + ")", [](const std::string& name) {
+          (void)parse_activation(name);  // throws std::invalid_argument for a bad name
+          return name;
+        }));
+        break;
+    }
   }
   BasicDeepNeuronalFilter f(c);
   BasicNetwork<T> net = BasicNetwork<T>::load(stream);

@@ -4,6 +4,7 @@
 #include <stdexcept>
 
 #include "dnfkit/dnf/activation.hpp"
+#include "dnfkit/dnf/dnf_fields.hpp"
 #include "dnfkit/dsp/format.hpp"
 
 namespace dnfkit::pipeline {
@@ -17,8 +18,6 @@ double number_of(const SettingValue& v) {
 }
 std::uint64_t count_of(const SettingValue& v) { return std::get<std::uint64_t>(v); }
 bool bool_of(const SettingValue& v) { return std::get<bool>(v); }
-dnf::Activation activation_of(const SettingValue& v) { return dnf::parse_activation(std::get<std::string>(v)); }
-std::size_t size_of(const SettingValue& v) { return static_cast<std::size_t>(count_of(v)); }
 
 // Field accessors as plain functions, so the table below is a constant.
 #define DNFKIT_FIELD(field, convert)                                                      \
@@ -27,52 +26,11 @@ std::size_t size_of(const SettingValue& v) { return static_cast<std::size_t>(cou
 #define DNFKIT_COUNT_FIELD(field)                                                                              \
   [](ChainConfig& c, const SettingValue& v) { c.field = static_cast<decltype(c.field)>(count_of(v)); },        \
       [](const ChainConfig& c) -> SettingValue { return static_cast<std::uint64_t>(c.field); }
-#define DNFKIT_ACTIVATION_FIELD(field)                                                 \
-  [](ChainConfig& c, const SettingValue& v) { c.field = activation_of(v); },            \
-      [](const ChainConfig& c) -> SettingValue { return std::string(dnf::to_string(c.field)); }
-
+// The chain's own rows beside the DNF's fields (dnf/dnf_fields.hpp, which
+// make the rest of [dnf]).
 const Setting chain_rows[] = {
-    {"dnf", "taps", SettingType::count, 1, "delay-line taps (default fs/5)", DNFKIT_COUNT_FIELD(canceller.dnf.taps)},
-    {"dnf", "layers", SettingType::count, 1, "layers including the output neuron (default 3)",
-     DNFKIT_COUNT_FIELD(canceller.dnf.layers)},
-    {"dnf", "delay", SettingType::count, 0, "signal delay in samples (default taps/2)",
-     [](ChainConfig& c, const SettingValue& v) { c.canceller.dnf.signal_delay = size_of(v); },
-     [](const ChainConfig& c) -> SettingValue { return static_cast<std::uint64_t>(c.canceller.dnf.delay()); }},
-    {"dnf", "warmup", SettingType::count, 0, "samples without learning (default: pre-filter settling + taps)",
-     DNFKIT_COUNT_FIELD(canceller.dnf.warmup)},
-    {"dnf", "learning_rate", SettingType::number, 0, "DNF learning rate (default 0.01)",
-     DNFKIT_FIELD(canceller.dnf.learning_rate, number_of)},
-    {"dnf", "activation", SettingType::activation, 0, "hidden activation: tanh, shifted_logistic, relu, linear",
-     DNFKIT_ACTIVATION_FIELD(canceller.dnf.activation)},
-    {"dnf", "output_activation", SettingType::activation, 0, "output activation (default linear)",
-     DNFKIT_ACTIVATION_FIELD(canceller.dnf.output_activation)},
-    {"dnf", "seed", SettingType::count, 0, "seed of the initial weights", DNFKIT_COUNT_FIELD(canceller.dnf.seed)},
-    {"dnf", "normalise", SettingType::boolean, 0, "unit-RMS inputs to the net (false: the published raw form)",
-     DNFKIT_FIELD(canceller.dnf.normalise, bool_of)},
-    {"dnf", "power_seconds", SettingType::number, 0, "time constant of the running RMS (default 10 s)",
-     [](ChainConfig& c, const SettingValue& v) { c.canceller.dnf.power_time_constant = number_of(v) * c.canceller.fs; },
-     [](const ChainConfig& c) -> SettingValue { return c.canceller.dnf.power_time_constant / c.canceller.fs; }},
-    {"dnf", "burst_exponent", SettingType::number, 0,
-     "adaptation mode control: steps weighted by (short / long reference power)^this (0 = off)",
-     DNFKIT_FIELD(canceller.dnf.burst_exponent, number_of)},
-    {"dnf", "burst_seconds", SettingType::number, 0, "short window of the burst weighting (default 1 s)",
-     [](ChainConfig& c, const SettingValue& v) { c.canceller.dnf.burst_time_constant = number_of(v) * c.canceller.fs; },
-     [](const ChainConfig& c) -> SettingValue { return c.canceller.dnf.burst_time_constant / c.canceller.fs; }},
-    {"dnf", "burst_weight_max", SettingType::number, 1, "largest step weight of the burst weighting",
-     DNFKIT_FIELD(canceller.dnf.burst_weight_max, number_of)},
-    {"dnf", "linear_rate", SettingType::number, 0, "NLMS step of the linear path beside the net (0 = none)",
-     DNFKIT_FIELD(canceller.dnf.linear_rate, number_of)},
     {"dnf", "float", SettingType::boolean, 0, "the net computes in single precision (faster)",
      DNFKIT_FIELD(single_precision, bool_of)},
-    {"dnf", "bias", SettingType::boolean, 0, "neurons with a bias (off: the signals are DC-free)",
-     DNFKIT_FIELD(canceller.dnf.bias, bool_of)},
-    {"dnf", "input_gain", SettingType::number, 0, "multiplies the net's inputs when not normalising",
-     DNFKIT_FIELD(canceller.dnf.input_gain, number_of)},
-    {"dnf", "divergence_bound", SettingType::number, 0, "net output beyond which the net is reset (default 1000)",
-     DNFKIT_FIELD(canceller.dnf.divergence_bound, number_of)},
-    {"dnf", "random_output_weights", SettingType::boolean, 0, "start the output neuron from random weights",
-     [](ChainConfig& c, const SettingValue& v) { c.canceller.dnf.zero_output_weights = !bool_of(v); },
-     [](const ChainConfig& c) -> SettingValue { return !c.canceller.dnf.zero_output_weights; }},
     {"prefilter", "enabled", SettingType::boolean, 0, "high-pass and mains band-stop before the DNF",
      DNFKIT_FIELD(canceller.prefilter.enabled, bool_of)},
     {"prefilter", "order", SettingType::count, 1, "Butterworth order of each pre-filter (default 2)",
@@ -102,14 +60,19 @@ const Setting chain_rows[] = {
 };
 #undef DNFKIT_FIELD
 #undef DNFKIT_COUNT_FIELD
-#undef DNFKIT_ACTIVATION_FIELD
 
 std::string dotted(const Setting& s) { return std::string(s.section) + "." + std::string(s.key); }
 
-// The chain's own rows, then each registered baseline's, built once.
+// The DNF's fields, the chain's own rows, then each registered baseline's,
+// built once.
 const std::vector<Setting>& schema_rows() {
   static const std::vector<Setting> rows = [] {
-    std::vector<Setting> all(std::begin(chain_rows), std::end(chain_rows));
+    std::vector<Setting> all;
+    for (const auto& field : dnf::dnf_fields()) {
+      if (field.form == dnf::ChainForm::none) continue;
+      all.push_back({"dnf", field.chain_key, field.type, field.minimum, field.help, nullptr, nullptr, nullptr, &field});
+    }
+    all.insert(all.end(), std::begin(chain_rows), std::end(chain_rows));
     for (const auto* type : dnf::baseline_types()) {
       for (const auto& spec : type->settings) {
         all.push_back({spec.section, spec.key, spec.type, spec.minimum, spec.help, nullptr, nullptr, &spec});
@@ -161,13 +124,17 @@ std::optional<SettingValue> typed(const Setting& s, const SettingValue& v) {
 void Setting::set_in(ChainConfig& config, const SettingValue& value) const {
   if (baseline) {
     config.canceller.baselines[baseline->dotted()] = value;
+  } else if (dnf_field) {
+    dnf::set_chain_value(*dnf_field, config.canceller.dnf, value, config.canceller.fs);
   } else {
     apply(config, value);
   }
 }
 
 SettingValue Setting::value_in(const ChainConfig& config) const {
-  return baseline ? dnf::setting_or_default(config.canceller.baselines, *baseline) : get(config);
+  if (baseline) return dnf::setting_or_default(config.canceller.baselines, *baseline);
+  if (dnf_field) return dnf::chain_value(*dnf_field, config.canceller.dnf, config.canceller.fs);
+  return get(config);
 }
 
 std::span<const Setting> chain_schema() { return schema_rows(); }

@@ -43,17 +43,11 @@ std::string path_of(const py::handle& p) { return py::str(py::module_::import("o
 
 // The Deep Neuronal Filter --------------------------------------------------
 
-using DnfVariant = std::variant<dnf::DeepNeuronalFilter, dnf::DeepNeuronalFilterFloat>;
-
-DnfVariant make_dnf(const dnf::DnfConfig& c, bool single) {
-  if (single) return DnfVariant(std::in_place_index<1>, c);
-  return DnfVariant(std::in_place_index<0>, c);
-}
-
+// The chain's DNF (dnf::PrecisionAwareDnf) at a sampling rate: its settings
+// are the chain's [dnf] keys, in their units (the time constants in seconds).
 class Dnf {
  public:
-  Dnf(const dnf::DnfConfig& c, bool single) : f_(make_dnf(c, single)) {}
-  explicit Dnf(DnfVariant f) : f_(std::move(f)) {}
+  Dnf(dnf::PrecisionAwareDnf f, double fs) : f_(std::move(f)), fs_(fs) {}
 
   py::array_t<double> filter(const py::handle& signal_obj, const py::handle& reference_obj, bool learn) {
     const auto signal = samples<double>(signal_obj, "signal");
@@ -75,16 +69,16 @@ class Dnf {
               delayed_[i] = f.delayed_signal();
             }
           },
-          f_);
+          f_.typed());
     }
     return result;
   }
 
-  /// f(the filter), serialised with filter() calls of other threads.
+  /// f(the typed filter), serialised with filter() calls of other threads.
   template <class F>
   auto with(F&& f) const {
     std::lock_guard lock(mutex_);
-    return std::visit([&](const auto& d) { return f(d); }, f_);
+    return std::visit([&](const auto& d) { return f(d); }, f_.typed());
   }
 
   [[nodiscard]] py::array_t<double> remover() const {
@@ -103,15 +97,28 @@ class Dnf {
       return to_array(w);
     });
   }
-  [[nodiscard]] bool single() const noexcept { return f_.index() == 1; }
+  [[nodiscard]] bool single() const noexcept { return f_.single_precision(); }
+  [[nodiscard]] double fs() const noexcept { return fs_; }
+  /// The [dnf] keys of the chain this filter belongs to, in the chain's units.
+  [[nodiscard]] py::dict config() const {
+    pipeline::ChainConfig chain;
+    chain.canceller.fs = fs_;
+    chain.single_precision = single();
+    chain.canceller.dnf = with([](const auto& d) { return d.config(); });
+    py::dict d;
+    for (const auto& s : pipeline::chain_schema()) {
+      if (s.section == "dnf") d[py::str(std::string(s.key))] = std::visit([](const auto& x) -> py::object { return py::cast(x); }, s.value_in(chain));
+    }
+    return d;
+  }
 
   void reset() {
     std::lock_guard lock(mutex_);
-    std::visit([](auto& d) { d.reset(); }, f_);
+    std::visit([](auto& d) { d.reset(); }, f_.typed());
   }
   void restart() {
     std::lock_guard lock(mutex_);
-    std::visit([](auto& d) { d.restart(); }, f_);
+    f_.restart();
   }
 
   [[nodiscard]] std::string text() const {
@@ -122,10 +129,9 @@ class Dnf {
     });
     return out.str();
   }
-  static std::unique_ptr<Dnf> from_text(const std::string& text, bool single) {
+  static std::unique_ptr<Dnf> from_text(const std::string& text, double fs, bool single) {
     std::istringstream in(text);
-    if (single) return std::make_unique<Dnf>(DnfVariant(std::in_place_index<1>, dnf::DeepNeuronalFilterFloat::load(in)));
-    return std::make_unique<Dnf>(DnfVariant(std::in_place_index<0>, dnf::DeepNeuronalFilter::load(in)));
+    return std::make_unique<Dnf>(dnf::PrecisionAwareDnf::load(in, single), fs);
   }
 
   void save(const std::string& path) const {
@@ -135,33 +141,23 @@ class Dnf {
     out.stream() << text_now;
     out.commit();
   }
-  static std::unique_ptr<Dnf> load(const std::string& path, bool single) {
+  static std::unique_ptr<Dnf> load(const std::string& path, double fs, bool single) {
     std::ifstream in(path);
     if (!in) file_not_found(path);
     std::string text((std::istreambuf_iterator<char>(in)), {});
     try {
-      return from_text(text, single);
+      return from_text(text, fs, single);
     } catch (const std::exception& e) {
       throw py::value_error(path + ": " + e.what());
     }
   }
 
  private:
-  DnfVariant f_;
+  dnf::PrecisionAwareDnf f_;
+  double fs_;
   std::vector<double> remover_, delayed_;
   mutable std::mutex mutex_;
 };
-
-py::dict dnf_config_dict(const dnf::DnfConfig& c, bool single) {
-  return py::dict("taps"_a = c.taps, "layers"_a = c.layers, "delay"_a = c.delay(), "learning_rate"_a = c.learning_rate,
-                  "warmup"_a = c.warmup, "activation"_a = dnf::to_string(c.activation),
-                  "output_activation"_a = dnf::to_string(c.output_activation), "normalise"_a = c.normalise,
-                  "power_time_constant"_a = c.power_time_constant, "input_gain"_a = c.input_gain, "bias"_a = c.bias,
-                  "seed"_a = c.seed, "random_output_weights"_a = !c.zero_output_weights,
-                  "divergence_bound"_a = c.divergence_bound, "burst_exponent"_a = c.burst_exponent,
-                  "burst_time_constant"_a = c.burst_time_constant, "burst_weight_max"_a = c.burst_weight_max,
-                  "linear_rate"_a = c.linear_rate, "float"_a = single);
-}
 
 // Chain settings from keyword arguments -------------------------------------
 
@@ -444,7 +440,6 @@ py::dict simulate(double seconds, std::uint64_t seed, double fs, const std::stri
 }  // namespace
 
 void bind_dnf(py::module_& m) {
-  const dnf::DnfConfig d;
   py::class_<Dnf>(m, "DeepNeuronalFilter", R"doc(The Deep Neuronal Filter: a streaming noise canceller that learns every sample.
 
 A funnel-shaped net fed by a tapped delay line of the reference (ring electrode) predicts the noise in the
@@ -452,61 +447,19 @@ signal (inner electrode); ``filter(signal, reference)`` returns ``signal[n - del
 each sample, and learns from it. The object keeps its state, so filtering a recording in chunks of any
 size gives exactly the result of one call on the whole arrays.
 
-Keyword arguments are the fields of the C++ ``DnfConfig`` (the names of the ``[dnf]`` TOML keys where
-they mean the same; the time constants are in samples here, since a bare DNF has no sampling rate):
-taps, layers, delay (default taps // 2), learning_rate, warmup (samples without learning), activation,
-output_activation ('tanh', 'shifted_logistic', 'relu', 'linear'), normalise, power_time_constant,
-input_gain, bias, seed, random_output_weights, divergence_bound, burst_exponent, burst_time_constant,
-burst_weight_max, linear_rate, and float (the net computes in single precision; samples stay float64).
-Defaults are DnfConfig's (no adaptation mode control); the cleaning chain's defaults depend on the
-sampling rate: see :class:`dnfkit.Chain`.
+``DeepNeuronalFilter(fs, **settings)`` is the DNF of ``dnfkit.Chain(fs, **settings)``: the same
+settings (the chain's TOML keys, e.g. ``taps=50``, ``power_seconds=10.0``, ``float=True``, or
+``dnf={...}``), in the same units (time constants in seconds) and with the same defaults for fs. With
+``enabled=False`` (no pre-filters) it computes the ``dnf`` and ``remover`` columns of that chain from the
+raw inputs; ``config`` gives its [dnf] keys back.
 
 A NaN or infinite input sample gives NaN for that sample, clears the delay lines (weights stay) and is
 counted in ``nonfinite_events``.)doc")
-      .def(py::init([](std::size_t taps, std::size_t layers, std::optional<std::size_t> delay, double learning_rate,
-                       std::size_t warmup, const std::string& activation, const std::string& output_activation,
-                       bool normalise, double power_time_constant, double input_gain, bool bias, std::uint64_t seed,
-                       bool random_output_weights, double divergence_bound, double burst_exponent,
-                       double burst_time_constant, double burst_weight_max, double linear_rate, bool single) {
-             dnf::DnfConfig c{.taps = taps,
-                              .layers = layers,
-                              .signal_delay = delay,
-                              .learning_rate = learning_rate,
-                              .warmup = warmup,
-                              .activation = dnf::parse_activation(activation),
-                              .output_activation = dnf::parse_activation(output_activation),
-                              .normalise = normalise,
-                              .power_time_constant = power_time_constant,
-                              .input_gain = input_gain,
-                              .bias = bias,
-                              .seed = seed,
-                              .zero_output_weights = !random_output_weights,
-                              .divergence_bound = divergence_bound,
-                              .burst_exponent = burst_exponent,
-                              .burst_time_constant = burst_time_constant,
-                              .burst_weight_max = burst_weight_max,
-                              .linear_rate = linear_rate};
-             c.validate();
-             return std::make_unique<Dnf>(c, single);
+      .def(py::init([](double fs, const py::kwargs& kwargs) {
+             const auto c = settings_from(kwargs).resolve(fs);
+             return std::make_unique<Dnf>(dnf::PrecisionAwareDnf(c.canceller.dnf, c.single_precision), fs);
            }),
-           py::kw_only(), "taps"_a = d.taps, "layers"_a = d.layers, "delay"_a = py::none(),
-           "learning_rate"_a = d.learning_rate, "warmup"_a = d.warmup, "activation"_a = dnf::to_string(d.activation),
-           "output_activation"_a = dnf::to_string(d.output_activation), "normalise"_a = d.normalise,
-           "power_time_constant"_a = d.power_time_constant, "input_gain"_a = d.input_gain, "bias"_a = d.bias,
-           "seed"_a = d.seed, "random_output_weights"_a = !d.zero_output_weights,
-           "divergence_bound"_a = d.divergence_bound, "burst_exponent"_a = d.burst_exponent,
-           "burst_time_constant"_a = d.burst_time_constant, "burst_weight_max"_a = d.burst_weight_max,
-           "linear_rate"_a = d.linear_rate, "float"_a = false)
-      .def_static(
-          "for_chain",
-          [](double fs, const py::kwargs& kwargs) {
-            const auto c = settings_from(kwargs).resolve(fs);
-            return std::make_unique<Dnf>(c.canceller.dnf, c.single_precision);
-          },
-          "fs"_a,
-          R"doc(The DNF of ``dnfkit.Chain(fs, **settings)``: the same chain settings (TOML keys) and defaults for fs,
-e.g. ``DeepNeuronalFilter.for_chain(250.0, taps=50)``. With ``enabled=False`` (no pre-filters) it computes
-the ``dnf`` and ``remover`` columns of that chain from the raw inputs.)doc")
+           "fs"_a)
       .def("filter", &Dnf::filter, "signal"_a, "reference"_a, "learn"_a = true,
            R"doc(Filters equal-length float64 arrays and returns the cleaned output (delayed by ``delay``).
 learn=False: the same outputs without learning steps. ``remover`` and ``delayed_signal`` then hold this
@@ -535,9 +488,10 @@ call's remover and delayed signal.)doc")
                              [](const Dnf& f) { return f.with([](const auto& x) { return x.signal_power(); }); },
                              "Running mean square of the signal (normalising only).")
       .def_property_readonly("float", &Dnf::single, "True when the net computes in single precision.")
-      .def_property_readonly("config",
-                             [](const Dnf& f) { return f.with([&](const auto& x) { return dnf_config_dict(x.config(), f.single()); }); },
-                             "The settings as keyword arguments: DeepNeuronalFilter(**f.config) builds the same (untrained) filter.")
+      .def_property_readonly("fs", &Dnf::fs, "The sampling rate its settings' seconds count in.")
+      .def_property_readonly("config", &Dnf::config,
+                             "Its [dnf] keys, in the chain's units: DeepNeuronalFilter(f.fs, **f.config) builds the same "
+                             "(untrained) filter.")
       .def("weight_distances", &Dnf::weight_distances,
            "Euclidean distance of each layer's weights from their initial values (input side first).")
       .def("reset", &Dnf::reset, "Clears the delay lines, running powers and sample count; keeps the weights.")
@@ -547,14 +501,15 @@ call's remover and delayed signal.)doc")
           "save", [](const Dnf& f, const py::object& path) { f.save(path_of(path)); }, "path"_a,
           "Writes settings and weights in the C++ text format (dnf/README.md), atomically.")
       .def_static(
-          "load", [](const py::object& path, bool single) { return Dnf::load(path_of(path), single); }, "path"_a,
-          py::kw_only(), "float"_a = false,
-          "A filter saved by save() (or the C++ side): its settings and weights, the delay lines from rest; "
-          "float=True for a single-precision one.")
-      .def(py::pickle([](const Dnf& f) { return py::make_tuple(f.single(), f.text()); },
+          "load",
+          [](const py::object& path, double fs, bool single) { return Dnf::load(path_of(path), fs, single); }, "path"_a,
+          "fs"_a, py::kw_only(), "float"_a = false,
+          "A filter saved by save() (or the C++ side): its settings and weights, the delay lines from rest; fs: the "
+          "rate it runs at (the file counts samples); float=True for a single-precision one.")
+      .def(py::pickle([](const Dnf& f) { return py::make_tuple(f.single(), f.text(), f.fs()); },
                       [](const py::tuple& t) {
-                        if (t.size() != 2) throw py::value_error("DeepNeuronalFilter: bad pickled state");
-                        return Dnf::from_text(t[1].cast<std::string>(), t[0].cast<bool>());
+                        if (t.size() != 3) throw py::value_error("DeepNeuronalFilter: bad pickled state");
+                        return Dnf::from_text(t[1].cast<std::string>(), t[2].cast<double>(), t[0].cast<bool>());
                       }));
 }
 

@@ -11,6 +11,7 @@
 
 #include "dnfkit/datasets/simulator.hpp"
 #include "dnfkit/dnf/deep_neuronal_filter.hpp"
+#include "dnfkit/dnf/dnf_fields.hpp"
 #include "dnfkit/dnf/noise_canceller.hpp"
 #include "dnfkit/dnf/worker_pool.hpp"
 #include "dnfkit/dsp/quality.hpp"
@@ -170,6 +171,64 @@ TEST(DeepNeuronalFilter, SaveAndResume) {
   EXPECT_EQ(g.network().weight_distance(0), f.network().weight_distance(0));
   f.reset();
   for (double v : s) ASSERT_EQ(f.filter(v, 0.5 * v), g.filter(v, 0.5 * v));
+}
+
+// DnfConfig's comparison and the text format come from one table: a change
+// of any field makes another config, is written, and reads back; a file of
+// an older version reads with the fields it predates at their defaults.
+TEST(DnfFields, EveryFieldIsComparedSavedAndLoaded) {
+  const DnfConfig base{.taps = 12, .seed = 4};
+  std::size_t changed_fields = 0;
+  for (const auto& field : dnf_fields()) {
+    SCOPED_TRACE(std::string(field.name));
+    DnfConfig other = base;
+    const auto now = field.get(base);
+    // A valid other value of each kind.
+    if (const auto* u = std::get_if<std::uint64_t>(&now)) {
+      field.set(other, SettingValue(*u + 1));
+    } else if (const auto* d = std::get_if<double>(&now)) {
+      field.set(other, SettingValue(*d == 0.0 ? 0.25 : *d * 1.5));
+    } else if (const auto* b = std::get_if<bool>(&now)) {
+      field.set(other, SettingValue(!*b));
+    } else {
+      field.set(other, SettingValue(std::get<std::string>(now) == "relu" ? std::string("tanh") : std::string("relu")));
+    }
+    other.validate();
+    EXPECT_FALSE(other == base);
+    EXPECT_TRUE(other == other);
+    std::stringstream file;
+    DeepNeuronalFilter(other).save(file);
+    EXPECT_NE(file.str().find("\n" + std::string(field.name) + " "), std::string::npos);
+    const auto loaded = DeepNeuronalFilter::load(file);
+    EXPECT_TRUE(loaded.config() == other);
+    EXPECT_EQ(field.get(loaded.config()), field.get(other));
+    ++changed_fields;
+  }
+  EXPECT_EQ(changed_fields, dnf_fields().size());
+  // An unset delay is taps / 2: equal to one set to it.
+  DnfConfig set_delay = base;
+  set_delay.signal_delay = base.taps / 2;
+  EXPECT_TRUE(set_delay == base);
+
+  // Version 1 predates the burst weighting and the linear path.
+  DnfConfig newer = base;
+  newer.burst_exponent = 2.0;
+  newer.linear_rate = 0.5;
+  std::stringstream v2;
+  DeepNeuronalFilter(newer).save(v2);
+  std::string v1;
+  for (std::string line; std::getline(v2, line);) {
+    const auto key = line.substr(0, line.find(' '));
+    if (key == "dnfkit-dnf") line = "dnfkit-dnf 1";
+    const bool since_2 = std::any_of(dnf_fields().begin(), dnf_fields().end(),
+                                     [&](const DnfField& f) { return f.since == 2 && f.name == key; });
+    if (!since_2 && key != "linear") v1 += line + "\n";
+  }
+  std::stringstream old_file(v1);
+  const auto old = DeepNeuronalFilter::load(old_file);
+  EXPECT_EQ(old.config().burst_exponent, DnfConfig{}.burst_exponent);
+  EXPECT_EQ(old.config().linear_rate, DnfConfig{}.linear_rate);
+  EXPECT_EQ(old.config().taps, base.taps);
 }
 
 // On a short simulated recording the DNF's output is closer to the clean

@@ -127,12 +127,10 @@ def test_the_stubs_cover_the_package():
     assert set(dnfkit.__all__) <= names, set(dnfkit.__all__) - names
     stub = next(n for n in tree.body if isinstance(n, ast.ClassDef) and n.name == "DeepNeuronalFilter")
     init = next(n for n in stub.body if isinstance(n, ast.FunctionDef) and n.name == "__init__")
-    config = dnfkit.DeepNeuronalFilter().config
-    assert [a.arg for a in init.args.kwonlyargs] == list(config)
-    # The stub's defaults are the C++ DnfConfig's (delay: None, meaning taps // 2).
-    defaults = {a.arg: ast.literal_eval(d) for a, d in zip(init.args.kwonlyargs, init.args.kw_defaults)}
-    assert defaults.pop("delay") is None and config.pop("delay") == config["taps"] // 2
-    assert defaults == config
+    # fs, then the chain's settings as keywords (their names: dnfkit.chain_schema()).
+    assert [a.arg for a in init.args.args] == ["self", "fs"] and init.args.kwarg.arg == "settings"
+    members = {n.name for n in stub.body if isinstance(n, ast.FunctionDef)}
+    assert {"fs", "config", "filter", "save", "load"} <= members
 
 
 def test_several_references_and_the_registry_equal_the_cli(tool, tmp_path):

@@ -11,7 +11,7 @@ R = np.cos(np.arange(600) * 0.1)
 
 
 def test_wrong_dtypes_are_type_errors():
-    f = dnfkit.DeepNeuronalFilter(taps=10)
+    f = dnfkit.DeepNeuronalFilter(250.0, taps=10)
     with pytest.raises(TypeError, match=r"^signal: expected a float64 array, got int64$"):
         f.filter(np.arange(10), np.zeros(10))
     with pytest.raises(TypeError, match=r"^reference: expected a float64 array, got float32$"):
@@ -31,7 +31,7 @@ def test_wrong_dtypes_are_type_errors():
 
 
 def test_lists_are_converted():
-    f, g = dnfkit.DeepNeuronalFilter(taps=4), dnfkit.DeepNeuronalFilter(taps=4)
+    f, g = dnfkit.DeepNeuronalFilter(250.0, taps=4), dnfkit.DeepNeuronalFilter(250.0, taps=4)
     assert np.array_equal(f.filter([1, 2, 3], [0.5, 0.25, 0]), g.filter(np.array([1.0, 2, 3]), np.array([0.5, 0.25, 0])))
     # ... but never rounded: a float32 block takes no list of Python floats.
     with pytest.raises(TypeError, match=r"^x: expected a float32 array, got float64$"):
@@ -41,7 +41,7 @@ def test_lists_are_converted():
 
 
 def test_shapes_and_lengths_are_value_errors():
-    f = dnfkit.DeepNeuronalFilter(taps=10)
+    f = dnfkit.DeepNeuronalFilter(250.0, taps=10)
     with pytest.raises(ValueError, match=r"^DeepNeuronalFilter.filter: signal has 5 samples but reference has 4$"):
         f.filter(np.zeros(5), np.zeros(4))
     with pytest.raises(ValueError, match=r"^signal: expected a 1-D array, got 2 dimensions$"):
@@ -59,8 +59,8 @@ def test_shapes_and_lengths_are_value_errors():
 def test_non_contiguous_and_byte_swapped_arrays_are_copied():
     big = np.vstack([X, R]).T.copy()  # columns are strided views
     assert not big[:, 0].flags.c_contiguous
-    a = dnfkit.DeepNeuronalFilter(taps=8).filter(big[:, 0], big[:, 1])
-    b = dnfkit.DeepNeuronalFilter(taps=8).filter(X.copy(), R.copy())
+    a = dnfkit.DeepNeuronalFilter(250.0, taps=8).filter(big[:, 0], big[:, 1])
+    b = dnfkit.DeepNeuronalFilter(250.0, taps=8).filter(X.copy(), R.copy())
     assert np.array_equal(a, b)
     swapped = X.astype(">f8")
     assert np.array_equal(dnfkit.sosfilt(dnfkit.butter(2, 0.1), swapped), dnfkit.sosfilt(dnfkit.butter(2, 0.1), X))
@@ -68,12 +68,13 @@ def test_non_contiguous_and_byte_swapped_arrays_are_copied():
 
 
 def test_configuration_errors_carry_the_cpp_messages():
-    with pytest.raises(ValueError, match=r"^DNF: taps must be at least 1, got 0$"):
-        dnfkit.DeepNeuronalFilter(taps=0)
+    # The schema's check, as for Chain and the command line; then the C++ one.
+    with pytest.raises(ValueError, match=r"^keyword taps: dnf.taps: expected a whole number >= 1, got 0$"):
+        dnfkit.DeepNeuronalFilter(250.0, taps=0)
     with pytest.raises(ValueError, match=r"^DNF: learning rate -1 must be finite and non-negative$"):
-        dnfkit.DeepNeuronalFilter(learning_rate=-1.0)
-    with pytest.raises(ValueError, match="unknown activation"):
-        dnfkit.DeepNeuronalFilter(activation="softmax")
+        dnfkit.DeepNeuronalFilter(250.0, learning_rate=-1.0)
+    with pytest.raises(ValueError, match=r'dnf.activation: expected one of "tanh", .*, got "softmax"$'):
+        dnfkit.DeepNeuronalFilter(250.0, activation="softmax")
     with pytest.raises(ValueError, match=r"^butterworth: order 0"):
         dnfkit.butter(0, 10.0, fs=250.0)
     with pytest.raises(ValueError, match=r"^butterworth: .*frequency 200"):
@@ -133,16 +134,16 @@ def test_chain_files(tmp_path):
         dnfkit.clean(X, R, 500.0, load_chain=tmp_path / "c.toml")
     (tmp_path / "dnf.txt").write_text("garbage")
     with pytest.raises(ValueError, match=r"dnf.txt: "):
-        dnfkit.DeepNeuronalFilter.load(tmp_path / "dnf.txt")
+        dnfkit.DeepNeuronalFilter.load(tmp_path / "dnf.txt", 250.0)
     with pytest.raises(FileNotFoundError):
-        dnfkit.DeepNeuronalFilter.load(tmp_path / "none.txt")
+        dnfkit.DeepNeuronalFilter.load(tmp_path / "none.txt", 250.0)
 
 
 def test_nan_follows_the_library_policy():
     # Streaming blocks: NaN out for that sample, counted, then as from rest.
     x = X.copy()
     x[100] = np.nan
-    f = dnfkit.DeepNeuronalFilter(taps=10, delay=0)
+    f = dnfkit.DeepNeuronalFilter(250.0, taps=10, delay=0)
     y = f.filter(x, R)
     assert np.isnan(y[100]) and np.isfinite(y[101:]).all() and f.nonfinite_events == 1
     s = dnfkit.SosFilter(dnfkit.butter(2, 0.1))

@@ -73,15 +73,9 @@ struct DnfConfig {
   /// canceller's speed, and the net learns what is left.
   double linear_rate = 0.0;
 
-  /// Equal when they make the same filter: an unset delay equals taps / 2.
-  bool operator==(const DnfConfig& o) const {
-    const auto fields = [](const DnfConfig& c) {
-      return std::tie(c.taps, c.references, c.layers, c.learning_rate, c.warmup, c.activation, c.output_activation, c.normalise,
-                      c.power_time_constant, c.input_gain, c.bias, c.seed, c.zero_output_weights, c.divergence_bound, c.burst_exponent,
-                      c.burst_time_constant, c.burst_weight_max, c.linear_rate);
-    };
-    return delay() == o.delay() && fields(*this) == fields(o);
-  }
+  /// Equal when they make the same filter: every field of dnf_fields()
+  /// (dnf_fields.hpp) alike, an unset delay equal to taps / 2.
+  bool operator==(const DnfConfig& o) const;
   void validate() const;
   [[nodiscard]] std::size_t delay() const noexcept { return signal_delay.value_or(taps / 2); }
   /// n_l = ceil(taps / b^l), b = exp(ln(taps) / (L - 1)), l = 0 .. L-1; last = 1.

@@ -18,6 +18,10 @@
 #include "dnfkit/dnf/noise_canceller.hpp"
 #include "dnfkit/pipeline/toml_reader.hpp"
 
+namespace dnfkit::dnf {
+struct DnfField;
+}
+
 namespace dnfkit::pipeline {
 
 /// What the chain runs: the canceller's settings and the net's arithmetic.
@@ -30,9 +34,10 @@ struct ChainConfig {
 using SettingValue = dnf::SettingValue;
 using SettingType = dnf::SettingType;
 
-/// One key of the schema: a setting of the chain itself (the DNF, the
-/// pre-filters, the guard), or one a registered baseline declares
-/// (dnf/canceller.hpp), kept by its key in CancellerConfig::baselines.
+/// One key of the schema: a field of the DNF (dnf/dnf_fields.hpp), a
+/// setting of the chain itself (the pre-filters, the guard, the net's
+/// precision), or one a registered baseline declares (dnf/canceller.hpp),
+/// kept by its key in CancellerConfig::baselines.
 struct Setting {
   std::string_view section, key;
   SettingType type;
@@ -41,6 +46,7 @@ struct Setting {
   void (*apply)(ChainConfig&, const SettingValue&) = nullptr;
   SettingValue (*get)(const ChainConfig&) = nullptr;
   const dnf::SettingSpec* baseline = nullptr;  ///< set for a baseline's setting (apply and get unused)
+  const dnf::DnfField* dnf_field = nullptr;    ///< set for a field of the DNF (apply and get unused)
 
   void set_in(ChainConfig& config, const SettingValue& value) const;
   [[nodiscard]] SettingValue value_in(const ChainConfig& config) const;
