@@ -8,6 +8,7 @@
 #include <unistd.h>
 
 #include <CLI/CLI.hpp>
+#include <algorithm>
 #include <cerrno>
 #include <csignal>
 #include <cstdio>
@@ -102,10 +103,14 @@ int run(const std::string& config_file, bool check_only) {
   if (auto lsl = make_lsl_sink(config)) pipeline.add_sink(std::move(lsl));
   if (auto web = make_web_sink(
           config,
-          [&] {
-            auto j = stream_metadata(config, pipeline, server);
-            j["source"] = {{"type", config.source_type->name}, {"origin", config.source->origin()}};
-            return j;
+          [&](const std::vector<std::string>& shown) {
+            const auto wanted = [&](std::string_view label) {
+              return std::find(shown.begin(), shown.end(), label) != shown.end();
+            };
+            return nlohmann::json{{"counters", pipeline.status(wanted)},
+                                  {"fs", pipeline.description().fs},
+                                  {"source", {{"type", config.source_type->name}, {"origin", config.source->origin()}}},
+                                  {"clients", stream_clients(server)}};
           },
           log_to_stderr)) {
     pipeline.add_sink(std::move(web));

@@ -276,7 +276,7 @@ void Pipeline::note_guard_changes(std::uint64_t sample) {
   }
 }
 
-nlohmann::json Pipeline::status() {
+nlohmann::json Pipeline::status(const std::function<bool(std::string_view label)>& distances_of) {
   // The numbers under the lock, the JSON after it: the frames wait for the
   // copy only (the reply for 64 channels built under it held the chains
   // 1.4-2 ms, once a second with the web view).
@@ -288,7 +288,9 @@ nlohmann::json Pipeline::status() {
     dnf::GuardReading reading{};
   };
   std::vector<Channel> channels(bank_.size());
-  for (std::size_t i = 0; i < channels.size(); ++i) channels[i].distances.resize(bank_.chain(i).dnf().layers());
+  for (std::size_t i = 0; i < channels.size(); ++i) {
+    if (!distances_of || distances_of(config_.channels[i].label)) channels[i].distances.resize(bank_.chain(i).dnf().layers());
+  }
   std::vector<io::SourceGap> gaps;
   gaps.reserve(kGapsKept + 1);
   nlohmann::json j = nlohmann::json::object();
@@ -325,6 +327,7 @@ nlohmann::json Pipeline::status() {
   // A net's distance reads all its weights (43 000 at 1 kHz: 30 us): one
   // chain at a time, so that a frame waits for one at most.
   for (std::size_t i = 0; i < channels.size(); ++i) {
+    if (channels[i].distances.empty()) continue;
     std::lock_guard lock(mutex_);
     const auto& dnf = bank_.chain(i).dnf();
     for (std::size_t l = 0; l < channels[i].distances.size(); ++l) channels[i].distances[l] = dnf.weight_distance(l);
@@ -351,7 +354,7 @@ nlohmann::json Pipeline::status() {
     const auto& label = config_.channels[i].label;
     const auto& ch = channels[i];
     j["divergence_events"][label] = ch.divergences;
-    j["weight_distance"][label] = ch.distances;
+    if (!ch.distances.empty()) j["weight_distance"][label] = ch.distances;
     if (ch.has_guard) {
       const auto& r = ch.reading;
       j["do_no_harm"][label] = {{"guard", ch.guard_enabled},   {"below_hz", ch.below_hz},

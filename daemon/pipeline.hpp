@@ -67,7 +67,10 @@ class Pipeline final : public io::SourceListener {
   void on_status(std::string_view message) override;
 
   /// The metadata's `counters`: the source's, the chains', the sinks'.
-  [[nodiscard]] nlohmann::json status();
+  /// `distances_of` (none: every channel) chooses the channels whose weight
+  /// distances it reads: each reads all of its net's weights under the
+  /// chains' lock.
+  [[nodiscard]] nlohmann::json status(const std::function<bool(std::string_view label)>& distances_of = {});
   /// The metadata reply but for what the stream adds (stream_sink.hpp).
   [[nodiscard]] nlohmann::json metadata();
 

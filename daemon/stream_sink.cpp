@@ -19,13 +19,18 @@ void StreamSink::gap(const SinkGap& g) {
   }
 }
 
+nlohmann::json stream_clients(const StreamServer& server) {
+  auto clients = nlohmann::json::array();
+  for (const auto& c : server.clients()) {
+    clients.push_back({{"id", c.id}, {"peer", c.peer}, {"sent", c.sent}, {"dropped", c.dropped}, {"queued", c.queued}});
+  }
+  return clients;
+}
+
 nlohmann::json stream_metadata(const DaemonConfig& config, Pipeline& pipeline, const StreamServer& server) {
   auto j = pipeline.metadata();
   j["frame"] = {{"counter", config.counter}, {"value_type", "float64 little endian"}, {"preamble_bytes", 32}};
-  j["clients"] = nlohmann::json::array();
-  for (const auto& c : server.clients()) {
-    j["clients"].push_back({{"id", c.id}, {"peer", c.peer}, {"sent", c.sent}, {"dropped", c.dropped}, {"queued", c.queued}});
-  }
+  j["clients"] = stream_clients(server);
   j["frames_dropped_for_slow_clients"] = server.frames_dropped();
   j["connections"] = server.connections();
   return j;

@@ -37,5 +37,7 @@ class StreamSink final : public FrameSink {
 /// The metadata port's reply: the pipeline's metadata and the stream's
 /// frame layout, clients and connections.
 nlohmann::json stream_metadata(const DaemonConfig& config, Pipeline& pipeline, const StreamServer& server);
+/// The stream's clients, as the metadata lists them.
+nlohmann::json stream_clients(const StreamServer& server);
 
 }  // namespace dnfkit::daemon

@@ -695,7 +695,11 @@ void WebSink::Impl::send_spectra_and_status() {
   }
   nlohmann::json j{{"type", "status"}};
   try {
-    j["metadata"] = status_of();
+    std::vector<std::string> shown;
+    for (std::size_t c = 0; c < channels.size(); ++c) {
+      if (spectrum_shown[c]) shown.push_back(channels[c].label);
+    }
+    j["metadata"] = status_of(shown);
   } catch (const std::exception& e) {
     j["error"] = e.what();
   }

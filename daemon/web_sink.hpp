@@ -58,9 +58,12 @@ class WebSink final : public FrameSink {
   /// The dygraphs of Debian's libjs-dygraphs.
   static constexpr const char* kDygraphsDir = "/usr/share/javascript/dygraphs";
 
-  using Status = std::function<nlohmann::json()>;
+  /// The status line's metadata (counters, source, fs, clients) with the
+  /// weight distances of these channels (labels) only: those some viewer
+  /// shows, since each reads all of its net's weights under the chains' lock.
+  using Status = std::function<nlohmann::json(const std::vector<std::string>& shown)>;
   using Log = std::function<void(const std::string&)>;
-  /// `status` gives the metadata reply; it is called on the view's thread.
+  /// `status` is called on the view's thread, once a second while someone watches.
   WebSink(const WebSinkSettings& settings, Status status, Log log);
   ~WebSink() override;
 
