@@ -2,7 +2,8 @@
 
 The C++ library of the dnfkit project (``_dnfkit``, built with pybind11) with:
 
-- :class:`DeepNeuronalFilter`: the bare DNF, streaming (``filter(signal, reference)``);
+- :class:`DeepNeuronalFilter`: the chain's DNF alone, streaming (``filter(signal, reference)``), with the
+  chain's settings (``DeepNeuronalFilter(fs, taps=50, power_seconds=10.0)``);
 - :class:`Chain` and :func:`clean`: the whole cleaning chain of ``dnfkit clean`` and ``dnfkitd``
   (pre-filters, DNF, LMS/NLMS/Laplace baselines), with the TOML keys as keyword arguments;
 - dsp blocks: :func:`butter` (scipy ``sos`` arrays), :func:`sosfilt` and :class:`SosFilter`,
