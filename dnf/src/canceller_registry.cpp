@@ -39,10 +39,13 @@ const SettingSpec& spec_of(std::span<const SettingSpec> specs, std::string_view 
 }
 }  // namespace
 
-double number_setting(const CancellerSettings& settings, std::span<const SettingSpec> specs, std::string_view key) {
-  const auto& v = setting_or_default(settings, spec_of(specs, key));
+double number_value(const SettingValue& v) {
   if (const auto* u = std::get_if<std::uint64_t>(&v)) return static_cast<double>(*u);
   return std::get<double>(v);
+}
+
+double number_setting(const CancellerSettings& settings, std::span<const SettingSpec> specs, std::string_view key) {
+  return number_value(setting_or_default(settings, spec_of(specs, key)));
 }
 
 bool bool_setting(const CancellerSettings& settings, std::span<const SettingSpec> specs, std::string_view key) {

@@ -9,20 +9,13 @@
 namespace dnfkit::dnf {
 namespace {
 
-// The chain hands numbers as double, and counts where it has them as
-// integers; a number field takes either.
-double number_of(const SettingValue& v) {
-  if (const auto* u = std::get_if<std::uint64_t>(&v)) return static_cast<double>(*u);
-  return std::get<double>(v);
-}
-
 // Accessors as plain functions of a member, so that the table is a constant.
 #define DNFKIT_COUNT(member)                                                                                 \
   [](const DnfConfig& c) -> SettingValue { return static_cast<std::uint64_t>(c.member); },                   \
       [](DnfConfig& c, const SettingValue& v) { c.member = static_cast<decltype(c.member)>(std::get<std::uint64_t>(v)); }
 #define DNFKIT_NUMBER(member)                                            \
   [](const DnfConfig& c) -> SettingValue { return c.member; },           \
-      [](DnfConfig& c, const SettingValue& v) { c.member = number_of(v); }
+      [](DnfConfig& c, const SettingValue& v) { c.member = number_value(v); }
 #define DNFKIT_BOOL(member)                                              \
   [](const DnfConfig& c) -> SettingValue { return c.member; },           \
       [](DnfConfig& c, const SettingValue& v) { c.member = std::get<bool>(v); }
@@ -84,7 +77,7 @@ std::span<const DnfField> dnf_fields() { return fields; }
 SettingValue chain_value(const DnfField& field, const DnfConfig& config, double fs) {
   const auto v = field.get(config);
   switch (field.form) {
-    case ChainForm::seconds: return number_of(v) / fs;
+    case ChainForm::seconds: return number_value(v) / fs;
     case ChainForm::negated: return !std::get<bool>(v);
     case ChainForm::same:
     case ChainForm::none: break;
@@ -94,7 +87,7 @@ SettingValue chain_value(const DnfField& field, const DnfConfig& config, double 
 
 void set_chain_value(const DnfField& field, DnfConfig& config, const SettingValue& value, double fs) {
   switch (field.form) {
-    case ChainForm::seconds: return field.set(config, number_of(value) * fs);
+    case ChainForm::seconds: return field.set(config, number_value(value) * fs);
     case ChainForm::negated: return field.set(config, !std::get<bool>(value));
     case ChainForm::same:
     case ChainForm::none: break;

@@ -12,10 +12,6 @@ namespace {
 
 using dnf::CancellerConfig;
 
-double number_of(const SettingValue& v) {
-  if (const auto* u = std::get_if<std::uint64_t>(&v)) return static_cast<double>(*u);
-  return std::get<double>(v);
-}
 std::uint64_t count_of(const SettingValue& v) { return std::get<std::uint64_t>(v); }
 bool bool_of(const SettingValue& v) { return std::get<bool>(v); }
 
@@ -37,25 +33,25 @@ const Setting chain_rows[] = {
      DNFKIT_COUNT_FIELD(canceller.prefilter.order)},
     {"prefilter", "mains", SettingType::number, 0,
      "mains frequency in Hz: 50, 60, or 0 for no band-stop (default 50; 0 where it lies at Nyquist)",
-     DNFKIT_FIELD(canceller.prefilter.mains, number_of)},
+     DNFKIT_FIELD(canceller.prefilter.mains, dnf::number_value)},
     {"prefilter", "signal_highpass", SettingType::number, 0, "signal high-pass in Hz (default 0.5)",
-     DNFKIT_FIELD(canceller.prefilter.signal_highpass, number_of)},
+     DNFKIT_FIELD(canceller.prefilter.signal_highpass, dnf::number_value)},
     {"prefilter", "reference_highpass", SettingType::number, 0, "reference high-pass in Hz (default 40)",
-     DNFKIT_FIELD(canceller.prefilter.reference_highpass, number_of)},
+     DNFKIT_FIELD(canceller.prefilter.reference_highpass, dnf::number_value)},
     {"prefilter", "mains_width", SettingType::number, 0, "band-stop width in Hz (default 2.5)",
-     DNFKIT_FIELD(canceller.prefilter.mains_width, number_of)},
+     DNFKIT_FIELD(canceller.prefilter.mains_width, dnf::number_value)},
     {"guard", "enabled", SettingType::boolean, 0,
      "the do-no-harm guard applies the remover in proportion to the noise found (false: it only watches)",
      DNFKIT_FIELD(canceller.guard.enabled, bool_of)},
     {"guard", "noise_share", SettingType::number, 0,
      "muscle noise's power below reference_highpass over its power above (default 0.5)",
-     DNFKIT_FIELD(canceller.guard.noise_share, number_of)},
+     DNFKIT_FIELD(canceller.guard.noise_share, dnf::number_value)},
     {"guard", "noisy_db", SettingType::number, 0, "signal-band SNR at or below which the whole remover is applied (default 5)",
-     DNFKIT_FIELD(canceller.guard.noisy_db, number_of)},
+     DNFKIT_FIELD(canceller.guard.noisy_db, dnf::number_value)},
     {"guard", "quiet_db", SettingType::number, 0, "signal-band SNR at or above which none of it is (default 11)",
-     DNFKIT_FIELD(canceller.guard.quiet_db, number_of)},
+     DNFKIT_FIELD(canceller.guard.quiet_db, dnf::number_value)},
     {"guard", "seconds", SettingType::number, 0, "time constant of the guard's running averages (default 5 s)",
-     [](ChainConfig& c, const SettingValue& v) { c.canceller.guard.time_constant = number_of(v) * c.canceller.fs; },
+     [](ChainConfig& c, const SettingValue& v) { c.canceller.guard.time_constant = dnf::number_value(v) * c.canceller.fs; },
      [](const ChainConfig& c) -> SettingValue { return c.canceller.guard.time_constant / c.canceller.fs; }},
 };
 #undef DNFKIT_FIELD

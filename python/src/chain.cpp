@@ -41,6 +41,11 @@ py::array_t<double> take(std::vector<double>&& v) {
 
 std::string path_of(const py::handle& p) { return py::str(py::module_::import("os").attr("fspath")(p)).cast<std::string>(); }
 
+/// A setting's value as its Python object (bool, int, float, str).
+py::object python_value(const pipeline::SettingValue& v) {
+  return std::visit([](const auto& x) -> py::object { return py::cast(x); }, v);
+}
+
 // The Deep Neuronal Filter --------------------------------------------------
 
 // The chain's DNF (dnf::PrecisionAwareDnf) at a sampling rate: its settings
@@ -107,7 +112,7 @@ class Dnf {
     chain.canceller.dnf = with([](const auto& d) { return d.config(); });
     py::dict d;
     for (const auto& s : pipeline::chain_schema()) {
-      if (s.section == "dnf") d[py::str(std::string(s.key))] = std::visit([](const auto& x) -> py::object { return py::cast(x); }, s.value_in(chain));
+      if (s.section == "dnf") d[py::str(std::string(s.key))] = python_value(s.value_in(chain));
     }
     return d;
   }
@@ -242,10 +247,6 @@ pipeline::ChainSettings settings_from(const py::dict& kwargs) {
     add(*s, v, "keyword " + name);
   }
   return settings;
-}
-
-py::object python_value(const pipeline::SettingValue& v) {
-  return std::visit([](const auto& x) -> py::object { return py::cast(x); }, v);
 }
 
 py::dict settings_dict(const pipeline::ChainConfig& c) {

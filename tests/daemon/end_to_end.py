@@ -25,7 +25,7 @@ import sys
 import tempfile
 
 sys.path.insert(0, os.path.join(os.path.dirname(os.path.abspath(__file__)), "..", "support"))
-from checks import Checks  # noqa: E402
+from checks import Checks, kill_all  # noqa: E402
 from loopback import connect, free_ports  # noqa: E402
 
 check = Checks()
@@ -39,17 +39,7 @@ work = tempfile.mkdtemp(prefix="dnfkitd-test-")
 atexit.register(shutil.rmtree, work, ignore_errors=True)
 os.chdir(work)
 children = []
-
-
-def cleanup():
-    for p in children:
-        if p.poll() is None:
-            p.kill()
-            p.wait()
-
-
-atexit.register(cleanup)
-
+atexit.register(kill_all, children)  # before the rmtree above: atexit runs last first
 
 
 def start(cmd, log):

@@ -38,7 +38,7 @@ import threading
 import time
 
 sys.path.insert(0, os.path.join(os.path.dirname(os.path.abspath(__file__)), "..", "support"))
-from checks import Checks, wait_for  # noqa: E402
+from checks import Checks, kill_all, wait_for  # noqa: E402
 from loopback import connect, free_ports  # noqa: E402
 
 check = Checks()
@@ -50,10 +50,7 @@ mounted = []
 
 
 def cleanup():
-    for p in children:
-        if p.poll() is None:
-            p.kill()
-            p.wait()
+    kill_all(children)
     for m in mounted:
         subprocess.run(["umount", "-l", m], capture_output=True)
     shutil.rmtree(work, ignore_errors=True)

@@ -32,7 +32,7 @@ import threading
 import time
 
 sys.path.insert(0, os.path.join(os.path.dirname(os.path.abspath(__file__)), "..", "support"))
-from checks import Checks, wait_for  # noqa: E402
+from checks import Checks, kill_all, wait_for  # noqa: E402
 from loopback import connect, free_ports  # noqa: E402
 
 DNFKITD, DATASETS, SCREENSHOT = (os.path.abspath(p) for p in sys.argv[1:4])
@@ -56,10 +56,7 @@ children = []
 
 
 def cleanup():
-    for p in children:
-        if p.poll() is None:
-            p.kill()
-            p.wait()
+    kill_all(children)
     shutil.rmtree(work, ignore_errors=True)
 
 

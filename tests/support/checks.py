@@ -4,6 +4,14 @@ import sys
 import time
 
 
+def kill_all(processes):
+    """Kills and reaps every one of `processes` still running (a check's daemons and clients at its end)."""
+    for p in processes:
+        if p.poll() is None:
+            p.kill()
+            p.wait()
+
+
 def wait_for(predicate, seconds):
     """predicate()'s first true value within `seconds` (polled every 0.1 s), else its last value."""
     end = time.monotonic() + seconds

@@ -44,6 +44,10 @@ struct SettingSpec {
   [[nodiscard]] std::string dotted() const { return std::string(section) + "." + std::string(key); }
 };
 
+/// A number setting's value: given as a double, or as a count where the
+/// file or flag wrote a whole number.
+double number_value(const SettingValue& v);
+
 /// The registered types' settings given, by dotted key.
 using CancellerSettings = std::map<std::string, SettingValue, std::less<>>;
 
