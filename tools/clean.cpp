@@ -273,6 +273,29 @@ void drop_time_unless_text(io::Recording& out, const fs::path& output) {
   out.labels.erase(out.labels.begin());
 }
 
+// The whole-band rule (the benchmark notes): the octave band from 1 Hz to
+// fs/2 where the DNF's output gains most over its input, after the warm-up.
+std::string worst_band_sentence(const pipeline::CleanedRecording& cleaned, std::size_t skip) {
+  // The instants both columns hold (a gap the chain restarted after is NaN in every column).
+  const auto& input = pipeline::column(cleaned.output, dnf::signal_column);
+  const auto& output = pipeline::column(cleaned.output, dnf::dnf_column);
+  std::vector<double> in, out;
+  for (std::size_t i = skip; i < input.size(); ++i) {
+    if (std::isfinite(input[i]) && std::isfinite(output[i])) {
+      in.push_back(input[i]);
+      out.push_back(output[i]);
+    }
+  }
+  const auto bands = dsp::octave_band_changes(in, out, cleaned.output.fs);
+  const auto* worst = dsp::worst_band(bands);
+  if (!worst) return " Octave bands: not measured (under 4 s after the warm-up).";
+  char text[200];
+  std::snprintf(text, sizeof text, " Octave bands 1-%g Hz: the worst, %g-%g Hz, %+.1f dB against the input (%s).",
+                cleaned.output.fs / 2, worst->low, worst->high, worst->change_db(),
+                worst->change_db() > 0.5 ? "WARNING: the output adds power there" : "none gains more than 0.5 dB: ok");
+  return text;
+}
+
 // What one cleaned channel did, the line `clean` prints.
 std::string channel_summary(const std::string& what, const pipeline::Chain& chain, const pipeline::CleanedRecording& cleaned,
                             const std::string& loaded_from) {
@@ -298,7 +321,7 @@ std::string channel_summary(const std::string& what, const pipeline::Chain& chai
                 what.c_str(), n, static_cast<double>(n) / fs, fs, config.dnf.taps, config.dnf.layers, cleaned.delay,
                 loaded_from.empty() ? "" : ", settings and weights from ", loaded_from.c_str(), std::min(125.0, fs / 2),
                 before, after, 10 * std::log10(after / before), cleaned.divergences, cleaned.nonfinite, harm.c_str());
-  return text;
+  return text + worst_band_sentence(cleaned, skip);
 }
 
 std::string timing(std::chrono::steady_clock::time_point start, std::size_t samples) {

@@ -54,11 +54,15 @@ struct QualityOptions {
 Outputs run_chain(const pipeline::ChainConfig& config, const std::vector<double>& signal,
                   const std::vector<double>& reference) {
   const std::vector<double> no_trigger(signal.size(), 0.0);
-  auto cleaned = pipeline::clean(config, signal, reference, no_trigger);
+  auto with_regression = config;
+  with_regression.canceller.baselines["baselines.regression"] = true;
+  auto cleaned = pipeline::clean(with_regression, signal, reference, no_trigger);
   Outputs o;
   for (std::size_t k = 0; k < kOutputs; ++k) o.column[k] = pipeline::column(cleaned.output, kScored[k].first);
   o.divergences = cleaned.divergences;
   o.warned = cleaned.guard && cleaned.guard->overall().harm();
+  for (const auto& d : cleaned.distances) o.layer_distance.push_back(d.empty() ? 0.0 : d.back());
+  o.net_share = cleaned.net_share;
   return o;
 }
 

@@ -16,6 +16,7 @@
 
 #include "dnfkit/datasets/families.hpp"
 #include "dnfkit/dsp/beat_snr.hpp"
+#include "dnfkit/dsp/quality.hpp"
 #include "quality_scores.hpp"
 
 namespace dnfkit::tools {
@@ -36,19 +37,59 @@ struct Score {
   [[nodiscard]] bool harmed() const { return !(change_db >= kHarmDb) || !(kept >= kKeptAtLeast); }
 };
 
+// The linear baselines a DNF is held against (the benchmark notes: "the
+// best of the linear baselines dnfkit ships").
+constexpr std::size_t kDnf = 1, kLms = 2, kNlms = 3, kRegression = 4;
+constexpr std::size_t kLinear[] = {kLms, kNlms, kRegression};
+static_assert(kScored[kRegression].first == "regression");
+
+// Issue 34's classes: noisy is an input SI-SNR of at most 10 dB; the
+// whole-band rule allows 0.5 dB over the input in any octave.
+constexpr double kNoisyDb = 10.0, kBandDb = 0.5;
+
 struct CaseResult {
   const BenchmarkCase* c = nullptr;
   Score score[kOutputs];
   bool warned = false;
+  double input_db = 0;                 ///< the input's signal-aware figure (SI-SNR; NaN for ECG)
+  double band_db[kOutputs] = {};       ///< each output's worst octave band over the input's, dB
+  std::vector<double> layer_distance;  ///< the DNF's, per layer
+  double net_share = 0;
+  [[nodiscard]] bool noisy() const { return input_db <= kNoisyDb; }
+  /// The member's best linear baseline (by change).
+  [[nodiscard]] std::size_t best_linear() const {
+    std::size_t best = kLms;
+    for (const auto k : kLinear) {
+      if (score[k].change_db > score[best].change_db) best = k;
+    }
+    return best;
+  }
+  /// The member-by-member rule: at least max(0, best linear) - 1 dB, and
+  /// kept at least min(0.95, the best linear's) - 0.01.
+  [[nodiscard]] bool below_linear() const {
+    const auto& b = score[best_linear()];
+    return !(score[kDnf].change_db >= std::max(0.0, b.change_db) - 1.0) ||
+           !(score[kDnf].kept >= std::min(kKeptAtLeast, b.kept) - 0.01);
+  }
 };
 
 CaseResult score_case(const BenchmarkCase& c, const pipeline::ChainConfig& config) {
   const auto out = run_chain(config, c.inner, c.outer);
-  CaseResult r{.c = &c, .warned = out.warned};
+  CaseResult r{.c = &c, .warned = out.warned, .input_db = std::nan(""), .layer_distance = out.layer_distance,
+               .net_share = out.net_share};
+  // The whole-band rule over the scored stretch (after learning has begun).
+  const auto whole_from = std::min(config.canceller.dnf.warmup, c.inner.size());
+  const auto after = [&](const std::vector<double>& x) { return std::span<const double>(x).subspan(whole_from); };
+  for (std::size_t k = 0; k < kOutputs; ++k) {
+    const auto bands = dsp::octave_band_changes(after(out.column[0]), after(out.column[k]), c.fs);
+    const auto* worst = dsp::worst_band(bands);
+    r.band_db[k] = worst ? worst->change_db() : 0.0;
+  }
   if (c.score == datasets::CaseScore::truth) {
     const auto truth = dnf::clean_as_output(c.truth, config.canceller);
     const auto from = scored_from(c.inner.size(), c.fs);
     const auto input = in_band(out.column[0], truth, c.fs, from);
+    r.input_db = input.si_snr_db;
     for (std::size_t k = 0; k < kOutputs; ++k) {
       const auto s = in_band(out.column[k], truth, c.fs, from);
       r.score[k] = {s.si_snr_db - input.si_snr_db, s.gain / input.gain};
@@ -66,27 +107,39 @@ CaseResult score_case(const BenchmarkCase& c, const pipeline::ChainConfig& confi
   return r;
 }
 
-// The better linear canceller of a group: LMS or NLMS, by mean change.
-constexpr std::size_t kDnf = 1, kLms = 2, kNlms = 3;
-
 struct Tally {
-  double sum[kOutputs] = {}, worst[kOutputs], lowest_kept[kOutputs];
-  std::size_t n = 0, harmed[kOutputs] = {}, warned = 0;
+  double sum[kOutputs] = {}, worst[kOutputs], lowest_kept[kOutputs], worst_band[kOutputs];
+  std::size_t n = 0, harmed[kOutputs] = {}, warned = 0, below_linear = 0;
+  double input_db = 0, net_share = 0;
+  std::vector<double> layer_distance;
   Tally() {
     std::fill(std::begin(worst), std::end(worst), 1e300);
     std::fill(std::begin(lowest_kept), std::end(lowest_kept), 1e300);
+    std::fill(std::begin(worst_band), std::end(worst_band), -1e300);
   }
   void add(const CaseResult& r) {
     ++n;
     warned += r.warned;
+    below_linear += r.below_linear();
+    input_db += r.input_db;
+    net_share += r.net_share;
+    layer_distance.resize(std::max(layer_distance.size(), r.layer_distance.size()), 0.0);
+    for (std::size_t l = 0; l < r.layer_distance.size(); ++l) layer_distance[l] += r.layer_distance[l];
     for (std::size_t k = 0; k < kOutputs; ++k) {
       sum[k] += r.score[k].change_db;
       worst[k] = std::min(worst[k], r.score[k].change_db);
       lowest_kept[k] = std::min(lowest_kept[k], r.score[k].kept);
       harmed[k] += r.score[k].harmed();
+      worst_band[k] = std::max(worst_band[k], r.band_db[k]);
     }
   }
   [[nodiscard]] double mean(std::size_t k) const { return n ? sum[k] / static_cast<double>(n) : 0.0; }
+  [[nodiscard]] double best_linear_mean() const {
+    double best = -1e300;
+    for (const auto k : kLinear) best = std::max(best, mean(k));
+    return best;
+  }
+  [[nodiscard]] double per_case(double total) const { return n ? total / static_cast<double>(n) : 0.0; }
 };
 
 struct Confusion {
@@ -107,7 +160,7 @@ void print_family(const std::string& family, const std::vector<CaseResult>& resu
               "harmed = below %.1f dB or kept < %.2f\n  %-16s %-7s %3s", family.c_str(), kHarmDb, kKeptAtLeast, "member",
               "part", "n");
   for (std::size_t k = 1; k < kOutputs; ++k) std::printf(" %27s", kScored[k].second);
-  std::printf(" %6s\n", "warned");
+  std::printf(" %6s %5s %8s %9s  %s\n", "warned", "below", "input", "DNF band", "net share, layer distances");
   std::vector<std::pair<std::string, FamilyPart>> keys;
   std::map<std::pair<std::string, FamilyPart>, Tally> tallies;
   for (const auto& r : results) {
@@ -121,7 +174,10 @@ void print_family(const std::string& family, const std::vector<CaseResult>& resu
     for (std::size_t k = 1; k < kOutputs; ++k) {
       std::printf("   %+6.2f %+6.2f %5.2f h%-3zu", t.mean(k), t.worst[k], t.lowest_kept[k], t.harmed[k]);
     }
-    std::printf(" %6zu\n", t.warned);
+    std::printf(" %6zu %5zu %+8.2f %+9.2f  %.2f,", t.warned, t.below_linear, t.per_case(t.input_db), t.worst_band[kDnf],
+                t.per_case(t.net_share));
+    for (const double d : t.layer_distance) std::printf(" %.3g", t.per_case(d));
+    std::printf("\n");
   }
 }
 
@@ -173,17 +229,21 @@ int run_families(const FamiliesOptions& o, const std::function<pipeline::ChainCo
       }
     }
     print_family(family, results);
-    // The targets of issue 23, per part.
+    // The targets of issues 23 and 34, per part.
+    const auto nonlinear_member = [&](const CaseResult& r) {
+      return family == "eeg-knee" || family == "sim-rate" || (family.ends_with("-path") && r.c->member == "nonlinear");
+    };
     for (const auto part : {FamilyPart::tuning, FamilyPart::report}) {
-      Tally all, quiet, noisy;
+      Tally all, quiet, noisy, nonlinear_noisy;
       for (const auto& r : results) {
         if (r.c->part != part) continue;
         all.add(r);
-        (r.c->quiet ? quiet : noisy).add(r);
+        if (r.c->quiet) quiet.add(r);
+        if (r.noisy()) (nonlinear_member(r) ? nonlinear_noisy : noisy).add(r);
       }
       if (all.n == 0) continue;
       const std::string where = family + " " + part_name(part);
-      char text[256];
+      char text[320];
       std::snprintf(text, sizeof text, "%s: no member harmed by the DNF (%zu of %zu harmed; worst %+.2f dB, kept %.2f)",
                     where.c_str(), all.harmed[kDnf], all.n, all.worst[kDnf], all.lowest_kept[kDnf]);
       targets.push_back({text, all.harmed[kDnf] == 0});
@@ -192,25 +252,24 @@ int run_families(const FamiliesOptions& o, const std::function<pipeline::ChainCo
                       where.c_str(), quiet.worst[kDnf], quiet.n);
         targets.push_back({text, quiet.worst[kDnf] >= -0.5});
       }
-      if (noisy.n > 0) {
-        const double best_linear = std::max(noisy.mean(kLms), noisy.mean(kNlms));
-        std::snprintf(text, sizeof text, "%s: noisy members, DNF mean %+.2f dB >= best linear %+.2f dB (over %zu)",
-                      where.c_str(), noisy.mean(kDnf), best_linear, noisy.n);
-        targets.push_back({text, noisy.mean(kDnf) >= best_linear});
-      }
-      if (family.ends_with("-path")) {
-        Tally nonlinear;
-        for (const auto& r : results) {
-          if (r.c->part == part && r.c->member == "nonlinear") nonlinear.add(r);
-        }
-        const double best_linear = std::max(nonlinear.mean(kLms), nonlinear.mean(kNlms));
-        std::snprintf(text, sizeof text, "%s: nonlinear path, DNF mean %+.2f dB >= best linear + 1 (%+.2f dB)",
-                      where.c_str(), nonlinear.mean(kDnf), best_linear + 1.0);
-        targets.push_back({text, nonlinear.mean(kDnf) >= best_linear + 1.0});
+      std::snprintf(text, sizeof text,
+                    "%s: every member at least max(0, its best linear) - 1 dB, kept min(0.95, its) - 0.01 (%zu of %zu below)",
+                    where.c_str(), all.below_linear, all.n);
+      targets.push_back({text, all.below_linear == 0});
+      std::snprintf(text, sizeof text, "%s: no octave band of the DNF above the input + %.1f dB (worst %+.2f dB)",
+                    where.c_str(), kBandDb, all.worst_band[kDnf]);
+      targets.push_back({text, all.worst_band[kDnf] <= kBandDb});
+      for (const auto* t : {&noisy, &nonlinear_noisy}) {
+        if (t->n == 0) continue;
+        const double margin = t == &noisy ? 0.5 : 1.5;
+        std::snprintf(text, sizeof text, "%s: %s members (input <= 10 dB), DNF mean %+.2f dB >= best linear %+.2f + %.1f (over %zu)",
+                      where.c_str(), t == &noisy ? "noisy" : "nonlinear-path noisy", t->mean(kDnf), t->best_linear_mean(),
+                      margin, t->n);
+        targets.push_back({text, t->mean(kDnf) >= t->best_linear_mean() + margin});
       }
     }
   }
-  std::printf("\ntargets (issue 23), each family and part:\n");
+  std::printf("\ntargets (issues 23 and 34), each family and part:\n");
   std::size_t missed = 0;
   for (const auto& t : targets) {
     std::printf("  %-6s %s\n", t.held ? "held" : "MISSED", t.what.c_str());

@@ -16,7 +16,8 @@ namespace dnfkit::tools {
 // The outputs scored, with the names the tables print.
 inline constexpr std::pair<std::string_view, const char*> kScored[] = {
     {dnf::signal_column, "inner"}, {dnf::dnf_column, "DNF"}, {std::string_view("lms"), "LMS"},
-    {std::string_view("nlms"), "NLMS"}, {std::string_view("laplace"), "Laplace"}};
+    {std::string_view("nlms"), "NLMS"}, {std::string_view("regression"), "regression"},
+    {std::string_view("laplace"), "Laplace"}};
 inline constexpr std::size_t kOutputs = std::size(kScored);
 
 struct Outputs {
@@ -24,8 +25,15 @@ struct Outputs {
   std::size_t divergences = 0;
   /// The chain's do-no-harm verdict over the run (false without a monitor).
   bool warned = false;
+  /// Learning diagnostics: each layer's weight distance from its initial
+  /// weights at the end, and the net's share of the DNF's remover (RMS of
+  /// the net's part over the whole remover's, after the warm-up).
+  std::vector<double> layer_distance;
+  double net_share = 0;
 };
 
+/// Runs the chain with the regression baseline on (it is one of the linear
+/// baselines every score is compared with).
 Outputs run_chain(const pipeline::ChainConfig& config, const std::vector<double>& signal,
                   const std::vector<double>& reference);
 

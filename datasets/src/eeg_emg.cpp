@@ -61,6 +61,7 @@ void EegEmgConfig::validate() const {
   if (!std::isfinite(leak) || std::abs(leak) > 10.0) fail("leak " + format_number(leak) + " is implausible");
   if (!std::isfinite(ring_gain)) fail("ring gain must be finite");
   if (!std::isfinite(knee) || knee < 0.0) fail("knee must be 0 (linear) or positive");
+  if (!std::isfinite(noise_rms) || noise_rms < 0.0) fail("noise RMS must be 0 (use the input SNR) or positive");
   if (static_cast<double>(ring_delay) > fs) fail("ring delay is over a second");
 }
 
@@ -154,7 +155,8 @@ EegEmgRecording mix_eeg_emg(std::span<const double> inner, std::span<const doubl
   dsp::BiquadCascade<double> to_inner(dsp::butterworth_lowpass(1, c.fs, std::min(90.0, 0.4 * c.fs)));
   std::vector<double> x(n);
   for (std::size_t i = 0; i < n; ++i) x[i] = to_inner.filter(emg[i]);
-  const double knee = c.knee * std::sqrt(mean_square(x));
+  const double uncompressed_rms = std::sqrt(mean_square(x));
+  const double knee = c.knee * uncompressed_rms;
   if (knee > 0.0) {
     for (double& v : x) v = knee * std::tanh(v / knee);
   }
@@ -164,7 +166,11 @@ EegEmgRecording mix_eeg_emg(std::span<const double> inner, std::span<const doubl
   for (std::size_t i = 0; i < n; ++i) y[i] = c.ring_gain * to_ring.filter(i >= c.ring_delay ? emg[i - c.ring_delay] : 0.0);
   // Level: the inner noise's 1-40 Hz power against the recording's.
   const double noise_power = band_power(x, c.fs);
-  r.scale = noise_power > 0.0 ? std::sqrt(band_power(inner, c.fs) / noise_power * std::pow(10.0, -c.input_snr_db / 10.0)) : 0.0;
+  if (c.noise_rms > 0.0) {
+    r.scale = uncompressed_rms > 0.0 ? c.noise_rms / uncompressed_rms : 0.0;
+  } else {
+    r.scale = noise_power > 0.0 ? std::sqrt(band_power(inner, c.fs) / noise_power * std::pow(10.0, -c.input_snr_db / 10.0)) : 0.0;
+  }
   const double eeg_mean = mean_of(inner);
   r.inner.resize(n);
   r.outer.resize(n);

@@ -166,13 +166,17 @@ BenchmarkCase mixed_case(const TwoChannels& rec, const std::vector<std::vector<d
                          NoiseType type, std::string family, std::string member, FamilyPart part) {
   const auto emg = shaped(emg_sequence(segments, rec.inner.size(), mix), type, mix.fs, mix.seed);
   const auto m = mix_eeg_emg(rec.inner, rec.outer, emg, mix);
+  // Quiet: less noise than signal in 1-40 Hz (with a level in volts, as mixed).
+  const bool quiet = mix.noise_rms > 0.0 ? band_power(m.noise_inner, mix.fs) < band_power(m.truth, mix.fs)
+                                         : mix.input_snr_db > 0.0;
   return {.family = std::move(family), .member = std::move(member), .name = rec.name, .part = part,
-          .quiet = mix.input_snr_db > 0.0, .fs = mix.fs, .inner = m.inner, .outer = m.outer, .truth = m.truth};
+          .quiet = quiet, .fs = mix.fs, .inner = m.inner, .outer = m.outer, .truth = m.truth};
 }
 
 struct EegMember {
   std::string name;
   double snr = 0.0, leak = 0.15, knee = 2.5;
+  double noise_rms = 0.0;  ///< volts; > 0 sets the level instead of snr
   NoiseType type = NoiseType::natural;
 };
 
@@ -187,7 +191,7 @@ std::vector<BenchmarkCase> eeg_family(const std::string& family, const FamilyCon
     for (const auto& m : members) {
       for (std::size_t k = 0; k < recordings.size(); ++k) {
         EegEmgConfig mix{.seed = 1 + k + (part.part == FamilyPart::report ? 100 : 0), .input_snr_db = m.snr,
-                         .leak = m.leak, .knee = m.knee};
+                         .leak = m.leak, .knee = m.knee, .noise_rms = m.noise_rms};
         cases.push_back(mixed_case(recordings[k], segments, mix, m.type, family, m.name, part.part));
       }
     }
@@ -320,8 +324,9 @@ std::vector<BenchmarkCase> ecg_real(const FamilyConfig& config) {
 }  // namespace
 
 const std::vector<std::string>& family_names() {
-  static const std::vector<std::string> names = {"sim-leak",  "sim-level", "sim-type",  "sim-path",  "eeg-level", "eeg-leak",
-                                                 "eeg-type",  "eeg-path",  "ecg-level", "ecg-trace", "ecg-quiet", "ecg-real"};
+  static const std::vector<std::string> names = {"sim-leak",  "sim-level", "sim-type",  "sim-path",  "sim-rate",
+                                                 "eeg-level", "eeg-leak",  "eeg-type",  "eeg-path",  "eeg-uv",
+                                                 "eeg-knee",  "ecg-level", "ecg-trace", "ecg-quiet", "ecg-real"};
   return names;
 }
 
@@ -371,6 +376,35 @@ std::vector<BenchmarkCase> family_cases(const std::string& family, const FamilyC
   }
   if (family == "eeg-type") {
     return eeg_family(family, config, {{.name = "bursty", .type = NoiseType::bursty}, {.name = "tonic", .type = NoiseType::tonic}});
+  }
+  if (family == "sim-rate") {
+    // The ring model's nonlinear path at the amplifier rates users run, with
+    // noise up to the rate's Nyquist: the whole-band rule at 500 and 1000 Hz.
+    return sim_family<double>(family, config, {250.0, 500.0, 1000.0},
+                              [](const double& fs, SimConfig& s, std::optional<double>& level, std::string& name) {
+                                level = 0.0;
+                                s.fs = fs;
+                                s.crosstalk = 0.15;
+                                s.nonlinear_knee = 3.0;
+                                name = dsp::format_number(fs) + " Hz";
+                              });
+  }
+  if (family == "eeg-uv") {
+    // The EMG's size as a lab states it (RMS at the electrode), the
+    // default mild compression.
+    std::vector<EegMember> members;
+    for (const double uv : {15.0, 40.0, 80.0}) members.push_back({.name = dsp::format_number(uv) + " uV", .noise_rms = uv * 1e-6});
+    return eeg_family(family, config, members);
+  }
+  if (family == "eeg-knee") {
+    // Strongly compressed inner paths: the knee at 0.4-1x the noise RMS (40
+    // uV of EMG), and 80 uV compressed above 20 uV.
+    std::vector<EegMember> members;
+    for (const double knee : {0.4, 0.7, 1.0}) {
+      members.push_back({.name = "40 uV knee " + dsp::format_number(knee), .knee = knee, .noise_rms = 40e-6});
+    }
+    members.push_back({.name = "80 uV knee 0.25", .knee = 0.25, .noise_rms = 80e-6});
+    return eeg_family(family, config, members);
   }
   if (family == "eeg-path") return eeg_family(family, config, {{.name = "linear", .knee = 0.0}, {.name = "nonlinear"}});
   if (family == "ecg-level") {

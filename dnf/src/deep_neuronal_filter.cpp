@@ -21,7 +21,7 @@ using dsp::format_number;
 NetworkConfig network_config(const DnfConfig& c) {
   c.validate();
   NetworkConfig n;
-  n.inputs = c.taps * c.references;
+  n.inputs = c.taps * c.references + (c.feeds_net() ? 1 : 0);
   n.bias = c.bias;
   n.seed = c.seed;
   const auto sizes = c.layer_sizes();
@@ -34,7 +34,12 @@ NetworkConfig network_config(const DnfConfig& c) {
 
 // Version 3 added the references; a one-reference filter keeps writing 2,
 // which every earlier reader reads.
-int format_version(const DnfConfig& c) { return c.references == 1 ? 2 : 3; }
+// Version 4 made the linear path a stage before the net (and added
+// linear_feeds_net): a filter with that stage writes 4.
+int format_version(const DnfConfig& c) {
+  if (c.linear_rate > 0.0 || !c.linear_feeds_net) return 4;
+  return c.references == 1 ? 2 : 3;
+}
 
 }  // namespace
 
@@ -111,7 +116,7 @@ BasicDeepNeuronalFilter<T>::BasicDeepNeuronalFilter(const DnfConfig& config)
       signal_power_(config.power_time_constant),
       burst_power_(config.references, dsp::RunningPower(config.burst_time_constant)),
       burst_mean_(config.power_time_constant),
-      net_input_(config.taps * config.references, 0.0),
+      net_input_(config.taps * config.references + (config.feeds_net() ? 1 : 0), 0.0),
       linear_(config.linear_rate > 0.0 ? config.taps * config.references : 0, T(0)) {
   if (config_.zero_output_weights) {
     // A random output layer makes the untrained remover a random filter of
@@ -154,20 +159,30 @@ double BasicDeepNeuronalFilter<T>::filter(double signal, std::span<const double>
     T* input = net_input_.data() + k * config_.taps;
     for (std::size_t i = 0; i < config_.taps; ++i) input[i] = static_cast<T>(window[i] * in_scale);
   }
-  double y = static_cast<double>(net_.forward(net_input_)(0));
+  // The linear stage first: NLMS on the reference windows (the chain's
+  // NLMS column, exactly), learning from its own error; the net predicts
+  // what it leaves, seeing its prediction beside the windows (a static
+  // nonlinearity after a linear path, such as an electrode's compression,
+  // is then a function of one input).
   T input_energy = 0;
+  double linear_output = 0.0;
+  const std::size_t window_inputs = config_.taps * k_refs;
   if (!linear_.empty()) {
-    T linear_output = 0;
-    for (std::size_t k = 0; k < linear_.size(); ++k) {
-      linear_output += linear_[k] * net_input_[k];
+    T sum = 0;
+    for (std::size_t k = 0; k < window_inputs; ++k) {
+      sum += linear_[k] * net_input_[k];
       input_energy += net_input_[k] * net_input_[k];
     }
-    y += static_cast<double>(linear_output);
+    linear_output = static_cast<double>(sum);
+    if (config_.feeds_net()) net_input_[window_inputs] = static_cast<T>(linear_output);
   }
+  net_output_ = static_cast<double>(net_.forward(net_input_)(0));
+  const double y = linear_output + net_output_;
   // The untrained net's output is arbitrary: subtract it only once the
   // net learns, so that the warm-up passes the signal through unchanged.
   const bool learning = samples_ > config_.warmup && config_.learning_rate > 0.0;
   remover_ = learning ? y * out_scale : 0.0;
+  net_remover_ = learning ? net_output_ * out_scale : 0.0;
   const bool update = learning && learn && samples_ > frozen_until_;
   error_ = delayed_signal_ - remover_;
   if (!std::isfinite(y) || std::abs(y) > config_.divergence_bound || !std::isfinite(error_)) {
@@ -180,12 +195,13 @@ double BasicDeepNeuronalFilter<T>::filter(double signal, std::span<const double>
     const double net_error = config_.normalise ? (out_scale > 0.0 ? error_ / out_scale : 0.0) : error_;
     backprop(net_, net_error, config_.learning_rate * adaptation_weight_);
     if (!linear_.empty() && input_energy > T(0)) {
-      // NLMS: the step is a fraction of the error, whatever the input's size;
-      // the burst weight may raise it, but never past half of the error
-      // (NLMS is stable below 2, and the net learns from the same error).
-      const double fraction = std::min(0.5, config_.linear_rate * adaptation_weight_);
-      const T step = static_cast<T>(fraction * net_error) / input_energy;
-      for (std::size_t k = 0; k < linear_.size(); ++k) linear_[k] += step * net_input_[k];
+      // NLMS on the linear stage's own error: a fraction of it, whatever the
+      // input's size, and no burst weighting, so that it equals the NLMS
+      // baseline (tests/dnf: to rounding).
+      const double own = config_.normalise ? (out_scale > 0.0 ? (delayed_signal_ / out_scale) - linear_output : 0.0)
+                                           : delayed_signal_ - linear_output;
+      const T step = static_cast<T>(config_.linear_rate * own) / input_energy;
+      for (std::size_t k = 0; k < window_inputs; ++k) linear_[k] += step * net_input_[k];
     }
     // A cheap periodic scan catches weights that overflowed without (yet)
     // reaching the output.
@@ -223,7 +239,7 @@ void BasicDeepNeuronalFilter<T>::diverged() {
   ++divergences_;
   net_.reset_weights();
   std::fill(linear_.begin(), linear_.end(), T(0));
-  remover_ = 0.0;
+  remover_ = net_remover_ = 0.0;
   error_ = delayed_signal_;
 }
 
@@ -257,7 +273,7 @@ void BasicDeepNeuronalFilter<T>::archive(dsp::StateArchive& a) {
   burst_mean_.archive(a);
   a.values(std::span<T>(net_input_));
   a.values(std::span<T>(linear_));
-  for (double* x : {&adaptation_weight_, &remover_, &delayed_signal_, &error_}) a.value(*x);
+  for (double* x : {&adaptation_weight_, &remover_, &delayed_signal_, &error_, &net_output_, &net_remover_}) a.value(*x);
   for (std::size_t* n : {&samples_, &divergences_, &nonfinite_, &frozen_until_}) a.value(*n);
 }
 
@@ -277,7 +293,7 @@ template <class T>
 BasicDeepNeuronalFilter<T> BasicDeepNeuronalFilter<T>::load(std::istream& stream) {
   TextReader in(stream, "DNF file");
   // Version 1 had neither adaptation mode control nor the linear path; 3 has K references.
-  const int version = in.header("dnfkit-dnf", 1, 3);
+  const int version = in.header("dnfkit-dnf", 1, 4);
   DnfConfig c;
   for (const auto& field : dnf_fields()) {
     if (field.since > version) continue;  // a field the file predates keeps its default
@@ -294,6 +310,8 @@ BasicDeepNeuronalFilter<T> BasicDeepNeuronalFilter<T>::load(std::istream& stream
         break;
     }
   }
+  // Before version 4 the net did not see the linear path's prediction.
+  if (version < 4 && c.linear_rate > 0.0) c.linear_feeds_net = false;
   BasicDeepNeuronalFilter f(c);
   BasicNetwork<T> net = BasicNetwork<T>::load(stream);
   if (net.inputs() != f.net_.inputs() || net.size() != f.net_.size()) {

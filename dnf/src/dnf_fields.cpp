@@ -62,8 +62,11 @@ const DnfField fields[] = {
      DNFKIT_NUMBER(burst_time_constant)},
     {"burst_weight_max", "burst_weight_max", same, number, 1, "largest step weight of the burst weighting", 2,
      DNFKIT_NUMBER(burst_weight_max)},
-    {"linear_rate", "linear_rate", same, number, 0, "NLMS step of the linear path beside the net (0 = none)", 2,
+    {"linear_rate", "linear_rate", same, number, 0,
+     "NLMS step of the linear stage whose residual the net learns (default 0.05, the NLMS column's; 0 = none)", 2,
      DNFKIT_NUMBER(linear_rate)},
+    {"linear_feeds_net", "linear_feeds_net", same, boolean, 0, "the net also sees the linear stage's prediction", 4,
+     DNFKIT_BOOL(linear_feeds_net)},
 };
 #undef DNFKIT_COUNT
 #undef DNFKIT_NUMBER

@@ -167,6 +167,9 @@ CancellerConfig CancellerConfig::defaults_for(double fs) {
   c.dnf.power_time_constant = 10.0 * fs;
   c.dnf.burst_time_constant = fs;
   c.dnf.burst_exponent = 3.0;
+  // The linear stage at the NLMS column's step: the DNF starts from what
+  // NLMS gives and the net adds what it can (signal-preservation.md, attempt 11).
+  c.dnf.linear_rate = 0.05;
   c.guard.time_constant = 5.0 * fs;
   // A band-stop that does not fit below Nyquist has nothing to stop: the
   // amplifier's anti-alias filter has already removed the mains there.
@@ -211,6 +214,9 @@ NoiseCanceller::NoiseCanceller(const CancellerConfig& config, bool single_precis
     first += t->columns.size();
   }
   if (config_.prefilter.enabled) guard_.emplace(config_.guard, config_.fs, config_.prefilter.reference_highpass);
+  if (guard_ && config_.guard.baselines) {
+    baseline_guards_.assign(first - (kRemover + 1), *guard_);
+  }
   if (signal_prefilter_) signal_rest_ = dsp::sosfilt_zi(signal_prefilter_->sections());
   if (!reference_prefilters_.empty()) reference_rest_ = dsp::sosfilt_zi(reference_prefilters_.front().sections());
   memory_.resize(std::max(signal_rest_.size(), reference_rest_.size()));
@@ -252,6 +258,7 @@ void NoiseCanceller::archive(dsp::StateArchive& a) {
   for (auto& d : reference_delays_) d.archive(a);
   trigger_delay_.archive(a);
   if (guard_) guard_->archive(a);
+  for (auto& g : baseline_guards_) g.archive(a);
   a.value(last_signal_);
   a.values(std::span<double>(last_references_));
   a.value(restart_pending_);
@@ -321,6 +328,7 @@ void NoiseCanceller::restart() {
   trigger_delay_.reset();
   for (auto& b : baselines_) b->restart();
   if (guard_) guard_->reset();
+  for (auto& g : baseline_guards_) g.reset();
   restart_pending_ = true;
 }
 
@@ -352,6 +360,13 @@ std::span<const double> NoiseCanceller::step(double signal, std::span<const doub
                         .delayed_references = delayed_references_, .learn = learn};
   for (std::size_t b = 0; b < baselines_.size(); ++b) {
     baselines_[b]->process(instant, std::span<double>(row_).subspan(baseline_first_[b], baseline_types_[b]->columns.size()));
+  }
+  if (!baseline_guards_.empty()) {
+    const bool past_warmup = dnf_.samples() > config_.dnf.warmup;
+    for (std::size_t c = 0; c < baseline_guards_.size(); ++c) {
+      double& out = row_[kRemover + 1 + c];
+      out = baseline_guards_[c].apply(delayed, delayed - out, past_warmup, learn && past_warmup);
+    }
   }
   row_[trigger_index()] = trigger_delay_[delay()];
   row_[reference_index()] = delayed_references_[0];

@@ -44,7 +44,35 @@ SignalGuard::SignalGuard(const GuardConfig& config, double fs, double reference_
       signal_input_(config.time_constant),
       applied_cross_(config.time_constant),
       applied_power_(config.time_constant),
-      applied_(config.time_constant) {}
+      applied_(config.time_constant) {
+  if (!config_.bands || !config_.enabled) return;
+  // Octave edges from 2 Hz while a 2nd-order low-pass there is well below Nyquist.
+  for (double edge = 2.0; edge < 0.4 * fs; edge *= 2.0) band_edges_.push_back(edge);
+  for (const double edge : band_edges_) {
+    band_d_.emplace_back(dsp::butterworth_lowpass(2, fs, edge));
+    band_y_.emplace_back(dsp::butterworth_lowpass(2, fs, edge));
+  }
+  band_cross_.assign(band_edges_.size() + 1, dsp::RunningMean(config.time_constant));
+  band_power_.assign(band_edges_.size() + 1, dsp::RunningMean(config.time_constant));
+  band_gain_.assign(band_edges_.size() + 1, 1.0);
+}
+
+double SignalGuard::scaled_by_band(double d, double y) noexcept {
+  double scaled = 0.0, d_rest = d, y_rest = y;
+  for (std::size_t b = 0; b < band_gain_.size(); ++b) {
+    double d_band = d_rest, y_band = y_rest;
+    if (b < band_edges_.size()) {
+      d_band = band_d_[b].filter(d_rest);
+      y_band = band_y_[b].filter(y_rest);
+      d_rest -= d_band;
+      y_rest -= y_band;
+    }
+    scaled += band_gain_[b] * y_band;
+    const double cross = band_cross_[b].push(d_band * y_band), power = band_power_[b].push(y_band * y_band);
+    band_gain_[b] = power > 0.0 ? std::clamp(cross / power, 0.0, 1.0) : 1.0;
+  }
+  return scaled;
+}
 
 double SignalGuard::fraction_for(double snr_db) const noexcept {
   if (!config_.enabled) return 1.0;
@@ -57,11 +85,14 @@ double SignalGuard::apply(double d, double y, bool active, bool counted) noexcep
     applied_remover_ = y;
     return d - y;
   }
-  const double d_low = d_low_.filter(d), y_low = y_low_.filter(y);
   if (!active) {
+    (void)d_low_.filter(d);
+    (void)y_low_.filter(y);
     applied_remover_ = y;
     return d - y;
   }
+  if (!band_gain_.empty()) y = scaled_by_band(d, y);
+  const double d_low = d_low_.filter(d), y_low = y_low_.filter(y);
   const double d_high = d - d_low, y_high = y - y_low;
   noise_cross_.push(d_high * y_high);
   noise_remover_.push(y_high * y_high);
@@ -124,6 +155,11 @@ double SignalGuard::held_back_share() const noexcept {
 void SignalGuard::reset() noexcept {
   d_low_.reset();
   y_low_.reset();
+  for (auto& f : band_d_) f.reset();
+  for (auto& f : band_y_) f.reset();
+  for (auto& m : band_cross_) m.reset();
+  for (auto& m : band_power_) m.reset();
+  std::fill(band_gain_.begin(), band_gain_.end(), 1.0);
   for (auto* m : {&noise_cross_, &noise_remover_, &signal_input_, &applied_cross_, &applied_power_, &applied_}) m->reset();
   fraction_ = 0.0;
   applied_remover_ = 0.0;
@@ -132,6 +168,11 @@ void SignalGuard::reset() noexcept {
 void SignalGuard::archive(dsp::StateArchive& a) {
   d_low_.archive(a);
   y_low_.archive(a);
+  for (auto& f : band_d_) f.archive(a);
+  for (auto& f : band_y_) f.archive(a);
+  for (auto& m : band_cross_) m.archive(a);
+  for (auto& m : band_power_) m.archive(a);
+  a.values(std::span<double>(band_gain_));
   for (auto* m : {&noise_cross_, &noise_remover_, &signal_input_, &applied_cross_, &applied_power_, &applied_}) {
     m->archive(a);
   }

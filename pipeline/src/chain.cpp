@@ -43,6 +43,7 @@ CleanedRecording run_chain(dnf::NoiseCanceller& chain, std::span<const double> s
   const std::size_t trigger_index = chain.trigger_index();
   std::vector<double> refs(references.size());
   std::size_t next_gap = 0;
+  double net_power = 0.0, remover_power = 0.0;
   for (std::size_t i = 0; i < n; ++i) {
     while (next_gap < gaps.size() && gaps[next_gap].first + gaps[next_gap].count <= i) ++next_gap;
     const LinkGap* gap = next_gap < gaps.size() && gaps[next_gap].first <= i ? &gaps[next_gap] : nullptr;
@@ -55,6 +56,10 @@ CleanedRecording run_chain(dnf::NoiseCanceller& chain, std::span<const double> s
     for (std::size_t k = 0; k < refs.size(); ++k) refs[k] = references[k][i];
     const auto row = gap ? chain.bridge(trigger[i]) : chain.process(signal[i], refs, trigger[i]);
     for (std::size_t c = 0; c < columns.size(); ++c) out.channels[c + 1].push_back(row[c]);
+    if (const double y = chain.dnf().remover(); std::isfinite(y)) {
+      net_power += chain.dnf().net_remover() * chain.dnf().net_remover();
+      remover_power += y * y;
+    }
     // The trigger's level carries over from the last call: a pulse across
     // two chunks is one event.
     const double t = row[trigger_index];
@@ -70,6 +75,7 @@ CleanedRecording run_chain(dnf::NoiseCanceller& chain, std::span<const double> s
   r.divergences = chain.dnf().divergence_events();
   r.nonfinite = chain.dnf().nonfinite_events() + chain.nonfinite_events();
   r.guard = chain.guard();
+  r.net_share = remover_power > 0.0 ? std::sqrt(net_power / remover_power) : 0.0;
   return r;
 }
 

@@ -214,6 +214,7 @@ TEST(DnfFields, EveryFieldIsComparedSavedAndLoaded) {
   DnfConfig newer = base;
   newer.burst_exponent = 2.0;
   newer.linear_rate = 0.5;
+  newer.linear_feeds_net = false;  // a version-1 net sees the taps only
   std::stringstream v2;
   DeepNeuronalFilter(newer).save(v2);
   std::string v1;
@@ -221,7 +222,7 @@ TEST(DnfFields, EveryFieldIsComparedSavedAndLoaded) {
     const auto key = line.substr(0, line.find(' '));
     if (key == "dnfkit-dnf") line = "dnfkit-dnf 1";
     const bool since_2 = std::any_of(dnf_fields().begin(), dnf_fields().end(),
-                                     [&](const DnfField& f) { return f.since == 2 && f.name == key; });
+                                     [&](const DnfField& f) { return f.since >= 2 && f.name == key; });
     if (!since_2 && key != "linear") v1 += line + "\n";
   }
   std::stringstream old_file(v1);
@@ -229,6 +230,26 @@ TEST(DnfFields, EveryFieldIsComparedSavedAndLoaded) {
   EXPECT_EQ(old.config().burst_exponent, DnfConfig{}.burst_exponent);
   EXPECT_EQ(old.config().linear_rate, DnfConfig{}.linear_rate);
   EXPECT_EQ(old.config().taps, base.taps);
+}
+
+// Version 4: the linear stage and a net that sees its prediction (one input
+// more) save and load as they are; a version-3 file's net does not see it.
+TEST(DnfFile, LinearStageRoundTripsInVersionFour) {
+  DnfConfig c;
+  c.taps = 10;
+  c.linear_rate = 0.05;
+  DeepNeuronalFilter a(c);
+  for (int i = 0; i < 2000; ++i) a.filter(std::sin(0.3 * i) + 0.5 * std::cos(1.1 * i), std::cos(1.1 * i));
+  std::stringstream file;
+  a.save(file);
+  EXPECT_EQ(file.str().rfind("dnfkit-dnf 4\n", 0), 0u);
+  EXPECT_EQ(a.network().inputs(), 11u);
+  auto b = DeepNeuronalFilter::load(file);
+  EXPECT_EQ(b.config(), a.config());
+  EXPECT_EQ(b.linear_weights(), a.linear_weights());
+  std::stringstream again;
+  b.save(again);
+  EXPECT_EQ(again.str(), file.str());
 }
 
 // On a short simulated recording the DNF's output is closer to the clean

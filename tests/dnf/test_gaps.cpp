@@ -41,10 +41,11 @@ TEST(Gaps, BridgingOneSampleInFiftyKeepsTheOutputAndDoesNotLearn) {
     }
   }
   // A held sample is off by the signal's change over one sample, and the
-  // net's learning takes another path from there: the bridged run differs
-  // by about a fifth of the RMS (0.20 measured), keeps its size, and never
-  // restarts (a restart per gap gave 35 mV RMS on a real link).
-  EXPECT_LT(std::sqrt(error / power), 0.3);
+  // learning takes another path from there: the bridged run differs by
+  // about half the RMS (0.49 measured since the linear stage, NLMS at 0.05,
+  // learns beside the net; 0.20 with the net alone), keeps its size, and
+  // never restarts (a restart per gap gave 35 mV RMS on a real link).
+  EXPECT_LT(std::sqrt(error / power), 0.6);
   EXPECT_NEAR(std::sqrt(bridged_power / power), 1.0, 0.2);
 }
 

@@ -241,3 +241,134 @@ TEST(LinearPath, BurstWeightNeverMakesItUnstable) {
 }
 
 }  // namespace
+
+namespace {
+
+// Issue 34: the DNF's linear stage is the NLMS column: with the net kept
+// still (a rate of 1e-12 from zero output weights moves its output by
+// about that much) and no guard, the DNF column follows the NLMS column.
+// Not to rounding: the DNF scales a window by the reference's running RMS
+// at its newest sample, NLMS each sample by the RMS at its own time; with
+// a 10 s time constant over a 0.2 s window that differs by well under 1 %
+// once the running powers have settled (the last 60 s): measured 2.5 % of
+// the remover's RMS, bounded here at 5 %.
+TEST(LinearStage, EqualsTheNlmsColumn) {
+  const auto m = ring_at(0.0);
+  auto config = dnf::CancellerConfig::defaults_for(250.0);
+  config.guard.enabled = false;
+  config.dnf.learning_rate = 1e-12;
+  ASSERT_EQ(config.dnf.linear_rate, 0.05);  // the NLMS column's default step
+  dnf::NoiseCanceller chain(config);
+  const auto nlms = chain.index_of("nlms");
+  ASSERT_TRUE(nlms.has_value());
+  const std::size_t from = m.inner.size() - static_cast<std::size_t>(60 * 250.0);
+  double difference = 0, remover = 0;
+  for (std::size_t i = 0; i < m.inner.size(); ++i) {
+    const auto row = chain.process(m.inner[i], m.outer[i]);
+    if (i < from) continue;
+    difference += std::pow(row[dnf::NoiseCanceller::kDnf] - row[*nlms], 2);
+    remover += std::pow(row[0] - row[*nlms], 2);
+  }
+  EXPECT_LT(std::sqrt(difference / remover), 0.05);
+}
+
+// The net on the linear stage's residual adds what a linear filter cannot
+// predict: on the ring model's compressed inner path (tanh, knee 3 x the
+// noise's RMS outside bursts) the default chain beats its own NLMS column
+// by more than 1 dB (measured +2.7 dB on sim-rate's 250 Hz member;
+// docs/design/signal-preservation.md, attempt 11), and the net's part of the
+// remover is a real share of it.
+TEST(LinearStage, TheNetAddsTheNonlinearPart) {
+  const auto sim = datasets::simulate({.seconds = 120.0, .seed = 3, .crosstalk = 0.15, .nonlinear_knee = 3.0});
+  const auto config = dnf::CancellerConfig::defaults_for(sim.fs);
+  dnf::NoiseCanceller chain(config);
+  const auto nlms = chain.index_of("nlms");
+  ASSERT_TRUE(nlms.has_value());
+  std::vector<double> in, out, linear;
+  double net_power = 0, remover_power = 0;
+  for (std::size_t i = 0; i < sim.inner.size(); ++i) {
+    const auto row = chain.process(sim.inner[i], sim.outer[i]);
+    in.push_back(row[0]);
+    out.push_back(row[dnf::NoiseCanceller::kDnf]);
+    linear.push_back(row[*nlms]);
+    net_power += chain.dnf().net_remover() * chain.dnf().net_remover();
+    remover_power += chain.dnf().remover() * chain.dnf().remover();
+  }
+  const auto truth = dnf::clean_as_output(sim.clean, config);
+  const std::size_t from = out.size() - static_cast<std::size_t>(60 * sim.fs);
+  const double dnf_db = si_snr_db(out, truth, from), nlms_db = si_snr_db(linear, truth, from);
+  EXPECT_GT(dnf_db, nlms_db + 1.0) << "DNF " << dnf_db << " dB, NLMS " << nlms_db << " dB";
+  EXPECT_GT(std::sqrt(net_power / remover_power), 0.1);
+}
+
+// The guard's bands: a remover that is the noise in one band and junk of
+// its own in another is kept where it matches and shrunk where it is junk.
+// Not to nothing: the 2nd-order tree's bands overlap, and the part of the
+// junk that falls in a band dominated by the noise keeps that band's gain
+// near 1 (measured: 100 Hz junk +16 dB over the input without bands, +3
+// with them), which is why bands are off by default (attempt 11).
+TEST(GuardBands, ShrinkTheRemoversJunkAndKeepWhatMatches) {
+  const double fs = 250.0, pi = 3.14159265358979;
+  std::vector<double> d, y;
+  std::uint64_t state = 99;
+  const auto noise = [&] {
+    state = state * 6364136223846793005ULL + 1442695040888963407ULL;
+    return static_cast<double>(state >> 11) / 9007199254740992.0 - 0.5;
+  };
+  for (int i = 0; i < 60 * 250; ++i) {
+    const double t = i / fs, muscle = std::sin(2 * pi * 12 * t) + 0.3 * noise();
+    d.push_back(0.05 * std::sin(2 * pi * 2.5 * t) + muscle);
+    y.push_back(muscle + 0.8 * std::sin(2 * pi * 100 * t));  // the junk at 100 Hz is in no input
+  }
+  double junk_db[2] = {}, noise_db[2] = {};
+  for (const bool bands : {false, true}) {
+    // Noise at 12 Hz, junk at 100 Hz: three octaves apart, so that the
+    // bands' 2nd-order edges barely mix them; the reference high-pass at 8 Hz.
+    dnf::SignalGuard guard({.time_constant = 2.0 * fs, .bands = bands}, fs, 8.0);
+    std::vector<double> out;
+    for (std::size_t i = 0; i < d.size(); ++i) out.push_back(guard.apply(d[i], y[i], true, true));
+    const auto from = static_cast<std::size_t>(10 * fs);
+    const auto changes = dsp::octave_band_changes(std::span<const double>(d).subspan(from),
+                                                  std::span<const double>(out).subspan(from), fs);
+    double at_12 = 0, at_100 = 0;
+    for (const auto& b : changes) {
+      if (b.low <= 12 && b.high > 12) at_12 = b.change_db();
+      if (b.low <= 100 && b.high > 100) at_100 = b.change_db();
+    }
+    junk_db[bands] = at_100;
+    noise_db[bands] = at_12;
+    if (bands) {
+      EXPECT_EQ(guard.band_gains().size(), guard.band_edges().size() + 1);
+    }
+  }
+  EXPECT_GT(junk_db[0], 10.0);               // without bands the junk is in the output
+  EXPECT_LT(junk_db[1], junk_db[0] - 10.0);  // with them most of it is not
+  EXPECT_LT(noise_db[1], -10.0);             // and the noise is still removed
+}
+
+// Every baseline column through a guard of its own: on a quiet recording
+// (20 dB input SNR) the guarded NLMS column keeps within 0.5 dB of the
+// input, where the unguarded one loses more.
+TEST(GuardBaselines, KeepAQuietRecordingFromTheBaselinesToo) {
+  const auto m = ring_at(20.0);
+  double change[2] = {};
+  for (const bool guarded : {false, true}) {
+    auto config = dnf::CancellerConfig::defaults_for(250.0);
+    config.guard.baselines = guarded;
+    dnf::NoiseCanceller chain(config);
+    const auto nlms = *chain.index_of("nlms");
+    std::vector<double> in, out;
+    for (std::size_t i = 0; i < m.inner.size(); ++i) {
+      const auto row = chain.process(m.inner[i], m.outer[i]);
+      in.push_back(row[0]);
+      out.push_back(row[nlms]);
+    }
+    const auto truth = dnf::clean_as_output(m.clean, config);
+    const std::size_t from = out.size() - static_cast<std::size_t>(60 * 250.0);
+    change[guarded] = si_snr_db(out, truth, from) - si_snr_db(in, truth, from);
+  }
+  EXPECT_LT(change[0], -0.5) << "the unguarded NLMS column no longer harms this recording: pick a harder one";
+  EXPECT_GE(change[1], -0.5);
+}
+
+}  // namespace

@@ -1,9 +1,11 @@
 #include <gtest/gtest.h>
 
 #include <algorithm>
+#include <cstdint>
 #include <cmath>
 #include <numbers>
 
+#include "dnfkit/dsp/quality.hpp"
 #include "dnfkit/dsp/welch.hpp"
 #include "support/reference.hpp"
 
@@ -119,4 +121,40 @@ TEST(Welch, RejectsBadConfigAndInput) {
   } catch (const std::invalid_argument& e) {
     EXPECT_NE(std::string(e.what()).find("321"), std::string::npos) << e.what();
   }
+}
+
+// The whole-band rule's bands (issue 34): contiguous octaves from 1 Hz to
+// fs/2, each band's change the output's power over the input's.
+TEST(OctaveBands, CoverOneHertzToNyquistAndSeeAGain) {
+  for (const double fs : {250.0, 1000.0}) {
+    std::vector<double> in(static_cast<std::size_t>(60 * fs)), out(in.size());
+    std::uint64_t state = 7;
+    for (std::size_t i = 0; i < in.size(); ++i) {
+      state = state * 6364136223846793005ULL + 1442695040888963407ULL;
+      in[i] = static_cast<double>(state >> 11) / 9007199254740992.0 - 0.5;
+      out[i] = 2.0 * in[i];
+    }
+    const auto bands = dnfkit::dsp::octave_band_changes(in, out, fs);
+    ASSERT_FALSE(bands.empty());
+    EXPECT_EQ(bands.front().low, 1.0);
+    EXPECT_EQ(bands.back().high, fs / 2);
+    for (std::size_t b = 0; b < bands.size(); ++b) {
+      if (b > 0) {
+        EXPECT_EQ(bands[b].low, bands[b - 1].high);
+      }
+      // Doubling the amplitude is +6.02 dB in every band, to rounding.
+      EXPECT_NEAR(bands[b].change_db(), 20.0 * std::log10(2.0), 1e-9);
+    }
+    // A tone added at 0.3 fs lands in the band holding it, and that band is the worst.
+    for (std::size_t i = 0; i < out.size(); ++i) {
+      out[i] = in[i] + 0.5 * std::sin(2.0 * 3.14159265358979 * 0.3 * static_cast<double>(i));
+    }
+    const auto tone = dnfkit::dsp::octave_band_changes(in, out, fs);
+    const auto* worst = dnfkit::dsp::worst_band(tone);
+    ASSERT_NE(worst, nullptr);
+    EXPECT_LE(worst->low, 0.3 * fs);
+    EXPECT_GT(worst->high, 0.3 * fs);
+    EXPECT_GT(worst->change_db(), 3.0);
+  }
+  EXPECT_TRUE(dnfkit::dsp::octave_band_changes(std::vector<double>(100), std::vector<double>(100), 250.0).empty());
 }

@@ -172,7 +172,9 @@ else
   fail "sim --family: $out $(ls fam 2>&1)"
 fi
 out=$("$dnfkit" quality --families sim-type --part tuning --seconds 30 --cases cases.tsv 2>&1)
-if grep -q "targets (issue 23)" <<<"$out" && grep -q "the do-no-harm monitor against the truth" <<<"$out" \
+if grep -q "targets (issues 23 and 34)" <<<"$out" && grep -q "the do-no-harm monitor against the truth" <<<"$out" \
+  && grep -q "every member at least max(0, its best linear) - 1 dB" <<<"$out" && grep -q "no octave band of the DNF above" <<<"$out" \
+  && grep -q "net share, layer distances" <<<"$out" \
   && [ "$(tail -n +2 cases.tsv | wc -l)" -eq 4 ] && ! grep -q $'\treport\t' cases.tsv; then
   pass "quality --families scores one family's tuning part"
 else

@@ -19,7 +19,8 @@
 // about a third of their size; on this EMG the linear part keeps 0.85 of
 // the noise and the rest, about -16 dB, no linear filter of the ring can
 // predict).
-// s sets the level: the added inner noise has the recorded inner channel's
+// s sets the level (or noise_rms, the RMS of s * x before the compression,
+// in volts): the added inner noise has the recorded inner channel's
 // power in 1-40 Hz divided by 10^(input_snr_db / 10) (both measured after a
 // 2nd-order 1-40 Hz zero-phase Butterworth band-pass, mean removed).
 // 15 % of the recorded EEG leaks into the ring (the middle of the 10-20 %
@@ -60,6 +61,10 @@ struct EegEmgConfig {
   std::size_t ring_delay = 2;     ///< samples the ring's noise lags the inner's
   double ring_gain = 0.8;         ///< size of the ring's noise path
   double knee = 2.5;              ///< inner tanh compression knee, in RMS of its noise; 0 = linear
+  /// > 0: the level set as the inner noise's RMS in volts before the
+  /// compression (the EMG's size at the electrode, as a lab states it:
+  /// "40 uV of EMG") instead of by input_snr_db.
+  double noise_rms = 0.0;
   void validate() const;
 };
 

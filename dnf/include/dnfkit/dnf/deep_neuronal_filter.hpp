@@ -67,12 +67,19 @@ struct DnfConfig {
   double burst_exponent = 0.0;
   double burst_time_constant = 250.0;
   double burst_weight_max = 20.0;
-  /// A linear FIR path beside the net, on the same inputs and error, with
-  /// this NLMS step (0 = none). A deep net starting from zero output
-  /// weights learns a linear map slowly; the path gives the DNF the linear
-  /// canceller's speed, and the net learns what is left.
+  /// The linear stage (0 = none): an NLMS FIR of the reference windows
+  /// with this step, learning from its own error, so that it equals the
+  /// chain's NLMS column; the net then learns what the stage leaves (the
+  /// remover is the sum of the two). A canceller built this way starts from
+  /// the linear canceller's figure and the net adds the nonlinear part
+  /// (docs/design/signal-preservation.md, attempt 11).
   double linear_rate = 0.0;
+  /// With the linear stage: the net also sees the stage's prediction, so
+  /// that a static nonlinearity after a linear path (an electrode that
+  /// compresses strong bursts) is a function of one of its inputs.
+  bool linear_feeds_net = true;
 
+  [[nodiscard]] bool feeds_net() const noexcept { return linear_rate > 0.0 && linear_feeds_net; }
   /// Equal when they make the same filter: every field of dnf_fields()
   /// (dnf_fields.hpp) alike, an unset delay equal to taps / 2.
   bool operator==(const DnfConfig& o) const;
@@ -102,6 +109,9 @@ class BasicDeepNeuronalFilter {
   double filter(double signal, std::span<const double> references, bool learn);
 
   [[nodiscard]] double remover() const noexcept { return remover_; }
+  /// The net's part of the last remover, in the signal's units (the rest is
+  /// the linear stage's); 0 during the warm-up.
+  [[nodiscard]] double net_remover() const noexcept { return net_remover_; }
   [[nodiscard]] double delayed_signal() const noexcept { return delayed_signal_; }
   /// Equals the output: delayed signal minus remover.
   [[nodiscard]] double error() const noexcept { return error_; }
@@ -151,7 +161,7 @@ class BasicDeepNeuronalFilter {
   std::vector<T> net_input_;
   std::vector<T> linear_;
   double adaptation_weight_ = 1.0;
-  double remover_ = 0.0, delayed_signal_ = 0.0, error_ = 0.0;
+  double remover_ = 0.0, delayed_signal_ = 0.0, error_ = 0.0, net_output_ = 0.0, net_remover_ = 0.0;
   std::size_t samples_ = 0, divergences_ = 0, nonfinite_ = 0;
   std::size_t frozen_until_ = 0;  // no learning step up to this sample count (after a restart)
 };

@@ -131,6 +131,7 @@ class PrecisionAwareDnf {
     std::visit([&](auto& f) { f.archive(a); }, f_);
   }
   [[nodiscard]] double remover() const noexcept { return visit([](const auto& f) { return f.remover(); }); }
+  [[nodiscard]] double net_remover() const noexcept { return visit([](const auto& f) { return f.net_remover(); }); }
   [[nodiscard]] double delayed_signal() const noexcept { return visit([](const auto& f) { return f.delayed_signal(); }); }
   [[nodiscard]] double error() const noexcept { return visit([](const auto& f) { return f.error(); }); }
   [[nodiscard]] std::size_t delay() const noexcept { return visit([](const auto& f) { return f.delay(); }); }
@@ -245,6 +246,7 @@ class NoiseCanceller {
   std::vector<dsp::DelayLine<double>> reference_delays_;  // each pre-filtered reference, to D samples
   dsp::DelayLine<double> trigger_delay_;
   std::optional<SignalGuard> guard_;
+  std::vector<SignalGuard> baseline_guards_;  // one per baseline column, with guard.baselines
   std::vector<double> row_, filtered_, delayed_references_;
   // Gap handling: the last valid raw inputs (held by bridge()), the
   // pre-filters' rest state for a unit input (scipy's sosfilt_zi), and

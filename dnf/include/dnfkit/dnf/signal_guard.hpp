@@ -30,6 +30,17 @@
 // remover is ready when the noise returns. Off (`enabled` false), a = 1 and
 // the guard only watches.
 //
+// The bands. Before the gate, the remover is split into octave bands
+// (a complementary tree of 2nd-order low-passes at 2, 4, 8, ... Hz: the
+// bands add up to the remover exactly) and each band is scaled by its
+// least-squares gain on the delayed input, <d_b y_b> / <y_b^2>, clipped to
+// [0, 1] (running averages over `time_constant`). That gain is the scale
+// that leaves the least output power in the band, and any scale in [0, g]
+// leaves less than the input had: a band where the remover is the
+// canceller's own junk (misadjustment, a net's artefacts above the noise's
+// band) is shrunk instead of added (the benchmark notes' whole-band rule).
+// Where the remover matches the noise, g is about 1 and nothing changes.
+//
 // The monitor. What the applied remover takes out of the signal band beyond
 // the noise there, 2 <d_L (a y_L)> - <(a y_L)^2> - N, and what it puts in
 // beyond it, <(a y_L)^2> - N, both against the signal S: a loss of more
@@ -39,6 +50,7 @@
 
 #include <cstddef>
 #include <string>
+#include <vector>
 
 #include "dnfkit/dsp/biquad.hpp"
 #include "dnfkit/dsp/running_power.hpp"
@@ -51,6 +63,14 @@ struct GuardConfig {
   double noisy_db = 5.0;     ///< signal-band SNR at or below which the whole remover is applied
   double quiet_db = 11.0;    ///< at or above which none of it is
   double time_constant = 1250.0;  ///< samples of the running averages
+  /// Scale the remover per octave band (above). Off by default: on the
+  /// families it cost 0.1-0.6 dB and no family broke the whole-band rule
+  /// without it (docs/design/signal-preservation.md, attempt 11).
+  bool bands = false;
+  /// Each baseline column through a guard of its own (its remover: the
+  /// delayed input minus its output). Off by default: the baselines are
+  /// the references a canceller is judged against, as published.
+  bool baselines = false;
   bool operator==(const GuardConfig&) const = default;
   void validate() const;
 };
@@ -86,6 +106,11 @@ class SignalGuard {
   [[nodiscard]] std::size_t counted() const noexcept { return counted_; }
   [[nodiscard]] double held_back_share() const noexcept;
   [[nodiscard]] double reference_highpass() const noexcept { return reference_highpass_; }
+  /// The octave bands' current least-squares gains, lowest band first
+  /// (empty without bands), and their upper edges in Hz (the last band
+  /// runs to fs/2).
+  [[nodiscard]] const std::vector<double>& band_gains() const noexcept { return band_gain_; }
+  [[nodiscard]] const std::vector<double>& band_edges() const noexcept { return band_edges_; }
   [[nodiscard]] const GuardConfig& config() const noexcept { return config_; }
   /// Filters and averages from rest (a restart after a gap); the run's totals stay.
   void reset() noexcept;
@@ -102,6 +127,8 @@ class SignalGuard {
   };
   [[nodiscard]] GuardReading reading(const Moments& m) const noexcept;
   [[nodiscard]] double fraction_for(double snr_db) const noexcept;
+  /// The remover with each band scaled by its gain so far (then updated).
+  double scaled_by_band(double d, double y) noexcept;
 
   GuardConfig config_;
   double reference_highpass_;
@@ -109,6 +136,11 @@ class SignalGuard {
   dsp::RunningMean noise_cross_, noise_remover_, signal_input_, applied_cross_, applied_power_, applied_;
   Moments total_;  // sums over the counted samples
   std::size_t counted_ = 0, held_ = 0;
+  // The bands: one low-pass per edge for d and for y, each band's <d y> and <y^2>.
+  std::vector<double> band_edges_;
+  std::vector<dsp::BiquadCascade<double>> band_d_, band_y_;
+  std::vector<dsp::RunningMean> band_cross_, band_power_;
+  std::vector<double> band_gain_;
   double fraction_ = 0.0;  // for the next sample: from the averages so far
   double applied_remover_ = 0.0;
 };

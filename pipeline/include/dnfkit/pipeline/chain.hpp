@@ -37,6 +37,10 @@ struct CleanedRecording {
   std::vector<double> distance_times;          ///< s, 10 per second
   std::vector<std::vector<double>> distances;  ///< [layer][time]
   std::size_t delay = 0, divergences = 0, nonfinite = 0;
+  /// The net's part of the DNF's remover (before the guard): RMS of the
+  /// net's output over RMS of the whole remover (the rest is the linear
+  /// stage's), over this run.
+  double net_share = 0;
   /// The do-no-harm guard after the run (none without a pre-filter).
   std::optional<dnf::SignalGuard> guard;
 };
