@@ -139,7 +139,7 @@ void read_channel_settings(const toml::table& root, const pipeline::TomlReader& 
 
 void read_config_file(CleanOptions& o) {
   if (o.config_file.empty()) {
-    if (!o.channel.empty()) throw std::runtime_error("--channel names a [[channel]] of a --config file");
+    if (!o.channel.empty()) throw CLI::ValidationError("--channel", "names a [[channel]] of a --config file: give --config");
     return;
   }
   const auto root = pipeline::TomlReader::parse_file(o.config_file);
@@ -551,12 +551,12 @@ std::string clean_channels(const CleanOptions& o, const fs::path& input, const f
 int run_clean(CleanOptions& o) {
   read_config_file(o);
   if (o.inputs.size() > 1 && o.output_dir.empty()) {
-    throw std::runtime_error("several inputs need -O OUTDIR (one output per input)");
+    throw CLI::ValidationError("several inputs need -O OUTDIR (one output per input)");
   }
-  if (o.output.empty() == o.output_dir.empty()) throw std::runtime_error("give exactly one of -o OUTPUT and -O OUTDIR");
+  if (o.output.empty() == o.output_dir.empty()) throw CLI::ValidationError("give exactly one of -o OUTPUT and -O OUTDIR");
   const bool all_channels = !o.channels.empty();
   if (all_channels && !o.weight_distances.empty()) {
-    throw std::runtime_error("--weight-distances names one file: use it with --channel LABEL");
+    throw CLI::ValidationError("--weight-distances", "names one file: use it with --channel LABEL");
   }
   if (!o.output.empty()) {
     const auto summary = all_channels ? clean_channels(o, o.inputs.front(), o.output, false)
@@ -566,15 +566,15 @@ int run_clean(CleanOptions& o) {
   }
   if (!fs::is_directory(o.output_dir)) throw std::runtime_error(o.output_dir + ": not a folder");
   if (!o.weight_distances.empty() || (!o.save_chain.empty() && !(all_channels && o.inputs.size() == 1))) {
-    throw std::runtime_error("--weight-distances and --save-chain name one file: use them with -o, one input at a time");
+    throw CLI::ValidationError("--weight-distances and --save-chain name one file: use them with -o, one input at a time");
   }
   // One output per input name: two inputs with the same stem would overwrite each other.
   std::vector<std::string> stems;
   for (const auto& in : o.inputs) stems.push_back(fs::path(in).stem().string());
   std::sort(stems.begin(), stems.end());
   if (const auto dup = std::adjacent_find(stems.begin(), stems.end()); dup != stems.end()) {
-    throw std::runtime_error("two inputs are named '" + *dup + "': their outputs in " + o.output_dir +
-                             " would overwrite each other");
+    throw CLI::ValidationError("two inputs are named '" + *dup + "': their outputs in " + o.output_dir +
+                               " would overwrite each other");
   }
   std::atomic<std::size_t> next{0};
   std::mutex lock;
@@ -732,6 +732,16 @@ Action add_clean_command(CLI::App& app) {
                   "Start from a saved chain; its settings apply, and any setting given must agree")
       ->check(CLI::ExistingFile);
   cmd->add_flag("-q,--quiet", o->quiet, "No progress bar");
+  // CLI11 reads an empty value as 0 (--delay "" as --delay 0), and a
+  // negative one for a whole number modulo 2^64 (--warmup -1 as 2^64 - 1).
+  const CLI::Validator not_empty([](std::string& v) { return v.empty() ? std::string("an empty value") : std::string(); }, "");
+  const CLI::Validator not_negative(
+      [](std::string& v) { return v.starts_with('-') ? v + ": expected a whole number >= 0" : std::string(); }, "");
+  for (auto* option : cmd->get_options()) {
+    if (option->get_type_size() == 0) continue;  // a flag
+    option->check(not_empty);
+    if (option->get_type_name().starts_with("UINT")) option->check(not_negative);
+  }
   return [o] { return run_clean(*o); };
 }
 

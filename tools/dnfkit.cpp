@@ -1,5 +1,6 @@
 // dnfkit: command-line front end. Parses arguments, runs one sub-command,
-// and turns library errors into a message and a non-zero exit.
+// and turns errors into a message "dnfkit: error: ..." and an exit code: 2
+// for bad usage (a flag, its value), 1 for everything else (bad data).
 
 #include <exception>
 #include <iostream>
@@ -8,9 +9,17 @@
 #include "commands.hpp"
 #include "dnfkit/dnf/kernels.hpp"
 
+namespace {
+
+constexpr int kUsageError = 2;
+
+}  // namespace
+
 int main(int argc, char** argv) {
   CLI::App app{"dnfkit: streaming noise cancellation for EEG (Deep Neuronal Filter, LMS, Laplace)"};
   app.require_subcommand(1);
+  // Set before the sub-commands are added: they copy it.
+  app.failure_message([](const CLI::App* a, const CLI::Error& e) { return "dnfkit: error: " + CLI::FailureMessage::simple(a, e); });
   std::vector<std::pair<CLI::App*, dnfkit::tools::Action>> commands;
   const auto register_command = [&](auto add) {
     const auto before = app.get_subcommands({}).size();
@@ -33,13 +42,21 @@ int main(int argc, char** argv) {
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {
-    return app.exit(e);
+    const int code = app.exit(e);  // 0: --help, --list-keys
+    return code == 0 ? 0 : kUsageError;
+  } catch (const std::exception& e) {
+    // A flag's own check (a chain setting's schema) throws as it is parsed.
+    std::cerr << "dnfkit: error: " << e.what() << '\n';
+    return kUsageError;
   }
   try {
     (void)dnfkit::dnf::kernels::active_isa();  // a bad DNFKIT_ISA is an error before any work
     for (auto& [sub, action] : commands) {
       if (sub->parsed()) return action();
     }
+  } catch (const CLI::Error& e) {  // bad usage a command finds after parsing
+    std::cerr << "dnfkit: error: " << e.what() << '\n';
+    return kUsageError;
   } catch (const std::exception& e) {
     std::cerr << "dnfkit: error: " << e.what() << '\n';
     return 1;

@@ -1,0 +1,54 @@
+#!/usr/bin/env bash
+# Issue 35's first hour with `dnfkit clean`, as a new user met it: each
+# numbered part below is one thing met, checked as the command, the file
+# and the message.
+# usage: first_hour_cli.sh DNFKIT VERSION
+set -u
+dnfkit=$1 version=$2
+work=$(mktemp -d)
+trap 'rm -rf "$work"' EXIT
+failures=0
+pass() { echo "ok: $*"; }
+fail() { echo "FAIL: $*"; failures=$((failures + 1)); }
+# run ARGS...: the exit status into $rc, stdout into $out, stderr into $err.
+run() {
+  "$dnfkit" "$@" >out.txt 2>err.txt
+  rc=$?
+  out=$(cat out.txt) err=$(cat err.txt)
+}
+# Only printable ASCII, tabs and line ends: no byte of a binary file.
+plain_text() { [ "$(LC_ALL=C tr -d '\11\12\15\40-\176' < "$1" | wc -c)" -eq 0 ]; }
+
+cd "$work"
+"$dnfkit" sim -o sim.tsv --seconds 10 >/dev/null || fail "sim"
+
+# 1. A setting's own check as the flag is parsed: a message, exit 2.
+for bad in "--taps 0|--taps: dnf.taps: expected a whole number >= 1, got 0" \
+           "--layers 0|--layers: dnf.layers: expected a whole number >= 1, got 0" \
+           "--activation relux|--activation: dnf.activation: expected one of" \
+           "--prefilter-order 0|--prefilter-order: prefilter.order: expected a whole number >= 1, got 0"; do
+  flag=${bad%%|*} message=${bad#*|}
+  # shellcheck disable=SC2086
+  run clean sim.tsv -o x.tsv --fs 250 -q $flag
+  [ "$rc" -eq 2 ] && [[ $err == "dnfkit: error: $message"* ]] && ! grep -q "terminate called" err.txt \
+    && pass "$flag: exit 2, '$message'" || fail "$flag: exit $rc: $err"
+done
+run clean sim.tsv -o x.tsv --fs 250 -q --warmup -1
+[ "$rc" -eq 2 ] && grep -q -- "--warmup: -1: expected a whole number >= 0" err.txt \
+  && pass "--warmup -1 refused, not read as 2^64 - 1" || fail "--warmup -1: exit $rc: $out $err"
+run clean sim.tsv -o x.tsv --fs 250 -q --delay ""
+[ "$rc" -eq 2 ] && grep -q -- "--delay: an empty value" err.txt \
+  && pass "--delay '' refused, not read as 0" || fail "--delay '': exit $rc: $out $err"
+run clean sim.tsv --fs 250 -q
+[ "$rc" -eq 2 ] && grep -q "dnfkit: error: give exactly one of -o OUTPUT and -O OUTDIR" err.txt \
+  && pass "no output: exit 2" || fail "no output: exit $rc: $err"
+run clean sim.tsv -o x.tsv -O dir --fs 250
+[ "$rc" -eq 2 ] && grep -q "dnfkit: error: give exactly one of -o OUTPUT and -O OUTDIR" err.txt \
+  && pass "-o and -O: exit 2" || fail "-o and -O: exit $rc: $err"
+{ head -50 sim.tsv; printf '49\t1e-5\tabc\t0\t0\t0\n'; tail -n +52 sim.tsv; } > bad.tsv
+run clean bad.tsv -o x.tsv --fs 250 -q
+[ "$rc" -eq 1 ] && grep -q "dnfkit: error: bad.tsv:51: column 3: 'abc' is not a number" err.txt \
+  && pass "bad data stays exit 1" || fail "bad data: exit $rc: $err"
+
+echo "$failures failure(s)"
+[ "$failures" -eq 0 ]
