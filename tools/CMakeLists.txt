@@ -7,6 +7,8 @@ add_executable(dnfkit dnfkit.cpp analysis.cpp clean.cpp demo.cpp lsl.cpp p300.cp
 pkg_check_modules(PLPLOT REQUIRED IMPORTED_TARGET plplot)
 target_link_libraries(dnfkit PRIVATE dnfkit::pipeline dnfkit::datasets dnfkit::closed_loop CLI11::CLI11 nlohmann_json::nlohmann_json PkgConfig::PLPLOT
                                      Threads::Threads dnfkit_build_flags)
+# `dnfkit --version`: the project's version (only dnfkit.cpp needs it).
+set_source_files_properties(dnfkit.cpp PROPERTIES COMPILE_DEFINITIONS "DNFKIT_VERSION=\"${PROJECT_VERSION}\"")
 add_executable(attys-emulator attys_emulator.cpp)
 target_link_libraries(attys-emulator PRIVATE dnfkit::io dnfkit::datasets CLI11::CLI11 Threads::Threads dnfkit_build_flags)
 install(TARGETS dnfkit attys-emulator RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})

@@ -18,6 +18,7 @@ constexpr int kUsageError = 2;
 int main(int argc, char** argv) {
   CLI::App app{"dnfkit: streaming noise cancellation for EEG (Deep Neuronal Filter, LMS, Laplace)"};
   app.require_subcommand(1);
+  app.set_version_flag("--version", "dnfkit " DNFKIT_VERSION);
   // Set before the sub-commands are added: they copy it.
   app.failure_message([](const CLI::App* a, const CLI::Error& e) { return "dnfkit: error: " + CLI::FailureMessage::simple(a, e); });
   std::vector<std::pair<CLI::App*, dnfkit::tools::Action>> commands;
@@ -42,7 +43,7 @@ int main(int argc, char** argv) {
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {
-    const int code = app.exit(e);  // 0: --help, --list-keys
+    const int code = app.exit(e);  // 0: --help, --version, --list-keys
     return code == 0 ? 0 : kUsageError;
   } catch (const std::exception& e) {
     // A flag's own check (a chain setting's schema) throws as it is parsed.

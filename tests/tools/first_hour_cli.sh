@@ -50,5 +50,9 @@ run clean bad.tsv -o x.tsv --fs 250 -q
 [ "$rc" -eq 1 ] && grep -q "dnfkit: error: bad.tsv:51: column 3: 'abc' is not a number" err.txt \
   && pass "bad data stays exit 1" || fail "bad data: exit $rc: $err"
 
+# 2. --version: the project's version.
+run --version
+[ "$rc" -eq 0 ] && [ "$out" = "dnfkit $version" ] && pass "--version: $out" || fail "--version: exit $rc: $out $err"
+
 echo "$failures failure(s)"
 [ "$failures" -eq 0 ]
