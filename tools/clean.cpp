@@ -564,7 +564,9 @@ int run_clean(CleanOptions& o) {
     std::printf("%s\n", summary.c_str());
     return 0;
   }
-  if (!fs::is_directory(o.output_dir)) throw std::runtime_error(o.output_dir + ": not a folder");
+  if (fs::exists(o.output_dir) && !fs::is_directory(o.output_dir)) {
+    throw CLI::ValidationError("--output-dir", o.output_dir + ": exists and is not a folder");
+  }
   if (!o.weight_distances.empty() || (!o.save_chain.empty() && !(all_channels && o.inputs.size() == 1))) {
     throw CLI::ValidationError("--weight-distances and --save-chain name one file: use them with -o, one input at a time");
   }
@@ -576,6 +578,7 @@ int run_clean(CleanOptions& o) {
     throw CLI::ValidationError("two inputs are named '" + *dup + "': their outputs in " + o.output_dir +
                                " would overwrite each other");
   }
+  fs::create_directories(o.output_dir);
   std::atomic<std::size_t> next{0};
   std::mutex lock;
   std::vector<std::string> failures;
@@ -674,7 +677,7 @@ Action add_clean_command(CLI::App& app) {
   auto* cmd = app.add_subcommand("clean", "Clean recordings with the Deep Neuronal Filter (and the registered baselines)");
   cmd->add_option("inputs", o->inputs, "Recordings: TSV/CSV text, WAV/FLAC, EDF/BDF")->required()->check(CLI::ExistingFile);
   cmd->add_option("-o,--output", o->output, "Output file (.tsv, .edf, .bdf, .wav, .flac)");
-  cmd->add_option("-O,--output-dir", o->output_dir, "Output folder for several inputs");
+  cmd->add_option("-O,--output-dir", o->output_dir, "Output folder for several inputs (created if missing)");
   cmd->add_option("--format", o->output_format, "Output extension with -O")->check(CLI::IsMember({"tsv", "edf", "bdf", "wav", "flac"}));
   cmd->add_option("-j,--jobs", o->jobs, "Files cleaned at once with -O")->check(CLI::Range(1u, 256u));
   cmd->add_option("--config", o->config_file,

@@ -54,5 +54,13 @@ run clean bad.tsv -o x.tsv --fs 250 -q
 run --version
 [ "$rc" -eq 0 ] && [ "$out" = "dnfkit $version" ] && pass "--version: $out" || fail "--version: exit $rc: $out $err"
 
+# 3. -O creates a missing folder (and its parents); a file there is refused.
+run clean sim.tsv -O cleaned/today --fs 250 -q
+[ "$rc" -eq 0 ] && [ -s cleaned/today/sim.tsv ] && pass "-O creates cleaned/today" || fail "-O missing folder: exit $rc: $err"
+touch afile
+run clean sim.tsv -O afile --fs 250 -q
+[ "$rc" -eq 2 ] && grep -q -- "--output-dir: afile: exists and is not a folder" err.txt && [ -f afile ] && [ ! -s afile ] \
+  && pass "-O on a file: exit 2, named" || fail "-O on a file: exit $rc: $err"
+
 echo "$failures failure(s)"
 [ "$failures" -eq 0 ]
