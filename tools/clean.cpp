@@ -611,10 +611,10 @@ int run_clean(CleanOptions& o) {
 
 // A flag that sets one chain setting; its help text is the schema's.
 template <class T>
-void add_setting_option(CLI::App* cmd, const std::shared_ptr<CleanOptions>& o, const std::string& names,
-                        const std::string& key) {
+CLI::Option* add_setting_option(CLI::App* cmd, const std::shared_ptr<CleanOptions>& o, const std::string& names,
+                                const std::string& key) {
   const std::string flag = names.substr(names.rfind(',') + 1);
-  cmd->add_option_function<T>(
+  return cmd->add_option_function<T>(
       names, [o, key, flag](const T& v) { o->settings.set(key, pipeline::SettingValue(v), flag); },
       std::string(pipeline::chain_setting(key).help) + " [" + std::string(key) + "]");
 }
@@ -716,7 +716,8 @@ Action add_clean_command(CLI::App& app) {
   add_setting_option<double>(cmd, o, "--input-gain", "dnf.input_gain");
   add_setting_option<double>(cmd, o, "--divergence-bound", "dnf.divergence_bound");
   add_setting_option<std::uint64_t>(cmd, o, "--prefilter-order", "prefilter.order");
-  add_setting_option<double>(cmd, o, "--mains", "prefilter.mains");
+  // The docs' three values (the library takes any band-stop below fs/2).
+  add_setting_option<double>(cmd, o, "--mains", "prefilter.mains")->check(CLI::IsMember({0.0, 50.0, 60.0}));
   add_setting_option<double>(cmd, o, "--signal-highpass", "prefilter.signal_highpass");
   add_setting_option<double>(cmd, o, "--reference-highpass", "prefilter.reference_highpass");
   add_setting_option<double>(cmd, o, "--mains-width", "prefilter.mains_width");

@@ -62,5 +62,12 @@ run clean sim.tsv -O afile --fs 250 -q
 [ "$rc" -eq 2 ] && grep -q -- "--output-dir: afile: exists and is not a folder" err.txt && [ -f afile ] && [ ! -s afile ] \
   && pass "-O on a file: exit 2, named" || fail "-O on a file: exit $rc: $err"
 
+# 4. --mains: the docs' 50, 60 or 0.
+run clean sim.tsv -o x.tsv --fs 250 -q --mains 55
+[ "$rc" -eq 2 ] && grep -q -- "--mains: 55 not in {0,50,60}" err.txt && pass "--mains 55 refused" || fail "--mains 55: exit $rc: $err"
+ok=1
+for hz in 0 50 60 60.0; do run clean sim.tsv -o x.tsv --fs 250 -q --mains $hz; [ "$rc" -eq 0 ] || ok=0; done
+[ $ok = 1 ] && pass "--mains 0, 50, 60 accepted" || fail "--mains accepted values: $err"
+
 echo "$failures failure(s)"
 [ "$failures" -eq 0 ]
