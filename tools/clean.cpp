@@ -290,14 +290,27 @@ std::string channel_summary(const std::string& what, const pipeline::Chain& chai
   const double before = before_estimate.get();
   const std::string harm =
       cleaned.guard ? " " + dnf::guard_summary(*cleaned.guard) : " Do-no-harm guard: none (it needs the pre-filter).";
+  char band[300];
+  if (std::isfinite(before) && std::isfinite(after) && before > 0) {
+    std::snprintf(band, sizeof band, "Noise-band (5-%g Hz) power after the warm-up: %.3e before, %.3e after the DNF (%+.1f dB)",
+                  std::min(125.0, fs / 2), before, after, 10 * std::log10(after / before));
+  } else if (n <= skip) {
+    // The estimates need a second of samples after the warm-up (dsp::noise_band_power).
+    std::snprintf(band, sizeof band, "Noise band not scored: the recording ends before the warm-up does (%.1f s)",
+                  static_cast<double>(config.dnf.warmup) / fs);
+  } else if (std::isfinite(before) && std::isfinite(after)) {
+    std::snprintf(band, sizeof band, "Noise band not scored: the signal has no power in it after the warm-up");
+  } else {
+    std::snprintf(band, sizeof band, "Noise band not scored: less than 1 s of finite samples after the warm-up (%.1f s)",
+                  static_cast<double>(skip) / fs);
+  }
   char text[2000];
   std::snprintf(text, sizeof text,
-                "%s: %zu samples (%.1f s at %g Hz), DNF %zu taps, %zu layers, delay %zu samples%s%s. "
-                "Noise-band (5-%g Hz) power after the warm-up: %.3e before, %.3e after the DNF (%+.1f dB). "
+                "%s: %zu samples (%.1f s at %g Hz), DNF %zu taps, %zu layers, delay %zu samples%s%s. %s. "
                 "Divergence events %zu, non-finite samples %zu.%s",
                 what.c_str(), n, static_cast<double>(n) / fs, fs, config.dnf.taps, config.dnf.layers, cleaned.delay,
-                loaded_from.empty() ? "" : ", settings and weights from ", loaded_from.c_str(), std::min(125.0, fs / 2),
-                before, after, 10 * std::log10(after / before), cleaned.divergences, cleaned.nonfinite, harm.c_str());
+                loaded_from.empty() ? "" : ", settings and weights from ", loaded_from.c_str(), band,
+                cleaned.divergences, cleaned.nonfinite, harm.c_str());
   return text;
 }
 

@@ -69,5 +69,20 @@ ok=1
 for hz in 0 50 60 60.0; do run clean sim.tsv -o x.tsv --fs 250 -q --mains $hz; [ "$rc" -eq 0 ] || ok=0; done
 [ $ok = 1 ] && pass "--mains 0, 50, 60 accepted" || fail "--mains accepted values: $err"
 
+# 5. Too short to score after the warm-up: said in words, never nan.
+"$dnfkit" sim -o short.tsv --seconds 4 >/dev/null
+for case in "short.tsv|" "sim.tsv|--warmup 999999"; do
+  file=${case%%|*} extra=${case#*|}
+  # shellcheck disable=SC2086
+  run clean "$file" -o x.tsv --fs 250 -q $extra
+  [ "$rc" -eq 0 ] && grep -q "Noise band not scored: the recording ends before the warm-up does (" out.txt \
+    && ! grep -qiw nan out.txt && pass "$file $extra: not scored, in words" || fail "$file $extra: exit $rc: $out $err"
+done
+run clean sim.tsv -o x.tsv --fs 250 -q --warmup 999999
+grep -q "before the warm-up does (4000.0 s)" out.txt && pass "the warm-up's length given" || fail "warm-up length: $out"
+run clean sim.tsv -o x.tsv --fs 250 -q --warmup 2400
+[ "$rc" -eq 0 ] && grep -q "Noise band not scored: less than 1 s of finite samples after the warm-up (9.6 s)" out.txt \
+  && ! grep -qiw nan out.txt && pass "0.4 s after the warm-up: not scored" || fail "0.4 s after the warm-up: $out"
+
 echo "$failures failure(s)"
 [ "$failures" -eq 0 ]
