@@ -440,6 +440,8 @@ std::string clean_one(const CleanOptions& o, const fs::path& input, const fs::pa
   InputBlocks blocks(input, o.fs);
   io::Recording block, next;
   if (!blocks.read(block)) throw std::runtime_error(input.string() + ": no data rows");
+  // load_recording checks a table read whole; one read as it streams, here by its first block.
+  if (blocks.streamed()) check_time_column_rate(input, blocks.fs(), time_column_rate(block));
   const auto cols = columns_for(o, input, block);
   // A dnfkitd recording: its gaps are bridged or restart the chain as they
   // did live (only recordings read whole carry them: text tables have no

@@ -84,5 +84,25 @@ run clean sim.tsv -o x.tsv --fs 250 -q --warmup 2400
 [ "$rc" -eq 0 ] && grep -q "Noise band not scored: less than 1 s of finite samples after the warm-up (9.6 s)" out.txt \
   && ! grep -qiw nan out.txt && pass "0.4 s after the warm-up: not scored" || fail "0.4 s after the warm-up: $out"
 
+# 6. --fs against a table's time column (250 Hz): refused beyond 1 %, named.
+"$dnfkit" clean sim.tsv -o c.tsv --fs 250 -q >/dev/null || fail "clean to c.tsv"
+run clean c.tsv -o y.tsv --fs 500 --signal-column 2 --reference-column 9 -q
+[ "$rc" -eq 1 ] && grep -q "dnfkit: error: c.tsv: --fs 500 contradicts its time column's 250 Hz" err.txt && [ ! -e y.tsv ] \
+  && pass "--fs 500 on a 250 Hz time column refused" || fail "--fs 500: exit $rc: $err"
+run psd c.tsv --fs 500 --column dnf -o p.tsv
+[ "$rc" -eq 1 ] && grep -q "c.tsv: --fs 500 contradicts its time column's 250 Hz" err.txt \
+  && pass "psd --fs 500 refused too (a table read whole)" || fail "psd --fs 500: exit $rc: $err"
+ok=1
+for rate in 250 251 248; do
+  run clean c.tsv -o y.tsv --fs $rate --signal-column 2 --reference-column 9 -q; [ "$rc" -eq 0 ] || ok=0
+done
+[ $ok = 1 ] && pass "--fs within 1 % of the time column accepted" || fail "--fs within 1 %: $err"
+# A time column far longer than one block read as it streams (32768 rows).
+"$dnfkit" sim -o long.tsv --seconds 140 --fs 512 --seed 6 >/dev/null \
+  && "$dnfkit" clean long.tsv -o timed.tsv --fs 512 --baselines none --taps 20 -q >/dev/null || fail "long recording"
+run clean timed.tsv -o y.tsv --fs 256 --signal-column 2 --reference-column 6 --baselines none --taps 20 -q
+[ "$rc" -eq 1 ] && grep -q "timed.tsv: --fs 256 contradicts its time column's 512 Hz" err.txt \
+  && pass "a long table's time column against --fs" || fail "long table --fs 256: exit $rc: $err"
+
 echo "$failures failure(s)"
 [ "$failures" -eq 0 ]
