@@ -5,6 +5,7 @@
 
 #include <algorithm>
 #include <atomic>
+#include <cctype>
 #include <chrono>
 #include <cmath>
 #include <cstdio>
@@ -624,6 +625,29 @@ int run_clean(CleanOptions& o) {
   return 0;
 }
 
+// The extensions clean writes: -o's and --format's (io::write_recording
+// would write any other as a text table, the other audio ones as WAV).
+const std::vector<std::string>& output_formats() {
+  static const std::vector<std::string> formats{"tsv", "edf", "bdf", "wav", "flac"};
+  return formats;
+}
+
+// -o FILE: one of output_formats(), in any case.
+CLI::Validator output_file_check() {
+  return CLI::Validator(
+      [](std::string& file) {
+        std::string ext = fs::path(file).extension().string();
+        std::transform(ext.begin(), ext.end(), ext.begin(), [](unsigned char c) { return static_cast<char>(std::tolower(c)); });
+        const auto& formats = output_formats();
+        if (ext.size() > 1 && std::find(formats.begin(), formats.end(), ext.substr(1)) != formats.end()) return std::string();
+        std::string known;
+        for (std::size_t i = 0; i < formats.size(); ++i) known += (i == 0 ? "." : i + 1 == formats.size() ? " or ." : ", .") + formats[i];
+        return file + ": " + (ext.empty() ? std::string("no extension") : "'" + ext + "' is not a format dnfkit writes") +
+               "; give " + known;
+      },
+      "");
+}
+
 // A flag that sets one chain setting; its help text is the schema's.
 template <class T>
 CLI::Option* add_setting_option(CLI::App* cmd, const std::shared_ptr<CleanOptions>& o, const std::string& names,
@@ -691,9 +715,9 @@ Action add_clean_command(CLI::App& app) {
   auto o = std::make_shared<CleanOptions>();
   auto* cmd = app.add_subcommand("clean", "Clean recordings with the Deep Neuronal Filter (and the registered baselines)");
   cmd->add_option("inputs", o->inputs, "Recordings: TSV/CSV text, WAV/FLAC, EDF/BDF")->required()->check(CLI::ExistingFile);
-  cmd->add_option("-o,--output", o->output, "Output file (.tsv, .edf, .bdf, .wav, .flac)");
+  cmd->add_option("-o,--output", o->output, "Output file (.tsv, .edf, .bdf, .wav, .flac)")->check(output_file_check());
   cmd->add_option("-O,--output-dir", o->output_dir, "Output folder for several inputs (created if missing)");
-  cmd->add_option("--format", o->output_format, "Output extension with -O")->check(CLI::IsMember({"tsv", "edf", "bdf", "wav", "flac"}));
+  cmd->add_option("--format", o->output_format, "Output extension with -O")->check(CLI::IsMember(output_formats()));
   cmd->add_option("-j,--jobs", o->jobs, "Files cleaned at once with -O")->check(CLI::Range(1u, 256u));
   cmd->add_option("--config", o->config_file,
                   "TOML settings ([input], [dnf], [prefilter], [baselines]; a dnfkitd configuration too)")

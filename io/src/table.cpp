@@ -49,6 +49,31 @@ bool parse_number(std::string_view text, double& value) {
   return ec == std::errc() && end == text.data() + text.size() && !text.empty();
 }
 
+// The first byte of `text` that no text table holds: a control character
+// (a tab aside) or one that is not part of valid UTF-8; npos when none is.
+std::size_t first_binary_byte(std::string_view text) {
+  for (std::size_t i = 0; i < text.size();) {
+    const auto c = static_cast<unsigned char>(text[i]);
+    if (c < 0x80) {
+      if ((c < 0x20 && c != '\t') || c == 0x7f) return i;
+      ++i;
+      continue;
+    }
+    const std::size_t length = c >= 0xc2 && c <= 0xdf ? 2 : c >= 0xe0 && c <= 0xef ? 3 : c >= 0xf0 && c <= 0xf4 ? 4 : 0;
+    if (length == 0 || i + length > text.size()) return i;
+    for (std::size_t k = 1; k < length; ++k) {
+      if ((static_cast<unsigned char>(text[i + k]) & 0xc0) != 0x80) return i;
+    }
+    // Overlong forms, UTF-16 surrogates and code points past U+10FFFF.
+    const auto next = static_cast<unsigned char>(text[i + 1]);
+    if ((c == 0xe0 && next < 0xa0) || (c == 0xed && next >= 0xa0) || (c == 0xf0 && next < 0x90) || (c == 0xf4 && next >= 0x90)) {
+      return i;
+    }
+    i += length;
+  }
+  return std::string_view::npos;
+}
+
 }  // namespace
 
 std::vector<std::string> Table::labels() const {
@@ -142,6 +167,15 @@ std::size_t TableReader::read(Table& table, std::size_t max_rows) {
   for (auto& column : table.columns) column.clear();
   table.lines.clear();
   const auto where = [&] { return s.file.string() + ":" + std::to_string(s.line_number) + ": "; };
+  // A line that reaches a message (a header's labels, a row that does not
+  // parse) must be text: a binary file is named as one, its bytes not echoed.
+  const auto check_text = [&](std::string_view line) {
+    const auto at = first_binary_byte(line);
+    if (at == std::string_view::npos) return;
+    const auto byte = s.consumed + static_cast<std::size_t>(line.data() - s.block.data()) + at;
+    throw std::runtime_error(s.file.string() + ": not a text table (binary data at byte " + std::to_string(byte) +
+                             "); dnfkit reads TSV/CSV, EDF/BDF, WAV/FLAC");
+  };
   std::size_t rows = 0;
   std::string_view line;
   while (rows < max_rows && s.next_line(line)) {
@@ -156,11 +190,13 @@ std::size_t TableReader::read(Table& table, std::size_t max_rows) {
       for (const auto f : s.fields) numeric = numeric && parse_number(f, v);
       s.columns = s.fields.size();
       if (!numeric) {
+        check_text(line);
         for (const auto f : s.fields) s.header.emplace_back(f);
         continue;
       }
     }
     if (s.fields.size() != s.columns) {
+      check_text(line);
       throw std::runtime_error(where() + std::to_string(s.fields.size()) + " columns, but the file started with " +
                                std::to_string(s.columns));
     }
@@ -175,6 +211,7 @@ std::size_t TableReader::read(Table& table, std::size_t max_rows) {
     for (std::size_t c = 0; c < s.fields.size(); ++c) {
       double v = 0;
       if (!parse_number(s.fields[c], v)) {
+        check_text(line);
         throw std::runtime_error(where() + "column " + std::to_string(c + 1) + ": '" + std::string(s.fields[c]) +
                                  "' is not a number");
       }
