@@ -5,6 +5,7 @@
 
 #include <algorithm>
 #include <atomic>
+#include <cctype>
 #include <chrono>
 #include <cmath>
 #include <cstdio>
@@ -139,7 +140,7 @@ void read_channel_settings(const toml::table& root, const pipeline::TomlReader& 
 
 void read_config_file(CleanOptions& o) {
   if (o.config_file.empty()) {
-    if (!o.channel.empty()) throw std::runtime_error("--channel names a [[channel]] of a --config file");
+    if (!o.channel.empty()) throw CLI::ValidationError("--channel", "names a [[channel]] of a --config file: give --config");
     return;
   }
   const auto root = pipeline::TomlReader::parse_file(o.config_file);
@@ -313,14 +314,27 @@ std::string channel_summary(const std::string& what, const pipeline::Chain& chai
   const double before = before_estimate.get();
   const std::string harm =
       cleaned.guard ? " " + dnf::guard_summary(*cleaned.guard) : " Do-no-harm guard: none (it needs the pre-filter).";
+  char band[300];
+  if (std::isfinite(before) && std::isfinite(after) && before > 0) {
+    std::snprintf(band, sizeof band, "Noise-band (5-%g Hz) power after the warm-up: %.3e before, %.3e after the DNF (%+.1f dB)",
+                  std::min(125.0, fs / 2), before, after, 10 * std::log10(after / before));
+  } else if (n <= skip) {
+    // The estimates need a second of samples after the warm-up (dsp::noise_band_power).
+    std::snprintf(band, sizeof band, "Noise band not scored: the recording ends before the warm-up does (%.1f s)",
+                  static_cast<double>(config.dnf.warmup) / fs);
+  } else if (std::isfinite(before) && std::isfinite(after)) {
+    std::snprintf(band, sizeof band, "Noise band not scored: the signal has no power in it after the warm-up");
+  } else {
+    std::snprintf(band, sizeof band, "Noise band not scored: less than 1 s of finite samples after the warm-up (%.1f s)",
+                  static_cast<double>(skip) / fs);
+  }
   char text[2000];
   std::snprintf(text, sizeof text,
-                "%s: %zu samples (%.1f s at %g Hz), DNF %zu taps, %zu layers, delay %zu samples%s%s. "
-                "Noise-band (5-%g Hz) power after the warm-up: %.3e before, %.3e after the DNF (%+.1f dB). "
+                "%s: %zu samples (%.1f s at %g Hz), DNF %zu taps, %zu layers, delay %zu samples%s%s. %s. "
                 "Divergence events %zu, non-finite samples %zu.%s",
                 what.c_str(), n, static_cast<double>(n) / fs, fs, config.dnf.taps, config.dnf.layers, cleaned.delay,
-                loaded_from.empty() ? "" : ", settings and weights from ", loaded_from.c_str(), std::min(125.0, fs / 2),
-                before, after, 10 * std::log10(after / before), cleaned.divergences, cleaned.nonfinite, harm.c_str());
+                loaded_from.empty() ? "" : ", settings and weights from ", loaded_from.c_str(), band,
+                cleaned.divergences, cleaned.nonfinite, harm.c_str());
   return text + worst_band_sentence(cleaned, skip);
 }
 
@@ -450,6 +464,8 @@ std::string clean_one(const CleanOptions& o, const fs::path& input, const fs::pa
   InputBlocks blocks(input, o.fs);
   io::Recording block, next;
   if (!blocks.read(block)) throw std::runtime_error(input.string() + ": no data rows");
+  // load_recording checks a table read whole; one read as it streams, here by its first block.
+  if (blocks.streamed()) check_time_column_rate(input, blocks.fs(), time_column_rate(block));
   const auto cols = columns_for(o, input, block);
   // A dnfkitd recording: its gaps are bridged or restart the chain as they
   // did live (only recordings read whole carry them: text tables have no
@@ -574,12 +590,12 @@ std::string clean_channels(const CleanOptions& o, const fs::path& input, const f
 int run_clean(CleanOptions& o) {
   read_config_file(o);
   if (o.inputs.size() > 1 && o.output_dir.empty()) {
-    throw std::runtime_error("several inputs need -O OUTDIR (one output per input)");
+    throw CLI::ValidationError("several inputs need -O OUTDIR (one output per input)");
   }
-  if (o.output.empty() == o.output_dir.empty()) throw std::runtime_error("give exactly one of -o OUTPUT and -O OUTDIR");
+  if (o.output.empty() == o.output_dir.empty()) throw CLI::ValidationError("give exactly one of -o OUTPUT and -O OUTDIR");
   const bool all_channels = !o.channels.empty();
   if (all_channels && !o.weight_distances.empty()) {
-    throw std::runtime_error("--weight-distances names one file: use it with --channel LABEL");
+    throw CLI::ValidationError("--weight-distances", "names one file: use it with --channel LABEL");
   }
   if (!o.output.empty()) {
     const auto summary = all_channels ? clean_channels(o, o.inputs.front(), o.output, false)
@@ -587,18 +603,21 @@ int run_clean(CleanOptions& o) {
     std::printf("%s\n", summary.c_str());
     return 0;
   }
-  if (!fs::is_directory(o.output_dir)) throw std::runtime_error(o.output_dir + ": not a folder");
+  if (fs::exists(o.output_dir) && !fs::is_directory(o.output_dir)) {
+    throw CLI::ValidationError("--output-dir", o.output_dir + ": exists and is not a folder");
+  }
   if (!o.weight_distances.empty() || (!o.save_chain.empty() && !(all_channels && o.inputs.size() == 1))) {
-    throw std::runtime_error("--weight-distances and --save-chain name one file: use them with -o, one input at a time");
+    throw CLI::ValidationError("--weight-distances and --save-chain name one file: use them with -o, one input at a time");
   }
   // One output per input name: two inputs with the same stem would overwrite each other.
   std::vector<std::string> stems;
   for (const auto& in : o.inputs) stems.push_back(fs::path(in).stem().string());
   std::sort(stems.begin(), stems.end());
   if (const auto dup = std::adjacent_find(stems.begin(), stems.end()); dup != stems.end()) {
-    throw std::runtime_error("two inputs are named '" + *dup + "': their outputs in " + o.output_dir +
-                             " would overwrite each other");
+    throw CLI::ValidationError("two inputs are named '" + *dup + "': their outputs in " + o.output_dir +
+                               " would overwrite each other");
   }
+  fs::create_directories(o.output_dir);
   std::atomic<std::size_t> next{0};
   std::mutex lock;
   std::vector<std::string> failures;
@@ -629,12 +648,35 @@ int run_clean(CleanOptions& o) {
   return 0;
 }
 
+// The extensions clean writes: -o's and --format's (io::write_recording
+// would write any other as a text table, the other audio ones as WAV).
+const std::vector<std::string>& output_formats() {
+  static const std::vector<std::string> formats{"tsv", "edf", "bdf", "wav", "flac"};
+  return formats;
+}
+
+// -o FILE: one of output_formats(), in any case.
+CLI::Validator output_file_check() {
+  return CLI::Validator(
+      [](std::string& file) {
+        std::string ext = fs::path(file).extension().string();
+        std::transform(ext.begin(), ext.end(), ext.begin(), [](unsigned char c) { return static_cast<char>(std::tolower(c)); });
+        const auto& formats = output_formats();
+        if (ext.size() > 1 && std::find(formats.begin(), formats.end(), ext.substr(1)) != formats.end()) return std::string();
+        std::string known;
+        for (std::size_t i = 0; i < formats.size(); ++i) known += (i == 0 ? "." : i + 1 == formats.size() ? " or ." : ", .") + formats[i];
+        return file + ": " + (ext.empty() ? std::string("no extension") : "'" + ext + "' is not a format dnfkit writes") +
+               "; give " + known;
+      },
+      "");
+}
+
 // A flag that sets one chain setting; its help text is the schema's.
 template <class T>
-void add_setting_option(CLI::App* cmd, const std::shared_ptr<CleanOptions>& o, const std::string& names,
-                        const std::string& key) {
+CLI::Option* add_setting_option(CLI::App* cmd, const std::shared_ptr<CleanOptions>& o, const std::string& names,
+                                const std::string& key) {
   const std::string flag = names.substr(names.rfind(',') + 1);
-  cmd->add_option_function<T>(
+  return cmd->add_option_function<T>(
       names, [o, key, flag](const T& v) { o->settings.set(key, pipeline::SettingValue(v), flag); },
       std::string(pipeline::chain_setting(key).help) + " [" + std::string(key) + "]");
 }
@@ -696,9 +738,9 @@ Action add_clean_command(CLI::App& app) {
   auto o = std::make_shared<CleanOptions>();
   auto* cmd = app.add_subcommand("clean", "Clean recordings with the Deep Neuronal Filter (and the registered baselines)");
   cmd->add_option("inputs", o->inputs, "Recordings: TSV/CSV text, WAV/FLAC, EDF/BDF")->required()->check(CLI::ExistingFile);
-  cmd->add_option("-o,--output", o->output, "Output file (.tsv, .edf, .bdf, .wav, .flac)");
-  cmd->add_option("-O,--output-dir", o->output_dir, "Output folder for several inputs");
-  cmd->add_option("--format", o->output_format, "Output extension with -O")->check(CLI::IsMember({"tsv", "edf", "bdf", "wav", "flac"}));
+  cmd->add_option("-o,--output", o->output, "Output file (.tsv, .edf, .bdf, .wav, .flac)")->check(output_file_check());
+  cmd->add_option("-O,--output-dir", o->output_dir, "Output folder for several inputs (created if missing)");
+  cmd->add_option("--format", o->output_format, "Output extension with -O")->check(CLI::IsMember(output_formats()));
   cmd->add_option("-j,--jobs", o->jobs, "Files cleaned at once with -O")->check(CLI::Range(1u, 256u));
   cmd->add_option("--config", o->config_file,
                   "TOML settings ([input], [dnf], [prefilter], [baselines]; a dnfkitd configuration too)")
@@ -736,7 +778,8 @@ Action add_clean_command(CLI::App& app) {
   add_setting_option<double>(cmd, o, "--input-gain", "dnf.input_gain");
   add_setting_option<double>(cmd, o, "--divergence-bound", "dnf.divergence_bound");
   add_setting_option<std::uint64_t>(cmd, o, "--prefilter-order", "prefilter.order");
-  add_setting_option<double>(cmd, o, "--mains", "prefilter.mains");
+  // The docs' three values (the library takes any band-stop below fs/2).
+  add_setting_option<double>(cmd, o, "--mains", "prefilter.mains")->check(CLI::IsMember({0.0, 50.0, 60.0}));
   add_setting_option<double>(cmd, o, "--signal-highpass", "prefilter.signal_highpass");
   add_setting_option<double>(cmd, o, "--reference-highpass", "prefilter.reference_highpass");
   add_setting_option<double>(cmd, o, "--mains-width", "prefilter.mains_width");
@@ -755,6 +798,16 @@ Action add_clean_command(CLI::App& app) {
                   "Start from a saved chain; its settings apply, and any setting given must agree")
       ->check(CLI::ExistingFile);
   cmd->add_flag("-q,--quiet", o->quiet, "No progress bar");
+  // CLI11 reads an empty value as 0 (--delay "" as --delay 0), and a
+  // negative one for a whole number modulo 2^64 (--warmup -1 as 2^64 - 1).
+  const CLI::Validator not_empty([](std::string& v) { return v.empty() ? std::string("an empty value") : std::string(); }, "");
+  const CLI::Validator not_negative(
+      [](std::string& v) { return v.starts_with('-') ? v + ": expected a whole number >= 0" : std::string(); }, "");
+  for (auto* option : cmd->get_options()) {
+    if (option->get_type_size() == 0) continue;  // a flag
+    option->check(not_empty);
+    if (option->get_type_name().starts_with("UINT")) option->check(not_negative);
+  }
   return [o] { return run_clean(*o); };
 }
 

@@ -1,0 +1,128 @@
+#!/usr/bin/env bash
+# Issue 35's first hour with `dnfkit clean`, as a new user met it: each
+# numbered part below is one thing met, checked as the command, the file
+# and the message.
+# usage: first_hour_cli.sh DNFKIT VERSION
+set -u
+dnfkit=$1 version=$2
+work=$(mktemp -d)
+trap 'rm -rf "$work"' EXIT
+failures=0
+pass() { echo "ok: $*"; }
+fail() { echo "FAIL: $*"; failures=$((failures + 1)); }
+# run ARGS...: the exit status into $rc, stdout into $out, stderr into $err.
+run() {
+  "$dnfkit" "$@" >out.txt 2>err.txt
+  rc=$?
+  out=$(cat out.txt) err=$(cat err.txt)
+}
+# Only printable ASCII, tabs and line ends: no byte of a binary file.
+plain_text() { [ "$(LC_ALL=C tr -d '\11\12\15\40-\176' < "$1" | wc -c)" -eq 0 ]; }
+
+cd "$work"
+"$dnfkit" sim -o sim.tsv --seconds 10 >/dev/null || fail "sim"
+
+# 1. A setting's own check as the flag is parsed: a message, exit 2.
+for bad in "--taps 0|--taps: dnf.taps: expected a whole number >= 1, got 0" \
+           "--layers 0|--layers: dnf.layers: expected a whole number >= 1, got 0" \
+           "--activation relux|--activation: dnf.activation: expected one of" \
+           "--prefilter-order 0|--prefilter-order: prefilter.order: expected a whole number >= 1, got 0"; do
+  flag=${bad%%|*} message=${bad#*|}
+  # shellcheck disable=SC2086
+  run clean sim.tsv -o x.tsv --fs 250 -q $flag
+  [ "$rc" -eq 2 ] && [[ $err == "dnfkit: error: $message"* ]] && ! grep -q "terminate called" err.txt \
+    && pass "$flag: exit 2, '$message'" || fail "$flag: exit $rc: $err"
+done
+run clean sim.tsv -o x.tsv --fs 250 -q --warmup -1
+[ "$rc" -eq 2 ] && grep -q -- "--warmup: -1: expected a whole number >= 0" err.txt \
+  && pass "--warmup -1 refused, not read as 2^64 - 1" || fail "--warmup -1: exit $rc: $out $err"
+run clean sim.tsv -o x.tsv --fs 250 -q --delay ""
+[ "$rc" -eq 2 ] && grep -q -- "--delay: an empty value" err.txt \
+  && pass "--delay '' refused, not read as 0" || fail "--delay '': exit $rc: $out $err"
+run clean sim.tsv --fs 250 -q
+[ "$rc" -eq 2 ] && grep -q "dnfkit: error: give exactly one of -o OUTPUT and -O OUTDIR" err.txt \
+  && pass "no output: exit 2" || fail "no output: exit $rc: $err"
+run clean sim.tsv -o x.tsv -O dir --fs 250
+[ "$rc" -eq 2 ] && grep -q "dnfkit: error: give exactly one of -o OUTPUT and -O OUTDIR" err.txt \
+  && pass "-o and -O: exit 2" || fail "-o and -O: exit $rc: $err"
+{ head -50 sim.tsv; printf '49\t1e-5\tabc\t0\t0\t0\n'; tail -n +52 sim.tsv; } > bad.tsv
+run clean bad.tsv -o x.tsv --fs 250 -q
+[ "$rc" -eq 1 ] && grep -q "dnfkit: error: bad.tsv:51: column 3: 'abc' is not a number" err.txt \
+  && pass "bad data stays exit 1" || fail "bad data: exit $rc: $err"
+
+# 2. --version: the project's version.
+run --version
+[ "$rc" -eq 0 ] && [ "$out" = "dnfkit $version" ] && pass "--version: $out" || fail "--version: exit $rc: $out $err"
+
+# 3. -O creates a missing folder (and its parents); a file there is refused.
+run clean sim.tsv -O cleaned/today --fs 250 -q
+[ "$rc" -eq 0 ] && [ -s cleaned/today/sim.tsv ] && pass "-O creates cleaned/today" || fail "-O missing folder: exit $rc: $err"
+touch afile
+run clean sim.tsv -O afile --fs 250 -q
+[ "$rc" -eq 2 ] && grep -q -- "--output-dir: afile: exists and is not a folder" err.txt && [ -f afile ] && [ ! -s afile ] \
+  && pass "-O on a file: exit 2, named" || fail "-O on a file: exit $rc: $err"
+
+# 4. --mains: the docs' 50, 60 or 0.
+run clean sim.tsv -o x.tsv --fs 250 -q --mains 55
+[ "$rc" -eq 2 ] && grep -q -- "--mains: 55 not in {0,50,60}" err.txt && pass "--mains 55 refused" || fail "--mains 55: exit $rc: $err"
+ok=1
+for hz in 0 50 60 60.0; do run clean sim.tsv -o x.tsv --fs 250 -q --mains $hz; [ "$rc" -eq 0 ] || ok=0; done
+[ $ok = 1 ] && pass "--mains 0, 50, 60 accepted" || fail "--mains accepted values: $err"
+
+# 5. Too short to score after the warm-up: said in words, never nan.
+"$dnfkit" sim -o short.tsv --seconds 4 >/dev/null
+for case in "short.tsv|" "sim.tsv|--warmup 999999"; do
+  file=${case%%|*} extra=${case#*|}
+  # shellcheck disable=SC2086
+  run clean "$file" -o x.tsv --fs 250 -q $extra
+  [ "$rc" -eq 0 ] && grep -q "Noise band not scored: the recording ends before the warm-up does (" out.txt \
+    && ! grep -qiw nan out.txt && pass "$file $extra: not scored, in words" || fail "$file $extra: exit $rc: $out $err"
+done
+run clean sim.tsv -o x.tsv --fs 250 -q --warmup 999999
+grep -q "before the warm-up does (4000.0 s)" out.txt && pass "the warm-up's length given" || fail "warm-up length: $out"
+run clean sim.tsv -o x.tsv --fs 250 -q --warmup 2400
+[ "$rc" -eq 0 ] && grep -q "Noise band not scored: less than 1 s of finite samples after the warm-up (9.6 s)" out.txt \
+  && ! grep -qiw nan out.txt && pass "0.4 s after the warm-up: not scored" || fail "0.4 s after the warm-up: $out"
+
+# 6. --fs against a table's time column (250 Hz): refused beyond 1 %, named.
+"$dnfkit" clean sim.tsv -o c.tsv --fs 250 -q >/dev/null || fail "clean to c.tsv"
+run clean c.tsv -o y.tsv --fs 500 --signal-column 2 --reference-column 9 -q
+[ "$rc" -eq 1 ] && grep -q "dnfkit: error: c.tsv: --fs 500 contradicts its time column's 250 Hz" err.txt && [ ! -e y.tsv ] \
+  && pass "--fs 500 on a 250 Hz time column refused" || fail "--fs 500: exit $rc: $err"
+run psd c.tsv --fs 500 --column dnf -o p.tsv
+[ "$rc" -eq 1 ] && grep -q "c.tsv: --fs 500 contradicts its time column's 250 Hz" err.txt \
+  && pass "psd --fs 500 refused too (a table read whole)" || fail "psd --fs 500: exit $rc: $err"
+ok=1
+for rate in 250 251 248; do
+  run clean c.tsv -o y.tsv --fs $rate --signal-column 2 --reference-column 9 -q; [ "$rc" -eq 0 ] || ok=0
+done
+[ $ok = 1 ] && pass "--fs within 1 % of the time column accepted" || fail "--fs within 1 %: $err"
+# A time column far longer than one block read as it streams (32768 rows).
+"$dnfkit" sim -o long.tsv --seconds 140 --fs 512 --seed 6 >/dev/null \
+  && "$dnfkit" clean long.tsv -o timed.tsv --fs 512 --baselines none --taps 20 -q >/dev/null || fail "long recording"
+run clean timed.tsv -o y.tsv --fs 256 --signal-column 2 --reference-column 6 --baselines none --taps 20 -q
+[ "$rc" -eq 1 ] && grep -q "timed.tsv: --fs 256 contradicts its time column's 512 Hz" err.txt \
+  && pass "a long table's time column against --fs" || fail "long table --fs 256: exit $rc: $err"
+
+# 7. Binary files: named, their bytes not echoed; -o only what it writes.
+printf '\x89PNG\r\n\x1a\n\0\0\0\rIHDR\0\0\0\x10\0\0\0\x10\x08\x06' > image.png
+printf '\0\0\0\x64\0\0\0\x1f\0\0\0\x14\xff\xfe\n1 2 3\n' > raw.fif
+printf 'a\tb\tc\n1\t2\t3\n4\t\xff\xfe\t6\n' > late.tsv
+for case in "image.png|0" "raw.fif|0" "late.tsv|14"; do
+  file=${case%%|*} byte=${case#*|}
+  run clean "$file" -o x.tsv --fs 250 -q
+  [ "$rc" -eq 1 ] && grep -q "dnfkit: error: $file: not a text table (binary data at byte $byte); dnfkit reads TSV/CSV, EDF/BDF, WAV/FLAC" err.txt \
+    && plain_text err.txt && pass "$file: not a text table, at byte $byte" || fail "$file: exit $rc: $(cat -v err.txt)"
+done
+printf 'time\tCz \xc2\xb5V\tref\n0\t1\t2\n0.004\t1\tx\n' > labels.tsv
+run clean labels.tsv -o x.tsv --fs 250 -q
+[ "$rc" -eq 1 ] && grep -q "labels.tsv:3: column 3: 'x' is not a number" err.txt \
+  && pass "a UTF-8 label is text" || fail "UTF-8 label: exit $rc: $err"
+run clean sim.tsv -o x.xlsx --fs 250 -q
+[ "$rc" -eq 2 ] && grep -q -- "--output: x.xlsx: '.xlsx' is not a format dnfkit writes; give .tsv, .edf, .bdf, .wav or .flac" err.txt \
+  && [ ! -e x.xlsx ] && pass "-o x.xlsx refused, the formats named" || fail "-o x.xlsx: exit $rc: $err"
+run clean sim.tsv -o X.EDF --fs 250 -q
+[ "$rc" -eq 0 ] && [ -s X.EDF ] && pass "-o X.EDF (any case) written" || fail "-o X.EDF: exit $rc: $err"
+
+echo "$failures failure(s)"
+[ "$failures" -eq 0 ]
