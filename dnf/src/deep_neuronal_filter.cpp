@@ -11,6 +11,7 @@
 #include "dnfkit/dnf/backprop.hpp"
 #include "dnfkit/dnf/dnf_fields.hpp"
 #include "dnfkit/dnf/text_format.hpp"
+#include "dnfkit/dsp/butterworth.hpp"
 #include "dnfkit/dsp/format.hpp"
 
 namespace dnfkit::dnf {
@@ -35,9 +36,9 @@ NetworkConfig network_config(const DnfConfig& c) {
 // Version 3 added the references; a one-reference filter keeps writing 2,
 // which every earlier reader reads.
 // Version 4 made the linear path a stage before the net (and added
-// linear_feeds_net): a filter with that stage writes 4.
+// linear_feeds_net and net_highpass): a filter with that stage writes 4.
 int format_version(const DnfConfig& c) {
-  if (c.linear_rate > 0.0 || !c.linear_feeds_net) return 4;
+  if (c.linear_rate > 0.0 || !c.linear_feeds_net || c.net_highpass > 0.0) return 4;
   return c.references == 1 ? 2 : 3;
 }
 
@@ -88,6 +89,10 @@ void DnfConfig::validate() const {
   if (!std::isfinite(linear_rate) || linear_rate < 0.0 || linear_rate >= 1.0) {
     throw std::invalid_argument("DNF: linear path step " + format_number(linear_rate) + " must lie in [0, 1)");
   }
+  if (!std::isfinite(net_highpass) || net_highpass < 0.0 || net_highpass >= 0.5) {
+    throw std::invalid_argument("DNF: net high-pass " + format_number(net_highpass) +
+                                " cycles per sample must lie in [0, 0.5) (below Nyquist)");
+  }
   if (!(divergence_bound > 0.0)) {
     throw std::invalid_argument("DNF: divergence bound " + format_number(divergence_bound) + " must be positive");
   }
@@ -118,6 +123,9 @@ BasicDeepNeuronalFilter<T>::BasicDeepNeuronalFilter(const DnfConfig& config)
       burst_mean_(config.power_time_constant),
       net_input_(config.taps * config.references + (config.feeds_net() ? 1 : 0), 0.0),
       linear_(config.linear_rate > 0.0 ? config.taps * config.references : 0, T(0)) {
+  if (config_.linear_rate > 0.0 && config_.net_highpass > 0.0) {
+    net_target_filter_.emplace(dsp::butterworth_highpass(2, 1.0, config_.net_highpass));
+  }
   if (config_.zero_output_weights) {
     // A random output layer makes the untrained remover a random filter of
     // the reference, added to the output until learning undoes it; from zero
@@ -183,6 +191,7 @@ double BasicDeepNeuronalFilter<T>::filter(double signal, std::span<const double>
   const bool learning = samples_ > config_.warmup && config_.learning_rate > 0.0;
   remover_ = learning ? y * out_scale : 0.0;
   net_remover_ = learning ? net_output_ * out_scale : 0.0;
+  if (net_target_filter_) net_target_ = net_target_filter_->filter(delayed_signal_ - linear_output * out_scale);
   const bool update = learning && learn && samples_ > frozen_until_;
   error_ = delayed_signal_ - remover_;
   if (!std::isfinite(y) || std::abs(y) > config_.divergence_bound || !std::isfinite(error_)) {
@@ -191,8 +200,11 @@ double BasicDeepNeuronalFilter<T>::filter(double signal, std::span<const double>
   }
   adaptation_weight_ = config_.burst_exponent > 0.0 ? next_adaptation_weight() : 1.0;
   if (update) {
-    // The error in the net's units: signal RMS when normalising.
-    const double net_error = config_.normalise ? (out_scale > 0.0 ? error_ / out_scale : 0.0) : error_;
+    // The error in the net's units: signal RMS when normalising. With a
+    // band for the net, its target is the linear stage's residual there.
+    double net_error_signal = error_;
+    if (net_target_filter_) net_error_signal = net_target_ - net_remover_;
+    const double net_error = config_.normalise ? (out_scale > 0.0 ? net_error_signal / out_scale : 0.0) : net_error_signal;
     backprop(net_, net_error, config_.learning_rate * adaptation_weight_);
     if (!linear_.empty() && input_energy > T(0)) {
       // NLMS on the linear stage's own error: a fraction of it, whatever the
@@ -253,12 +265,14 @@ void BasicDeepNeuronalFilter<T>::reset() {
   burst_mean_.reset();
   samples_ = 0;
   frozen_until_ = 0;
+  if (net_target_filter_) net_target_filter_->reset();
 }
 
 template <class T>
 void BasicDeepNeuronalFilter<T>::restart() {
   for (auto& l : reference_lines_) l.reset();
   signal_line_.reset();
+  if (net_target_filter_) net_target_filter_->reset();
   frozen_until_ = samples_ + config_.taps + config_.delay();
 }
 
@@ -273,7 +287,10 @@ void BasicDeepNeuronalFilter<T>::archive(dsp::StateArchive& a) {
   burst_mean_.archive(a);
   a.values(std::span<T>(net_input_));
   a.values(std::span<T>(linear_));
-  for (double* x : {&adaptation_weight_, &remover_, &delayed_signal_, &error_, &net_output_, &net_remover_}) a.value(*x);
+  if (net_target_filter_) net_target_filter_->archive(a);
+  for (double* x : {&adaptation_weight_, &remover_, &delayed_signal_, &error_, &net_output_, &net_remover_, &net_target_}) {
+    a.value(*x);
+  }
   for (std::size_t* n : {&samples_, &divergences_, &nonfinite_, &frozen_until_}) a.value(*n);
 }
 

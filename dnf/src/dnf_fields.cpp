@@ -67,6 +67,9 @@ const DnfField fields[] = {
      DNFKIT_NUMBER(linear_rate)},
     {"linear_feeds_net", "linear_feeds_net", same, boolean, 0, "the net also sees the linear stage's prediction", 4,
      DNFKIT_BOOL(linear_feeds_net)},
+    {"net_highpass", "net_highpass", hertz, number, 0,
+     "with the linear stage: the net learns its residual above this (default 5 Hz; 0 = the whole band)", 4,
+     DNFKIT_NUMBER(net_highpass)},
 };
 #undef DNFKIT_COUNT
 #undef DNFKIT_NUMBER
@@ -81,6 +84,7 @@ SettingValue chain_value(const DnfField& field, const DnfConfig& config, double 
   const auto v = field.get(config);
   switch (field.form) {
     case ChainForm::seconds: return number_value(v) / fs;
+    case ChainForm::hertz: return number_value(v) * fs;
     case ChainForm::negated: return !std::get<bool>(v);
     case ChainForm::same:
     case ChainForm::none: break;
@@ -91,6 +95,7 @@ SettingValue chain_value(const DnfField& field, const DnfConfig& config, double 
 void set_chain_value(const DnfField& field, DnfConfig& config, const SettingValue& value, double fs) {
   switch (field.form) {
     case ChainForm::seconds: return field.set(config, number_value(value) * fs);
+    case ChainForm::hertz: return field.set(config, number_value(value) / fs);
     case ChainForm::negated: return field.set(config, !std::get<bool>(value));
     case ChainForm::same:
     case ChainForm::none: break;

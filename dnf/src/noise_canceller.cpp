@@ -170,6 +170,10 @@ CancellerConfig CancellerConfig::defaults_for(double fs) {
   // The linear stage at the NLMS column's step: the DNF starts from what
   // NLMS gives and the net adds what it can (signal-preservation.md, attempt 11).
   c.dnf.linear_rate = 0.05;
+  // The net learns the linear stage's residual above 5 Hz: below it the
+  // residual is EEG the net cannot predict, and learning it filled an EEG
+  // band with junk (signal-preservation.md, attempt 11: 0, 5, 10, 20, 30, 40 Hz).
+  c.dnf.net_highpass = 5.0 / fs;
   c.guard.time_constant = 5.0 * fs;
   // A band-stop that does not fit below Nyquist has nothing to stop: the
   // amplifier's anti-alias filter has already removed the mains there.

@@ -19,6 +19,7 @@
 #include <vector>
 
 #include "dnfkit/dnf/network.hpp"
+#include "dnfkit/dsp/biquad.hpp"
 #include "dnfkit/dsp/delay_line.hpp"
 #include "dnfkit/dsp/running_power.hpp"
 
@@ -78,6 +79,14 @@ struct DnfConfig {
   /// that a static nonlinearity after a linear path (an electrode that
   /// compresses strong bursts) is a function of one of its inputs.
   bool linear_feeds_net = true;
+
+  /// With the linear stage: the net's target is the stage's residual
+  /// high-passed here (2nd-order Butterworth; in cycles per sample, the
+  /// chain gives it in Hz), so that it learns the noise's band only: below
+  /// it the residual is mostly the signal, which the net cannot predict and
+  /// whose band it would only fill with its own junk (an 80 uV member put
+  /// +2.7 dB into 8-16 Hz). 0 = the whole band.
+  double net_highpass = 0.0;
 
   [[nodiscard]] bool feeds_net() const noexcept { return linear_rate > 0.0 && linear_feeds_net; }
   /// Equal when they make the same filter: every field of dnf_fields()
@@ -160,8 +169,9 @@ class BasicDeepNeuronalFilter {
   dsp::RunningMean burst_mean_;
   std::vector<T> net_input_;
   std::vector<T> linear_;
+  std::optional<dsp::BiquadCascade<double>> net_target_filter_;  // net_highpass, with the linear stage
   double adaptation_weight_ = 1.0;
-  double remover_ = 0.0, delayed_signal_ = 0.0, error_ = 0.0, net_output_ = 0.0, net_remover_ = 0.0;
+  double remover_ = 0.0, delayed_signal_ = 0.0, error_ = 0.0, net_output_ = 0.0, net_remover_ = 0.0, net_target_ = 0.0;
   std::size_t samples_ = 0, divergences_ = 0, nonfinite_ = 0;
   std::size_t frozen_until_ = 0;  // no learning step up to this sample count (after a restart)
 };

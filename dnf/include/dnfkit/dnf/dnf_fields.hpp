@@ -9,7 +9,7 @@
 // text format stores it: time constants in samples, since a DNF has no
 // sampling rate. The chain gives each field one way, in its [dnf] key's own
 // unit everywhere (TOML, flags, Python): time constants in seconds
-// (power_seconds, burst_seconds), the output neuron's start as
+// (power_seconds, burst_seconds), frequencies in Hz (net_highpass), the output neuron's start as
 // random_output_weights (zero_output_weights negated), the delay as the one
 // the filter runs with (taps / 2 unless set).
 
@@ -27,6 +27,7 @@ enum class ChainForm {
   same,     ///< as DnfConfig holds it
   seconds,  ///< a count of samples, given in seconds (times the chain's fs)
   negated,  ///< a boolean, given as its negation
+  hertz,    ///< a fraction of the sampling rate, given in Hz (divided by the chain's fs)
   none,     ///< the chain sets it itself: the references, from the channel's list
 };
 
