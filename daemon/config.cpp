@@ -267,6 +267,13 @@ void read_lsl(const toml::table& t, const TomlReader& r, const std::filesystem::
     } catch (const std::exception& e) {
       r.fail(l->get("config"), "lsl.config", e.what());
     }
+  } else {
+    // Without the key, the file every liblsl program of the lab reads.
+    try {
+      s.api = io::load_lsl_config();
+    } catch (const std::exception& e) {
+      r.fail(l, "lsl.config", std::string("liblsl's configuration: ") + e.what());
+    }
   }
 }
 

@@ -56,6 +56,13 @@ std::unique_ptr<SourceSettings> read(const toml::table& source, const pipeline::
     } catch (const std::exception& e) {
       r.fail(source.get("config"), "source.config", e.what());
     }
+  } else {
+    // Without the key, the file every liblsl program of the lab reads.
+    try {
+      c.lsl = io::load_lsl_config();
+    } catch (const std::exception& e) {
+      r.fail(&source, "source.config", std::string("liblsl's configuration: ") + e.what());
+    }
   }
   try {
     c.validate();  // the query, in the subset an outlet answers

@@ -15,10 +15,12 @@
 #include <algorithm>
 #include <chrono>
 #include <cmath>
+#include <cstdlib>
 #include <cstring>
 #include <filesystem>
 #include <fstream>
 #include <mutex>
+#include <optional>
 #include <stdexcept>
 #include <string>
 #include <thread>
@@ -102,6 +104,47 @@ TEST(LslSinkConfig, EveryKeyIsRead) {
   EXPECT_EQ(c.lsl.api_file, test::scratch_file("lab_api.cfg"));  // beside the configuration
   EXPECT_EQ(c.lsl.api.base_port, 17000);
   EXPECT_EQ(c.lsl.api.session_id, "lab7");
+}
+
+// Without a config key, the lsl_api.cfg every liblsl program reads, in
+// liblsl's order: $LSLAPICFG, ./lsl_api.cfg, ~/lsl_api/lsl_api.cfg,
+// /etc/lsl_api/lsl_api.cfg (issue 35); the key still wins.
+TEST(LslSinkConfig, ReadsLiblslsFilesWithoutTheKey) {
+  struct Env {  // restores a variable at the end of the test
+    std::string name;
+    std::optional<std::string> was;
+    explicit Env(std::string n) : name(std::move(n)) {
+      if (const char* v = std::getenv(name.c_str())) was = v;
+    }
+    ~Env() { was ? setenv(name.c_str(), was->c_str(), 1) : unsetenv(name.c_str()); }
+  } lslapicfg("LSLAPICFG"), home("HOME");
+  const auto toml = test::write_scratch_file("liblsl-order.toml", replay_config() + "[lsl]\nenabled = true\n");
+  // ~/lsl_api/lsl_api.cfg, with HOME a scratch folder and no LSLAPICFG.
+  const auto home_dir = test::scratch_file("liblsl-home");
+  fs::create_directories(home_dir / "lsl_api");
+  std::ofstream(home_dir / "lsl_api" / "lsl_api.cfg") << "[lab]\nSessionID = from-home\n";
+  unsetenv("LSLAPICFG");
+  setenv("HOME", home_dir.c_str(), 1);
+  if (!fs::exists("lsl_api.cfg") && !fs::exists("/etc/lsl_api/lsl_api.cfg")) {
+    EXPECT_EQ(load_config(toml).lsl.api.session_id, "from-home");
+  }
+  // $LSLAPICFG comes first.
+  const auto env_file = test::write_scratch_file("env_api.cfg", "[lab]\nSessionID = from-env\n");
+  setenv("LSLAPICFG", env_file.c_str(), 1);
+  const auto c = load_config(toml);
+  EXPECT_EQ(c.lsl.api.session_id, "from-env");
+  EXPECT_EQ(c.lsl.api.origin, env_file.string());
+  // The TOML's key wins over both.
+  test::write_scratch_file("key_api.cfg", "[lab]\nSessionID = from-key\n");
+  const auto keyed = test::write_scratch_file("liblsl-key.toml", replay_config() + "[lsl]\nenabled = true\nconfig = \"key_api.cfg\"\n");
+  EXPECT_EQ(load_config(keyed).lsl.api.session_id, "from-key");
+  // A $LSLAPICFG naming nothing is an error, for the outlet and for an LSL source.
+  setenv("LSLAPICFG", test::scratch_file("missing_api.cfg").c_str(), 1);
+  EXPECT_TRUE(message_of(toml).find("lsl.config: liblsl's configuration: LSLAPICFG=") != std::string::npos) << message_of(toml);
+  const auto source = test::write_scratch_file(
+      "liblsl-source.toml", "[source]\ntype = \"lsl\"\nquery = \"name='a'\"\n[[channel]]\nlabel = \"Cz\"\nsignal = \"inner\"\nreference = \"outer\"\n");
+  EXPECT_TRUE(message_of(source).find("source.config: liblsl's configuration: LSLAPICFG=") != std::string::npos)
+      << message_of(source);
 }
 
 TEST(LslSinkConfig, ErrorsNameFileLineAndKey) {
