@@ -4,6 +4,8 @@
 #include <cmath>
 #include <limits>
 
+#include "dnfkit/dsp/format.hpp"
+
 namespace dnfkit::daemon {
 
 RecordingSink::RecordingSink(std::filesystem::path file, io::RecordingSession::Log log)
@@ -12,6 +14,10 @@ RecordingSink::RecordingSink(std::filesystem::path file, io::RecordingSession::L
 void RecordingSink::start(const StreamDescription& stream) {
   io::RecordingSessionConfig rc{.file = file_, .fs = static_cast<int>(std::lround(stream.fs))};
   for (const auto& c : stream.raw) rc.channels.push_back(io::recorder_channel(c));
+  digital_.clear();
+  for (std::size_t k = 0; k < stream.raw.size(); ++k) {
+    if (stream.raw[k].unit.empty()) digital_.push_back({k, stream.raw[k].label});
+  }
   for (const auto& c : stream.cleaned) rc.channels.push_back(io::cleaned_recorder_channel(c.label));
   width_ = stream.frame_width();
   cleaned_ = stream.cleaned.size();
@@ -38,6 +44,11 @@ void RecordingSink::frame(const SinkFrame& f) {
     for (std::uint64_t k = 0; k < rows_before_first_; ++k) write(zeros_, nan_frame_);
   }
   write(f.raw, f.cleaned);
+  for (auto& d : digital_) {
+    const double v = f.raw[d.channel];
+    if (v != d.last && v != 0.0 && std::isfinite(v)) session_->annotate(f.sample, d.label + " " + dsp::format_number(v));
+    if (std::isfinite(v)) d.last = v;
+  }
 }
 
 void RecordingSink::gap(const SinkGap& g) {

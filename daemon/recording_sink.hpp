@@ -1,7 +1,10 @@
 #pragma once
 // The recording as a sink: io::RecordingSession's BDF+ files ([record]
 // file), the raw channels and then the cleaned ones, gaps and the guard's
-// changes as annotations.
+// changes as annotations, and the events of the digital inputs (a raw
+// channel without a unit, such as the Attys' DIN): each change to a
+// non-zero value is an annotation "LABEL VALUE" at its sample ("din 1"),
+// which MNE reads as an event (mne.events_from_annotations).
 //
 // Rows are sample counters from 0. The recording starts with the first
 // valid sample: the instants a source lost before it are written when it
@@ -49,6 +52,12 @@ class RecordingSink final : public FrameSink {
   bool delivered_ = false;            // a frame has arrived
   std::uint64_t rows_before_first_ = 0;  // instants lost before it, not yet written
   std::vector<double> row_, nan_frame_, zeros_;
+  struct DigitalInput {
+    std::size_t channel;
+    std::string label;
+    double last = 0;
+  };
+  std::vector<DigitalInput> digital_;  // the raw channels without a unit
 };
 
 }  // namespace dnfkit::daemon

@@ -195,6 +195,32 @@ stop(d)
 check(m2["stream_id"] == m["stream_id"], "stream id stable across restarts")
 stop(emu)
 
+# --- the digital input's events as annotations (issue 35) ---------------------
+# The emulator plays a file whose trigger pulses every 0.4 s on DIN0; each
+# change of the DIN to a non-zero value is an annotation at its sample.
+tt = np.arange(250 * 10) / 250
+trig = ((np.arange(len(tt)) % 100) < 5).astype(float)
+np.savetxt("din.tsv", np.column_stack([np.arange(len(tt)), 1e-5 * np.sin(2 * np.pi * 10 * tt),
+                                       1e-5 * np.cos(2 * np.pi * 70 * tt), trig]), delimiter="\t", fmt="%.9g")
+din_link = os.path.join(work, "attys-din")
+emu = start([EMULATOR, "--link", din_link, "--file", "din.tsv"], "emu-din.log")
+time.sleep(0.3)
+port, meta = write_config("din.toml", attys_source.format(link=din_link), record="din.bdf")
+d = start([DNFKITD, "--config", "din.toml"], "din.log")
+Client(port).read_for(3.0)
+stop(d)
+stop(emu)
+raw = mne.io.read_raw_bdf("din.bdf", preload=True)
+din = raw.get_data(picks=["din"])[0]
+changes = [i for i in range(len(din)) if din[i] != 0 and (i == 0 or din[i] != din[i - 1])]
+din_notes = [a for a in raw.annotations if a["description"].startswith("din ")]
+onsets = [int(round(a["onset"] * 250)) for a in din_notes]
+check(len(changes) >= 5 and onsets == changes,
+      f"the DIN's events are annotated at their samples ({len(din_notes)} annotations, {len(changes)} changes)")
+events, ids = mne.events_from_annotations(raw)
+din_ids = {v for k, v in ids.items() if k.startswith("din ")}
+check(sum(e[2] in din_ids for e in events) == len(changes), f"MNE reads them as events ({ids})")
+
 fs = 1000
 t = np.arange(fs * 30) / fs
 sig = np.column_stack([np.arange(len(t)), 1e-4 * np.sin(2 * np.pi * 10 * t), 5e-5 * np.sin(2 * np.pi * 60 * t)])
