@@ -509,8 +509,8 @@ std::string clean_one(const CleanOptions& o, const fs::path& input, const fs::pa
 // Every [[channel]] of the --config over one recording in one pass. With
 // -o, one table of the channels as dnfkitd streams them (each channel's DNF
 // output under its label, its baselines as LABEL_lms ..., then the
-// trigger); with -O DIR, one file per channel, STEM.LABEL.EXT, each what
-// `--channel LABEL` writes.
+// trigger), on the longest of their delays; with -O DIR, one file per
+// channel, STEM.LABEL.EXT, each what `--channel LABEL` writes.
 std::string clean_channels(const CleanOptions& o, const fs::path& input, const fs::path& output, bool per_channel) {
   const auto start = std::chrono::steady_clock::now();
   const auto loaded = load_recording(input, o.fs);
@@ -545,14 +545,21 @@ std::string clean_channels(const CleanOptions& o, const fs::path& input, const f
     }
   }
   if (!per_channel) {
+    // One table on the longest delay: a channel whose chain lags less is
+    // delayed by the difference (its first rows 0), so that every row holds
+    // one instant of every channel, and the trigger (of that chain) with it.
+    std::size_t longest = 0;
     for (std::size_t i = 1; i < chains.size(); ++i) {
-      if (chains[i].delay() != chains[0].delay()) {
-        throw std::runtime_error("the channels' delays differ (" + o.channels[0].label + " " +
-                                 std::to_string(chains[0].delay()) + ", " + o.channels[i].label + " " +
-                                 std::to_string(chains[i].delay()) +
-                                 " samples): their columns would not line up in one table; -O DIR writes one file each");
-      }
+      if (chains[i].delay() > chains[longest].delay()) longest = i;
     }
+    const auto aligned = [&](const std::vector<double>& column, std::size_t i) {
+      const std::size_t shift = chains[longest].delay() - chains[i].delay();
+      if (shift == 0) return column;
+      std::vector<double> out(column.size(), 0.0);
+      std::copy(column.begin(), column.end() - static_cast<std::ptrdiff_t>(std::min(shift, column.size())),
+                out.begin() + static_cast<std::ptrdiff_t>(std::min(shift, column.size())));
+      return out;
+    };
     io::Recording table;
     table.fs = loaded.fs;
     table.labels = {std::string(pipeline::time_label)};
@@ -562,15 +569,15 @@ std::string clean_channels(const CleanOptions& o, const fs::path& input, const f
       const auto& canceller = chains[i].canceller();
       // Output columns are "time" then the chain's: index + 1.
       table.labels.push_back(o.channels[i].label);
-      table.channels.push_back(out.channels[dnf::NoiseCanceller::kDnf + 1]);
+      table.channels.push_back(aligned(out.channels[dnf::NoiseCanceller::kDnf + 1], i));
       for (std::size_t c = dnf::NoiseCanceller::kRemover + 1; c < canceller.trigger_index(); ++c) {
         table.labels.push_back(o.channels[i].label + "_" + canceller.columns()[c]);
-        table.channels.push_back(out.channels[c + 1]);
+        table.channels.push_back(aligned(out.channels[c + 1], i));
       }
     }
     table.labels.emplace_back(dnf::trigger_column);
-    table.channels.push_back(cleaned[0].output.channels[chains[0].canceller().trigger_index() + 1]);
-    table.events = cleaned[0].output.events;
+    table.channels.push_back(cleaned[longest].output.channels[chains[longest].canceller().trigger_index() + 1]);
+    table.events = cleaned[longest].output.events;
     drop_time_unless_text(table, output);
     io::write_recording(output, table);
   }

@@ -22,7 +22,7 @@ using dsp::format_number;
 NetworkConfig network_config(const DnfConfig& c) {
   c.validate();
   NetworkConfig n;
-  n.inputs = c.taps * c.references + (c.feeds_net() ? 1 : 0);
+  n.inputs = c.net_inputs();
   n.bias = c.bias;
   n.seed = c.seed;
   const auto sizes = c.layer_sizes();
@@ -121,7 +121,7 @@ BasicDeepNeuronalFilter<T>::BasicDeepNeuronalFilter(const DnfConfig& config)
       signal_power_(config.power_time_constant),
       burst_power_(config.references, dsp::RunningPower(config.burst_time_constant)),
       burst_mean_(config.power_time_constant),
-      net_input_(config.taps * config.references + (config.feeds_net() ? 1 : 0), 0.0),
+      net_input_(config.net_inputs(), 0.0),
       linear_(config.linear_rate > 0.0 ? config.taps * config.references : 0, T(0)) {
   if (config_.linear_rate > 0.0 && config_.net_highpass > 0.0) {
     net_target_filter_.emplace(dsp::butterworth_highpass(2, 1.0, config_.net_highpass));

@@ -243,7 +243,7 @@ TEST(DnfFile, LinearStageRoundTripsInVersionFour) {
   std::stringstream file;
   a.save(file);
   EXPECT_EQ(file.str().rfind("dnfkit-dnf 4\n", 0), 0u);
-  EXPECT_EQ(a.network().inputs(), 11u);
+  EXPECT_EQ(a.network().inputs(), 16u);  // 10 taps and the stage's prediction, padded to a multiple of 8
   auto b = DeepNeuronalFilter::load(file);
   EXPECT_EQ(b.config(), a.config());
   EXPECT_EQ(b.linear_weights(), a.linear_weights());

@@ -45,6 +45,20 @@ cmp -s per/cap.E1.tsv per/cap.E2.tsv && fail "two electrodes cleaned alike" || p
 [ "$(column E7 all.tsv | md5sum)" = "$(column dnf e7.tsv | md5sum)" ] && [ "$(column E7_lms all.tsv | md5sum)" = "$(column lms e7.tsv | md5sum)" ] \
   && pass "the table's columns are the one-channel run's" || fail "table column E7 differs from --channel E7"
 
+# Channels with different delays (docs/cleaning.md's example: 24 and 50
+# taps) share one table on the longer delay: the shorter one's column is its
+# one-channel output delayed by the difference, its first rows 0 (issue 35).
+printf '[dnf]\ntaps = 24\n[[channel]]\nlabel = "E1"\nsignal = "inner1"\nreference = "outer1"\n[[channel]]\nlabel = "E2"\nsignal = "inner2"\nreference = "outer2"\n[channel.dnf]\ntaps = 50\n' > mixed.toml
+out=$("$dnfkit" clean cap.edf -o mixed.tsv -q --config mixed.toml 2>&1) || fail "different delays in one table: $out"
+"$dnfkit" clean cap.edf -o m1.tsv -q --config mixed.toml --channel E1 >/dev/null
+"$dnfkit" clean cap.edf -o m2.tsv -q --config mixed.toml --channel E2 >/dev/null
+# E1 lags 12 samples, E2 25: E1's column is its own output 13 rows later.
+[ "$(column E2 mixed.tsv | md5sum)" = "$(column dnf m2.tsv | md5sum)" ] \
+  && [ "$(column E1 mixed.tsv | head -13 | sort -u)" = "0" ] \
+  && [ "$(column E1 mixed.tsv | tail -n +14 | md5sum)" = "$(column dnf m1.tsv | head -n -13 | md5sum)" ] \
+  && [ "$(column trigger mixed.tsv | md5sum)" = "$(column trigger m2.tsv | md5sum)" ] \
+  && pass "different delays: one table on the longer delay" || fail "different delays: $(head -3 mixed.tsv)"
+
 # The chains of every channel, saved in one pass, continue in the next.
 grep -c '^\[\[channel\]\]' chains.toml | grep -qx "$electrodes" && pass "one saved chain per channel" || fail "chains.toml"
 mkdir again

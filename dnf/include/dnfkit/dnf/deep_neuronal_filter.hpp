@@ -89,6 +89,14 @@ struct DnfConfig {
   double net_highpass = 0.0;
 
   [[nodiscard]] bool feeds_net() const noexcept { return linear_rate > 0.0 && linear_feeds_net; }
+  /// The net's inputs: the K windows, and with feeds_net() the stage's
+  /// prediction, padded with zero inputs to a multiple of 8 so that each
+  /// row of the first layer's weights stays cache-line aligned (101 inputs
+  /// at 100 taps cost 17 % of the throughput, 104 do not).
+  [[nodiscard]] std::size_t net_inputs() const noexcept {
+    const std::size_t windows = taps * references;
+    return feeds_net() ? (windows + 1 + 7) / 8 * 8 : windows;
+  }
   /// Equal when they make the same filter: every field of dnf_fields()
   /// (dnf_fields.hpp) alike, an unset delay equal to taps / 2.
   bool operator==(const DnfConfig& o) const;
