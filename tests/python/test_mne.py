@@ -49,6 +49,30 @@ def test_clean_raw_agrees_with_the_clis_edf(tool, sim_edf, raw, tmp_path):
     assert identical(cleaned.get_data(picks=["inner_dnf"])[0][: n - d], direct["dnf"][d:])
 
 
+def test_clean_raw_many_signals_in_one_call(raw):
+    # Issue 35: a list of signals, each with its own references (a mapping), gives per channel
+    # exactly what one call per channel gives, on one thread or several.
+    refs = {"inner": "outer", "clean": ["outer", "noise"]}
+    both = dnfkit.mne.clean_raw(raw, signal=["inner", "clean"], reference=refs, baselines=["lms"], taps=30, threads=2)
+    assert both.ch_names == raw.ch_names + ["inner_dnf", "inner_lms", "clean_dnf", "clean_lms"]
+    assert set(both.dnfkit) == {"inner", "clean"}
+    one_thread = dnfkit.mne.clean_raw(raw, signal=["inner", "clean"], reference=refs, baselines=["lms"], taps=30, threads=1)
+    for s, r in refs.items():
+        alone = dnfkit.mne.clean_raw(raw, signal=s, reference=r, baselines=["lms"], taps=30)
+        for ch in (f"{s}_dnf", f"{s}_lms"):
+            assert identical(both.get_data(picks=[ch])[0], alone.get_data(picks=[ch])[0]), ch
+            assert identical(one_thread.get_data(picks=[ch])[0], alone.get_data(picks=[ch])[0]), ch
+    # A shared reference for every signal, and the errors a cap call can meet.
+    shared = dnfkit.mne.clean_raw(raw, signal=["inner", "clean"], reference="outer", taps=30)
+    assert identical(shared.get_data(picks=["inner_dnf"])[0], both.get_data(picks=["inner_dnf"])[0])
+    with pytest.raises(ValueError, match="no reference given for clean"):
+        dnfkit.mne.clean_raw(raw, signal=["inner", "clean"], reference={"inner": "outer"})
+    with pytest.raises(ValueError, match="name: only with one signal"):
+        dnfkit.mne.clean_raw(raw, signal=["inner", "clean"], reference="outer", name="x")
+    with pytest.raises(ValueError, match="named twice"):
+        dnfkit.mne.clean_raw(raw, signal=["inner", "inner"], reference="outer")
+
+
 def test_clean_raw_keeps_info_units_and_annotations(raw):
     raw = raw.copy().rename_channels({"inner": "Cz", "outer": "Ring"})
     raw.set_annotations(raw.annotations + mne.Annotations([1.0], [0.5], ["mine"], orig_time=raw.annotations.orig_time))
