@@ -286,6 +286,7 @@ nlohmann::json Pipeline::status(const std::function<bool(std::string_view label)
     bool has_guard = false, guard_enabled = false;
     double below_hz = 0;
     dnf::GuardReading reading{};
+    std::optional<dsp::BandChange> worst_band;
   };
   std::vector<Channel> channels(bank_.size());
   for (std::size_t i = 0; i < channels.size(); ++i) {
@@ -308,6 +309,7 @@ nlohmann::json Pipeline::status(const std::function<bool(std::string_view label)
         c.guard_enabled = g->config().enabled;
         c.below_hz = g->reference_highpass();
         c.reading = g->recent();
+        c.worst_band = g->worst_band_recent();
       }
     }
     for (const auto& s : sinks_) {
@@ -361,6 +363,13 @@ nlohmann::json Pipeline::status(const std::function<bool(std::string_view label)
                                 {"applied", r.applied},        {"signal_band_snr_db", r.snr_db},
                                 {"loss_db", r.loss_db},        {"added", r.added},
                                 {"warning", r.harm()}};
+      // The whole-band rule, live: the octave where the output gains most
+      // over the input (dsp::OctaveBandMonitor), over the guard's time constant.
+      if (ch.worst_band) {
+        j["do_no_harm"][label]["worst_band"] = {{"low_hz", ch.worst_band->low},
+                                                {"high_hz", ch.worst_band->high},
+                                                {"change_db", ch.worst_band->change_db()}};
+      }
     }
   }
   j["frame_handling_ms"] = {{"frames", frames}, {"p50", p50}, {"p99", p99}, {"p999", p999}, {"max", max}};

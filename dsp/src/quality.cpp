@@ -5,6 +5,7 @@
 #include <stdexcept>
 #include <string>
 
+#include "dnfkit/dsp/butterworth.hpp"
 #include "dnfkit/dsp/dot.hpp"
 #include "dnfkit/dsp/welch.hpp"
 
@@ -46,23 +47,94 @@ double BandChange::change_db() const {
   return 10.0 * std::log10(output / input);
 }
 
+std::vector<std::pair<double, double>> octave_bands(double fs) {
+  std::vector<std::pair<double, double>> bands;
+  const double nyquist = fs / 2;
+  for (double low = 1.0; low < nyquist; low *= 2.0) {
+    // The last band runs to Nyquist; one shorter than half an octave joins the one before.
+    const double high = 2.0 * low * 1.5 > nyquist ? nyquist : 2.0 * low;
+    bands.emplace_back(low, high);
+    if (high == nyquist) break;
+  }
+  return bands;
+}
+
 std::vector<BandChange> octave_band_changes(std::span<const double> input, std::span<const double> output, double fs) {
   const auto n = static_cast<std::size_t>(std::lround(4.0 * fs));
   if (input.size() < n || output.size() < n || !(fs > 2.0)) return {};
   Welch welch({.fs = fs, .nperseg = n, .scaling = SpectrumScaling::spectrum});
   const auto in = welch.estimate(input), out = welch.estimate(output);
   std::vector<BandChange> bands;
-  const double nyquist = fs / 2;
-  for (double low = 1.0; low < nyquist; low *= 2.0) {
-    // The last band runs to Nyquist; one shorter than half an octave joins the one before.
-    double high = 2.0 * low;
-    if (high * 1.5 > nyquist) high = nyquist;
+  for (const auto& [low, high] : octave_bands(fs)) {
     // Bins in [low, high): the next band starts at high.
-    const double top = high == nyquist ? high : high - in.resolution / 2;
+    const double top = high == fs / 2 ? high : high - in.resolution / 2;
     bands.push_back({low, high, band_power(in, low, top), band_power(out, low, top)});
-    if (high == nyquist) break;
   }
   return bands;
+}
+
+namespace {
+
+std::vector<SecondOrderSection> band_filter(double fs, double low, double high) {
+  return high >= fs / 2 ? butterworth_highpass(2, fs, low) : butterworth_bandpass(2, fs, low, high);
+}
+
+}  // namespace
+
+OctaveBandMonitor::OctaveBandMonitor(double fs, double time_constant) {
+  for (const auto& [low, high] : octave_bands(fs)) {
+    const auto sections = band_filter(fs, low, high);
+    bands_.push_back({low, high, BiquadCascade<double>(sections), BiquadCascade<double>(sections),
+                      RunningMean(time_constant), RunningMean(time_constant)});
+  }
+}
+
+void OctaveBandMonitor::push(double input, double output, bool counted) noexcept {
+  if (!std::isfinite(input) || !std::isfinite(output)) return;
+  counted_ += counted;
+  for (auto& b : bands_) {
+    const double i = b.input_filter.filter(input), o = b.output_filter.filter(output);
+    b.input_power.push(i * i);
+    b.output_power.push(o * o);
+    if (counted) {
+      b.input_sum += i * i;
+      b.output_sum += o * o;
+    }
+  }
+}
+
+std::vector<BandChange> OctaveBandMonitor::recent() const {
+  std::vector<BandChange> out;
+  for (const auto& b : bands_) out.push_back({b.low, b.high, b.input_power.value(), b.output_power.value()});
+  return out;
+}
+
+std::vector<BandChange> OctaveBandMonitor::overall() const {
+  std::vector<BandChange> out;
+  if (counted_ == 0) return out;
+  for (const auto& b : bands_) out.push_back({b.low, b.high, b.input_sum, b.output_sum});
+  return out;
+}
+
+void OctaveBandMonitor::reset() noexcept {
+  for (auto& b : bands_) {
+    b.input_filter.reset();
+    b.output_filter.reset();
+    b.input_power.reset();
+    b.output_power.reset();
+  }
+}
+
+void OctaveBandMonitor::archive(StateArchive& a) {
+  for (auto& b : bands_) {
+    b.input_filter.archive(a);
+    b.output_filter.archive(a);
+    b.input_power.archive(a);
+    b.output_power.archive(a);
+    a.value(b.input_sum);
+    a.value(b.output_sum);
+  }
+  a.value(counted_);
 }
 
 const BandChange* worst_band(const std::vector<BandChange>& bands) {

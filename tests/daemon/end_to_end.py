@@ -169,6 +169,13 @@ harm = m["counters"].get("do_no_harm", {}).get("Cz", {})
 check(harm.get("below_hz") == 15 and harm.get("guard") is True and isinstance(harm.get("warning"), bool)
       and 0.0 <= harm.get("applied", -1) <= 1.0 and isinstance(harm.get("signal_band_snr_db"), float),
       f"metadata: do-no-harm guard {harm}")
+# The whole-band rule live (issue 34): the octave where the output gains most over the input.
+# Nothing before the warm-up ends (1540 samples here: 6.2 s, the run is 4 s).
+band = harm.get("worst_band")
+warm = m["counters"]["samples_received"] > m["channels"][0]["filter"]["warmup_samples"]
+check((band is None and not warm) or (band is not None and 1.0 <= band["low_hz"] < band["high_hz"] <= 125.0
+                                      and isinstance(band["change_db"], float)),
+      f"metadata: the worst octave band only after the warm-up {band}")
 ref = clean_recording("rec.bdf", "d.toml")
 check(ref is not None, "dnfkit clean reads the daemon's recording with the daemon's configuration")
 if ref is not None and frames:

@@ -337,6 +337,15 @@ TEST(GuardBands, ShrinkTheRemoversJunkAndKeepWhatMatches) {
     }
     junk_db[bands] = at_100;
     noise_db[bands] = at_12;
+    // The guard watches the same rule live: without bands, the junk's band is its worst.
+    if (!bands) {
+      const auto worst = guard.worst_band_recent();
+      ASSERT_TRUE(worst.has_value());
+      EXPECT_LE(worst->low, 100.0);
+      EXPECT_GT(worst->high, 100.0);
+      EXPECT_GT(worst->change_db(), 3.0);
+      EXPECT_TRUE(guard.worst_band_overall().has_value());
+    }
     if (bands) {
       EXPECT_EQ(guard.band_gains().size(), guard.band_edges().size() + 1);
     }

@@ -158,3 +158,27 @@ TEST(OctaveBands, CoverOneHertzToNyquistAndSeeAGain) {
   }
   EXPECT_TRUE(dnfkit::dsp::octave_band_changes(std::vector<double>(100), std::vector<double>(100), 250.0).empty());
 }
+
+// The same bands followed live (the daemon's status): equal input and
+// output change nothing; a tone added to the output is found in its band.
+TEST(OctaveBandMonitor, FollowsTheWorstBandLive) {
+  const double fs = 250.0;
+  dnfkit::dsp::OctaveBandMonitor same(fs, 2.0 * fs), tone(fs, 2.0 * fs);
+  std::uint64_t state = 11;
+  for (int i = 0; i < 30 * 250; ++i) {
+    state = state * 6364136223846793005ULL + 1442695040888963407ULL;
+    const double x = static_cast<double>(state >> 11) / 9007199254740992.0 - 0.5;
+    same.push(x, x, true);
+    tone.push(x, x + 0.3 * std::sin(2.0 * 3.14159265358979 * 20.0 * i / fs), true);
+  }
+  for (const auto& b : same.recent()) EXPECT_NEAR(b.change_db(), 0.0, 1e-9);
+  const auto recent = tone.recent(), overall = tone.overall();
+  const auto* r = dnfkit::dsp::worst_band(recent);
+  const auto* o = dnfkit::dsp::worst_band(overall);
+  ASSERT_NE(r, nullptr);
+  ASSERT_NE(o, nullptr);
+  EXPECT_EQ(r->low, 16.0);  // 20 Hz lies in [16, 32)
+  EXPECT_EQ(o->low, 16.0);
+  EXPECT_GT(r->change_db(), 3.0);
+  EXPECT_EQ(recent.size(), dnfkit::dsp::octave_bands(fs).size());
+}

@@ -52,7 +52,10 @@
 #include <string>
 #include <vector>
 
+#include <optional>
+
 #include "dnfkit/dsp/biquad.hpp"
+#include "dnfkit/dsp/quality.hpp"
 #include "dnfkit/dsp/running_power.hpp"
 
 namespace dnfkit::dnf {
@@ -111,6 +114,11 @@ class SignalGuard {
   /// runs to fs/2).
   [[nodiscard]] const std::vector<double>& band_gains() const noexcept { return band_gain_; }
   [[nodiscard]] const std::vector<double>& band_edges() const noexcept { return band_edges_; }
+  /// The whole-band rule watched live: the octave band where the output
+  /// gains most over the delayed input (dsp::OctaveBandMonitor), over the
+  /// last time constant and over the run; nothing before the warm-up ends.
+  [[nodiscard]] std::optional<dsp::BandChange> worst_band_recent() const;
+  [[nodiscard]] std::optional<dsp::BandChange> worst_band_overall() const;
   [[nodiscard]] const GuardConfig& config() const noexcept { return config_; }
   /// Filters and averages from rest (a restart after a gap); the run's totals stay.
   void reset() noexcept;
@@ -141,6 +149,7 @@ class SignalGuard {
   std::vector<dsp::BiquadCascade<double>> band_d_, band_y_;
   std::vector<dsp::RunningMean> band_cross_, band_power_;
   std::vector<double> band_gain_;
+  dsp::OctaveBandMonitor octaves_;  // input and output by octave, for the worst band
   double fraction_ = 0.0;  // for the next sample: from the averages so far
   double applied_remover_ = 0.0;
 };
