@@ -750,7 +750,7 @@ Action add_clean_command(CLI::App& app) {
   cmd->add_option("--format", o->output_format, "Output extension with -O")->check(CLI::IsMember(output_formats()));
   cmd->add_option("-j,--jobs", o->jobs, "Files cleaned at once with -O")->check(CLI::Range(1u, 256u));
   cmd->add_option("--config", o->config_file,
-                  "TOML settings ([input], [dnf], [prefilter], [baselines]; a dnfkitd configuration too)")
+                  "TOML settings ([input], [dnf], [prefilter], [guard], [baselines]; a dnfkitd configuration too)")
       ->check(CLI::ExistingFile);
   cmd->add_flag_callback(
          "--list-keys", [] { print_config_keys(); throw CLI::Success(); }, "Print every TOML key --config accepts, and exit")
