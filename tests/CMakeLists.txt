@@ -255,7 +255,7 @@ if(DNFKIT_BUILD_BENCHMARKS)
   add_subdirectory(benchmarks)
 endif()
 
-# The documentation: drift, links, figures and the README's examples (tests/docs/).
+# The documentation: drift, links, figures, the README's and docs/'s examples (tests/docs/).
 if(DNFKIT_BUILD_TOOLS)
   add_subdirectory(docs)
 endif()

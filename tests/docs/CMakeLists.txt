@@ -1,6 +1,7 @@
-# The documentation's checks (issue 28): tests/docs/check_docs.py and
-# run_examples.py, with Debian's python3 (the figures need matplotlib and the
-# Python package of this build; the rest the standard library only).
+# The documentation's checks (issue 28): tests/docs/check_docs.py,
+# run_examples.py and run_doc_examples.py, with Debian's python3 (the figures
+# need matplotlib and the Python package of this build, docs/python.md's
+# blocks numpy and MNE; the rest the standard library only).
 find_program(DNFKIT_DOCS_PYTHON NAMES python3 PATHS /usr/bin NO_DEFAULT_PATH)
 if(NOT DNFKIT_DOCS_PYTHON)
   message(STATUS "/usr/bin/python3 not found: the documentation's tests are not registered")
@@ -30,4 +31,11 @@ if(NOT DNFKIT_SANITIZE)
            COMMAND ${DNFKIT_DOCS_PYTHON} ${CMAKE_CURRENT_SOURCE_DIR}/run_examples.py --root ${PROJECT_SOURCE_DIR}
                    ${_programs} --python-dir ${PROJECT_BINARY_DIR}/python)
   set_tests_properties(docs_readme_examples PROPERTIES TIMEOUT 400)
+  # Every ```sh and ```python block of docs/*.md (issue 35), each in an empty
+  # folder with this build, its inputs made first, sudo/systemctl (and GNU
+  # parallel where it is absent) as stand-ins that record their calls. About 50 s.
+  add_test(NAME docs_examples
+           COMMAND ${DNFKIT_DOCS_PYTHON} ${CMAKE_CURRENT_SOURCE_DIR}/run_doc_examples.py --root ${PROJECT_SOURCE_DIR}
+                   ${_programs} --python-dir ${PROJECT_BINARY_DIR}/python)
+  set_tests_properties(docs_examples PROPERTIES TIMEOUT 300)
 endif()

@@ -9,7 +9,7 @@ in an empty temporary folder laid out like the repository after the build:
 `build/tools/dnfkit`, `build/tools/attys-emulator`, `build/daemon/dnfkitd`
 and `build/python` are links to the build's, `daemon/example.toml` is a copy
 (with free ports instead of 5555/5556, and the example's text changed to
-match, so that it never meets another daemon), and the data an example says
+match, so that it never meets another daemon), `daemon/dnfkitd.service` too, and the data an example says
 it takes from an earlier one (`rec.edf from the first example`) is made by
 `dnfkit sim` first. Each must exit 0 within 90 s and leave what it promises
 (EXPECTED below). Without the Python package the python example is skipped
@@ -49,6 +49,55 @@ def free_port() -> int:
         return s.getsockname()[1]
 
 
+def free_ports() -> tuple[int, int]:
+    """Two distinct free ports, for [stream] port and metadata_port."""
+    port, meta = free_port(), free_port()
+    while meta == port:
+        meta = free_port()
+    return port, meta
+
+
+def lay_out(work: Path, root: Path, args: argparse.Namespace, have_python: bool) -> tuple[int, int]:
+    """The repository's layout after the build in `work` (links to the build's
+    programs and package, daemon/example.toml with free ports, the unit file);
+    returns the ports that stand for 5555 and 5556."""
+    (work / "build" / "tools").mkdir(parents=True)
+    (work / "build" / "daemon").mkdir()
+    (work / "daemon").mkdir()
+    os.symlink(os.path.abspath(args.dnfkit), work / "build" / "tools" / "dnfkit")
+    os.symlink(os.path.abspath(args.emulator), work / "build" / "tools" / "attys-emulator")
+    os.symlink(os.path.abspath(args.dnfkitd), work / "build" / "daemon" / "dnfkitd")
+    if have_python:
+        os.symlink(os.path.abspath(args.python_dir), work / "build" / "python")
+    port, meta = free_ports()
+    toml = (root / "daemon" / "example.toml").read_text()
+    toml = re.sub(r"(?m)^port = 5555", f"port = {port}", toml)
+    toml = re.sub(r"(?m)^metadata_port = 5556", f"metadata_port = {meta}", toml)
+    (work / "daemon" / "example.toml").write_text(toml)
+    shutil.copy(root / "daemon" / "dnfkitd.service", work / "daemon" / "dnfkitd.service")
+    return port, meta
+
+
+def run_script(cmd: list[str], cwd: Path, env: dict, timeout: float) -> tuple[str, int]:
+    """Runs `cmd` in its own session; (output, exit status), -1 past `timeout`
+    seconds. Whatever it leaves running is killed."""
+    proc = subprocess.Popen(cmd, cwd=cwd, env=env, stdout=subprocess.PIPE, stderr=subprocess.STDOUT,
+                            text=True, start_new_session=True)
+    try:
+        output, _ = proc.communicate(timeout=timeout)
+        rc = proc.returncode
+    except subprocess.TimeoutExpired:
+        os.killpg(proc.pid, 9)
+        output, _ = proc.communicate()
+        output, rc = output + f"\n(timed out after {timeout:g} s)", -1
+    finally:
+        try:
+            os.killpg(proc.pid, 9)  # anything the example left behind
+        except ProcessLookupError:
+            pass
+    return output, rc
+
+
 def main() -> int:
     p = argparse.ArgumentParser(description=__doc__.split("\n")[0])
     p.add_argument("--root", required=True)
@@ -70,21 +119,7 @@ def main() -> int:
             continue
         with tempfile.TemporaryDirectory(prefix=f"dnfkit-example-{name}-") as tmp:
             work = Path(tmp)
-            (work / "build" / "tools").mkdir(parents=True)
-            (work / "build" / "daemon").mkdir()
-            (work / "daemon").mkdir()
-            os.symlink(os.path.abspath(args.dnfkit), work / "build" / "tools" / "dnfkit")
-            os.symlink(os.path.abspath(args.emulator), work / "build" / "tools" / "attys-emulator")
-            os.symlink(os.path.abspath(args.dnfkitd), work / "build" / "daemon" / "dnfkitd")
-            if have_python:
-                os.symlink(os.path.abspath(args.python_dir), work / "build" / "python")
-            port, meta = free_port(), free_port()
-            while meta == port:
-                meta = free_port()
-            toml = (root / "daemon" / "example.toml").read_text()
-            toml = re.sub(r"(?m)^port = 5555", f"port = {port}", toml)
-            toml = re.sub(r"(?m)^metadata_port = 5556", f"metadata_port = {meta}", toml)
-            (work / "daemon" / "example.toml").write_text(toml)
+            port, meta = lay_out(work, root, args, have_python)
             body = body.replace("5555", str(port)).replace("5556", str(meta))
             if "rec.edf" in body and "sim -o rec.edf" not in body:
                 subprocess.run([args.dnfkit, "sim", "-o", "rec.edf", "--seconds", "120"], cwd=work, check=True,
@@ -102,20 +137,7 @@ def main() -> int:
             else:
                 failures.append(f"{name}: a ```{lang} block: no runner for it")
                 continue
-            proc = subprocess.Popen(cmd, cwd=work, env=env, stdout=subprocess.PIPE, stderr=subprocess.STDOUT,
-                                    text=True, start_new_session=True)
-            try:
-                output, _ = proc.communicate(timeout=90)
-                rc = proc.returncode
-            except subprocess.TimeoutExpired:
-                os.killpg(proc.pid, 9)
-                output, _ = proc.communicate()
-                output, rc = output + "\n(timed out after 90 s)", -1
-            finally:
-                try:
-                    os.killpg(proc.pid, 9)  # anything the example left behind
-                except ProcessLookupError:
-                    pass
+            output, rc = run_script(cmd, work, env, 90)
             files, text = EXPECTED.get(name, ([], ""))
             missing = [f for f in files if not (work / f).is_file() or (work / f).stat().st_size == 0]
             ok = rc == 0 and not missing and text in output
