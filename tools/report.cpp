@@ -453,8 +453,10 @@ std::string html_escape(const std::string& text) {
   return out;
 }
 
-void write_report(const fs::path& folder, const std::vector<ReportRecording>& recordings, const ReportOptions& o) {
+void write_report(const fs::path& given, const std::vector<ReportRecording>& recordings, const ReportOptions& o) {
   if (recordings.empty()) throw std::invalid_argument("report: no recordings");
+  // "report/" names the folder "report": without the slash, its name is not empty.
+  const fs::path folder = given.has_filename() || !given.has_parent_path() ? given : given.parent_path();
   require_replaceable(folder);
   const fs::path stage = staging_folder(folder);
   fs::create_directories(stage);

@@ -96,6 +96,11 @@ p = run("report", "bad", "--from", "s1.tsv", "--fs", 250)
 check(p.returncode != 0 and "no report column" in p.stderr and not os.path.exists("bad"),
       f"raw (uncleaned) input is refused: {p.stderr.strip()}")
 
+# A folder named with a trailing slash, as a shell completes it (issue 35).
+p = run("report", "slashed/", "--from", "s1-clean.tsv", "--fs", 250)
+check(p.returncode == 0 and os.path.isfile("slashed/index.html") and not any(n.startswith(".") for n in os.listdir(".")),
+      f"report DIR/ with a trailing slash: {p.stderr.strip()}")
+
 # The sampling rate of a file `dnfkit clean` wrote comes from its time column.
 p = run("report", "inferred", "--from", "s1-clean.tsv")
 check(p.returncode == 0, f"report --from a cleaned file without --fs: {p.stderr.strip()}")
