@@ -123,9 +123,11 @@ if(DNFKIT_BUILD_TOOLS)
                    ${DNFKIT_SHARED_DATASETS} "${DNFKIT_REFERENCE_PYTHON}" $<BOOL:${DNFKIT_REQUIRE_REFERENCE_TOOLS}>)
   add_test(NAME dnfkit_pipeline_cli COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/tools/pipeline_cli.sh $<TARGET_FILE:dnfkit>)
   add_test(NAME dnfkit_channels_cli COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/tools/channels_cli.sh $<TARGET_FILE:dnfkit>)
-  # Issue 35's first hour: errors as messages with exit 1 or 2, --version, -O, --mains, --fs, binary files.
+  # Issue 35's first hour: errors as messages with exit 1 or 2, --version, -O, --mains, --fs, binary files,
+# NaN samples of a real recording bridged (skipped without ../shared/datasets).
   add_test(NAME dnfkit_first_hour_cli
-           COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/tools/first_hour_cli.sh $<TARGET_FILE:dnfkit> ${PROJECT_VERSION})
+           COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/tools/first_hour_cli.sh $<TARGET_FILE:dnfkit> ${PROJECT_VERSION}
+                   ${DNFKIT_SHARED_DATASETS})
   # Python's standard library only: the report check needs no scipy.
   find_program(DNFKIT_PYTHON NAMES python3 REQUIRED)
   # Every `dnfkit clean` option with 0, -1, 1e300, "" and "abc": exit 0, 1 or 2 with a message.

@@ -14,6 +14,7 @@
 #include <memory>
 #include <mutex>
 #include <optional>
+#include <span>
 #include <string>
 #include <thread>
 #include <vector>
@@ -24,6 +25,7 @@
 #include "dnfkit/dsp/format.hpp"
 #include "dnfkit/dsp/quality.hpp"
 #include "dnfkit/io/atomic_file.hpp"
+#include "dnfkit/io/live_recorder.hpp"
 #include "dnfkit/io/recording.hpp"
 #include "dnfkit/io/table.hpp"
 #include "dnfkit/pipeline/chain.hpp"
@@ -274,6 +276,59 @@ void drop_time_unless_text(io::Recording& out, const fs::path& output) {
   out.labels.erase(out.labels.begin());
 }
 
+// The notes of the gaps bridged where the input was non-finite, as dnfkitd
+// notes the gaps of its link ("gap 3 samples (non-finite), bridged"):
+// EDF/BDF annotations, comment lines of a text table.
+std::vector<io::Event> gap_notes(std::span<const pipeline::LinkGap> gaps, const std::string& reason) {
+  std::vector<io::Event> notes;
+  for (const auto& g : gaps) notes.push_back({g.first, io::gap_annotation(g.count, reason, true)});
+  return notes;
+}
+
+// `gaps` (rows from `offset`) among `into`, in row order: runs that touch
+// or overlap are one (a run across two blocks of rows, the rows of a table
+// where any of its channels was bridged).
+void add_gaps(std::vector<pipeline::LinkGap>& into, std::span<const pipeline::LinkGap> gaps, std::size_t offset) {
+  for (auto g : gaps) {
+    g.first += offset;
+    into.push_back(g);
+  }
+  std::sort(into.begin(), into.end(), [](const auto& a, const auto& b) { return a.first < b.first; });
+  std::vector<pipeline::LinkGap> runs;
+  for (const auto& g : into) {
+    if (!runs.empty() && runs.back().first + runs.back().count >= g.first) {
+      runs.back().count = std::max(runs.back().count, g.first + g.count - runs.back().first);
+    } else {
+      runs.push_back(g);
+    }
+  }
+  into = std::move(runs);
+}
+
+// `notes` among `events`, in row order.
+void add_events(std::vector<io::Event>& events, const std::vector<io::Event>& notes) {
+  events.insert(events.end(), notes.begin(), notes.end());
+  std::stable_sort(events.begin(), events.end(), [](const io::Event& a, const io::Event& b) { return a.sample < b.sample; });
+}
+
+// The bridged runs of non-finite input, for the summary: "; bridged in 2
+// runs, the last finite values held: at 12.34 s, 3 samples; at 50.00 s, 1
+// sample" (the first five, then how many more).
+std::string bridged_clause(std::span<const pipeline::LinkGap> gaps, double fs) {
+  if (gaps.empty()) return "";
+  constexpr std::size_t shown = 5;
+  std::string text = gaps.size() == 1 ? " (bridged, the last finite values held: "
+                                      : " (bridged in " + std::to_string(gaps.size()) + " runs, the last finite values held: ";
+  for (std::size_t i = 0; i < std::min(shown, gaps.size()); ++i) {
+    char at[80];
+    std::snprintf(at, sizeof at, "%sat %.2f s, %zu sample%s", i ? "; " : "", static_cast<double>(gaps[i].first) / fs,
+                  gaps[i].count, gaps[i].count == 1 ? "" : "s");
+    text += at;
+  }
+  if (gaps.size() > shown) text += "; and " + std::to_string(gaps.size() - shown) + " more";
+  return text + ")";
+}
+
 // The whole-band rule (the benchmark notes): the octave band from 1 Hz to
 // fs/2 where the DNF's output gains most over its input, after the warm-up.
 std::string worst_band_sentence(const pipeline::CleanedRecording& cleaned, std::size_t skip) {
@@ -331,10 +386,10 @@ std::string channel_summary(const std::string& what, const pipeline::Chain& chai
   char text[2000];
   std::snprintf(text, sizeof text,
                 "%s: %zu samples (%.1f s at %g Hz), DNF %zu taps, %zu layers, delay %zu samples%s%s. %s. "
-                "Divergence events %zu, non-finite samples %zu.%s",
+                "Divergence events %zu, non-finite samples %zu%s.%s",
                 what.c_str(), n, static_cast<double>(n) / fs, fs, config.dnf.taps, config.dnf.layers, cleaned.delay,
                 loaded_from.empty() ? "" : ", settings and weights from ", loaded_from.c_str(), band,
-                cleaned.divergences, cleaned.nonfinite, harm.c_str());
+                cleaned.divergences, cleaned.nonfinite, bridged_clause(cleaned.nonfinite_gaps, fs).c_str(), harm.c_str());
   return text + worst_band_sentence(cleaned, skip);
 }
 
@@ -400,6 +455,9 @@ class InputBlocks {
 // file is written at the end), the distances and the last counts.
 class OutputBlocks {
  public:
+  /// The reason in the notes of the bridged non-finite input.
+  /// (EDF's annotations hold 40 characters: "gap 12345 samples (non-finite), bridged".)
+  static constexpr const char* non_finite_reason = "non-finite";
   explicit OutputBlocks(fs::path file) : file_(std::move(file)), text_(io::file_kind(file_) == io::FileKind::text) {}
   void add(pipeline::CleanedRecording&& block) {
     auto& out = block.output;
@@ -419,11 +477,15 @@ class OutputBlocks {
         io::write_table_header(file_out_->stream(), out.labels);
       }
     }
+    const auto notes = gap_notes(block.nonfinite_gaps, non_finite_reason);
     if (text_) {
       std::vector<const std::vector<double>*> columns;
       for (const auto& c : out.channels) columns.push_back(&c);
-      io::write_table_rows(file_out_->stream(), columns);
+      io::write_table_rows(file_out_->stream(), columns, notes);
+    } else {
+      add_events(out.events, notes);
     }
+    add_gaps(kept_.nonfinite_gaps, block.nonfinite_gaps, rows_);
     for (std::size_t k = 0; k < kept_columns_.size(); ++k) {
       const auto& from = out.channels[kept_columns_[k]];
       kept_.output.channels[k].insert(kept_.output.channels[k].end(), from.begin(), from.end());
@@ -540,6 +602,7 @@ std::string clean_channels(const CleanOptions& o, const fs::path& input, const f
     summary += channel_summary(input.string() + " [" + label + "] -> " + file.string(), chains[i], cleaned[i],
                                o.load_chain) + "\n";
     if (per_channel) {
+      add_events(cleaned[i].output.events, gap_notes(cleaned[i].nonfinite_gaps, OutputBlocks::non_finite_reason));
       drop_time_unless_text(cleaned[i].output, file);
       io::write_recording(file, cleaned[i].output);
     }
@@ -571,6 +634,11 @@ std::string clean_channels(const CleanOptions& o, const fs::path& input, const f
     table.labels.emplace_back(dnf::trigger_column);
     table.channels.push_back(cleaned[0].output.channels[chains[0].canceller().trigger_index() + 1]);
     table.events = cleaned[0].output.events;
+    // One note per run of rows where any channel was bridged (the summary
+    // names the channel): EDF's annotations hold 40 characters.
+    std::vector<pipeline::LinkGap> bridged;
+    for (const auto& c : cleaned) add_gaps(bridged, c.nonfinite_gaps, 0);
+    add_events(table.events, gap_notes(bridged, OutputBlocks::non_finite_reason));
     drop_time_unless_text(table, output);
     io::write_recording(output, table);
   }

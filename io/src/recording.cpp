@@ -7,10 +7,12 @@
 #include <cmath>
 #include <cstdio>
 #include <cstring>
+#include <iterator>
 #include <mutex>
 #include <stdexcept>
 
 #include "dnfkit/io/atomic_file.hpp"
+#include "dnfkit/io/live_recorder.hpp"
 #include "dnfkit/io/table.hpp"
 
 namespace dnfkit::io {
@@ -265,7 +267,14 @@ void write_recording(const std::filesystem::path& file, const Recording& r) {
   AtomicFile out(file);
   std::vector<const std::vector<double>*> columns;
   for (const auto& c : r.channels) columns.push_back(&c);
-  write_table(out.stream(), r.labels, columns);
+  // The recorder's own notes (gaps) as comment lines; events of the
+  // experiment are a trigger column's.
+  std::vector<Event> notes;
+  std::copy_if(r.events.begin(), r.events.end(), std::back_inserter(notes),
+               [](const Event& e) { return is_recorder_note(e.text); });
+  std::stable_sort(notes.begin(), notes.end(), [](const Event& a, const Event& b) { return a.sample < b.sample; });
+  write_table_header(out.stream(), r.labels);
+  write_table_rows(out.stream(), columns, notes);
   out.commit();
 }
 

@@ -243,11 +243,14 @@ void write_table_header(std::ostream& out, const std::vector<std::string>& heade
   out << '\n';
 }
 
-void write_table_rows(std::ostream& out, const std::vector<const std::vector<double>*>& columns) {
+void write_table_rows(std::ostream& out, const std::vector<const std::vector<double>*>& columns,
+                      std::span<const Event> notes) {
   const std::size_t rows = columns.empty() ? 0 : columns.front()->size();
   char buffer[32];
   std::string line;
+  auto note = notes.begin();
   for (std::size_t r = 0; r < rows; ++r) {
+    for (; note != notes.end() && note->sample <= r; ++note) out << "# " << note->text << '\n';
     line.clear();
     for (std::size_t c = 0; c < columns.size(); ++c) {
       if (c) line += '\t';

@@ -16,7 +16,7 @@ constexpr std::int64_t chain_format = 1;
 CleanedRecording run_chain(dnf::NoiseCanceller& chain, std::span<const double> signal,
                            std::span<const std::span<const double>> references, std::span<const double> trigger,
                            const ProgressCallback& progress, std::span<const LinkGap> gaps, std::size_t before,
-                           double& previous_trigger, bool distances) {
+                           double& previous_trigger, std::size_t& bridged, bool distances) {
   const std::size_t n = signal.size(), layers = chain.dnf().layers();
   if (references.size() != chain.config().dnf.references) {
     throw std::invalid_argument("clean: " + std::to_string(references.size()) + " references given to a chain of " +
@@ -53,8 +53,24 @@ CleanedRecording run_chain(dnf::NoiseCanceller& chain, std::span<const double> s
       for (std::size_t c = 0; c < columns.size(); ++c) out.channels[c + 1].push_back(std::nan(""));
       continue;
     }
-    for (std::size_t k = 0; k < refs.size(); ++k) refs[k] = references[k][i];
-    const auto row = gap ? chain.bridge(trigger[i]) : chain.process(signal[i], refs, trigger[i]);
+    bool finite = std::isfinite(signal[i]);
+    for (std::size_t k = 0; k < refs.size(); ++k) {
+      refs[k] = references[k][i];
+      finite = finite && std::isfinite(refs[k]);
+    }
+    // A lost instant of the input, bridged as a short gap of the link: the
+    // pre-filters would otherwise start again from rest against the
+    // electrode's offset.
+    if (!gap && !finite) {
+      auto& lost = r.nonfinite_gaps;
+      if (!lost.empty() && lost.back().first + lost.back().count == i) {
+        ++lost.back().count;
+      } else {
+        lost.push_back({i, 1, true});
+      }
+      ++bridged;
+    }
+    const auto row = gap || !finite ? chain.bridge(trigger[i]) : chain.process(signal[i], refs, trigger[i]);
     for (std::size_t c = 0; c < columns.size(); ++c) out.channels[c + 1].push_back(row[c]);
     if (const double y = chain.dnf().remover(); std::isfinite(y)) {
       net_power += chain.dnf().net_remover() * chain.dnf().net_remover();
@@ -73,7 +89,7 @@ CleanedRecording run_chain(dnf::NoiseCanceller& chain, std::span<const double> s
   }
   r.delay = chain.delay();
   r.divergences = chain.dnf().divergence_events();
-  r.nonfinite = chain.dnf().nonfinite_events() + chain.nonfinite_events();
+  r.nonfinite = bridged + chain.dnf().nonfinite_events() + chain.nonfinite_events();
   r.guard = chain.guard();
   r.net_share = remover_power > 0.0 ? std::sqrt(net_power / remover_power) : 0.0;
   return r;
@@ -113,7 +129,8 @@ CleanedRecording Chain::run(std::span<const double> signal, std::span<const doub
 CleanedRecording Chain::run(std::span<const double> signal, std::span<const std::span<const double>> references,
                             std::span<const double> trigger, const ProgressCallback& progress,
                             std::span<const LinkGap> gaps) {
-  auto r = run_chain(chain_, signal, references, trigger, progress, gaps, samples_, last_trigger_, weight_distances_);
+  auto r = run_chain(chain_, signal, references, trigger, progress, gaps, samples_, last_trigger_, bridged_,
+                    weight_distances_);
   samples_ += signal.size();
   return r;
 }

@@ -1,8 +1,10 @@
 #include <gtest/gtest.h>
 
 #include <algorithm>
+#include <cmath>
 #include <filesystem>
 #include <fstream>
+#include <limits>
 #include <span>
 #include <sstream>
 #include <string>
@@ -10,6 +12,7 @@
 #include "dnfkit/datasets/simulator.hpp"
 #include "dnfkit/pipeline/chain.hpp"
 #include "dnfkit/pipeline/chain_settings.hpp"
+#include "dnfkit/pipeline/channels.hpp"
 #include "support/reference.hpp"
 
 using namespace dnfkit;
@@ -236,4 +239,66 @@ TEST(Chain, ChunkedRunsEqualOneRun) {
   std::vector<std::size_t> whole_events;
   for (const auto& e : whole.output.events) whole_events.push_back(e.sample);
   EXPECT_EQ(events, whole_events);
+}
+
+namespace {
+
+double rms(std::span<const double> x) {
+  double sum = 0.0;
+  for (const double v : x) sum += v * v;
+  return std::sqrt(sum / static_cast<double>(x.size()));
+}
+
+}  // namespace
+
+// Issue 35: ten NaN samples of an electrode 60 mV off zero. The pre-filters
+// restarted from rest against the offset, and the output swung to hundreds
+// of times its RMS for seconds. They are bridged now as dnfkitd bridges a
+// gap of its link: the output is that of the recording with the last finite
+// values held over those rows and the rows marked as a bridged gap.
+TEST(Chain, NonFiniteInputIsBridgedAsADaemonGap) {
+  auto rec = datasets::simulate({.seconds = 40.0, .seed = 25});
+  for (auto& v : rec.inner) v += 0.060;
+  for (auto& v : rec.outer) v -= 0.020;
+  const std::size_t first = 5000, count = 10;  // at 20 s, after the warm-up
+  auto lost = rec.inner, held = rec.inner;
+  for (std::size_t i = first; i < first + count; ++i) {
+    lost[i] = std::nan("");
+    held[i] = held[first - 1];
+  }
+  const auto config = ChainSettings{}.resolve(rec.fs);
+  const auto bridged = clean(config, lost, rec.outer, rec.trigger);
+  const LinkGap daemon[] = {{first, count, true}};
+  const auto expected = Chain(config).run(held, rec.outer, rec.trigger, {}, daemon);
+  EXPECT_EQ(bridged.output.channels, expected.output.channels);
+  ASSERT_EQ(bridged.nonfinite_gaps.size(), 1u);
+  EXPECT_EQ(bridged.nonfinite_gaps[0].first, first);
+  EXPECT_EQ(bridged.nonfinite_gaps[0].count, count);
+  EXPECT_TRUE(bridged.nonfinite_gaps[0].bridged);
+  EXPECT_EQ(bridged.nonfinite, count);
+  EXPECT_TRUE(expected.nonfinite_gaps.empty());
+  // The output after the gap stays near its RMS before it.
+  const auto& out = column(bridged.output, dnf::dnf_column);
+  const std::span<const double> y(out);
+  const double before = rms(y.subspan(first - 2500, 2500));
+  double peak = 0.0;
+  for (std::size_t i = first; i < first + 2500; ++i) peak = std::max(peak, std::abs(out[i]));
+  EXPECT_LT(rms(y.subspan(first, 2500)), 2 * before);
+  EXPECT_LT(peak, 10 * before);
+  // A NaN reference, and every channel of a multi-channel run, the same way.
+  auto lost_reference = rec.outer, held_reference = rec.outer;
+  for (std::size_t i = first; i < first + count; ++i) {
+    lost_reference[i] = std::numeric_limits<double>::infinity();
+    held_reference[i] = held_reference[first - 1];
+  }
+  std::vector<Chain> chains;
+  chains.emplace_back(config);
+  chains.emplace_back(config);
+  const std::vector<ChannelInputs> inputs{{lost, {rec.outer}}, {rec.inner, {lost_reference}}};
+  const auto channels = run_channels(chains, inputs, rec.trigger, {}, 2);
+  EXPECT_EQ(channels[0].output.channels, expected.output.channels);
+  const auto reference_held = Chain(config).run(rec.inner, held_reference, rec.trigger, {}, daemon);
+  EXPECT_EQ(channels[1].output.channels, reference_held.output.channels);
+  ASSERT_EQ(channels[1].nonfinite_gaps.size(), 1u);
+  EXPECT_EQ(channels[1].nonfinite_gaps[0].count, count);
 }

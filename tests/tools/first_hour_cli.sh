@@ -2,9 +2,9 @@
 # Issue 35's first hour with `dnfkit clean`, as a new user met it: each
 # numbered part below is one thing met, checked as the command, the file
 # and the message.
-# usage: first_hour_cli.sh DNFKIT VERSION
+# usage: first_hour_cli.sh DNFKIT VERSION [DATASETS]
 set -u
-dnfkit=$1 version=$2
+dnfkit=$1 version=$2 datasets=${3:-}
 work=$(mktemp -d)
 trap 'rm -rf "$work"' EXIT
 failures=0
@@ -123,6 +123,43 @@ run clean sim.tsv -o x.xlsx --fs 250 -q
   && [ ! -e x.xlsx ] && pass "-o x.xlsx refused, the formats named" || fail "-o x.xlsx: exit $rc: $err"
 run clean sim.tsv -o X.EDF --fs 250 -q
 [ "$rc" -eq 0 ] && [ -s X.EDF ] && pass "-o X.EDF (any case) written" || fail "-o X.EDF: exit $rc: $err"
+
+# 8. Ten NaN samples of an electrode ~64 mV off zero (a real recording):
+# bridged as dnfkitd bridges a gap, said where, noted in the output. Before,
+# the pre-filters restarted against the offset: 513x the RMS within 1 s.
+# rms FILE COLUMN FIRST LAST: the RMS and the peak of a column's rows
+# FIRST..LAST (data rows, 0-based, comment lines skipped).
+rms() {
+  awk -v c="$2" -v a="$3" -v b="$4" '/^#/ || NR == 1 { next } { i++ } i - 1 >= a && i - 1 <= b {
+    s += $c * $c; n++; if ($c > m || -$c > m) m = ($c < 0 ? -$c : $c) } END { printf "%g %g\n", sqrt(s / n), m }' "$1"
+}
+ring=${datasets:+$datasets/ring-eeg/subject1-eyes-closed.tsv}
+if [ -n "$ring" ] && [ -f "$ring" ]; then
+  awk 'BEGIN { OFS = "\t" } NR >= 5001 && NR <= 5010 { $2 = "nan" } { print }' "$ring" > holes.tsv
+  run clean holes.tsv -o holes-clean.tsv --fs 250 -q
+  [ "$rc" -eq 0 ] && grep -q "non-finite samples 10 (bridged, the last finite values held: at 20.00 s, 10 samples)" out.txt \
+    && pass "ten NaN samples bridged, said where" || fail "NaN summary: exit $rc: $out $err"
+  [ "$(grep -n '^#' holes-clean.tsv)" = "5002:# gap 10 samples (non-finite), bridged" ] \
+    && pass "the table notes the gap before its first row" || fail "gap note: $(grep -n '^#' holes-clean.tsv)"
+  read -r before _ < <(rms holes-clean.tsv 3 2500 4999)
+  read -r after peak < <(rms holes-clean.tsv 3 5000 7499)
+  [ -n "$before" ] && [ -n "$peak" ] && awk -v b="$before" -v a="$after" -v p="$peak" 'BEGIN { exit !(b > 0 && a < 2 * b && p < 10 * b) }' \
+    && pass "after the gap the output stays near its RMS ($before before, $after after, peak $peak)" \
+    || fail "after the gap: RMS $before before, $after after, peak $peak"
+  run clean holes.tsv -o holes-clean.edf --fs 250 -q
+  [ "$rc" -eq 0 ] && grep -qa "gap 10 samples (non-finite), bridged" holes-clean.edf \
+    && pass "an EDF output annotates the gap" || fail "EDF gap annotation: exit $rc: $err"
+  # Several channels: a NaN reference of one is its own gap, named in its summary.
+  awk 'BEGIN { OFS = "\t"; print "sample", "inner", "outer", "trigger" } NR >= 2501 && NR <= 2503 { $3 = "inf" } { print }' \
+    "$ring" > named.tsv
+  printf '[[channel]]\nlabel = "A"\nsignal = "inner"\nreference = "outer"\n[[channel]]\nlabel = "B"\nsignal = "outer"\nreference = "inner"\n' > two.toml
+  run clean named.tsv -o two.tsv --fs 250 -q --config two.toml
+  [ "$rc" -eq 0 ] && [ "$(grep -c "at 10.00 s, 3 samples" out.txt)" = 2 ] \
+    && [ "$(grep -c '^# gap 3 samples (non-finite), bridged' two.tsv)" = 1 ] \
+    && pass "several channels: each bridged, one note in the table" || fail "several channels: exit $rc: $out $err"
+else
+  echo "skip: ../shared/datasets/ring-eeg not found: NaN samples of a real recording not checked"
+fi
 
 echo "$failures failure(s)"
 [ "$failures" -eq 0 ]

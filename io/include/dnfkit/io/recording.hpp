@@ -59,7 +59,8 @@ std::vector<std::filesystem::path> files_in(const std::filesystem::path& folder,
 /// Writes atomically (temporary file, then rename). EDF/BDF store the
 /// channels in uV with the events as annotations; audio stores doubles in
 /// WAV (exact) and 24-bit integers in FLAC (full scale 1 V); text stores a
-/// header row of the labels.
+/// header row of the labels, and of the events only the recorder's notes
+/// (gaps: io::is_recorder_note), each a comment line "# TEXT" before its row.
 void write_recording(const std::filesystem::path& file, const Recording& recording);
 
 }  // namespace dnfkit::io

@@ -7,8 +7,11 @@
 #include <filesystem>
 #include <memory>
 #include <ostream>
+#include <span>
 #include <string>
 #include <vector>
+
+#include "dnfkit/io/recording.hpp"
 
 namespace dnfkit::io {
 
@@ -48,8 +51,11 @@ class TableReader {
 /// Tab-separated, a header row, numbers with enough digits to round-trip.
 void write_table(std::ostream& out, const std::vector<std::string>& header,
                  const std::vector<const std::vector<double>*>& columns);
-/// write_table in parts: the header row, then blocks of rows.
+/// write_table in parts: the header row, then blocks of rows. Each note
+/// (in row order, rows of this block) is a comment line "# TEXT" before its
+/// row, which readers of tables skip (a gap `dnfkit clean` bridged, say).
 void write_table_header(std::ostream& out, const std::vector<std::string>& header);
-void write_table_rows(std::ostream& out, const std::vector<const std::vector<double>*>& columns);
+void write_table_rows(std::ostream& out, const std::vector<const std::vector<double>*>& columns,
+                      std::span<const Event> notes = {});
 
 }  // namespace dnfkit::io

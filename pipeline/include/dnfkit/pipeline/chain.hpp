@@ -30,13 +30,27 @@ namespace dnfkit::pipeline {
 /// first output sample (index / fs), from which readers infer the rate.
 inline constexpr std::string_view time_label = "time";
 
+/// A gap of a live link in a recording (rows first .. first + count - 1),
+/// as dnfkitd annotated it: bridged, or followed by a restart of the chains.
+struct LinkGap {
+  std::size_t first = 0, count = 0;
+  bool bridged = false;
+};
+
 struct CleanedRecording {
   /// Columns "time" and then the chain's computed columns (every one aligned
   /// with the DNF output); events at the trigger's rising edges.
   io::Recording output;
   std::vector<double> distance_times;          ///< s, 10 per second
   std::vector<std::vector<double>> distances;  ///< [layer][time]
+  /// nonfinite: non-finite samples so far (over every call), the instants
+  /// bridged (a non-finite signal or reference) and any the chain met.
   std::size_t delay = 0, divergences = 0, nonfinite = 0;
+  /// The runs of this call's instants where the signal or a reference was
+  /// non-finite (rows from this call's first), each bridged as dnfkitd
+  /// bridges a short gap of its link: the last finite inputs held, learning
+  /// frozen, so that the pre-filters and the net go on from their state.
+  std::vector<LinkGap> nonfinite_gaps;
   /// The net's part of the DNF's remover (before the guard): RMS of the
   /// net's output over RMS of the whole remover (the rest is the linear
   /// stage's), over this run.
@@ -47,12 +61,6 @@ struct CleanedRecording {
 
 using ProgressCallback = std::function<void(std::size_t done, std::size_t total)>;
 
-/// A gap of a live link in a recording (rows first .. first + count - 1),
-/// as dnfkitd annotated it: bridged, or followed by a restart of the chains.
-struct LinkGap {
-  std::size_t first = 0, count = 0;
-  bool bridged = false;
-};
 /// The gaps noted in a recording's annotations (io::parse_gap_annotation), in order.
 std::vector<LinkGap> link_gaps(const io::Recording& recording);
 /// Whether an annotation is the daemon's (io::is_recorder_note), not an event.
@@ -71,6 +79,9 @@ class Chain {
   /// and gaps count from this call's first sample; a trigger pulse across
   /// two calls is one event, in the call where it rises). Rows in `gaps` are
   /// bridged, or restart the chain and come out NaN, as dnfkitd did live.
+  /// Any other instant where the signal or a reference is non-finite is
+  /// bridged too (CleanedRecording::nonfinite_gaps); before the first finite
+  /// instant the held inputs are the pre-filters' rest, zero.
   CleanedRecording run(std::span<const double> signal, std::span<const double> reference,
                        std::span<const double> trigger, const ProgressCallback& progress = {},
                        std::span<const LinkGap> gaps = {});
@@ -100,6 +111,7 @@ class Chain {
  private:
   ChainConfig config_;
   std::size_t samples_ = 0;
+  std::size_t bridged_ = 0;    ///< non-finite instants bridged so far
   double last_trigger_ = 0.0;  ///< the delayed trigger's last value, for rising edges across calls
   bool weight_distances_ = true;
   dnf::NoiseCanceller chain_;
