@@ -160,6 +160,18 @@ void read_config_file(CleanOptions& o) {
   if (o.channels.empty() && !o.selected) o.settings.read(root, reader);
 }
 
+// A --config is usage: its problems ("FILE:LINE: KEY: ...") exit 2 as a
+// bad flag does.
+void read_config(CleanOptions& o) {
+  try {
+    read_config_file(o);
+  } catch (const CLI::Error&) {
+    throw;
+  } catch (const std::runtime_error& e) {
+    throw CLI::ValidationError(e.what());
+  }
+}
+
 // The trigger of a [[channel]] run: the column given, else the
 // configuration's [stream] trigger by name; 0 = the file's events.
 std::size_t named_trigger_column(const CleanOptions& o, const io::Recording& in) {
@@ -656,7 +668,7 @@ std::string clean_channels(const CleanOptions& o, const fs::path& input, const f
 }
 
 int run_clean(CleanOptions& o) {
-  read_config_file(o);
+  read_config(o);
   if (o.inputs.size() > 1 && o.output_dir.empty()) {
     throw CLI::ValidationError("several inputs need -O OUTDIR (one output per input)");
   }

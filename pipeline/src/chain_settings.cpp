@@ -121,6 +121,16 @@ std::optional<SettingValue> typed(const Setting& s, const SettingValue& v) {
   return std::nullopt;
 }
 
+// What is wrong with a value of the right type, or "" (the documented
+// mains frequencies: the library's band-stop takes any below fs/2).
+std::string value_problem(const Setting& s, const SettingValue& v) {
+  if (s.section == "prefilter" && s.key == "mains") {
+    const double hz = std::get<double>(v);
+    if (hz != 0.0 && hz != 50.0 && hz != 60.0) return dsp::format_number(hz) + " must be 50, 60 or 0";
+  }
+  return "";
+}
+
 }  // namespace
 
 void Setting::set_in(ChainConfig& config, const SettingValue& value) const {
@@ -163,6 +173,9 @@ void ChainSettings::set(std::string_view key, SettingValue value, std::string or
   const auto& s = chain_setting(key);
   const auto v = typed(s, value);
   if (!v) throw std::invalid_argument(origin + ": " + dotted(s) + ": expected " + expected(s) + ", got " + format_value(value));
+  if (const auto problem = value_problem(s, *v); !problem.empty()) {
+    throw std::invalid_argument(origin + ": " + dotted(s) + ": " + problem);
+  }
   if (!has(s)) entries_.push_back({&s, *v, std::move(origin)});
 }
 
@@ -185,6 +198,7 @@ void ChainSettings::read(const toml::table& root, const TomlReader& reader, std:
       if (const auto* str = node.as_string()) value = str->get();
       const auto v = value ? typed(*it, *value) : std::nullopt;
       if (!v) reader.fail(&node, prefix + std::string(key.str()), "expected " + expected(*it) + ", got " + describe(node));
+      if (const auto problem = value_problem(*it, *v); !problem.empty()) reader.fail(&node, prefix + std::string(key.str()), problem);
       if (!has(*it)) {
         entries_.push_back({&*it, *v, reader.position(&node)});
       }

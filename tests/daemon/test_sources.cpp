@@ -181,3 +181,16 @@ TEST(SourceTable, ReplayTellsTheRecordingsGapsAsGaps) {
   EXPECT_EQ(source->counters().lost.load(), 8u);
   EXPECT_EQ(source->counters().received.load(), 92u);
 }
+
+// Issue 35: `[prefilter] mains = 55` passed `dnfkitd --check`; the chain's
+// reader refuses it, in the file's sections and a channel's own alike.
+TEST(SourceTable, MainsOtherThan50Or60IsRefusedNamingFileAndLine) {
+  (void)clean_output("mains.tsv", 250, 10);
+  const std::string source = "[source]\ntype = \"replay\"\nfile = \"mains.tsv\"\n";
+  const auto file = test::write_scratch_file("mains.toml", source + kChannel + "[prefilter]\nmains = 55\n");
+  EXPECT_EQ(message_of(file), file.string() + ":9: prefilter.mains: 55 must be 50, 60 or 0");
+  const auto own = test::write_scratch_file("mains-own.toml", source + kChannel + "[channel.prefilter]\nmains = 0.5\n");
+  EXPECT_EQ(message_of(own), own.string() + ":9: channel[0].prefilter.mains: 0.5 must be 50, 60 or 0");
+  const auto ok = test::write_scratch_file("mains-60.toml", source + kChannel + "[prefilter]\nmains = 60\n");
+  EXPECT_EQ(message_of(ok), "");
+}

@@ -64,6 +64,9 @@ TEST(ChainSettings, WrongTypesAreErrorsNamingFileLineAndKey) {
             "string \"softmax\"");
   EXPECT_EQ(error_of([] { read_text("[baselines]\nrls = true\n"); }), "chain.toml:2: baselines.rls: unknown key");
   EXPECT_EQ(error_of([] { read_text("dnf = 3\n"); }), "chain.toml:1: dnf: expected a table, got the integer 3");
+  // The documented mains frequencies only (issue 35: 55 was taken).
+  EXPECT_EQ(error_of([] { read_text("[prefilter]\nmains = 55\n"); }), "chain.toml:2: prefilter.mains: 55 must be 50, 60 or 0");
+  EXPECT_EQ(error_of([] { ChainSettings().set("prefilter.mains", 49.5, "mains="); }), "mains=: prefilter.mains: 49.5 must be 50, 60 or 0");
   // An integer is a number: mains = 60 means 60 Hz.
   EXPECT_EQ(read_text("[prefilter]\nmains = 60\n").resolve(250.0).canceller.prefilter.mains, 60.0);
   ChainSettings flags;

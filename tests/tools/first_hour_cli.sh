@@ -68,6 +68,14 @@ run clean sim.tsv -o x.tsv --fs 250 -q --mains 55
 ok=1
 for hz in 0 50 60 60.0; do run clean sim.tsv -o x.tsv --fs 250 -q --mains $hz; [ "$rc" -eq 0 ] || ok=0; done
 [ $ok = 1 ] && pass "--mains 0, 50, 60 accepted" || fail "--mains accepted values: $err"
+printf '[dnf]\ntaps = 20\n[prefilter]\nmains = 55\n' > mains.toml
+run clean sim.tsv -o x.tsv --fs 250 -q --config mains.toml
+[ "$rc" -eq 2 ] && [ "$err" = "dnfkit: error: mains.toml:4: prefilter.mains: 55 must be 50, 60 or 0" ] \
+  && pass "[prefilter] mains = 55 in a --config refused, exit 2" || fail "--config mains = 55: exit $rc: $err"
+printf '[dnf]\ntaps = 0\n' > taps.toml
+run clean sim.tsv -o x.tsv --fs 250 -q --config taps.toml
+[ "$rc" -eq 2 ] && grep -q "dnfkit: error: taps.toml:2: dnf.taps: expected a whole number >= 1" err.txt \
+  && pass "a bad --config value is bad usage: exit 2" || fail "--config taps = 0: exit $rc: $err"
 
 # 5. Too short to score after the warm-up: said in words, never nan.
 "$dnfkit" sim -o short.tsv --seconds 4 >/dev/null
