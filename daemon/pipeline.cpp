@@ -267,9 +267,10 @@ void Pipeline::note_guard_changes(std::uint64_t sample) {
     const int state = r.applied >= 0.9 ? 2 : r.applied > 0.1 ? 1 : 0;
     auto& last = guard_notes_[i];
     if (state == last.state || (last.sample != kNever && sample < last.sample + spacing)) continue;
-    char text[96];
+    char text[120];
     static const char* const names[] = {"holds the remover back", "applies part of the remover", "applies the remover"};
-    std::snprintf(text, sizeof text, "%s (%.0f %%, signal-band SNR %+.0f dB)", names[state], 100.0 * r.applied, r.snr_db);
+    std::snprintf(text, sizeof text, "%s (%.0f %%, signal-band SNR %s)", names[state], 100.0 * r.applied,
+                  r.snr_text(0).c_str());
     const auto note = io::guard_annotation(config_.channels[i].label, text);
     each_sink("note", [&](FrameSink& s) { s.note(sample, note); });
     last = {state, sample};
@@ -359,6 +360,7 @@ nlohmann::json Pipeline::status(const std::function<bool(std::string_view label)
       const auto& r = ch.reading;
       j["do_no_harm"][label] = {{"guard", ch.guard_enabled},   {"below_hz", ch.below_hz},
                                 {"applied", r.applied},        {"signal_band_snr_db", r.snr_db},
+                                {"signal_band_snr", r.snr_text(0)},
                                 {"loss_db", r.loss_db},        {"added", r.added},
                                 {"warning", r.harm()}};
     }

@@ -236,10 +236,20 @@ class Progress {
   std::size_t last_ = 101;
 };
 
+// The settings resolved at a recording's rate: a setting that does not fit
+// them (a high-pass above fs/2, the guard's band empty) is bad usage, exit 2.
+pipeline::ChainConfig resolved(const pipeline::ChainSettings& settings, double fs, std::size_t references) {
+  try {
+    return settings.resolve(fs, references);
+  } catch (const std::invalid_argument& e) {
+    throw CLI::ValidationError(e.what());
+  }
+}
+
 // The chain for one recording: loaded whole from a saved chain (the
 // settings given must agree with it), or built from the settings.
 pipeline::Chain make_chain(const CleanOptions& o, double fs, std::size_t references) {
-  if (o.load_chain.empty()) return pipeline::Chain(o.settings.resolve(fs, references));
+  if (o.load_chain.empty()) return pipeline::Chain(resolved(o.settings, fs, references));
   auto chain = pipeline::Chain::load(o.load_chain);
   o.settings.check_matches(chain.config(), o.load_chain);
   pipeline::check_chain_fits(chain, o.load_chain, fs, references);
@@ -251,7 +261,7 @@ pipeline::Chain make_chain(const CleanOptions& o, double fs, std::size_t referen
 std::vector<pipeline::Chain> make_chains(const CleanOptions& o, double fs) {
   std::vector<pipeline::Chain> chains;
   if (o.load_chain.empty()) {
-    for (const auto& spec : o.channels) chains.emplace_back(spec.settings.resolve(fs, spec.references.size()));
+    for (const auto& spec : o.channels) chains.emplace_back(resolved(spec.settings, fs, spec.references.size()));
     return chains;
   }
   for (auto& loaded : pipeline::load_chains_for(o.load_chain, o.channels, fs)) chains.push_back(std::move(loaded.chain));

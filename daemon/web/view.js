@@ -235,7 +235,7 @@
       const harm = st.do_no_harm ? st.do_no_harm[panel.label] : null;
       if (harm) {
         parts.push('guard ' + (harm.guard ? 'applies ' + Math.round(100 * harm.applied) + ' %' : 'off') +
-                   ' · signal-band SNR ' + (harm.signal_band_snr_db >= 0 ? '+' : '') + harm.signal_band_snr_db.toFixed(0) + ' dB');
+                   ' · signal-band SNR ' + harm.signal_band_snr);
         parts.push(harm.warning ? '<span class="warn">do-no-harm: WARNING, the output probably loses signal</span>' : 'do-no-harm: fine');
       }
       const div = st.divergence_events ? st.divergence_events[panel.label] : 0;

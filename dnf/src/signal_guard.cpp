@@ -16,8 +16,9 @@ const GuardConfig& validated(const GuardConfig& c) {
   return c;
 }
 
-// The SNR figure of a reading: +-99 dB stand for "no noise" and "all noise".
-constexpr double kSnrCapDb = 99.0;
+// The SNR figure of a reading: +-99 dB stand for "no noise" and "all noise"
+// (GuardReading::snr_words).
+constexpr double kSnrCapDb = GuardReading::kSnrCapDb;
 
 }  // namespace
 
@@ -184,6 +185,13 @@ void SignalGuard::archive(dsp::StateArchive& a) {
   a.value(held_);
 }
 
+std::string GuardReading::snr_text(int decimals) const {
+  if (const char* words = snr_words()) return words;
+  char text[32];
+  std::snprintf(text, sizeof text, "%+.*f dB", decimals, snr_db);
+  return text;
+}
+
 std::string guard_summary(const SignalGuard& guard) {
   const auto r = guard.overall();
   char text[600];
@@ -191,11 +199,14 @@ std::string guard_summary(const SignalGuard& guard) {
   if (guard.counted() == 0) return "Do-no-harm guard: no sample after the warm-up.";
   const char* mode = guard.config().enabled ? "" : " (off: watching only, the remover applied in full)";
   const int held = static_cast<int>(std::lround(100.0 * guard.held_back_share()));
+  // A capped reading in words: "signal-band SNR below 40 Hz: no noise found yet".
+  const bool capped = r.snr_words() != nullptr;
   std::snprintf(text, sizeof text,
-                "Do-no-harm guard%s: signal-band SNR %+.1f dB below %g Hz (estimated from the noise the DNF finds "
+                "Do-no-harm guard%s: signal-band SNR %s%g Hz%s%s (estimated from the noise the DNF finds "
                 "above it); %.0f %% of the remover applied on average, less than half of it %d %% of the time "
                 "(stretches with little noise).",
-                mode, r.snr_db, fr, 100.0 * r.applied, held);
+                mode, capped ? "below " : (r.snr_text() + " below ").c_str(), fr, capped ? ": " : "",
+                capped ? r.snr_words() : "", 100.0 * r.applied, held);
   std::string out = text;
   if (r.harm()) {
     std::snprintf(text, sizeof text,

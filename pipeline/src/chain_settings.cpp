@@ -63,6 +63,10 @@ const Setting chain_rows[] = {
 #undef DNFKIT_FIELD
 #undef DNFKIT_COUNT_FIELD
 
+// The reference high-pass over the signal's at least: two octaves of signal
+// band for the guard to watch.
+constexpr double kGuardBandRatio = 4.0;
+
 std::string dotted(const Setting& s) { return std::string(s.section) + "." + std::string(s.key); }
 
 // The DNF's fields, the chain's own rows, then each registered baseline's,
@@ -219,6 +223,21 @@ ChainConfig ChainSettings::resolve(double fs, std::size_t references) const {
   }
   if (!warmup_given) c.canceller.dnf.warmup = c.canceller.default_warmup();
   c.canceller.validate();
+  // The guard watches the signal band between the two high-passes: with
+  // --reference-highpass 1 it was empty, and the summary said "ok" while
+  // the QRS lost 10.8 dB.
+  const auto& p = c.canceller.prefilter;
+  if (p.enabled && !(p.reference_highpass >= kGuardBandRatio * p.signal_highpass)) {
+    std::string origin;
+    for (const auto& e : entries_) {
+      const auto key = dotted(*e.setting);
+      if (origin.empty() && (key == "prefilter.reference_highpass" || key == "prefilter.signal_highpass")) origin = e.origin + ": ";
+    }
+    throw std::invalid_argument(origin + "prefilter.reference_highpass = " + dsp::format_number(p.reference_highpass) +
+                                " Hz must be at least " + dsp::format_number(kGuardBandRatio) +
+                                " x prefilter.signal_highpass = " + dsp::format_number(p.signal_highpass) +
+                                " Hz: the do-no-harm guard watches the signal band between them");
+  }
   return c;
 }
 

@@ -169,6 +169,11 @@ harm = m["counters"].get("do_no_harm", {}).get("Cz", {})
 check(harm.get("below_hz") == 15 and harm.get("guard") is True and isinstance(harm.get("warning"), bool)
       and 0.0 <= harm.get("applied", -1) <= 1.0 and isinstance(harm.get("signal_band_snr_db"), float),
       f"metadata: do-no-harm guard {harm}")
+# Its SNR as said: a capped reading in words, never "+99 dB" (issue 35).
+snr = harm.get("signal_band_snr", "")
+check(snr in ("no noise found yet", "noise everywhere: estimate capped")
+      or (snr.endswith(" dB") and abs(float(snr[:-3])) < 99 and abs(harm["signal_band_snr_db"]) < 99),
+      f"metadata: the guard's SNR said {snr!r}")
 ref = clean_recording("rec.bdf", "d.toml")
 check(ref is not None, "dnfkit clean reads the daemon's recording with the daemon's configuration")
 if ref is not None and frames:

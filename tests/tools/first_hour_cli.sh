@@ -62,7 +62,7 @@ run clean sim.tsv -O afile --fs 250 -q
 [ "$rc" -eq 2 ] && grep -q -- "--output-dir: afile: exists and is not a folder" err.txt && [ -f afile ] && [ ! -s afile ] \
   && pass "-O on a file: exit 2, named" || fail "-O on a file: exit $rc: $err"
 
-# 4. --mains: the docs' 50, 60 or 0.
+# 4. --mains: the docs' 50, 60 or 0 (and in a --config).
 run clean sim.tsv -o x.tsv --fs 250 -q --mains 55
 [ "$rc" -eq 2 ] && grep -q -- "--mains: 55 not in {0,50,60}" err.txt && pass "--mains 55 refused" || fail "--mains 55: exit $rc: $err"
 ok=1
@@ -132,7 +132,28 @@ run clean sim.tsv -o x.xlsx --fs 250 -q
 run clean sim.tsv -o X.EDF --fs 250 -q
 [ "$rc" -eq 0 ] && [ -s X.EDF ] && pass "-o X.EDF (any case) written" || fail "-o X.EDF: exit $rc: $err"
 
-# 8. Ten NaN samples of an electrode ~64 mV off zero (a real recording):
+# 8. The guard's capped readings in words, never as +-99 dB; a reference
+# high-pass that leaves the guard no signal band to watch is refused.
+"$dnfkit" sim -o sim30.tsv --seconds 30 >/dev/null || fail "sim 30 s"
+run clean sim30.tsv -o x.tsv --fs 250 -q
+[ "$rc" -eq 0 ] && grep -q "signal-band SNR below 40 Hz: noise everywhere: estimate capped (" out.txt && ! grep -q "99.0 dB" out.txt \
+  && pass "a low capped SNR in words" || fail "low capped SNR: exit $rc: $out"
+awk 'BEGIN { OFS = "\t" } NR > 1 { $3 = 0 } { print }' sim.tsv > quiet.tsv
+run clean quiet.tsv -o x.tsv --fs 250 -q
+[ "$rc" -eq 0 ] && grep -q "signal-band SNR below 40 Hz: no noise found yet (" out.txt && ! grep -q "99.0 dB" out.txt \
+  && pass "a high capped SNR in words" || fail "high capped SNR: exit $rc: $out"
+run clean sim.tsv -o narrow.tsv --fs 250 -q --reference-highpass 1
+[ "$rc" -eq 2 ] && [ "$err" = "dnfkit: error: --reference-highpass: prefilter.reference_highpass = 1 Hz must be at least 4 x prefilter.signal_highpass = 0.5 Hz: the do-no-harm guard watches the signal band between them" ] \
+  && [ ! -e narrow.tsv ] && pass "--reference-highpass 1 refused, both keys named" || fail "--reference-highpass 1: exit $rc: $out $err"
+ok=1
+for pair in "2|0.5" "40|10" "8|"; do
+  ref=${pair%%|*} sig=${pair#*|}
+  # shellcheck disable=SC2086
+  run clean sim.tsv -o x.tsv --fs 250 -q --reference-highpass $ref ${sig:+--signal-highpass $sig}; [ "$rc" -eq 0 ] || ok=0
+done
+[ $ok = 1 ] && pass "reference high-passes of 4x the signal's and more accepted" || fail "4x accepted: $err"
+
+# 9. Ten NaN samples of an electrode ~64 mV off zero (a real recording):
 # bridged as dnfkitd bridges a gap, said where, noted in the output. Before,
 # the pre-filters restarted against the offset: 513x the RMS within 1 s.
 # rms FILE COLUMN FIRST LAST: the RMS and the peak of a column's rows

@@ -78,10 +78,20 @@ struct GuardConfig {
 /// What the monitor sees: the signal band's state, and the harm it suspects.
 struct GuardReading {
   double applied = 1.0;       ///< the fraction of the remover applied
-  double snr_db = 0.0;        ///< estimated signal over noise in the signal band (capped at +-99)
+  double snr_db = 0.0;        ///< estimated signal over noise in the signal band (capped at +-kSnrCapDb)
   double loss_db = 0.0;       ///< signal-band power taken out beyond the noise, dB (<= 0)
   double added = 0.0;         ///< power put in beyond the noise, as a share of the signal
   [[nodiscard]] bool harm() const noexcept { return loss_db < kLossDb || added > kAdded; }
+  /// A capped SNR is no measurement: in words, "no noise found yet" (the
+  /// DNF finds no noise above f_r: +kSnrCapDb) or "noise everywhere:
+  /// estimate capped" (no signal left beside the noise: -kSnrCapDb);
+  /// nullptr for a measured one.
+  [[nodiscard]] const char* snr_words() const noexcept {
+    return snr_db >= kSnrCapDb ? "no noise found yet" : snr_db <= -kSnrCapDb ? "noise everywhere: estimate capped" : nullptr;
+  }
+  /// The SNR as said: "+13.1 dB" (`decimals` of them), or snr_words().
+  [[nodiscard]] std::string snr_text(int decimals = 1) const;
+  static constexpr double kSnrCapDb = 99.0;
   static constexpr double kLossDb = -0.5;
   static constexpr double kAdded = 0.01;
 };
