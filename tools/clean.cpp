@@ -19,6 +19,8 @@
 #include <thread>
 #include <vector>
 
+#include <nlohmann/json.hpp>
+
 #include "analysis.hpp"
 #include "commands.hpp"
 #include "dnfkit/dnf/noise_canceller.hpp"
@@ -44,6 +46,8 @@ struct CleanOptions {
   std::string output_format = "tsv";
   unsigned jobs = 1;
   bool quiet = false;
+  bool json = false;         ///< --json: the summary as JSON on stdout, no prose
+  std::string summary_file;  ///< --summary F: the JSON into F as well
   std::optional<double> fs;
   std::optional<std::size_t> signal_column, trigger_column;
   std::vector<std::size_t> reference_columns;  ///< 1-based; several: a chain of K references
@@ -353,7 +357,7 @@ std::string bridged_clause(std::span<const pipeline::LinkGap> gaps, double fs) {
 
 // The whole-band rule (the benchmark notes): the octave band from 1 Hz to
 // fs/2 where the DNF's output gains most over its input, after the warm-up.
-std::string worst_band_sentence(const pipeline::CleanedRecording& cleaned, std::size_t skip) {
+std::string worst_band_sentence(const pipeline::CleanedRecording& cleaned, std::size_t skip, nlohmann::json& figures) {
   // The instants both columns hold (a gap the chain restarted after is NaN in every column).
   const auto& input = pipeline::column(cleaned.output, dnf::signal_column);
   const auto& output = pipeline::column(cleaned.output, dnf::dnf_column);
@@ -366,7 +370,9 @@ std::string worst_band_sentence(const pipeline::CleanedRecording& cleaned, std::
   }
   const auto bands = dsp::octave_band_changes(in, out, cleaned.output.fs);
   const auto* worst = dsp::worst_band(bands);
+  figures["worst_band"] = nullptr;
   if (!worst) return " Octave bands: not measured (under 4 s after the warm-up).";
+  figures["worst_band"] = {{"low_hz", worst->low}, {"high_hz", worst->high}, {"change_db", worst->change_db()}};
   char text[200];
   std::snprintf(text, sizeof text, " Octave bands 1-%g Hz: the worst, %g-%g Hz, %+.1f dB against the input (%s).",
                 cleaned.output.fs / 2, worst->low, worst->high, worst->change_db(),
@@ -374,9 +380,26 @@ std::string worst_band_sentence(const pipeline::CleanedRecording& cleaned, std::
   return text;
 }
 
-// What one cleaned channel did, the line `clean` prints.
+// The guard's readings over the run, as the prose gives them.
+nlohmann::json guard_figures(const dnf::SignalGuard& guard) {
+  const auto r = guard.overall();
+  return {{"enabled", guard.config().enabled},
+          {"below_hz", guard.reference_highpass()},
+          {"counted", guard.counted()},
+          {"snr_db", r.snr_db},
+          {"snr", r.snr_text()},
+          {"applied", r.applied},
+          {"held_back", guard.held_back_share()},
+          {"loss_db", r.loss_db},
+          {"added", r.added},
+          {"harm", r.harm()},
+          {"summary", dnf::guard_summary(guard)}};
+}
+
+// What one cleaned channel did: the line `clean` prints, and its figures
+// (`figures`, given the channel's names, gains the rest: --json).
 std::string channel_summary(const std::string& what, const pipeline::Chain& chain, const pipeline::CleanedRecording& cleaned,
-                            const std::string& loaded_from) {
+                            const std::string& loaded_from, nlohmann::json& figures) {
   const auto& config = chain.config().canceller;
   const double fs = config.fs;
   const std::size_t n = cleaned.output.samples();
@@ -393,6 +416,7 @@ std::string channel_summary(const std::string& what, const pipeline::Chain& chai
       cleaned.guard ? " " + dnf::guard_summary(*cleaned.guard) : " Do-no-harm guard: none (it needs the pre-filter).";
   char band[300];
   if (std::isfinite(before) && std::isfinite(after) && before > 0) {
+    // (For --json: this branch's figures are numbers, the others say why not.)
     std::snprintf(band, sizeof band, "Noise-band (5-%g Hz) power after the warm-up: %.3e before, %.3e after the DNF (%+.1f dB)",
                   std::min(125.0, fs / 2), before, after, 10 * std::log10(after / before));
   } else if (n <= skip) {
@@ -405,6 +429,29 @@ std::string channel_summary(const std::string& what, const pipeline::Chain& chai
     std::snprintf(band, sizeof band, "Noise band not scored: less than 1 s of finite samples after the warm-up (%.1f s)",
                   static_cast<double>(skip) / fs);
   }
+  const bool scored = std::isfinite(before) && std::isfinite(after) && before > 0;
+  auto gaps = nlohmann::json::array();
+  for (const auto& g : cleaned.nonfinite_gaps) {
+    gaps.push_back({{"first", g.first}, {"at_s", static_cast<double>(g.first) / fs}, {"samples", g.count}});
+  }
+  figures.update({{"samples", n},
+                  {"fs", fs},
+                  {"seconds", static_cast<double>(n) / fs},
+                  {"taps", config.dnf.taps},
+                  {"layers", config.dnf.layers},
+                  {"delay", cleaned.delay},
+                  {"loaded_from", loaded_from.empty() ? nlohmann::json(nullptr) : nlohmann::json(loaded_from)},
+                  {"noise_band",
+                   {{"low_hz", 5.0},
+                    {"high_hz", std::min(125.0, fs / 2)},
+                    {"before", scored ? nlohmann::json(before) : nlohmann::json(nullptr)},
+                    {"after", scored ? nlohmann::json(after) : nlohmann::json(nullptr)},
+                    {"change_db", scored ? nlohmann::json(10 * std::log10(after / before)) : nlohmann::json(nullptr)},
+                    {"not_scored", scored ? nlohmann::json(nullptr) : nlohmann::json(std::string(band))}}},
+                  {"divergences", cleaned.divergences},
+                  {"nonfinite_samples", cleaned.nonfinite},
+                  {"bridged_gaps", std::move(gaps)},
+                  {"guard", cleaned.guard ? guard_figures(*cleaned.guard) : nlohmann::json(nullptr)}});
   char text[2000];
   std::snprintf(text, sizeof text,
                 "%s: %zu samples (%.1f s at %g Hz), DNF %zu taps, %zu layers, delay %zu samples%s%s. %s. "
@@ -412,11 +459,14 @@ std::string channel_summary(const std::string& what, const pipeline::Chain& chai
                 what.c_str(), n, static_cast<double>(n) / fs, fs, config.dnf.taps, config.dnf.layers, cleaned.delay,
                 loaded_from.empty() ? "" : ", settings and weights from ", loaded_from.c_str(), band,
                 cleaned.divergences, cleaned.nonfinite, bridged_clause(cleaned.nonfinite_gaps, fs).c_str(), harm.c_str());
-  return text + worst_band_sentence(cleaned, skip);
+  return text + worst_band_sentence(cleaned, skip, figures);
 }
 
-std::string timing(std::chrono::steady_clock::time_point start, std::size_t samples) {
+// The speed, said and into `figures`.
+std::string timing(std::chrono::steady_clock::time_point start, std::size_t samples, nlohmann::json& figures) {
   const double seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+  figures["wall_s"] = seconds;
+  figures["samples_per_s"] = static_cast<double>(samples) / seconds;
   char text[100];
   std::snprintf(text, sizeof text, " %.2f s wall time, %.0f samples/s.", seconds, static_cast<double>(samples) / seconds);
   return text;
@@ -543,7 +593,15 @@ class OutputBlocks {
   std::size_t rows_ = 0;
 };
 
-std::string clean_one(const CleanOptions& o, const fs::path& input, const fs::path& output, bool show_progress) {
+// What cleaning one input did: the prose `clean` prints, and its figures
+// (--json, --summary): input, channels (each with its labels, output and
+// figures), wall_s, samples_per_s.
+struct FileSummary {
+  std::string prose;
+  nlohmann::json figures;
+};
+
+FileSummary clean_one(const CleanOptions& o, const fs::path& input, const fs::path& output, bool show_progress) {
   const auto start = std::chrono::steady_clock::now();
   InputBlocks blocks(input, o.fs);
   io::Recording block, next;
@@ -551,6 +609,17 @@ std::string clean_one(const CleanOptions& o, const fs::path& input, const fs::pa
   // load_recording checks a table read whole; one read as it streams, here by its first block.
   if (blocks.streamed()) check_time_column_rate(input, blocks.fs(), time_column_rate(block));
   const auto cols = columns_for(o, input, block);
+  nlohmann::json figures{{"output", output.string()}};
+  {
+    const auto labels = block.labels;
+    const auto label_of = [&](std::size_t one_based) {
+      return one_based >= 1 && one_based <= labels.size() ? nlohmann::json(labels[one_based - 1]) : nlohmann::json(nullptr);
+    };
+    figures["label"] = o.selected ? nlohmann::json(o.selected->label) : label_of(cols.signal);
+    figures["signal"] = label_of(cols.signal);
+    figures["references"] = nlohmann::json::array();
+    for (const auto r : cols.references) figures["references"].push_back(label_of(r));
+  }
   // A dnfkitd recording: its gaps are bridged or restart the chain as they
   // did live (only recordings read whole carry them: text tables have no
   // annotations).
@@ -583,11 +652,14 @@ std::string clean_one(const CleanOptions& o, const fs::path& input, const fs::pa
   writing.get();
   // The file is finished while the summary's spectra are estimated.
   auto finishing = std::async(std::launch::async, [&written] { written.finish(); });
-  const auto summary = channel_summary(input.string() + " -> " + output.string(), chain, written.kept(), o.load_chain);
+  const auto summary =
+      channel_summary(input.string() + " -> " + output.string(), chain, written.kept(), o.load_chain, figures);
   finishing.get();
   if (!o.weight_distances.empty()) write_weight_distances(o.weight_distances, written.kept());
   if (!o.save_chain.empty()) chain.save(o.save_chain);
-  return summary + timing(start, samples);
+  FileSummary done{summary, {{"input", input.string()}, {"channels", nlohmann::json::array({std::move(figures)})}}};
+  done.prose += timing(start, samples, done.figures);
+  return done;
 }
 
 // Every [[channel]] of the --config over one recording in one pass. With
@@ -595,7 +667,7 @@ std::string clean_one(const CleanOptions& o, const fs::path& input, const fs::pa
 // output under its label, its baselines as LABEL_lms ..., then the
 // trigger); with -O DIR, one file per channel, STEM.LABEL.EXT, each what
 // `--channel LABEL` writes.
-std::string clean_channels(const CleanOptions& o, const fs::path& input, const fs::path& output, bool per_channel) {
+FileSummary clean_channels(const CleanOptions& o, const fs::path& input, const fs::path& output, bool per_channel) {
   const auto start = std::chrono::steady_clock::now();
   const auto loaded = load_recording(input, o.fs);
   const io::Recording& in = loaded.data;
@@ -617,12 +689,16 @@ std::string clean_channels(const CleanOptions& o, const fs::path& input, const f
   auto cleaned = pipeline::run_channels(chains, inputs, trigger, gaps, o.threads);
 
   std::string summary;
+  auto channels = nlohmann::json::array();
   const auto stem = input.stem().string();
   for (std::size_t i = 0; i < chains.size(); ++i) {
-    const auto& label = o.channels[i].label;
+    const auto& spec = o.channels[i];
+    const auto& label = spec.label;
     const fs::path file = per_channel ? output / (stem + "." + label + "." + o.output_format) : output;
+    nlohmann::json figures{{"output", file.string()}, {"label", label}, {"signal", spec.signal}, {"references", spec.references}};
     summary += channel_summary(input.string() + " [" + label + "] -> " + file.string(), chains[i], cleaned[i],
-                               o.load_chain) + "\n";
+                               o.load_chain, figures) + "\n";
+    channels.push_back(std::move(figures));
     if (per_channel) {
       add_events(cleaned[i].output.events, gap_notes(cleaned[i].nonfinite_gaps, OutputBlocks::non_finite_reason));
       drop_time_unless_text(cleaned[i].output, file);
@@ -673,8 +749,25 @@ std::string clean_channels(const CleanOptions& o, const fs::path& input, const f
     }
     pipeline::save_chains(o.save_chain, labels, running);
   }
-  return summary + input.string() + ": " + std::to_string(chains.size()) + " channels in one pass." +
-         timing(start, in.samples() * chains.size());
+  FileSummary done{summary + input.string() + ": " + std::to_string(chains.size()) + " channels in one pass.",
+                   {{"input", input.string()}, {"channels", std::move(channels)}}};
+  done.prose += timing(start, in.samples() * chains.size(), done.figures);
+  return done;
+}
+
+// The run's figures as one JSON document (docs/cleaning.md): on stdout
+// with --json, into --summary's file (atomically). `files` in input order.
+void write_json_summary(const CleanOptions& o, const std::vector<nlohmann::json>& files,
+                        const std::vector<std::string>& failures) {
+  if (!o.json && o.summary_file.empty()) return;
+  const nlohmann::json doc{{"files", files}, {"cleaned", files.size()}, {"of", o.inputs.size()}, {"failures", failures}};
+  const auto text = doc.dump(2);
+  if (o.json) std::printf("%s\n", text.c_str());
+  if (!o.summary_file.empty()) {
+    io::AtomicFile out(o.summary_file);
+    out.stream() << text << '\n';
+    out.commit();
+  }
 }
 
 int run_clean(CleanOptions& o) {
@@ -690,7 +783,8 @@ int run_clean(CleanOptions& o) {
   if (!o.output.empty()) {
     const auto summary = all_channels ? clean_channels(o, o.inputs.front(), o.output, false)
                                       : clean_one(o, o.inputs.front(), o.output, true);
-    std::printf("%s\n", summary.c_str());
+    if (!o.json) std::printf("%s\n", summary.prose.c_str());
+    write_json_summary(o, {summary.figures}, {});
     return 0;
   }
   if (fs::exists(o.output_dir) && !fs::is_directory(o.output_dir)) {
@@ -711,14 +805,17 @@ int run_clean(CleanOptions& o) {
   std::atomic<std::size_t> next{0};
   std::mutex lock;
   std::vector<std::string> failures;
+  std::vector<std::optional<nlohmann::json>> figures(o.inputs.size());
   const auto worker = [&] {
     for (std::size_t i; (i = next++) < o.inputs.size();) {
       const fs::path in = o.inputs[i];
       const fs::path outp = fs::path(o.output_dir) / (in.stem().string() + "." + o.output_format);
       try {
-        const auto summary = all_channels ? clean_channels(o, in, o.output_dir, true) : clean_one(o, in, outp, false);
+        auto summary = all_channels ? clean_channels(o, in, o.output_dir, true) : clean_one(o, in, outp, false);
         std::lock_guard g(lock);
-        std::printf("%s\n", summary.c_str());
+        figures[i] = std::move(summary.figures);
+        if (o.json) continue;
+        std::printf("%s\n", summary.prose.c_str());
         std::fflush(stdout);
       } catch (const std::exception& e) {
         std::lock_guard g(lock);
@@ -733,9 +830,17 @@ int run_clean(CleanOptions& o) {
   if (!failures.empty()) {
     std::fprintf(stderr, "dnfkit clean: %zu of %zu files failed:\n", failures.size(), o.inputs.size());
     for (const auto& f : failures) std::fprintf(stderr, "  %s\n", f.c_str());
-    return 1;
   }
-  return 0;
+  std::vector<nlohmann::json> files;
+  for (auto& f : figures) {
+    if (f) files.push_back(std::move(*f));
+  }
+  if (o.inputs.size() > 1) {
+    // The batch's last line (on stderr beside --json's document).
+    std::fprintf(o.json ? stderr : stdout, "%zu of %zu files cleaned\n", files.size(), o.inputs.size());
+  }
+  write_json_summary(o, files, failures);
+  return failures.empty() ? 0 : 1;
 }
 
 // The extensions clean writes: -o's and --format's (io::write_recording
@@ -888,6 +993,8 @@ Action add_clean_command(CLI::App& app) {
                   "Start from a saved chain; its settings apply, and any setting given must agree")
       ->check(CLI::ExistingFile);
   cmd->add_flag("-q,--quiet", o->quiet, "No progress bar");
+  cmd->add_flag("--json", o->json, "Print the summary as JSON on stdout instead of the prose");
+  cmd->add_option("--summary", o->summary_file, "Write the summary as JSON to this file as well (atomically)");
   // CLI11 reads an empty value as 0 (--delay "" as --delay 0), and a
   // negative one for a whole number modulo 2^64 (--warmup -1 as 2^64 - 1).
   const CLI::Validator not_empty([](std::string& v) { return v.empty() ? std::string("an empty value") : std::string(); }, "");

@@ -153,7 +153,38 @@ for pair in "2|0.5" "40|10" "8|"; do
 done
 [ $ok = 1 ] && pass "reference high-passes of 4x the signal's and more accepted" || fail "4x accepted: $err"
 
-# 9. Ten NaN samples of an electrode ~64 mV off zero (a real recording):
+# 9. The summary for scripts: --json (no prose), --summary F (and the
+# prose), read with python3's json module; a batch ends "N of M files cleaned".
+# json_check FILE PYTHON-EXPRESSION: the expression over the document d.
+json_check() { python3 -c 'import json, sys; d = json.load(open(sys.argv[1])); sys.exit(0 if eval("(" + sys.argv[2] + ")") else 1)' "$1" "$2"; }
+run clean sim30.tsv -o j.tsv --fs 250 -q --json
+c='d["files"][0]["channels"][0]'
+[ "$rc" -eq 0 ] && [ "${out:0:1}" = "{" ] && ! grep -q "Do-no-harm" <<<"$(head -1 out.txt)" \
+  && json_check out.txt "d['cleaned'] == 1 and d['of'] == 1 and d['failures'] == [] and d['files'][0]['input'] == 'sim30.tsv'
+    and d['files'][0]['wall_s'] > 0 and d['files'][0]['samples_per_s'] > 0
+    and $c['output'] == 'j.tsv' and $c['label'] == 'inner' and $c['signal'] == 'inner' and $c['references'] == ['outer']
+    and $c['samples'] == 7500 and $c['fs'] == 250 and $c['seconds'] == 30 and $c['taps'] == 50 and $c['layers'] == 3
+    and $c['delay'] == 25 and $c['divergences'] == 0 and $c['nonfinite_samples'] == 0 and $c['bridged_gaps'] == []
+    and $c['noise_band']['before'] > $c['noise_band']['after'] > 0 and $c['noise_band']['change_db'] < 0
+    and $c['noise_band']['high_hz'] == 125 and $c['guard']['snr'] == 'noise everywhere: estimate capped'
+    and 0 <= $c['guard']['applied'] <= 1 and 0 <= $c['guard']['held_back'] <= 1 and $c['guard']['harm'] is False
+    and isinstance($c['guard']['loss_db'], float) and isinstance($c['guard']['added'], float)
+    and $c['worst_band']['low_hz'] < $c['worst_band']['high_hz'] and isinstance($c['worst_band']['change_db'], float)" \
+  && pass "--json: the summary's figures as JSON, no prose" || fail "--json: exit $rc: $out $err"
+run clean short.tsv -o j.tsv --fs 250 -q --summary s.json
+[ "$rc" -eq 0 ] && grep -q "Noise band not scored" out.txt && json_check s.json "$c['noise_band']['before'] is None
+    and $c['noise_band']['not_scored'].startswith('Noise band not scored') and $c['worst_band'] is None" \
+  && pass "--summary F: JSON into F, the prose printed; not scored is null and why" || fail "--summary: exit $rc: $out $err"
+run clean sim.tsv short.tsv -O batch --fs 250 -q
+[ "$rc" -eq 0 ] && [ "$(tail -1 out.txt)" = "2 of 2 files cleaned" ] && pass "a batch ends with 2 of 2 files cleaned" \
+  || fail "batch line: exit $rc: $out"
+run clean sim.tsv bad.tsv -O batch --fs 250 -q --json
+[ "$rc" -eq 1 ] && [ "$(tail -1 err.txt)" = "1 of 2 files cleaned" ] \
+  && json_check out.txt "d['cleaned'] == 1 and d['of'] == 2 and len(d['failures']) == 1 and 'bad.tsv:51' in d['failures'][0]
+    and d['files'][0]['channels'][0]['output'] == 'batch/sim.tsv'" \
+  && pass "a batch with a failure: JSON of 1 of 2, the failure listed" || fail "batch --json: exit $rc: $out $err"
+
+# 10. Ten NaN samples of an electrode ~64 mV off zero (a real recording):
 # bridged as dnfkitd bridges a gap, said where, noted in the output. Before,
 # the pre-filters restarted against the offset: 513x the RMS within 1 s.
 # rms FILE COLUMN FIRST LAST: the RMS and the peak of a column's rows
@@ -186,6 +217,11 @@ if [ -n "$ring" ] && [ -f "$ring" ]; then
   [ "$rc" -eq 0 ] && [ "$(grep -c "at 10.00 s, 3 samples" out.txt)" = 2 ] \
     && [ "$(grep -c '^# gap 3 samples (non-finite), bridged' two.tsv)" = 1 ] \
     && pass "several channels: each bridged, one note in the table" || fail "several channels: exit $rc: $out $err"
+  run clean named.tsv -o two.tsv --fs 250 -q --config two.toml --summary two.json
+  [ "$rc" -eq 0 ] && json_check two.json "[(c['label'], c['signal'], c['references'], c['output'], c['bridged_gaps'])
+      for c in d['files'][0]['channels']] == [('A', 'inner', ['outer'], 'two.tsv', [{'first': 2500, 'at_s': 10.0, 'samples': 3}]),
+      ('B', 'outer', ['inner'], 'two.tsv', [{'first': 2500, 'at_s': 10.0, 'samples': 3}])]" \
+    && pass "several channels: --summary names each channel and its gaps" || fail "several channels --summary: exit $rc: $err"
 else
   echo "skip: ../shared/datasets/ring-eeg not found: NaN samples of a real recording not checked"
 fi
