@@ -140,7 +140,7 @@ def figure_clean_ecg_emg(ctx, out: Path):
     g = dnfkit.clean(d_in[1], d_in[2], FS, lms=False, nlms=False, laplace=False).guard
     verdict = "warning: signal loss" if g["warning"] else "no sign of signal loss"
     ax.text(0.02, 0.96, f"whole run: {100 * g['applied']:.0f} % applied on average,\n"
-            f"signal-band SNR {g['signal_band_snr_db']:+.1f} dB, {verdict}",
+            f"signal-band SNR {g['signal_band_snr']}, {verdict}",
             transform=ax.transAxes, va="top", fontsize=8, bbox=dict(facecolor="white", alpha=0.8, lw=0))
     fig.savefig(out, dpi=DPI)
     plt.close(fig)
@@ -206,7 +206,7 @@ def figure_guard_quiet(ctx, out: Path):
         f, p = psd(dnfkit, x[warm:])
         bx.semilogy(f, p, label=label, **style)
     g = guarded.guard
-    bx.set_title(f"guard: SNR {g['signal_band_snr_db']:+.1f} dB, {100 * g['applied']:.0f} % applied", fontsize=10)
+    bx.set_title(f"guard: SNR {g['signal_band_snr']}, {100 * g['applied']:.0f} % applied", fontsize=10)
     bx.set_xlabel("frequency / Hz")
     bx.set_ylabel("V^2/Hz")
     bx.legend(fontsize=8)

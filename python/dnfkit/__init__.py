@@ -106,7 +106,8 @@ class CleanResult(dict):
     ``events`` (rows of this call where the delayed trigger rises through 0.5);
     ``distance_times`` and ``distances`` (per-layer weight distances, 10 per second:
     ``dnfkit clean --weight-distances``); ``guard`` (the do-no-harm guard over the run, None without
-    pre-filter: ``applied`` share of the remover, ``signal_band_snr_db`` below ``below_hz``,
+    pre-filter: ``applied`` share of the remover, ``signal_band_snr_db`` below ``below_hz`` (capped at
+    +-99; ``signal_band_snr`` says it: "+13.1 dB", "no noise found yet", "noise everywhere: estimate capped"),
     ``loss_db`` and ``added`` beyond the noise, ``held_back_share``, ``warning``, and ``summary``,
     the sentence ``dnfkit clean`` prints); ``samples`` (run so far).
     """

@@ -355,7 +355,8 @@ class Chain {
     if (r.guard) {
       const auto g = r.guard->overall();
       guard = py::dict("enabled"_a = r.guard->config().enabled, "below_hz"_a = r.guard->reference_highpass(),
-                       "applied"_a = g.applied, "signal_band_snr_db"_a = g.snr_db, "loss_db"_a = g.loss_db,
+                       "applied"_a = g.applied, "signal_band_snr_db"_a = g.snr_db,
+                       "signal_band_snr"_a = g.snr_text(), "loss_db"_a = g.loss_db,
                        "added"_a = g.added, "held_back_share"_a = r.guard->held_back_share(), "warning"_a = g.harm(),
                        "summary"_a = dnf::guard_summary(*r.guard));
     }

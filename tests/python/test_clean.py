@@ -102,6 +102,9 @@ def test_settings_round_trip_and_result_extras(sim):
     assert table.dtype.names == tuple(res)
     assert identical(table["dnf"], res["dnf"])
     assert res.guard is not None and isinstance(res.guard["signal_band_snr_db"], float)
+    # The capped reading said in words, the measured one as a figure (issue 35).
+    snr = res.guard["signal_band_snr"]
+    assert snr in ("no noise found yet", "noise everywhere: estimate capped") or snr == f"{res.guard['signal_band_snr_db']:+.1f} dB"
     assert res.signal_loss is res.guard["warning"] and res.guard["summary"].startswith("Do-no-harm guard")
     # Events: rows where the delayed trigger rises through 0.5.
     t = res["trigger"]
