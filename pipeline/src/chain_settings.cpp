@@ -63,6 +63,10 @@ const Setting chain_rows[] = {
 #undef DNFKIT_FIELD
 #undef DNFKIT_COUNT_FIELD
 
+// The reference high-pass over the signal's at least: two octaves of signal
+// band for the guard to watch.
+constexpr double kGuardBandRatio = 4.0;
+
 std::string dotted(const Setting& s) { return std::string(s.section) + "." + std::string(s.key); }
 
 // The DNF's fields, the chain's own rows, then each registered baseline's,
@@ -121,6 +125,16 @@ std::optional<SettingValue> typed(const Setting& s, const SettingValue& v) {
   return std::nullopt;
 }
 
+// What is wrong with a value of the right type, or "" (the documented
+// mains frequencies: the library's band-stop takes any below fs/2).
+std::string value_problem(const Setting& s, const SettingValue& v) {
+  if (s.section == "prefilter" && s.key == "mains") {
+    const double hz = std::get<double>(v);
+    if (hz != 0.0 && hz != 50.0 && hz != 60.0) return dsp::format_number(hz) + " must be 50, 60 or 0";
+  }
+  return "";
+}
+
 }  // namespace
 
 void Setting::set_in(ChainConfig& config, const SettingValue& value) const {
@@ -163,6 +177,9 @@ void ChainSettings::set(std::string_view key, SettingValue value, std::string or
   const auto& s = chain_setting(key);
   const auto v = typed(s, value);
   if (!v) throw std::invalid_argument(origin + ": " + dotted(s) + ": expected " + expected(s) + ", got " + format_value(value));
+  if (const auto problem = value_problem(s, *v); !problem.empty()) {
+    throw std::invalid_argument(origin + ": " + dotted(s) + ": " + problem);
+  }
   if (!has(s)) entries_.push_back({&s, *v, std::move(origin)});
 }
 
@@ -185,6 +202,7 @@ void ChainSettings::read(const toml::table& root, const TomlReader& reader, std:
       if (const auto* str = node.as_string()) value = str->get();
       const auto v = value ? typed(*it, *value) : std::nullopt;
       if (!v) reader.fail(&node, prefix + std::string(key.str()), "expected " + expected(*it) + ", got " + describe(node));
+      if (const auto problem = value_problem(*it, *v); !problem.empty()) reader.fail(&node, prefix + std::string(key.str()), problem);
       if (!has(*it)) {
         entries_.push_back({&*it, *v, reader.position(&node)});
       }
@@ -205,6 +223,21 @@ ChainConfig ChainSettings::resolve(double fs, std::size_t references) const {
   }
   if (!warmup_given) c.canceller.dnf.warmup = c.canceller.default_warmup();
   c.canceller.validate();
+  // The guard watches the signal band between the two high-passes: with
+  // --reference-highpass 1 it was empty, and the summary said "ok" while
+  // the QRS lost 10.8 dB.
+  const auto& p = c.canceller.prefilter;
+  if (p.enabled && !(p.reference_highpass >= kGuardBandRatio * p.signal_highpass)) {
+    std::string origin;
+    for (const auto& e : entries_) {
+      const auto key = dotted(*e.setting);
+      if (origin.empty() && (key == "prefilter.reference_highpass" || key == "prefilter.signal_highpass")) origin = e.origin + ": ";
+    }
+    throw std::invalid_argument(origin + "prefilter.reference_highpass = " + dsp::format_number(p.reference_highpass) +
+                                " Hz must be at least " + dsp::format_number(kGuardBandRatio) +
+                                " x prefilter.signal_highpass = " + dsp::format_number(p.signal_highpass) +
+                                " Hz: the do-no-harm guard watches the signal band between them");
+  }
   return c;
 }
 

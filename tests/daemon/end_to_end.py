@@ -176,6 +176,11 @@ warm = m["counters"]["samples_received"] > m["channels"][0]["filter"]["warmup_sa
 check((band is None and not warm) or (band is not None and 1.0 <= band["low_hz"] < band["high_hz"] <= 125.0
                                       and isinstance(band["change_db"], float)),
       f"metadata: the worst octave band only after the warm-up {band}")
+# Its SNR as said: a capped reading in words, never "+99 dB" (issue 35).
+snr = harm.get("signal_band_snr", "")
+check(snr in ("no noise found yet", "noise everywhere: estimate capped")
+      or (snr.endswith(" dB") and abs(float(snr[:-3])) < 99 and abs(harm["signal_band_snr_db"]) < 99),
+      f"metadata: the guard's SNR said {snr!r}")
 ref = clean_recording("rec.bdf", "d.toml")
 check(ref is not None, "dnfkit clean reads the daemon's recording with the daemon's configuration")
 if ref is not None and frames:

@@ -2,9 +2,9 @@
 # Issue 35's first hour with `dnfkit clean`, as a new user met it: each
 # numbered part below is one thing met, checked as the command, the file
 # and the message.
-# usage: first_hour_cli.sh DNFKIT VERSION
+# usage: first_hour_cli.sh DNFKIT VERSION [DATASETS]
 set -u
-dnfkit=$1 version=$2
+dnfkit=$1 version=$2 datasets=${3:-}
 work=$(mktemp -d)
 trap 'rm -rf "$work"' EXIT
 failures=0
@@ -62,12 +62,20 @@ run clean sim.tsv -O afile --fs 250 -q
 [ "$rc" -eq 2 ] && grep -q -- "--output-dir: afile: exists and is not a folder" err.txt && [ -f afile ] && [ ! -s afile ] \
   && pass "-O on a file: exit 2, named" || fail "-O on a file: exit $rc: $err"
 
-# 4. --mains: the docs' 50, 60 or 0.
+# 4. --mains: the docs' 50, 60 or 0 (and in a --config).
 run clean sim.tsv -o x.tsv --fs 250 -q --mains 55
 [ "$rc" -eq 2 ] && grep -q -- "--mains: 55 not in {0,50,60}" err.txt && pass "--mains 55 refused" || fail "--mains 55: exit $rc: $err"
 ok=1
 for hz in 0 50 60 60.0; do run clean sim.tsv -o x.tsv --fs 250 -q --mains $hz; [ "$rc" -eq 0 ] || ok=0; done
 [ $ok = 1 ] && pass "--mains 0, 50, 60 accepted" || fail "--mains accepted values: $err"
+printf '[dnf]\ntaps = 20\n[prefilter]\nmains = 55\n' > mains.toml
+run clean sim.tsv -o x.tsv --fs 250 -q --config mains.toml
+[ "$rc" -eq 2 ] && [ "$err" = "dnfkit: error: mains.toml:4: prefilter.mains: 55 must be 50, 60 or 0" ] \
+  && pass "[prefilter] mains = 55 in a --config refused, exit 2" || fail "--config mains = 55: exit $rc: $err"
+printf '[dnf]\ntaps = 0\n' > taps.toml
+run clean sim.tsv -o x.tsv --fs 250 -q --config taps.toml
+[ "$rc" -eq 2 ] && grep -q "dnfkit: error: taps.toml:2: dnf.taps: expected a whole number >= 1" err.txt \
+  && pass "a bad --config value is bad usage: exit 2" || fail "--config taps = 0: exit $rc: $err"
 
 # 5. Too short to score after the warm-up: said in words, never nan.
 "$dnfkit" sim -o short.tsv --seconds 4 >/dev/null
@@ -123,6 +131,100 @@ run clean sim.tsv -o x.xlsx --fs 250 -q
   && [ ! -e x.xlsx ] && pass "-o x.xlsx refused, the formats named" || fail "-o x.xlsx: exit $rc: $err"
 run clean sim.tsv -o X.EDF --fs 250 -q
 [ "$rc" -eq 0 ] && [ -s X.EDF ] && pass "-o X.EDF (any case) written" || fail "-o X.EDF: exit $rc: $err"
+
+# 8. The guard's capped readings in words, never as +-99 dB; a reference
+# high-pass that leaves the guard no signal band to watch is refused.
+"$dnfkit" sim -o sim30.tsv --seconds 30 >/dev/null || fail "sim 30 s"
+run clean sim30.tsv -o x.tsv --fs 250 -q
+[ "$rc" -eq 0 ] && grep -q "signal-band SNR below 40 Hz: noise everywhere: estimate capped (" out.txt && ! grep -q "99.0 dB" out.txt \
+  && pass "a low capped SNR in words" || fail "low capped SNR: exit $rc: $out"
+awk 'BEGIN { OFS = "\t" } NR > 1 { $3 = 0 } { print }' sim.tsv > quiet.tsv
+run clean quiet.tsv -o x.tsv --fs 250 -q
+[ "$rc" -eq 0 ] && grep -q "signal-band SNR below 40 Hz: no noise found yet (" out.txt && ! grep -q "99.0 dB" out.txt \
+  && pass "a high capped SNR in words" || fail "high capped SNR: exit $rc: $out"
+run clean sim.tsv -o narrow.tsv --fs 250 -q --reference-highpass 1
+[ "$rc" -eq 2 ] && [ "$err" = "dnfkit: error: --reference-highpass: prefilter.reference_highpass = 1 Hz must be at least 4 x prefilter.signal_highpass = 0.5 Hz: the do-no-harm guard watches the signal band between them" ] \
+  && [ ! -e narrow.tsv ] && pass "--reference-highpass 1 refused, both keys named" || fail "--reference-highpass 1: exit $rc: $out $err"
+ok=1
+for pair in "2|0.5" "40|10" "8|"; do
+  ref=${pair%%|*} sig=${pair#*|}
+  # shellcheck disable=SC2086
+  run clean sim.tsv -o x.tsv --fs 250 -q --reference-highpass $ref ${sig:+--signal-highpass $sig}; [ "$rc" -eq 0 ] || ok=0
+done
+[ $ok = 1 ] && pass "reference high-passes of 4x the signal's and more accepted" || fail "4x accepted: $err"
+
+# 9. The summary for scripts: --json (no prose), --summary F (and the
+# prose), read with python3's json module; a batch ends "N of M files cleaned".
+# json_check FILE PYTHON-EXPRESSION: the expression over the document d.
+json_check() { python3 -c 'import json, sys; d = json.load(open(sys.argv[1])); sys.exit(0 if eval("(" + sys.argv[2] + ")") else 1)' "$1" "$2"; }
+run clean sim30.tsv -o j.tsv --fs 250 -q --json
+c='d["files"][0]["channels"][0]'
+[ "$rc" -eq 0 ] && [ "${out:0:1}" = "{" ] && ! grep -q "Do-no-harm" <<<"$(head -1 out.txt)" \
+  && json_check out.txt "d['cleaned'] == 1 and d['of'] == 1 and d['failures'] == [] and d['files'][0]['input'] == 'sim30.tsv'
+    and d['files'][0]['wall_s'] > 0 and d['files'][0]['samples_per_s'] > 0
+    and $c['output'] == 'j.tsv' and $c['label'] == 'inner' and $c['signal'] == 'inner' and $c['references'] == ['outer']
+    and $c['samples'] == 7500 and $c['fs'] == 250 and $c['seconds'] == 30 and $c['taps'] == 50 and $c['layers'] == 3
+    and $c['delay'] == 25 and $c['divergences'] == 0 and $c['nonfinite_samples'] == 0 and $c['bridged_gaps'] == []
+    and $c['noise_band']['before'] > $c['noise_band']['after'] > 0 and $c['noise_band']['change_db'] < 0
+    and $c['noise_band']['high_hz'] == 125 and $c['guard']['snr'] == 'noise everywhere: estimate capped'
+    and 0 <= $c['guard']['applied'] <= 1 and 0 <= $c['guard']['held_back'] <= 1 and $c['guard']['harm'] is False
+    and isinstance($c['guard']['loss_db'], float) and isinstance($c['guard']['added'], float)
+    and $c['worst_band']['low_hz'] < $c['worst_band']['high_hz'] and isinstance($c['worst_band']['change_db'], float)" \
+  && pass "--json: the summary's figures as JSON, no prose" || fail "--json: exit $rc: $out $err"
+run clean short.tsv -o j.tsv --fs 250 -q --summary s.json
+[ "$rc" -eq 0 ] && grep -q "Noise band not scored" out.txt && json_check s.json "$c['noise_band']['before'] is None
+    and $c['noise_band']['not_scored'].startswith('Noise band not scored') and $c['worst_band'] is None" \
+  && pass "--summary F: JSON into F, the prose printed; not scored is null and why" || fail "--summary: exit $rc: $out $err"
+run clean sim.tsv short.tsv -O batch --fs 250 -q
+[ "$rc" -eq 0 ] && [ "$(tail -1 out.txt)" = "2 of 2 files cleaned" ] && pass "a batch ends with 2 of 2 files cleaned" \
+  || fail "batch line: exit $rc: $out"
+run clean sim.tsv bad.tsv -O batch --fs 250 -q --json
+[ "$rc" -eq 1 ] && [ "$(tail -1 err.txt)" = "1 of 2 files cleaned" ] \
+  && json_check out.txt "d['cleaned'] == 1 and d['of'] == 2 and len(d['failures']) == 1 and 'bad.tsv:51' in d['failures'][0]
+    and d['files'][0]['channels'][0]['output'] == 'batch/sim.tsv'" \
+  && pass "a batch with a failure: JSON of 1 of 2, the failure listed" || fail "batch --json: exit $rc: $out $err"
+
+# 10. Ten NaN samples of an electrode ~64 mV off zero (a real recording):
+# bridged as dnfkitd bridges a gap, said where, noted in the output. Before,
+# the pre-filters restarted against the offset: 513x the RMS within 1 s.
+# rms FILE COLUMN FIRST LAST: the RMS and the peak of a column's rows
+# FIRST..LAST (data rows, 0-based, comment lines skipped).
+rms() {
+  awk -v c="$2" -v a="$3" -v b="$4" '/^#/ || NR == 1 { next } { i++ } i - 1 >= a && i - 1 <= b {
+    s += $c * $c; n++; if ($c > m || -$c > m) m = ($c < 0 ? -$c : $c) } END { printf "%g %g\n", sqrt(s / n), m }' "$1"
+}
+ring=${datasets:+$datasets/ring-eeg/subject1-eyes-closed.tsv}
+if [ -n "$ring" ] && [ -f "$ring" ]; then
+  awk 'BEGIN { OFS = "\t" } NR >= 5001 && NR <= 5010 { $2 = "nan" } { print }' "$ring" > holes.tsv
+  run clean holes.tsv -o holes-clean.tsv --fs 250 -q
+  [ "$rc" -eq 0 ] && grep -q "non-finite samples 10 (bridged, the last finite values held: at 20.00 s, 10 samples)" out.txt \
+    && pass "ten NaN samples bridged, said where" || fail "NaN summary: exit $rc: $out $err"
+  [ "$(grep -n '^#' holes-clean.tsv)" = "5002:# gap 10 samples (non-finite), bridged" ] \
+    && pass "the table notes the gap before its first row" || fail "gap note: $(grep -n '^#' holes-clean.tsv)"
+  read -r before _ < <(rms holes-clean.tsv 3 2500 4999)
+  read -r after peak < <(rms holes-clean.tsv 3 5000 7499)
+  [ -n "$before" ] && [ -n "$peak" ] && awk -v b="$before" -v a="$after" -v p="$peak" 'BEGIN { exit !(b > 0 && a < 2 * b && p < 10 * b) }' \
+    && pass "after the gap the output stays near its RMS ($before before, $after after, peak $peak)" \
+    || fail "after the gap: RMS $before before, $after after, peak $peak"
+  run clean holes.tsv -o holes-clean.edf --fs 250 -q
+  [ "$rc" -eq 0 ] && grep -qa "gap 10 samples (non-finite), bridged" holes-clean.edf \
+    && pass "an EDF output annotates the gap" || fail "EDF gap annotation: exit $rc: $err"
+  # Several channels: a NaN reference of one is its own gap, named in its summary.
+  awk 'BEGIN { OFS = "\t"; print "sample", "inner", "outer", "trigger" } NR >= 2501 && NR <= 2503 { $3 = "inf" } { print }' \
+    "$ring" > named.tsv
+  printf '[[channel]]\nlabel = "A"\nsignal = "inner"\nreference = "outer"\n[[channel]]\nlabel = "B"\nsignal = "outer"\nreference = "inner"\n' > two.toml
+  run clean named.tsv -o two.tsv --fs 250 -q --config two.toml
+  [ "$rc" -eq 0 ] && [ "$(grep -c "at 10.00 s, 3 samples" out.txt)" = 2 ] \
+    && [ "$(grep -c '^# gap 3 samples (non-finite), bridged' two.tsv)" = 1 ] \
+    && pass "several channels: each bridged, one note in the table" || fail "several channels: exit $rc: $out $err"
+  run clean named.tsv -o two.tsv --fs 250 -q --config two.toml --summary two.json
+  [ "$rc" -eq 0 ] && json_check two.json "[(c['label'], c['signal'], c['references'], c['output'], c['bridged_gaps'])
+      for c in d['files'][0]['channels']] == [('A', 'inner', ['outer'], 'two.tsv', [{'first': 2500, 'at_s': 10.0, 'samples': 3}]),
+      ('B', 'outer', ['inner'], 'two.tsv', [{'first': 2500, 'at_s': 10.0, 'samples': 3}])]" \
+    && pass "several channels: --summary names each channel and its gaps" || fail "several channels --summary: exit $rc: $err"
+else
+  echo "skip: ../shared/datasets/ring-eeg not found: NaN samples of a real recording not checked"
+fi
 
 echo "$failures failure(s)"
 [ "$failures" -eq 0 ]
