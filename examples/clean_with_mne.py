@@ -42,12 +42,14 @@ def main(argv=None):
     cleaned = dnfkit.mne.clean_raw(raw, signal=a.signal, reference=a.reference, mains=a.mains)
     name = f"{a.signal}_dnf"
     # The warm-up and the last D samples are annotated BAD_: MNE's PSD leaves them out.
-    psd = cleaned.compute_psd(picks=[a.signal, name], fmin=1.0, fmax=min(100.0, raw.info["sfreq"] / 2), verbose=False)
+    # The noise band of `dnfkit clean`'s summary: 5-125 Hz (up to Nyquist).
+    top = min(125.0, raw.info["sfreq"] / 2)
+    psd = cleaned.compute_psd(picks=[a.signal, name], fmin=1.0, fmax=top, verbose=False)
     power, freqs = psd.get_data(return_freqs=True)
-    band = (freqs >= 5) & (freqs <= 100)
+    band = (freqs >= 5) & (freqs <= top)
     before, after = power[:, band].sum(axis=1)
     print(f"{edf}: {raw.n_times} samples at {raw.info['sfreq']:g} Hz, DNF delay {cleaned.dnfkit.delay} samples "
-          f"(compensated); noise band 5-100 Hz: {10 * np.log10(after / before):+.1f} dB after the DNF")
+          f"(compensated); noise band 5-{top:g} Hz: {10 * np.log10(after / before):+.1f} dB after the DNF")
 
     try:
         import matplotlib

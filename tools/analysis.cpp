@@ -6,6 +6,7 @@
 #include <cstdio>
 #include <stdexcept>
 
+#include "dnfkit/dnf/noise_canceller.hpp"
 #include "dnfkit/pipeline/chain.hpp"
 #include "dnfkit/dsp/format.hpp"
 #include "dnfkit/io/atomic_file.hpp"
@@ -149,6 +150,10 @@ std::pair<double, double> parse_range(const std::string& text, const char* what)
     throw std::runtime_error(std::string(what) + " '" + text + "': expected LOW:HIGH with LOW < HIGH");
   }
   return {a, b};
+}
+
+double default_warmup_seconds(double fs) {
+  return std::ceil(static_cast<double>(dnf::CancellerConfig::defaults_for(fs).dnf.warmup) / fs);
 }
 
 }  // namespace dnfkit::tools

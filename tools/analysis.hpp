@@ -56,4 +56,9 @@ std::string two_column_text(const std::string& header, const std::vector<double>
 /// "a:b" -> {a, b} (a band in Hz or an interval in s); throws naming `what`.
 std::pair<double, double> parse_range(const std::string& text, const char* what);
 
+/// Whole seconds that `dnfkit clean` with its defaults spends before the DNF
+/// learns (pre-filter settling, then filling the delay line): where `report`
+/// and `snr` start scoring unless told (--start).
+double default_warmup_seconds(double fs);
+
 }  // namespace dnfkit::tools

@@ -453,10 +453,19 @@ std::string html_escape(const std::string& text) {
   return out;
 }
 
+namespace {
+
+// "report/" names the folder "report": without the slash its name is not
+// empty (the staging folder beside it is named from it).
+fs::path folder_named(const fs::path& given) {
+  return given.has_filename() || !given.has_parent_path() ? given : given.parent_path();
+}
+
+}  // namespace
+
 void write_report(const fs::path& given, const std::vector<ReportRecording>& recordings, const ReportOptions& o) {
   if (recordings.empty()) throw std::invalid_argument("report: no recordings");
-  // "report/" names the folder "report": without the slash, its name is not empty.
-  const fs::path folder = given.has_filename() || !given.has_parent_path() ? given : given.parent_path();
+  const fs::path folder = folder_named(given);
   require_replaceable(folder);
   const fs::path stage = staging_folder(folder);
   fs::create_directories(stage);
@@ -499,12 +508,6 @@ fs::path weights_file(const fs::path& cleaned) {
   return w;
 }
 
-// Whole seconds that `dnfkit clean` with its defaults spends before the DNF
-// learns (pre-filter settling, then filling the delay line).
-double default_warmup_seconds(double fs) {
-  return std::ceil(static_cast<double>(dnf::CancellerConfig::defaults_for(fs).dnf.warmup) / fs);
-}
-
 int run_report(const ReportOptionsCli& c) {
   ReportOptions o;
   std::tie(o.band_low, o.band_high) = parse_range(c.band, "--band");
@@ -543,7 +546,7 @@ int run_report(const ReportOptionsCli& c) {
     o.start = c.start.value_or(warmup);
   }
   write_report(c.folder, recordings, o);
-  std::printf("wrote %s/index.html\n", c.folder.c_str());
+  std::printf("wrote %s\n", (folder_named(c.folder) / "index.html").string().c_str());
   return 0;
 }
 

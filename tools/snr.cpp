@@ -22,22 +22,31 @@ struct SnrOptions {
   std::string band = "5:125", output;
   std::optional<std::string> trigger_column;
   std::optional<double> fs;
-  double start = 0.0;
+  std::optional<double> start;  ///< default: the default chain's warm-up, as `report`
   bool drop_incomplete = false, json = false;
 };
 
-dsp::PaperSnrConfig snr_config(const SnrOptions& o, double fs) {
+dsp::PaperSnrConfig snr_config(const SnrOptions& o, double fs, double start) {
   const auto [low, high] = parse_range(o.band, "--band");
-  return {.evoked = {.fs = fs, .start = o.start, .drop_incomplete = o.drop_incomplete}, .band_low = low, .band_high = high};
+  return {.evoked = {.fs = fs, .start = start, .drop_incomplete = o.drop_incomplete}, .band_low = low, .band_high = high};
 }
 
 int run_snr(const SnrOptions& o) {
   std::vector<SnrRecording> recordings;
   dsp::PaperSnrConfig config;
+  std::vector<LoadedRecording> loaded;
+  // One start for every file, as `report` takes it: the longest default warm-up.
+  double start = 0.0;
   for (const auto& file : o.files) {
-    const auto rec = load_recording(file, o.fs);
+    loaded.push_back(load_recording(file, o.fs));
+    start = std::max(start, default_warmup_seconds(loaded.back().fs));
+  }
+  if (o.start) start = *o.start;
+  for (std::size_t f = 0; f < o.files.size(); ++f) {
+    const auto& file = o.files[f];
+    const auto& rec = loaded[f];
     const auto trigger = trigger_signal(rec, o.trigger_column);
-    config = snr_config(o, rec.fs);
+    config = snr_config(o, rec.fs, start);
     SnrRecording row{file, {}};
     for (const auto& spec : o.columns) {
       const auto index = column_index(rec, spec, "output");
@@ -68,7 +77,8 @@ Action add_snr_command(CLI::App& app) {
       ->delimiter(',');
   cmd->add_option("--trigger-column", o->trigger_column, "Trigger column (default 'trigger', else the file's events)");
   cmd->add_option("--band", o->band, "Noise band LOW:HIGH in Hz (default 5:125, the thesis; the published script used 5:100)");
-  cmd->add_option("--start", o->start, "Seconds skipped at the start (learning), default 0")->check(CLI::NonNegativeNumber);
+  cmd->add_option("--start", o->start, "Seconds skipped at the start (default: the default chain's warm-up, as report)")
+      ->check(CLI::NonNegativeNumber);
   cmd->add_flag("--drop-incomplete", o->drop_incomplete, "Leave out epochs that run past the data (default: error)");
   cmd->add_flag("--json", o->json, "JSON instead of a table");
   cmd->add_option("-o,--output", o->output, "Write to this file (default standard output)");

@@ -141,6 +141,15 @@ def eq_7_19(x, trig, fs, start, low, high):
     return 10 * np.log10(sig / noise)
 
 
+# Without --start, snr skips what report skips (issue 35: the same file gave
+# +12.10 and +11.02 dB): the default chain's warm-up in whole seconds (7 s at
+# 250 Hz: 3 fs / 0.5 Hz + taps).
+default = json.loads(run("snr", *files, "--fs", fs, "--json").stdout)
+seven = json.loads(run("snr", *files, "--fs", fs, "--start", 7, "--json").stdout)
+zero = json.loads(run("snr", *files, "--fs", fs, "--start", 0, "--json").stdout)
+check(default["recordings"] == seven["recordings"] and default["recordings"] != zero["recordings"],
+      "snr starts where report does by default (7 s at 250 Hz)")
+
 columns = ["signal", "dnf", "lms", "laplace"]
 for band, start in (("5:125", 10.0), ("5:100", 6.0)):
     low, high = map(float, band.split(":"))
