@@ -49,8 +49,10 @@ struct CleanOptions {
   bool json = false;         ///< --json: the summary as JSON on stdout, no prose
   std::string summary_file;  ///< --summary F: the JSON into F as well
   std::optional<double> fs;
-  std::optional<std::size_t> signal_column, trigger_column;
-  std::vector<std::size_t> reference_columns;  ///< 1-based; several: a chain of K references
+  /// Columns by label or 1-based number (trigger 0: none); several
+  /// references: a chain of K references.
+  std::optional<std::string> signal_column, trigger_column;
+  std::vector<std::string> reference_columns;
   std::size_t threads = 0;                     ///< chains at once in a multi-channel run (0: automatic)
   pipeline::ChainSettings settings;
   /// A --config's [[channel]] tables, when every one of them is cleaned (no
@@ -87,9 +89,9 @@ void read_input_section(const toml::table& root, const pipeline::TomlReader& rea
   reader.only(*input, "input.", input_keys);
   if (!o.fs) o.fs = reader.number(*input, "input.", "fs");
   if (o.fs && !(*o.fs > 0)) reader.fail(input->get("fs"), "input.fs", "must be positive");
-  const auto take = [&](const char* key, std::optional<std::size_t>& into, std::uint64_t minimum) {
+  const auto take = [&](const char* key, std::optional<std::string>& into, std::uint64_t minimum) {
     if (!into) {
-      if (const auto v = reader.count(*input, "input.", key, minimum)) into = static_cast<std::size_t>(*v);
+      if (const auto v = reader.count(*input, "input.", key, minimum)) into = std::to_string(*v);
     }
   };
   take("signal_column", o.signal_column, 1);
@@ -100,11 +102,11 @@ void read_input_section(const toml::table& root, const pipeline::TomlReader& rea
     for (const auto& item : *list) {
       const auto v = item.value<std::int64_t>();
       if (!item.is_integer() || *v < 1) reader.fail(&item, "input.reference_column", "expected 1-based column numbers, got " + pipeline::describe(item));
-      o.reference_columns.push_back(static_cast<std::size_t>(*v));
+      o.reference_columns.push_back(std::to_string(*v));
     }
     if (o.reference_columns.empty()) reader.fail(given, "input.reference_column", "an empty list");
   } else {
-    o.reference_columns.push_back(static_cast<std::size_t>(*reader.count(*input, "input.", "reference_column", 1)));
+    o.reference_columns.push_back(std::to_string(*reader.count(*input, "input.", "reference_column", 1)));
   }
 }
 
@@ -178,8 +180,17 @@ void read_config(CleanOptions& o) {
 
 // The trigger of a [[channel]] run: the column given, else the
 // configuration's [stream] trigger by name; 0 = the file's events.
+// A column flag's value: a 1-based number as given (channel() names one
+// that does not exist), else a label of the input (issue 35: --signal-column Cz).
+std::size_t column_given(const std::string& spec, const io::Recording& in, const std::string& where) {
+  if (!spec.empty() && spec.size() < 10 && std::all_of(spec.begin(), spec.end(), [](char c) { return c >= '0' && c <= '9'; })) {
+    return static_cast<std::size_t>(std::stoul(spec));
+  }
+  return pipeline::find_channel(in.labels, spec, where) + 1;
+}
+
 std::size_t named_trigger_column(const CleanOptions& o, const io::Recording& in) {
-  if (o.trigger_column) return *o.trigger_column;
+  if (o.trigger_column) return column_given(*o.trigger_column, in, "--trigger-column");
   if (!o.trigger_name) return 0;
   return pipeline::find_channel(in.labels, *o.trigger_name, o.config_file + ": stream.trigger") + 1;
 }
@@ -197,7 +208,10 @@ Columns columns_for(const CleanOptions& o, const fs::path& input, const io::Reco
   // and EDF carry no index column: 1 signal, 2 reference, triggers from
   // annotations.
   const bool text = io::file_kind(input) == io::FileKind::text;
-  Columns c{o.signal_column.value_or(text ? 2 : 1), o.trigger_column.value_or(text ? 4 : 0), o.reference_columns};
+  const std::string where = input.string() + ": ";
+  Columns c{o.signal_column ? column_given(*o.signal_column, in, where + "--signal-column") : (text ? 2u : 1u),
+            o.trigger_column ? column_given(*o.trigger_column, in, where + "--trigger-column") : (text ? 4u : 0u), {}};
+  for (const auto& r : o.reference_columns) c.references.push_back(column_given(r, in, where + "--reference-column"));
   if (c.references.empty()) c.references = {text ? 3u : 2u};
   return c;
 }
@@ -601,6 +615,14 @@ struct FileSummary {
   nlohmann::json figures;
 };
 
+// The channels a one-channel run cleaned, by their labels: " (signal Cz, reference Ring)".
+std::string channels_named(const nlohmann::json& figures) {
+  const auto name = [](const nlohmann::json& l) { return l.is_string() ? l.get<std::string>() : std::string("(unlabelled)"); };
+  std::string refs;
+  for (const auto& r : figures["references"]) refs += (refs.empty() ? "" : ", ") + name(r);
+  return " (signal " + name(figures["signal"]) + ", reference" + (figures["references"].size() > 1 ? "s " : " ") + refs + ")";
+}
+
 FileSummary clean_one(const CleanOptions& o, const fs::path& input, const fs::path& output, bool show_progress) {
   const auto start = std::chrono::steady_clock::now();
   InputBlocks blocks(input, o.fs);
@@ -653,7 +675,8 @@ FileSummary clean_one(const CleanOptions& o, const fs::path& input, const fs::pa
   // The file is finished while the summary's spectra are estimated.
   auto finishing = std::async(std::launch::async, [&written] { written.finish(); });
   const auto summary =
-      channel_summary(input.string() + " -> " + output.string(), chain, written.kept(), o.load_chain, figures);
+      channel_summary(input.string() + " -> " + output.string() + channels_named(figures), chain, written.kept(), o.load_chain,
+                      figures);
   finishing.get();
   if (!o.weight_distances.empty()) write_weight_distances(o.weight_distances, written.kept());
   if (!o.save_chain.empty()) chain.save(o.save_chain);
@@ -955,12 +978,14 @@ Action add_clean_command(CLI::App& app) {
       ->trigger_on_parse();
   cmd->add_option("--channel", o->channel, "With a dnfkitd --config: the [[channel]] whose own settings apply");
   cmd->add_option("--fs", o->fs, "Sampling rate in Hz (required for text files)")->check(CLI::PositiveNumber);
-  cmd->add_option("--signal-column", o->signal_column, "1-based column/channel of the signal (default 2 text, 1 audio/EDF)");
+  cmd->add_option("--signal-column", o->signal_column,
+                  "Column/channel of the signal: its label (Cz) or 1-based number (default 2 text, 1 audio/EDF)");
   cmd->add_option("--reference-column", o->reference_columns,
-                  "1-based column/channel of the reference, or several (3,5,6) for a chain of K references "
-                  "(default 3 text, 2 audio/EDF)")
+                  "Column/channel of the reference, by label or 1-based number, or several (3,5,6 or Ring,EMG) for a "
+                  "chain of K references (default 3 text, 2 audio/EDF)")
       ->delimiter(',');
-  cmd->add_option("--trigger-column", o->trigger_column, "1-based trigger column, 0 = none (default 4 text; EDF: annotations)");
+  cmd->add_option("--trigger-column", o->trigger_column,
+                  "Trigger column by label or 1-based number, 0 = none (default 4 text; EDF: annotations)");
   add_setting_option<std::uint64_t>(cmd, o, "--taps", "dnf.taps");
   add_setting_option<std::uint64_t>(cmd, o, "--layers", "dnf.layers");
   add_setting_option<std::uint64_t>(cmd, o, "--delay", "dnf.delay");

@@ -50,6 +50,20 @@ run clean bad.tsv -o x.tsv --fs 250 -q
 [ "$rc" -eq 1 ] && grep -q "dnfkit: error: bad.tsv:51: column 3: 'abc' is not a number" err.txt \
   && pass "bad data stays exit 1" || fail "bad data: exit $rc: $err"
 
+# 11. Channels by label (item 3): --signal-column / --reference-column take a
+# channel's label as [[channel]] does, give what the numbers give, and the
+# summary names the channels it cleaned.
+"$dnfkit" sim --electrodes 3 --seconds 10 -o cap.edf >/dev/null
+run clean cap.edf -o by-number.tsv -q --signal-column 3 --reference-column 4,6
+by_number=$out
+run clean cap.edf -o by-label.tsv -q --signal-column inner2 --reference-column outer2,outer3
+[ "$rc" -eq 0 ] && cmp -s by-number.tsv by-label.tsv && grep -q "(signal inner2, references outer2, outer3)" <<<"$out" \
+  && grep -q "(signal inner2, references outer2, outer3)" <<<"$by_number" \
+  && pass "channels by label: the same output, named in the summary" || fail "channels by label: exit $rc: $out $err"
+run clean cap.edf -o x.tsv -q --signal-column Cz
+[ "$rc" -eq 1 ] && grep -q "cap.edf: --signal-column: no source channel 'Cz' (the source has inner1" <<<"$err" \
+  && pass "an unknown label is named with the file's channels" || fail "unknown label: exit $rc: $err"
+
 # 2. --version: the project's version.
 run --version
 [ "$rc" -eq 0 ] && [ "$out" = "dnfkit $version" ] && pass "--version: $out" || fail "--version: exit $rc: $out $err"
