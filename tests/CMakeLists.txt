@@ -133,7 +133,12 @@ if(DNFKIT_BUILD_TOOLS)
   # Every `dnfkit clean` option with 0, -1, 1e300, "" and "abc": exit 0, 1 or 2 with a message.
   add_test(NAME dnfkit_clean_flag_fuzz COMMAND ${DNFKIT_PYTHON} ${CMAKE_CURRENT_SOURCE_DIR}/tools/flag_fuzz.py
                                                $<TARGET_FILE:dnfkit>)
-  set_tests_properties(dnfkit_clean_flag_fuzz PROPERTIES TIMEOUT 60)
+  # About 4 s in release; each of its 225 runs starts a sanitized process in the ASan build.
+  if(DNFKIT_SANITIZE)
+    set_tests_properties(dnfkit_clean_flag_fuzz PROPERTIES TIMEOUT 900)
+  else()
+    set_tests_properties(dnfkit_clean_flag_fuzz PROPERTIES TIMEOUT 60)
+  endif()
   add_test(NAME dnfkit_report_renders COMMAND ${DNFKIT_PYTHON} ${CMAKE_CURRENT_SOURCE_DIR}/tools/check_report.py
                                               $<TARGET_FILE:dnfkit>)
   # 24 cleaning runs of real recordings: seconds in release, minutes under
