@@ -46,7 +46,7 @@ from pathlib import Path
 from typing import Callable
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
-from run_examples import lay_out, run_script  # noqa: E402  (the README's runner: the same layout)
+from run_examples import build_arguments, lay_out, run_script  # noqa: E402  (the README's runner: the same layout)
 
 TIMEOUT = 90
 
@@ -369,12 +369,7 @@ def run_case(page: Path, name: str, lang: str, body: str, offset: int, case: Cas
 
 
 def main() -> int:
-    p = argparse.ArgumentParser(description=__doc__.split("\n")[0])
-    p.add_argument("--root", required=True)
-    p.add_argument("--dnfkit", required=True)
-    p.add_argument("--dnfkitd", required=True)
-    p.add_argument("--emulator", required=True)
-    p.add_argument("--python-dir")
+    p = build_arguments(__doc__.split("\n")[0])
     p.add_argument("--only", nargs="*", help="PAGE/NAME of the blocks to run (default: all)")
     args = p.parse_args()
     root = Path(args.root)

@@ -98,14 +98,19 @@ def run_script(cmd: list[str], cwd: Path, env: dict, timeout: float) -> tuple[st
     return output, rc
 
 
-def main() -> int:
-    p = argparse.ArgumentParser(description=__doc__.split("\n")[0])
+def build_arguments(description: str) -> argparse.ArgumentParser:
+    """The arguments of a runner of the docs' examples: the sources and the build's programs."""
+    p = argparse.ArgumentParser(description=description)
     p.add_argument("--root", required=True)
     p.add_argument("--dnfkit", required=True)
     p.add_argument("--dnfkitd", required=True)
     p.add_argument("--emulator", required=True)
     p.add_argument("--python-dir")
-    args = p.parse_args()
+    return p
+
+
+def main() -> int:
+    args = build_arguments(__doc__.split("\n")[0]).parse_args()
     root = Path(args.root)
     found = examples(root / "README.md")
     names = [n for n, _, _ in found]
