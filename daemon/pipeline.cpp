@@ -112,6 +112,8 @@ Pipeline::Pipeline(const DaemonConfig& config, io::Source& source, Log log)
     chain.restore(loaded.dnf(), states);
     if (!saved_[i].running.empty()) chain.restore_running(saved_[i].running);
   }
+  // The status reports the worst octave band of every channel, live.
+  for (std::size_t i = 0; i < bank_.size(); ++i) bank_.chain(i).watch_bands();
   if (!saved_.empty()) {
     log_("the chains continue from " + config.chains.string() +
          (saved_[0].running.empty() ? " (trained weights, filters at rest)" : " (where they stopped)"));

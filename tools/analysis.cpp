@@ -41,22 +41,8 @@ LoadedRecording load_recording(const std::filesystem::path& file, std::optional<
   return r;
 }
 
-// The tolerance of io's infer_rate_from_time_column (io/src/recording.cpp),
-// for the steps and for --fs against their rate.
+// The tolerance of io::infer_rate_from_time_column, for --fs against its rate.
 constexpr double kTimeStepTolerance = 0.01;
-
-std::optional<double> time_column_rate(const io::Recording& r) {
-  const auto it = std::find(r.labels.begin(), r.labels.end(), io::time_column_label);
-  if (it == r.labels.end()) return std::nullopt;
-  const auto& time = r.channels.at(static_cast<std::size_t>(it - r.labels.begin()));
-  if (time.size() < 2) return std::nullopt;
-  const double first_step = time[1] - time[0];
-  if (!(first_step > 0) || !std::isfinite(first_step)) return std::nullopt;
-  for (std::size_t i = 1; i < time.size(); ++i) {
-    if (!(std::abs(time[i] - time[i - 1] - first_step) <= kTimeStepTolerance * first_step)) return std::nullopt;
-  }
-  return static_cast<double>(time.size() - 1) / (time.back() - time.front());
-}
 
 void check_time_column_rate(const std::filesystem::path& file, double fs, std::optional<double> time_column_fs) {
   if (!time_column_fs || std::abs(fs - *time_column_fs) <= kTimeStepTolerance * *time_column_fs) return;

@@ -25,12 +25,6 @@ struct LoadedRecording {
 /// "time" column (seconds, uniform steps; throws FILE:LINE where not).
 LoadedRecording load_recording(const std::filesystem::path& file, std::optional<double> fs);
 
-/// The rate a text table's "time" column gives, as io::read_recording finds
-/// it for a table read whole (Recording::time_column_fs: steps uniform to 1 %
-/// of the first, the rate from the whole span), here for the rows `r` holds:
-/// the first block of a table read as it streams. None where it gives none.
-std::optional<double> time_column_rate(const io::Recording& r);
-
 /// --fs against the rate of the table's time column, if it gives one: throws
 /// naming the file and both rates when they differ by more than 1 %.
 void check_time_column_rate(const std::filesystem::path& file, double fs, std::optional<double> time_column_fs);

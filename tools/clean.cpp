@@ -629,7 +629,10 @@ FileSummary clean_one(const CleanOptions& o, const fs::path& input, const fs::pa
   io::Recording block, next;
   if (!blocks.read(block)) throw std::runtime_error(input.string() + ": no data rows");
   // load_recording checks a table read whole; one read as it streams, here by its first block.
-  if (blocks.streamed()) check_time_column_rate(input, blocks.fs(), time_column_rate(block));
+  if (blocks.streamed()) {
+    io::infer_rate_from_time_column(input, block);
+    check_time_column_rate(input, blocks.fs(), block.time_column_fs);
+  }
   const auto cols = columns_for(o, input, block);
   nlohmann::json figures{{"output", output.string()}};
   {

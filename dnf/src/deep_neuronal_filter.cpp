@@ -168,7 +168,8 @@ double BasicDeepNeuronalFilter<T>::filter(double signal, std::span<const double>
     for (std::size_t i = 0; i < config_.taps; ++i) input[i] = static_cast<T>(window[i] * in_scale);
   }
   // The linear stage first: NLMS on the reference windows (the chain's
-  // NLMS column, exactly), learning from its own error; the net predicts
+  // NLMS column, but for where the running RMS scales a window), learning
+  // from its own error; the net predicts
   // what it leaves, seeing its prediction beside the windows (a static
   // nonlinearity after a linear path, such as an electrode's compression,
   // is then a function of one input).
@@ -184,14 +185,16 @@ double BasicDeepNeuronalFilter<T>::filter(double signal, std::span<const double>
     linear_output = static_cast<double>(sum);
     if (config_.feeds_net()) net_input_[window_inputs] = static_cast<T>(linear_output);
   }
-  net_output_ = static_cast<double>(net_.forward(net_input_)(0));
-  const double y = linear_output + net_output_;
+  const double net_output = static_cast<double>(net_.forward(net_input_)(0));
+  const double y = linear_output + net_output;
   // The untrained net's output is arbitrary: subtract it only once the
   // net learns, so that the warm-up passes the signal through unchanged.
   const bool learning = samples_ > config_.warmup && config_.learning_rate > 0.0;
   remover_ = learning ? y * out_scale : 0.0;
-  net_remover_ = learning ? net_output_ * out_scale : 0.0;
-  if (net_target_filter_) net_target_ = net_target_filter_->filter(delayed_signal_ - linear_output * out_scale);
+  net_remover_ = learning ? net_output * out_scale : 0.0;
+  // With a band for the net: its target, the linear stage's residual there.
+  const double net_target =
+      net_target_filter_ ? net_target_filter_->filter(delayed_signal_ - linear_output * out_scale) : 0.0;
   const bool update = learning && learn && samples_ > frozen_until_;
   error_ = delayed_signal_ - remover_;
   if (!std::isfinite(y) || std::abs(y) > config_.divergence_bound || !std::isfinite(error_)) {
@@ -203,13 +206,13 @@ double BasicDeepNeuronalFilter<T>::filter(double signal, std::span<const double>
     // The error in the net's units: signal RMS when normalising. With a
     // band for the net, its target is the linear stage's residual there.
     double net_error_signal = error_;
-    if (net_target_filter_) net_error_signal = net_target_ - net_remover_;
+    if (net_target_filter_) net_error_signal = net_target - net_remover_;
     const double net_error = config_.normalise ? (out_scale > 0.0 ? net_error_signal / out_scale : 0.0) : net_error_signal;
     backprop(net_, net_error, config_.learning_rate * adaptation_weight_);
     if (!linear_.empty() && input_energy > T(0)) {
       // NLMS on the linear stage's own error: a fraction of it, whatever the
-      // input's size, and no burst weighting, so that it equals the NLMS
-      // baseline (tests/dnf: to rounding).
+      // input's size, and no burst weighting, as the NLMS baseline learns
+      // (LinearStage.EqualsTheNlmsColumn: within 2.5 % of the remover).
       const double own = config_.normalise ? (out_scale > 0.0 ? (delayed_signal_ / out_scale) - linear_output : 0.0)
                                            : delayed_signal_ - linear_output;
       const T step = static_cast<T>(config_.linear_rate * own) / input_energy;
@@ -288,7 +291,7 @@ void BasicDeepNeuronalFilter<T>::archive(dsp::StateArchive& a) {
   a.values(std::span<T>(net_input_));
   a.values(std::span<T>(linear_));
   if (net_target_filter_) net_target_filter_->archive(a);
-  for (double* x : {&adaptation_weight_, &remover_, &delayed_signal_, &error_, &net_output_, &net_remover_, &net_target_}) {
+  for (double* x : {&adaptation_weight_, &remover_, &delayed_signal_, &error_, &net_remover_}) {
     a.value(*x);
   }
   for (std::size_t* n : {&samples_, &divergences_, &nonfinite_, &frozen_until_}) a.value(*n);

@@ -147,6 +147,11 @@ void CancellerConfig::validate() const {
                                 format_number(prefilter.mains_width / 2) + " Hz must lie between 0 and fs/2 = " +
                                 format_number(fs / 2) + " Hz (set mains = 0 for no band-stop)");
   }
+  // The DNF holds it per sample; the chain's key gives it in Hz.
+  if (!std::isfinite(dnf.net_highpass) || dnf.net_highpass < 0.0 || dnf.net_highpass >= 0.5) {
+    throw std::invalid_argument("dnf.net_highpass " + format_number(dnf.net_highpass * fs) + " Hz must lie in [0, fs/2 = " +
+                                format_number(fs / 2) + " Hz) (0: the net learns the whole band)");
+  }
   dnf.validate();
   guard.validate();
   for (const auto& [key, value] : baselines) {

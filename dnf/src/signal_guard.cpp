@@ -46,10 +46,12 @@ SignalGuard::SignalGuard(const GuardConfig& config, double fs, double reference_
       applied_cross_(config.time_constant),
       applied_power_(config.time_constant),
       applied_(config.time_constant),
-      octaves_(fs, config.time_constant) {
+      fs_(fs) {
   if (!config_.bands || !config_.enabled) return;
-  // Octave edges from 2 Hz while a 2nd-order low-pass there is well below Nyquist.
-  for (double edge = 2.0; edge < 0.4 * fs; edge *= 2.0) band_edges_.push_back(edge);
+  // The whole-band rule's octave edges, while a 2nd-order low-pass there is well below Nyquist.
+  for (const auto& band : dsp::octave_bands(fs)) {
+    if (band.second < 0.4 * fs) band_edges_.push_back(band.second);
+  }
   for (const double edge : band_edges_) {
     band_d_.emplace_back(dsp::butterworth_lowpass(2, fs, edge));
     band_y_.emplace_back(dsp::butterworth_lowpass(2, fs, edge));
@@ -117,7 +119,7 @@ double SignalGuard::apply(double d, double y, bool active, bool counted) noexcep
     total_.applied += fraction_;
   }
   applied_remover_ = fraction_ * y;
-  octaves_.push(d, d - applied_remover_, counted);
+  if (octaves_) octaves_->push(d, d - applied_remover_, counted);
   return d - applied_remover_;
 }
 
@@ -130,11 +132,17 @@ std::optional<dsp::BandChange> worst_of(const std::vector<dsp::BandChange>& band
 
 }  // namespace
 
-std::optional<dsp::BandChange> SignalGuard::worst_band_recent() const {
-  return counted_ ? worst_of(octaves_.recent()) : std::nullopt;
+void SignalGuard::watch_bands() {
+  if (!octaves_) octaves_.emplace(fs_, config_.time_constant);
 }
 
-std::optional<dsp::BandChange> SignalGuard::worst_band_overall() const { return worst_of(octaves_.overall()); }
+std::optional<dsp::BandChange> SignalGuard::worst_band_recent() const {
+  return octaves_ && counted_ ? worst_of(octaves_->recent()) : std::nullopt;
+}
+
+std::optional<dsp::BandChange> SignalGuard::worst_band_overall() const {
+  return octaves_ ? worst_of(octaves_->overall()) : std::nullopt;
+}
 
 GuardReading SignalGuard::reading(const Moments& m) const noexcept {
   GuardReading r;
@@ -178,7 +186,7 @@ void SignalGuard::reset() noexcept {
   for (auto& m : band_cross_) m.reset();
   for (auto& m : band_power_) m.reset();
   std::fill(band_gain_.begin(), band_gain_.end(), 1.0);
-  octaves_.reset();
+  if (octaves_) octaves_->reset();
   for (auto* m : {&noise_cross_, &noise_remover_, &signal_input_, &applied_cross_, &applied_power_, &applied_}) m->reset();
   fraction_ = 0.0;
   applied_remover_ = 0.0;
@@ -192,7 +200,6 @@ void SignalGuard::archive(dsp::StateArchive& a) {
   for (auto& m : band_cross_) m.archive(a);
   for (auto& m : band_power_) m.archive(a);
   a.values(std::span<double>(band_gain_));
-  octaves_.archive(a);
   for (auto* m : {&noise_cross_, &noise_remover_, &signal_input_, &applied_cross_, &applied_power_, &applied_}) {
     m->archive(a);
   }

@@ -195,9 +195,8 @@ std::string format_number(double value) {
 
 constexpr double kTimeStepTolerance = 0.01;  // of the first step (Recording::time_column_fs)
 
-// The rate of a text table's "time" column into r.time_column_fs, or why it
-// gives none into r.time_column_problem (at the first line where the steps
-// stop being uniform).
+}  // namespace
+
 void infer_rate_from_time_column(const std::filesystem::path& file, Recording& r) {
   const auto it = std::find(r.labels.begin(), r.labels.end(), time_column_label);
   if (it == r.labels.end()) return;
@@ -223,8 +222,6 @@ void infer_rate_from_time_column(const std::filesystem::path& file, Recording& r
   }
   r.time_column_fs = static_cast<double>(time.size() - 1) / (time.back() - time.front());
 }
-
-}  // namespace
 
 FileKind file_kind(const std::filesystem::path& file) {
   const std::string ext = lower_extension(file);

@@ -72,7 +72,8 @@ CleanedRecording run_chain(dnf::NoiseCanceller& chain, std::span<const double> s
     }
     const auto row = gap || !finite ? chain.bridge(trigger[i]) : chain.process(signal[i], refs, trigger[i]);
     for (std::size_t c = 0; c < columns.size(); ++c) out.channels[c + 1].push_back(row[c]);
-    if (const double y = chain.dnf().remover(); std::isfinite(y)) {
+    // A diagnostic, with the weight distances (dnfkit quality), not for every run.
+    if (const double y = chain.dnf().remover(); distances && std::isfinite(y)) {
       net_power += chain.dnf().net_remover() * chain.dnf().net_remover();
       remover_power += y * y;
     }

@@ -325,6 +325,7 @@ TEST(GuardBands, ShrinkTheRemoversJunkAndKeepWhatMatches) {
     // Noise at 12 Hz, junk at 100 Hz: three octaves apart, so that the
     // bands' 2nd-order edges barely mix them; the reference high-pass at 8 Hz.
     dnf::SignalGuard guard({.time_constant = 2.0 * fs, .bands = bands}, fs, 8.0);
+    guard.watch_bands();
     std::vector<double> out;
     for (std::size_t i = 0; i < d.size(); ++i) out.push_back(guard.apply(d[i], y[i], true, true));
     const auto from = static_cast<std::size_t>(10 * fs);

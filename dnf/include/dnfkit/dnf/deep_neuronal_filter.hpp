@@ -179,7 +179,7 @@ class BasicDeepNeuronalFilter {
   std::vector<T> linear_;
   std::optional<dsp::BiquadCascade<double>> net_target_filter_;  // net_highpass, with the linear stage
   double adaptation_weight_ = 1.0;
-  double remover_ = 0.0, delayed_signal_ = 0.0, error_ = 0.0, net_output_ = 0.0, net_remover_ = 0.0, net_target_ = 0.0;
+  double remover_ = 0.0, delayed_signal_ = 0.0, error_ = 0.0, net_remover_ = 0.0;
   std::size_t samples_ = 0, divergences_ = 0, nonfinite_ = 0;
   std::size_t frozen_until_ = 0;  // no learning step up to this sample count (after a restart)
 };

@@ -212,6 +212,10 @@ class NoiseCanceller {
   /// The do-no-harm guard and monitor on the DNF output (signal_guard.hpp);
   /// none without pre-filter (it needs the reference high-pass).
   [[nodiscard]] const std::optional<SignalGuard>& guard() const noexcept { return guard_; }
+  /// The guard follows the octave bands live (SignalGuard::watch_bands).
+  void watch_bands() {
+    if (guard_) guard_->watch_bands();
+  }
   /// The baselines computed, in column order, and each one's trained state.
   [[nodiscard]] const std::vector<const CancellerType*>& baselines() const noexcept { return baseline_types_; }
   [[nodiscard]] CancellerState baseline_state(std::size_t b) const { return baselines_.at(b)->state(); }

@@ -124,9 +124,14 @@ class SignalGuard {
   /// runs to fs/2).
   [[nodiscard]] const std::vector<double>& band_gains() const noexcept { return band_gain_; }
   [[nodiscard]] const std::vector<double>& band_edges() const noexcept { return band_edges_; }
-  /// The whole-band rule watched live: the octave band where the output
-  /// gains most over the delayed input (dsp::OctaveBandMonitor), over the
-  /// last time constant and over the run; nothing before the warm-up ends.
+  /// The whole-band rule watched live, once watch_bands() was called (the
+  /// daemon's status; a file's run measures it from the output's spectra,
+  /// and the monitor's band-passes would cost it 10-15 % at 50 taps): the
+  /// octave band where the output gains most over the delayed input
+  /// (dsp::OctaveBandMonitor), over the last time constant and over the
+  /// run; nothing before the warm-up ends or without watching. The monitor
+  /// is not part of the running state: after a restore it starts again.
+  void watch_bands();
   [[nodiscard]] std::optional<dsp::BandChange> worst_band_recent() const;
   [[nodiscard]] std::optional<dsp::BandChange> worst_band_overall() const;
   [[nodiscard]] const GuardConfig& config() const noexcept { return config_; }
@@ -159,7 +164,8 @@ class SignalGuard {
   std::vector<dsp::BiquadCascade<double>> band_d_, band_y_;
   std::vector<dsp::RunningMean> band_cross_, band_power_;
   std::vector<double> band_gain_;
-  dsp::OctaveBandMonitor octaves_;  // input and output by octave, for the worst band
+  double fs_;
+  std::optional<dsp::OctaveBandMonitor> octaves_;  // input and output by octave, with watch_bands()
   double fraction_ = 0.0;  // for the next sample: from the averages so far
   double applied_remover_ = 0.0;
 };

@@ -51,6 +51,11 @@ enum class FileKind { text, audio, edf, bdf };
 FileKind file_kind(const std::filesystem::path& file);
 
 Recording read_recording(const std::filesystem::path& file);
+/// What read_recording does for a text table: the rate of its "time" column
+/// into r.time_column_fs, or why it gives none into r.time_column_problem
+/// (at the first line where the steps stop being uniform). Also for the
+/// rows of a table read as it streams (io::TableReader's first block).
+void infer_rate_from_time_column(const std::filesystem::path& file, Recording& r);
 
 /// The files in `folder` whose names end in `extension` (".tsv"), sorted by
 /// name; empty when there are none. Throws when the folder cannot be read.

@@ -53,7 +53,7 @@ struct CleanedRecording {
   std::vector<LinkGap> nonfinite_gaps;
   /// The net's part of the DNF's remover (before the guard): RMS of the
   /// net's output over RMS of the whole remover (the rest is the linear
-  /// stage's), over this run.
+  /// stage's), over this run; 0 unless weight distances are sampled.
   double net_share = 0;
   /// The do-no-harm guard after the run (none without a pre-filter).
   std::optional<dnf::SignalGuard> guard;
