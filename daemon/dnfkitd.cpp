@@ -84,11 +84,32 @@ void prepare_process() {
 
 void log_to_stderr(const std::string& message) { std::fprintf(stderr, "dnfkitd: %s\n", message.c_str()); }
 
+// A configuration the daemon cannot read or accept: bad usage, exit 2 as a
+// bad flag is (issue 35); what fails after it (a device, a port) exits 1.
+struct ConfigurationError : std::runtime_error {
+  using std::runtime_error::runtime_error;
+};
+
 int run(const std::string& config_file, bool check_only) {
-  const auto config = load_config(config_file);
+  const auto config = [&] {
+    try {
+      return load_config(config_file);
+    } catch (const std::exception& e) {
+      throw ConfigurationError(e.what());
+    }
+  }();
   if (config.realtime_priority > 0 && !check_only) use_realtime_priority(config_file, config.realtime_priority);
   const auto source = config.source->open(config, check_only);
-  Pipeline pipeline(config, *source, log_to_stderr);
+  // The channels found among the source's and the chains resolved at its
+  // rate: the configuration's to answer for too.
+  const auto made = [&] {
+    try {
+      return std::make_unique<Pipeline>(config, *source, log_to_stderr);
+    } catch (const std::exception& e) {
+      throw ConfigurationError(e.what());
+    }
+  }();
+  Pipeline& pipeline = *made;
   if (check_only) {
     std::printf("%s: configuration OK (%zu channel(s), stream id %s)\n", config_file.c_str(), config.channels.size(),
                 config.stream_id.c_str());
@@ -164,13 +185,17 @@ int main(int argc, char** argv) {
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {
-    return app.exit(e);
+    const int code = app.exit(e);  // 0: --help, --list-keys
+    return code == 0 ? 0 : 2;
   }
   try {
     dnfkit::daemon::prepare_process();
     // A bad DNFKIT_ISA is an error now, not at the first frame.
     (void)dnfkit::dnf::kernels::active_isa();
     return dnfkit::daemon::run(config, check);
+  } catch (const dnfkit::daemon::ConfigurationError& e) {
+    std::cerr << "dnfkitd: error: " << e.what() << '\n';
+    return 2;
   } catch (const std::exception& e) {
     std::cerr << "dnfkitd: error: " << e.what() << '\n';
     return 1;

@@ -62,6 +62,12 @@ def run(cmd: list[str], **kw) -> str:
     return done.stdout + done.stderr
 
 
+def chain_named(dnfkit, path):
+    """A table `dnfkit clean` wrote, {chain's column name: samples} (the file names them by the signal)."""
+    rec = dnfkit.read_recording(str(path))
+    return {column: rec["data"][i] for column, i in dnfkit.chain_columns(rec["labels"]).items()}
+
+
 def microvolts(x):
     return 1e6 * x
 
@@ -103,8 +109,7 @@ def figure_clean_ecg_emg(ctx, out: Path):
     cfg.write_text("[guard]\nenabled = false\n")
     run([ctx["tool"], "clean", str(src), "-o", str(watched), "--fs", "250", "--baselines", "none", "-q",
          "--config", str(cfg)])
-    d = np.genfromtxt(cleaned, names=True)
-    w = np.genfromtxt(watched, names=True)
+    d, w = chain_named(dnfkit, cleaned), chain_named(dnfkit, watched)
     d_in = dnfkit.read_recording(str(src))["data"]
     t, raw, out_dnf = d["time"], d["signal"], d["dnf"]
     warm = int(60 * FS)

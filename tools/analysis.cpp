@@ -8,6 +8,7 @@
 
 #include "dnfkit/dnf/noise_canceller.hpp"
 #include "dnfkit/pipeline/chain.hpp"
+#include "dnfkit/pipeline/channels.hpp"
 #include "dnfkit/dsp/format.hpp"
 #include "dnfkit/io/atomic_file.hpp"
 
@@ -60,10 +61,38 @@ std::size_t column_index(const LoadedRecording& r, const std::string& spec, cons
   if (ec == std::errc() && end == spec.data() + spec.size() && number >= 1 && number <= r.data.channels.size()) {
     return number - 1;
   }
+  std::string why;
+  try {
+    for (const auto& c : pipeline::chain_columns_in(labels, r.channel)) {
+      if (c.column == spec) return c.index;
+    }
+  } catch (const std::runtime_error& e) {
+    why = std::string("; ") + e.what();
+  }
   std::string known;
   for (std::size_t i = 0; i < labels.size(); ++i) known += (i ? ", " : "") + labels[i];
   throw std::runtime_error(r.file.string() + ": no " + role + " column '" + spec + "' (columns 1.." +
-                           std::to_string(r.data.channels.size()) + ": " + known + ")");
+                           std::to_string(r.data.channels.size()) + ": " + known + ")" + why);
+}
+
+io::Recording with_chain_labels(const LoadedRecording& r) {
+  io::Recording out = r.data;
+  out.fs = r.fs;
+  std::vector<pipeline::ChainColumn> columns;
+  try {
+    columns = pipeline::chain_columns_in(out.labels, r.channel);
+  } catch (const std::runtime_error& e) {
+    throw std::runtime_error(r.file.string() + ": " + e.what());
+  }
+  for (const auto& c : columns) out.labels[c.index] = c.column;
+  if (std::find(out.labels.begin(), out.labels.end(), pipeline::time_label) == out.labels.end()) {
+    std::vector<double> time(out.samples());
+    for (std::size_t i = 0; i < time.size(); ++i) time[i] = static_cast<double>(i) / r.fs;
+    out.labels.insert(out.labels.begin(), std::string(pipeline::time_label));
+    out.channels.insert(out.channels.begin(), std::move(time));
+    if (!out.units.empty()) out.units.insert(out.units.begin(), "s");
+  }
+  return out;
 }
 
 std::span<const double> finite_column(const LoadedRecording& r, std::size_t index, const char* role) {

@@ -18,6 +18,10 @@ struct LoadedRecording {
   std::filesystem::path file;
   io::Recording data;
   double fs = 0.0;
+  /// The cleaned channel whose columns the chain's names ("dnf", "signal",
+  /// "lms") choose in a file `dnfkit clean` wrote (--channel; empty: the
+  /// only one there): pipeline::chain_columns_in.
+  std::string channel;
 };
 
 /// fs: the command line's --fs; must agree with the rate of files that
@@ -29,8 +33,15 @@ LoadedRecording load_recording(const std::filesystem::path& file, std::optional<
 /// naming the file and both rates when they differ by more than 1 %.
 void check_time_column_rate(const std::filesystem::path& file, double fs, std::optional<double> time_column_fs);
 
-/// spec: a label of the file ("dnf") or a 1-based column number ("3").
+/// spec: a label of the file ("Cz_dnf"), a 1-based column number ("3"), or
+/// the chain's name of a column of the channel r.channel ("dnf" for
+/// "Cz_dnf", "signal" for "Cz").
 std::size_t column_index(const LoadedRecording& r, const std::string& spec, const char* role);
+
+/// The recording with the columns of its cleaned channel r.channel under
+/// the chain's names ("Cz_dnf" as "dnf") and a time column if it had none
+/// (EDF): as the report draws a cleaned recording.
+io::Recording with_chain_labels(const LoadedRecording& r);
 
 /// The column, after checking every sample is finite.
 std::span<const double> finite_column(const LoadedRecording& r, std::size_t index, const char* role);

@@ -314,6 +314,75 @@ void drop_time_unless_text(io::Recording& out, const fs::path& output) {
   if (io::file_kind(output) == io::FileKind::text) return;
   out.channels.erase(out.channels.begin());
   out.labels.erase(out.labels.begin());
+  if (!out.units.empty()) out.units.erase(out.units.begin());
+}
+
+// How the files clean writes name one channel's columns
+// (pipeline::output_labels: "Cz", "Cz_dnf", ..., the reference "Ring") and
+// their units: the signal's for the signal and what is computed from it,
+// the reference's for the reference, the trigger column's for the trigger
+// ("": a trigger made of the input's events is a count).
+struct ChannelNaming {
+  std::string prefix, reference;  ///< reference empty: PREFIX_reference
+  std::string signal_unit{io::volts}, reference_unit{io::volts}, trigger_unit;
+  /// The label of the input's trigger column whose rising edges the
+  /// output's events mark; empty: the events are the input's own.
+  std::string trigger_label;
+
+  [[nodiscard]] std::vector<std::string> labels(std::span<const std::string> chain_columns) const {
+    return pipeline::output_labels(chain_columns, prefix, reference);
+  }
+  [[nodiscard]] std::vector<std::string> units(std::span<const std::string> chain_columns) const {
+    std::vector<std::string> u;
+    for (const auto& c : chain_columns) {
+      u.push_back(c == pipeline::time_label       ? "s"
+                  : c == dnf::trigger_column      ? trigger_unit
+                  : c == dnf::reference_column    ? reference_unit
+                                                  : signal_unit);
+    }
+    return u;
+  }
+};
+
+// The naming of a run of one chain over `in`'s columns `cols`: by the
+// signal's label; the reference by its own unless that would clash with
+// the signal's columns (a signal cleaned against itself).
+ChannelNaming naming_for(const io::Recording& in, const Columns& cols) {
+  // A column that is not there is named by channel() before anything is written.
+  const auto label = [&](std::size_t one_based) {
+    return one_based >= 1 && one_based <= in.labels.size() ? in.labels[one_based - 1] : "channel" + std::to_string(one_based);
+  };
+  ChannelNaming n;
+  n.prefix = label(cols.signal);
+  n.signal_unit = in.unit(cols.signal - 1);
+  const auto& ref = label(cols.references.front());
+  n.reference_unit = in.unit(cols.references.front() - 1);
+  const bool clashes = ref == n.prefix || ref == pipeline::time_label || ref == dnf::trigger_column ||
+                       (ref.size() > n.prefix.size() && ref.starts_with(n.prefix + "_"));
+  if (!clashes) n.reference = ref;
+  if (cols.trigger > 0) {
+    n.trigger_label = label(cols.trigger);
+    // Text tables carry no units: a trigger column there is a count.
+    if (!in.units.empty()) n.trigger_unit = in.unit(cols.trigger - 1);
+  }
+  return n;
+}
+
+// The events of an output: the input's own (EDF annotations without the
+// daemon's notes) with their texts, each at the row where the delayed
+// outputs carry its instant; or, with a trigger column, the chain's
+// events at its rising edges under the column's label.
+std::vector<io::Event> output_events(const io::Recording& in, const ChannelNaming& naming,
+                                     std::vector<io::Event> chain_events, std::size_t delay, std::size_t rows) {
+  if (!naming.trigger_label.empty()) {
+    for (auto& e : chain_events) e.text = naming.trigger_label;
+    return chain_events;
+  }
+  std::vector<io::Event> events;
+  for (const auto& e : in.events) {
+    if (!pipeline::is_link_note(e.text) && e.sample + delay < rows) events.push_back({e.sample + delay, e.text});
+  }
+  return events;
 }
 
 // The notes of the gaps bridged where the input was non-finite, as dnfkitd
@@ -544,23 +613,35 @@ class OutputBlocks {
   /// The reason in the notes of the bridged non-finite input.
   /// (EDF's annotations hold 40 characters: "gap 12345 samples (non-finite), bridged".)
   static constexpr const char* non_finite_reason = "non-finite";
-  explicit OutputBlocks(fs::path file) : file_(std::move(file)), text_(io::file_kind(file_) == io::FileKind::text) {}
+  OutputBlocks(fs::path file, ChannelNaming naming, std::optional<io::StartTime> start)
+      : file_(std::move(file)), text_(io::file_kind(file_) == io::FileKind::text), naming_(std::move(naming)) {
+    whole_.start = start;
+  }
   void add(pipeline::CleanedRecording&& block) {
     auto& out = block.output;
     if (kept_.output.labels.empty()) {
-      // Other formats carry their rate and are written without the time column.
       for (std::size_t c = 0; c < out.labels.size(); ++c) {
         const auto& label = out.labels[c];
-        if (text_ ? label == dnf::signal_column || label == dnf::dnf_column : label != pipeline::time_label) {
-          kept_columns_.push_back(c);
-        }
+        if (label == dnf::signal_column || label == dnf::dnf_column) summary_columns_.push_back(c);
+        // Other formats carry their rate and are written without the time column.
+        if (!text_ && label != pipeline::time_label) whole_columns_.push_back(c);
       }
-      for (const auto c : kept_columns_) kept_.output.labels.push_back(out.labels[c]);
-      kept_.output.channels.resize(kept_columns_.size());
+      for (const auto c : summary_columns_) kept_.output.labels.push_back(out.labels[c]);
+      kept_.output.channels.resize(summary_columns_.size());
       kept_.output.fs = out.fs;
+      file_labels_ = naming_.labels(out.labels);
+      const auto units = naming_.units(out.labels);
       if (text_) {
         file_out_.emplace(file_);
-        io::write_table_header(file_out_->stream(), out.labels);
+        io::write_table_header(file_out_->stream(), file_labels_);
+      } else {
+        whole_.fs = out.fs;
+        for (const auto c : whole_columns_) {
+          whole_.labels.push_back(file_labels_[c]);
+          whole_.units.push_back(units[c]);
+        }
+        whole_.channels.resize(whole_columns_.size());
+        file_labels_ = whole_.labels;
       }
     }
     const auto notes = gap_notes(block.nonfinite_gaps, non_finite_reason);
@@ -570,13 +651,11 @@ class OutputBlocks {
       io::write_table_rows(file_out_->stream(), columns, notes);
     } else {
       add_events(out.events, notes);
+      for (auto& e : out.events) whole_.events.push_back({e.sample + rows_, std::move(e.text)});
+      append(whole_.channels, whole_columns_, out.channels);
     }
     add_gaps(kept_.nonfinite_gaps, block.nonfinite_gaps, rows_);
-    for (std::size_t k = 0; k < kept_columns_.size(); ++k) {
-      const auto& from = out.channels[kept_columns_[k]];
-      kept_.output.channels[k].insert(kept_.output.channels[k].end(), from.begin(), from.end());
-    }
-    for (auto& e : out.events) kept_.output.events.push_back({e.sample + rows_, std::move(e.text)});
+    append(kept_.output.channels, summary_columns_, out.channels);
     rows_ += out.samples();
     kept_.distance_times.insert(kept_.distance_times.end(), block.distance_times.begin(), block.distance_times.end());
     kept_.distances.resize(block.distances.size());
@@ -594,16 +673,29 @@ class OutputBlocks {
       if (file_out_) file_out_->commit();
       return;
     }
-    io::write_recording(file_, kept_.output);
+    io::write_recording(file_, whole_);
   }
+  /// The signal and DNF columns (by the chain's names) and the figures, for the summary.
   [[nodiscard]] const pipeline::CleanedRecording& kept() const noexcept { return kept_; }
+  /// The labels of the file's columns.
+  [[nodiscard]] const std::vector<std::string>& file_labels() const noexcept { return file_labels_; }
 
  private:
+  static void append(std::vector<std::vector<double>>& into, std::span<const std::size_t> columns,
+                     const std::vector<std::vector<double>>& from) {
+    for (std::size_t k = 0; k < columns.size(); ++k) {
+      const auto& c = from[columns[k]];
+      into[k].insert(into[k].end(), c.begin(), c.end());
+    }
+  }
   fs::path file_;
   bool text_;
+  ChannelNaming naming_;
   std::optional<io::AtomicFile> file_out_;
-  std::vector<std::size_t> kept_columns_;
+  std::vector<std::size_t> summary_columns_, whole_columns_;
+  std::vector<std::string> file_labels_;
   pipeline::CleanedRecording kept_;
+  io::Recording whole_;  ///< a file in another format than text, written at the end
   std::size_t rows_ = 0;
 };
 
@@ -655,7 +747,8 @@ FileSummary clean_one(const CleanOptions& o, const fs::path& input, const fs::pa
   const auto in_block = [&](std::size_t done, std::size_t total) {
     if (!blocks.streamed()) progress.update(done, total);
   };
-  OutputBlocks written(output);
+  const auto naming = naming_for(block, cols);
+  OutputBlocks written(output, naming, block.start);
   std::size_t samples = 0;
   // Declared after the blocks they fill: destroyed (and so waited for) first.
   std::future<bool> reading;
@@ -667,6 +760,8 @@ FileSummary clean_one(const CleanOptions& o, const fs::path& input, const fs::pa
     for (const auto r : cols.references) references.emplace_back(channel(block, r, "reference", input));
     const auto trigger = trigger_of(block, cols.trigger, input);
     auto cleaned = chain.run(signal, references, trigger, in_block, gaps);
+    cleaned.output.events =
+        output_events(block, naming, std::move(cleaned.output.events), chain.delay(), cleaned.output.samples());
     samples += signal.size();
     if (writing.valid()) writing.get();
     writing = std::async(std::launch::async, [&written, c = std::move(cleaned)]() mutable { written.add(std::move(c)); });
@@ -681,6 +776,7 @@ FileSummary clean_one(const CleanOptions& o, const fs::path& input, const fs::pa
       channel_summary(input.string() + " -> " + output.string() + channels_named(figures), chain, written.kept(), o.load_chain,
                       figures);
   finishing.get();
+  figures["columns"] = written.file_labels();
   if (!o.weight_distances.empty()) write_weight_distances(o.weight_distances, written.kept());
   if (!o.save_chain.empty()) chain.save(o.save_chain);
   FileSummary done{summary, {{"input", input.string()}, {"channels", nlohmann::json::array({std::move(figures)})}}};
@@ -689,25 +785,39 @@ FileSummary clean_one(const CleanOptions& o, const fs::path& input, const fs::pa
 }
 
 // Every [[channel]] of the --config over one recording in one pass. With
-// -o, one table of the channels as dnfkitd streams them (each channel's DNF
-// output under its label, its baselines as LABEL_lms ..., then the
-// trigger), on the longest of their delays; with -O DIR, one file per
-// channel, STEM.LABEL.EXT, each what `--channel LABEL` writes.
+// -o, one table of every channel's columns (Cz, Cz_dnf, Cz_remover, Cz_lms
+// ..., Cz_reference; by the [[channel]] label where two clean one signal),
+// then the trigger, on the longest of their delays; with -O DIR, one file
+// per channel, STEM.LABEL.EXT, each what `--channel LABEL` writes.
 FileSummary clean_channels(const CleanOptions& o, const fs::path& input, const fs::path& output, bool per_channel) {
   const auto start = std::chrono::steady_clock::now();
   const auto loaded = load_recording(input, o.fs);
   const io::Recording& in = loaded.data;
   std::vector<pipeline::ChannelInputs> inputs;
+  std::vector<ChannelNaming> naming;
+  const auto trigger_column = named_trigger_column(o, in);
   for (std::size_t i = 0; i < o.channels.size(); ++i) {
     const auto& spec = o.channels[i];
     const std::string where = o.config_file + ": channel[" + std::to_string(i) + "] of " + input.string();
-    pipeline::ChannelInputs ci{in.channels[pipeline::find_channel(in.labels, spec.signal, where + ": signal")], {}};
+    Columns cols{pipeline::find_channel(in.labels, spec.signal, where + ": signal") + 1, trigger_column, {}};
+    pipeline::ChannelInputs ci{in.channels[cols.signal - 1], {}};
     for (const auto& r : spec.references) {
-      ci.references.emplace_back(in.channels[pipeline::find_channel(in.labels, r, where + ": reference")]);
+      cols.references.push_back(pipeline::find_channel(in.labels, r, where + ": reference") + 1);
+      ci.references.emplace_back(in.channels[cols.references.back() - 1]);
     }
     inputs.push_back(std::move(ci));
+    naming.push_back(naming_for(in, cols));
   }
-  const auto trigger = trigger_of(in, named_trigger_column(o, in), input);
+  // Two channels that clean the same signal are told apart by their labels.
+  for (std::size_t i = 0; i < naming.size(); ++i) {
+    for (std::size_t j = 0; j < naming.size(); ++j) {
+      if (i != j && naming[i].prefix == naming[j].prefix) {
+        naming[i].prefix = o.channels[i].label;
+        break;
+      }
+    }
+  }
+  const auto trigger = trigger_of(in, trigger_column, input);
   const auto gaps = pipeline::link_gaps(in);
 
   auto chains = make_chains(o, loaded.fs);
@@ -724,12 +834,18 @@ FileSummary clean_channels(const CleanOptions& o, const fs::path& input, const f
     nlohmann::json figures{{"output", file.string()}, {"label", label}, {"signal", spec.signal}, {"references", spec.references}};
     summary += channel_summary(input.string() + " [" + label + "] -> " + file.string(), chains[i], cleaned[i],
                                o.load_chain, figures) + "\n";
-    channels.push_back(std::move(figures));
     if (per_channel) {
-      add_events(cleaned[i].output.events, gap_notes(cleaned[i].nonfinite_gaps, OutputBlocks::non_finite_reason));
-      drop_time_unless_text(cleaned[i].output, file);
-      io::write_recording(file, cleaned[i].output);
+      auto& out = cleaned[i].output;
+      out.events = output_events(in, naming[i], std::move(out.events), chains[i].delay(), out.samples());
+      add_events(out.events, gap_notes(cleaned[i].nonfinite_gaps, OutputBlocks::non_finite_reason));
+      out.units = naming[i].units(out.labels);
+      out.labels = naming[i].labels(out.labels);
+      out.start = in.start;
+      drop_time_unless_text(out, file);
+      figures["columns"] = out.labels;
+      io::write_recording(file, out);
     }
+    channels.push_back(std::move(figures));
   }
   if (!per_channel) {
     // One table on the longest delay: a channel whose chain lags less is
@@ -749,22 +865,30 @@ FileSummary clean_channels(const CleanOptions& o, const fs::path& input, const f
     };
     io::Recording table;
     table.fs = loaded.fs;
+    table.start = in.start;
     table.labels = {std::string(pipeline::time_label)};
+    table.units = {"s"};
     table.channels.push_back(cleaned[0].output.channels[0]);
     for (std::size_t i = 0; i < chains.size(); ++i) {
-      const auto& out = cleaned[i].output;
-      const auto& canceller = chains[i].canceller();
-      // Output columns are "time" then the chain's: index + 1.
-      table.labels.push_back(o.channels[i].label);
-      table.channels.push_back(aligned(out.channels[dnf::NoiseCanceller::kDnf + 1], i));
-      for (std::size_t c = dnf::NoiseCanceller::kRemover + 1; c < canceller.trigger_index(); ++c) {
-        table.labels.push_back(o.channels[i].label + "_" + canceller.columns()[c]);
-        table.channels.push_back(aligned(out.channels[c + 1], i));
+      // Each channel's columns but time and the trigger, the reference as
+      // PREFIX_reference (channels may share one).
+      auto& out = cleaned[i].output;
+      auto name = naming[i];
+      name.reference.clear();
+      const auto labels = name.labels(out.labels);
+      const auto units = name.units(out.labels);
+      for (std::size_t c = 0; c < out.labels.size(); ++c) {
+        if (out.labels[c] == pipeline::time_label || out.labels[c] == dnf::trigger_column) continue;
+        table.labels.push_back(labels[c]);
+        table.units.push_back(units[c]);
+        table.channels.push_back(aligned(out.channels[c], i));
       }
     }
     table.labels.emplace_back(dnf::trigger_column);
+    table.units.push_back(naming[longest].trigger_unit);
     table.channels.push_back(cleaned[longest].output.channels[chains[longest].canceller().trigger_index() + 1]);
-    table.events = cleaned[longest].output.events;
+    table.events = output_events(in, naming[longest], std::move(cleaned[longest].output.events),
+                                 chains[longest].delay(), table.samples());
     // One note per run of rows where any channel was bridged (the summary
     // names the channel), each channel's on its rows of the table: EDF's
     // annotations hold 40 characters.
@@ -774,6 +898,7 @@ FileSummary clean_channels(const CleanOptions& o, const fs::path& input, const f
     }
     add_events(table.events, gap_notes(bridged, OutputBlocks::non_finite_reason));
     drop_time_unless_text(table, output);
+    for (auto& c : channels) c["columns"] = table.labels;
     io::write_recording(output, table);
   }
   if (!o.save_chain.empty()) {

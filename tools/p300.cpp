@@ -129,7 +129,7 @@ Action add_p300_command(CLI::App& app) {
   auto o = std::make_shared<P300Options>();
   auto* cmd = app.add_subcommand("p300", "Event-related average (the DNF paper's analysis or MNE's Epochs)");
   cmd->add_option("file", o->file, "Recording (text, audio, EDF/BDF)")->required()->check(CLI::ExistingFile);
-  cmd->add_option("--column", o->column, "Column label or 1-based number")->required();
+  cmd->add_option("--column", o->column, "Column label (Cz_dnf), 1-based number, or the chain's name in a file of one cleaned channel (dnf)")->required();
   cmd->add_option("--trigger-column", o->trigger_column,
                   "Trigger column label or number (default: 'trigger', else the file's events)");
   cmd->add_option("--fs", o->fs, "Sampling rate in Hz (text files without a time column)")->check(CLI::PositiveNumber);

@@ -73,7 +73,7 @@ Action add_psd_command(CLI::App& app) {
   auto o = std::make_shared<PsdOptions>();
   auto* cmd = app.add_subcommand("psd", "Welch power spectral density of one column (scipy.signal.welch's numbers)");
   cmd->add_option("file", o->file, "Recording (text, audio, EDF/BDF)")->required()->check(CLI::ExistingFile);
-  cmd->add_option("--column", o->column, "Column label or 1-based number")->required();
+  cmd->add_option("--column", o->column, "Column label (Cz_dnf), 1-based number, or the chain's name in a file of one cleaned channel (dnf)")->required();
   cmd->add_option("--fs", o->fs, "Sampling rate in Hz (text files without a time column)")->check(CLI::PositiveNumber);
   cmd->add_option("--nperseg", o->nperseg, "Segment length (default 256)")->check(CLI::PositiveNumber);
   cmd->add_option("--noverlap", o->noverlap, "Overlap (default nperseg/2)");

@@ -493,7 +493,7 @@ void write_report(const fs::path& given, const std::vector<ReportRecording>& rec
 namespace {
 
 struct ReportOptionsCli {
-  std::string folder, band = "5:125";
+  std::string folder, band = "5:125", channel;
   std::vector<std::string> from;
   std::optional<double> fs, start;
   double seconds = 120.0;
@@ -524,7 +524,9 @@ int run_report(const ReportOptionsCli& c) {
     o.title = "dnfkit report: " + std::to_string(c.from.size()) + " cleaned recording(s)";
     double warmup = 0.0;
     for (const auto& file : c.from) {
-      auto loaded = load_recording(file, c.fs);
+      auto read = load_recording(file, c.fs);
+      read.channel = c.channel;
+      LoadedRecording loaded{read.file, with_chain_labels(read), read.fs, {}};
       // What the figures draw: the traces, the compared outputs and the trigger.
       std::vector<std::string> drawn{std::string(pipeline::time_label)};
       for (const auto output : {dnf::signal_column, dnf::reference_column, dnf::remover_column, dnf::dnf_column,
@@ -557,7 +559,7 @@ Action add_report_command(CLI::App& app) {
   auto* cmd = app.add_subcommand("report", "Figures (PNG, SVG) and an HTML page of cleaned recordings");
   cmd->add_option("folder", o->folder, "Report folder to write (new, empty, or an earlier report)")->required();
   cmd->add_option("--from", o->from,
-                  "Files written by `dnfkit clean` (TSV); NAME.weights.tsv beside one (clean --weight-distances) "
+                  "Files written by `dnfkit clean` (any format, one channel or many); NAME.weights.tsv beside one (clean --weight-distances) "
                   "adds its weight-distance figure. Without --from: a simulated recording")
       ->check(CLI::ExistingFile);
   cmd->add_option("--fs", o->fs, "Sampling rate in Hz (default: from the files' time column)")
@@ -567,6 +569,8 @@ Action add_report_command(CLI::App& app) {
                   "`dnfkit clean` with its defaults at the rate of the files)")
       ->check(CLI::NonNegativeNumber);
   cmd->add_option("--band", o->band, "Noise band LOW:HIGH in Hz (default 5:125)");
+  cmd->add_option("--channel", o->channel,
+                  "The cleaned channel to draw from files of several (its label: Cz for Cz_dnf); default the only one");
   cmd->add_option("--seconds", o->seconds, "Length of the simulated recording")->check(CLI::Range(20.0, 3600.0));
   cmd->add_option("--seed", o->seed, "Seed of the simulated recording");
   return [o] { return run_report(*o); };

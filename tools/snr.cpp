@@ -19,7 +19,7 @@ namespace {
 struct SnrOptions {
   std::vector<std::string> files;
   std::vector<std::string> columns = pipeline::labels_of(dnf::compared_columns);
-  std::string band = "5:125", output;
+  std::string band = "5:125", output, channel;
   std::optional<std::string> trigger_column;
   std::optional<double> fs;
   std::optional<double> start;  ///< default: the default chain's warm-up, as `report`
@@ -39,6 +39,7 @@ int run_snr(const SnrOptions& o) {
   double start = 0.0;
   for (const auto& file : o.files) {
     loaded.push_back(load_recording(file, o.fs));
+    loaded.back().channel = o.channel;
     start = std::max(start, default_warmup_seconds(loaded.back().fs));
   }
   if (o.start) start = *o.start;
@@ -75,6 +76,9 @@ Action add_snr_command(CLI::App& app) {
   cmd->add_option("--fs", o->fs, "Sampling rate in Hz (text files without a time column)")->check(CLI::PositiveNumber);
   cmd->add_option("--columns", o->columns, "Columns to score; the first is the baseline (default signal dnf lms laplace)")
       ->delimiter(',');
+  cmd->add_option("--channel", o->channel,
+                  "The cleaned channel whose columns --columns' names choose in files of several (Cz: signal is Cz, "
+                  "dnf is Cz_dnf); default the only one");
   cmd->add_option("--trigger-column", o->trigger_column, "Trigger column (default 'trigger', else the file's events)");
   cmd->add_option("--band", o->band, "Noise band LOW:HIGH in Hz (default 5:125, the thesis; the published script used 5:100)");
   cmd->add_option("--start", o->start, "Seconds skipped at the start (default: the default chain's warm-up, as report)")

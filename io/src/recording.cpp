@@ -24,11 +24,19 @@ std::string lower_extension(const std::filesystem::path& file) {
   return ext;
 }
 
-double volts_per_unit(const std::string& dimension) {
-  // MNE's convention: uV and mV are scaled, anything else is taken as volts.
-  if (dimension.rfind("uV", 0) == 0 || dimension.rfind("\xb5V", 0) == 0) return 1e-6;
-  if (dimension.rfind("mV", 0) == 0) return 1e-3;
-  return 1.0;
+// EDF's physical dimension: the volts per unit of a voltage ("uV", "mV",
+// "V"), none for any other; MNE scales the same and takes the rest as is.
+std::optional<double> volts_per_unit(std::string_view dimension) {
+  if (dimension.starts_with("uV") || dimension.starts_with("\xb5V") || dimension.starts_with("\xc2\xb5V")) return 1e-6;
+  if (dimension.starts_with("mV")) return 1e-3;
+  if (dimension == "V") return 1.0;
+  return std::nullopt;
+}
+
+std::string trimmed(const char* text) {
+  std::string s = text;
+  s.erase(s.find_last_not_of(' ') + 1);
+  return s;
 }
 
 // EDFlib keeps its open files in global tables without locking; one EDF
@@ -62,13 +70,17 @@ Recording read_edf(const std::filesystem::path& file) {
       if (edfread_physical_samples(handle, s, static_cast<int>(x.size()), x.data()) != static_cast<int>(x.size())) {
         throw std::runtime_error(file.string() + ": cannot read signal '" + std::string(p.label) + "'");
       }
-      const double scale = volts_per_unit(p.physdimension);
-      for (auto& v : x) v *= scale;
-      std::string label = p.label;
-      label.erase(label.find_last_not_of(' ') + 1);
-      r.labels.push_back(label);
+      const auto dimension = trimmed(p.physdimension);
+      const auto scale = volts_per_unit(dimension);
+      if (scale) {
+        for (auto& v : x) v *= *scale;
+      }
+      r.units.push_back(scale ? std::string(volts) : dimension);
+      r.labels.push_back(trimmed(p.label));
       r.channels.push_back(std::move(x));
     }
+    r.start = StartTime{hdr.startdate_year,    hdr.startdate_month,  hdr.startdate_day,     hdr.starttime_hour,
+                        hdr.starttime_minute,  hdr.starttime_second, hdr.starttime_subsecond};
     for (long long a = 0; a < hdr.annotations_in_file; ++a) {
       edf_annotation_struct annot{};
       if (edf_get_annotation(handle, static_cast<int>(a), &annot) == 0) {
@@ -97,24 +109,34 @@ void write_edf(const std::filesystem::path& file, const Recording& r, bool bdf) 
                                             bdf ? EDFLIB_FILETYPE_BDFPLUS : EDFLIB_FILETYPE_EDFPLUS, nsig);
   if (handle < 0) throw std::runtime_error(file.string() + ": EDFlib cannot create the file (error " + std::to_string(handle) + ")");
   const int dig_max = bdf ? 8388607 : 32767;
+  // Volts are stored in uV; any other unit as it is.
+  std::vector<double> scales;
+  for (int s = 0; s < nsig; ++s) scales.push_back(r.unit(static_cast<std::size_t>(s)) == volts ? 1e6 : 1.0);
   bool ok = true;
   for (int s = 0; s < nsig; ++s) {
     const auto& x = r.channels[static_cast<std::size_t>(s)];
+    const double scale = scales[static_cast<std::size_t>(s)];
     double lo = 0, hi = 0;
     if (!x.empty()) {
       const auto [mn, mx] = std::minmax_element(x.begin(), x.end());
-      lo = *mn * 1e6;
-      hi = *mx * 1e6;
+      lo = *mn * scale;
+      hi = *mx * scale;
     }
     if (!(hi - lo > 1e-3)) {  // flat channel: any non-empty range
       lo -= 1.0;
       hi += 1.0;
     }
+    const auto unit = r.unit(static_cast<std::size_t>(s));
     ok = ok && edf_set_samplefrequency(handle, s, fs) == 0 && edf_set_physical_maximum(handle, s, hi) == 0 &&
          edf_set_physical_minimum(handle, s, lo) == 0 && edf_set_digital_maximum(handle, s, dig_max) == 0 &&
          edf_set_digital_minimum(handle, s, -dig_max - 1) == 0 &&
          edf_set_label(handle, s, s < static_cast<int>(r.labels.size()) ? r.labels[static_cast<std::size_t>(s)].c_str() : "") == 0 &&
-         edf_set_physical_dimension(handle, s, "uV") == 0;
+         edf_set_physical_dimension(handle, s, unit == volts ? "uV" : std::string(unit).c_str()) == 0;
+  }
+  if (r.start) {
+    const auto& t = *r.start;
+    ok = ok && edf_set_startdatetime(handle, t.year, t.month, t.day, t.hour, t.minute, t.second) == 0 &&
+         edf_set_subsecond_starttime(handle, static_cast<int>(t.subsecond)) == 0;
   }
   // Whole 1 s records: the last one is padded with its final value.
   std::vector<double> record(static_cast<std::size_t>(fs));
@@ -122,7 +144,8 @@ void write_edf(const std::filesystem::path& file, const Recording& r, bool bdf) 
   for (std::size_t start = 0; ok && start < n; start += record.size()) {
     for (int s = 0; s < nsig && ok; ++s) {
       const auto& x = r.channels[static_cast<std::size_t>(s)];
-      for (std::size_t i = 0; i < record.size(); ++i) record[i] = x[std::min(start + i, n - 1)] * 1e6;
+      const double scale = scales[static_cast<std::size_t>(s)];
+      for (std::size_t i = 0; i < record.size(); ++i) record[i] = x[std::min(start + i, n - 1)] * scale;
       ok = edfwrite_physical_samples(handle, record.data()) == 0;
     }
   }

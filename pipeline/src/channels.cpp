@@ -4,6 +4,7 @@
 #include <bit>
 #include <cstdint>
 #include <exception>
+#include <optional>
 #include <set>
 #include <stdexcept>
 #include <thread>
@@ -77,6 +78,86 @@ std::size_t find_channel(std::span<const std::string> labels, std::string_view n
   for (const auto& l : labels) known += (known.empty() ? "" : ", ") + l;
   throw std::runtime_error(std::string(where) + ": no source channel '" + std::string(name) + "' (the source has " +
                            known + ", or 1.." + std::to_string(labels.size()) + ")");
+}
+
+std::vector<std::string> output_labels(std::span<const std::string> chain_columns, std::string_view prefix,
+                                       std::string_view reference) {
+  const std::string p(prefix);
+  std::vector<std::string> labels;
+  for (const auto& c : chain_columns) {
+    if (c == time_label || c == dnf::trigger_column) {
+      labels.push_back(c);
+    } else if (c == dnf::signal_column) {
+      labels.push_back(p);
+    } else if (c == dnf::reference_column) {
+      labels.push_back(reference.empty() ? p + "_" + c : std::string(reference));
+    } else {
+      labels.push_back(p + "_" + c);
+    }
+  }
+  return labels;
+}
+
+std::vector<ChainColumn> chain_columns_in(std::span<const std::string> labels, std::string_view prefix) {
+  const auto index_of = [&](std::string_view label) -> std::optional<std::size_t> {
+    const auto it = std::find(labels.begin(), labels.end(), label);
+    if (it == labels.end()) return std::nullopt;
+    return static_cast<std::size_t>(it - labels.begin());
+  };
+  // The channels there: every P whose P_dnf is a label.
+  const std::string dnf_suffix = "_" + std::string(dnf::dnf_column);
+  std::vector<std::string> channels;
+  for (const auto& l : labels) {
+    if (l.size() > dnf_suffix.size() && l.ends_with(dnf_suffix)) channels.push_back(l.substr(0, l.size() - dnf_suffix.size()));
+  }
+  std::vector<ChainColumn> found;
+  const auto add = [&](std::string_view column, std::string_view label) {
+    if (const auto i = index_of(label)) found.push_back({std::string(column), *i});
+  };
+  const auto named = [&] {
+    std::string s;
+    for (const auto& c : channels) s += (s.empty() ? "" : ", ") + c;
+    return s;
+  };
+  if (prefix.empty() && index_of(dnf::dnf_column)) {
+    // The chain's own labels.
+    for (std::size_t i = 0; i < labels.size(); ++i) found.push_back({labels[i], i});
+    return found;
+  }
+  std::string p(prefix);
+  if (p.empty()) {
+    if (channels.size() != 1) {
+      throw std::runtime_error(channels.empty() ? std::string("no cleaned channel (no column named dnf or CHANNEL_dnf)")
+                                                : "cleaned channels " + named() + ": name one (--channel)");
+    }
+    p = channels.front();
+  } else if (std::find(channels.begin(), channels.end(), p) == channels.end()) {
+    throw std::runtime_error("no cleaned channel '" + p + "' (no column " + p + dnf_suffix + "; the file has " +
+                             (channels.empty() ? std::string("none") : named()) + ")");
+  }
+  add(time_label, time_label);
+  add(dnf::trigger_column, dnf::trigger_column);
+  add(dnf::signal_column, p);
+  std::vector<bool> claimed(labels.size(), false);
+  for (const auto& c : channels) {
+    if (const auto i = index_of(c)) claimed[*i] = true;
+  }
+  for (std::size_t i = 0; i < labels.size(); ++i) {
+    const auto& l = labels[i];
+    if (l == time_label || l == dnf::trigger_column) claimed[i] = true;
+    for (const auto& c : channels) {
+      if (l.size() > c.size() + 1 && l.starts_with(c) && l[c.size()] == '_') claimed[i] = true;
+    }
+    if (l.size() > p.size() + 1 && l.starts_with(p) && l[p.size()] == '_') found.push_back({l.substr(p.size() + 1), i});
+  }
+  const bool has_reference = std::any_of(found.begin(), found.end(), [](const ChainColumn& c) {
+    return c.column == dnf::reference_column;
+  });
+  if (!has_reference && channels.size() == 1 && std::count(claimed.begin(), claimed.end(), false) == 1) {
+    found.push_back({std::string(dnf::reference_column),
+                     static_cast<std::size_t>(std::find(claimed.begin(), claimed.end(), false) - claimed.begin())});
+  }
+  return found;
 }
 
 std::vector<CleanedRecording> run_channels(std::span<Chain> chains, std::span<const ChannelInputs> inputs,

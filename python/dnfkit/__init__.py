@@ -9,7 +9,7 @@ The C++ library of the dnfkit project (``_dnfkit``, built with pybind11) with:
 - dsp blocks: :func:`butter` (scipy ``sos`` arrays), :func:`sosfilt` and :class:`SosFilter`,
   :class:`LmsFilter`, :func:`welch`, :func:`average_epochs`, :func:`paper_evoked`, :func:`paper_snr`,
   :func:`find_r_peaks`, :func:`beat_locked_snr`;
-- recordings: :func:`read_recording`, :func:`write_recording`, :func:`simulate`;
+- recordings: :func:`read_recording`, :func:`write_recording`, :func:`chain_columns`, :func:`simulate`;
 - :mod:`dnfkit.mne`: :func:`dnfkit.mne.clean_raw` on an ``mne.io.Raw``.
 
 Streaming objects keep their state: a recording processed in chunks of any size gives bit for bit
@@ -34,6 +34,7 @@ from ._dnfkit import (  # noqa: F401  (re-exported)
     beat_locked_snr,
     best_fit_gain,
     butter,
+    chain_columns,
     chain_schema,
     evoked_signal_power,
     find_r_peaks,
@@ -56,7 +57,7 @@ __version__ = _dnfkit.__version__
 __all__ = [
     "Chain", "CleanResult", "DeepNeuronalFilter", "LmsFilter", "SosFilter", "average_epochs",
     "beat_locked_snr", "best_fit_gain", "butter", "chain_schema", "clean", "evoked_signal_power",
-    "baselines", "find_r_peaks", "noise_band_power", "output_columns", "paper_evoked", "paper_snr", "read_recording",
+    "baselines", "chain_columns", "find_r_peaks", "noise_band_power", "output_columns", "paper_evoked", "paper_snr", "read_recording",
     "resolve_settings", "scale_invariant_snr_db", "simulate", "snr_db", "sosfilt", "sosfilt_zi",
     "sosfiltfilt", "welch", "write_recording",
 ]

@@ -25,6 +25,7 @@
 #include "dnfkit/io/recording.hpp"
 #include "dnfkit/pipeline/chain.hpp"
 #include "dnfkit/pipeline/chain_settings.hpp"
+#include "dnfkit/pipeline/channels.hpp"
 
 namespace dnfkit::python {
 namespace {
@@ -401,7 +402,22 @@ py::dict read_recording(const py::object& path_obj) {
   for (const auto& c : r.channels) d = std::copy(c.begin(), c.end(), d);
   py::list events;
   for (const auto& e : r.events) events.append(py::make_tuple(e.sample, e.text));
-  return py::dict("fs"_a = r.fs, "labels"_a = r.labels, "data"_a = data, "events"_a = events);
+  std::vector<std::string> units;
+  for (std::size_t c = 0; c < r.channels.size(); ++c) units.emplace_back(r.unit(c));
+  return py::dict("fs"_a = r.fs, "labels"_a = r.labels, "units"_a = units, "data"_a = data, "events"_a = events);
+}
+
+// pipeline::chain_columns_in as {column: index}.
+py::dict chain_columns(const std::vector<std::string>& labels, const std::string& channel) {
+  std::vector<pipeline::ChainColumn> columns;
+  try {
+    columns = pipeline::chain_columns_in(labels, channel);
+  } catch (const std::runtime_error& e) {
+    throw py::value_error(e.what());
+  }
+  py::dict d;
+  for (const auto& c : columns) d[py::str(c.column)] = c.index;
+  return d;
 }
 
 void write_recording(const py::object& path_obj, const py::dict& channels, double fs, const py::object& events) {
@@ -573,8 +589,13 @@ void bind_pipeline(py::module_& m) {
 
   m.def("read_recording", &read_recording, "path"_a,
         R"doc(Reads a recording as ``dnfkit clean`` does: EDF/BDF (uV and mV in volts, annotations as events),
-WAV/FLAC and other audio, or a text table. Returns a dict: fs (0 for text), labels, data
-(channels x samples, float64), events [(sample, text)].)doc");
+WAV/FLAC and other audio, or a text table. Returns a dict: fs (0 for text), labels, units ('V' for
+volts, else the file's: '' for a trigger), data (channels x samples, float64), events [(sample, text)].)doc");
+  m.def("chain_columns", &chain_columns, "labels"_a, "channel"_a = "",
+        R"doc(Where the chain's columns are among the labels of a file ``dnfkit clean`` wrote, which names them by
+the signal's label (Cz, Cz_dnf, Cz_remover, Cz_lms ..., the reference by its label or Cz_reference):
+{'signal': 1, 'dnf': 2, ...} for the cleaned channel ``channel`` (its signal's label; empty: the only one).
+Raises ValueError naming the channels there when it is none of them.)doc");
   m.def("write_recording", &write_recording, "path"_a, "channels"_a, "fs"_a, "events"_a = py::none(),
         R"doc(Writes {label: samples} by the file's extension, as ``dnfkit clean`` writes its outputs: EDF/BDF in uV
 with events [(sample, text)] as annotations, WAV (float64), FLAC (24 bit), else a TSV table. Atomic.)doc");

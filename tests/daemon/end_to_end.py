@@ -126,7 +126,10 @@ def clean_recording(path, config=None):
     with open("clean.tsv") as f:
         header = f.readline().rstrip("\n").split("\t")
     data = np.loadtxt("clean.tsv", skiprows=1, ndmin=2)
-    return {h: data[:, i] for i, h in enumerate(header)}
+    # By the chain's names: clean labels the columns by the signal's (S, S_dnf, S_lms ...).
+    signal = header[1]
+    names = ["signal" if h == signal else h[len(signal) + 1:] if h.startswith(signal + "_") else h for h in header]
+    return {h: data[:, i] for i, h in enumerate(names)}
 
 
 attys_source = '[source]\ntype = "attys"\ndevice = "{link}"\nrate = 250\n'
@@ -359,7 +362,9 @@ for what, (text, expect) in bad.items():
     with open("bad.toml", "w") as f:
         f.write(text)
     r = subprocess.run([DNFKITD, "--config", "bad.toml"], capture_output=True, text=True, timeout=20)
-    check(r.returncode != 0 and expect in r.stderr, f"bad config ({what}): '{expect}' ({r.stderr.strip()})")
+    # Bad usage, exit 2, as a bad flag (issue 35).
+    check(r.returncode == 2 and expect in r.stderr,
+          f"bad config ({what}): exit 2 and '{expect}' (exit {r.returncode}: {r.stderr.strip()})")
 port, meta = write_config("g.toml", f'[source]\ntype = "replay"\nfile = "fast.tsv"\nfs = {fs}\n', record=None,
                           channels=replay_channel)
 d = start([DNFKITD, "--config", "g.toml"], "g.log")

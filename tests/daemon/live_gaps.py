@@ -125,7 +125,7 @@ def cleaned_by_tool(run):
         return None
     with open(run.name + ".tsv") as f:
         header = f.readline().rstrip("\n").split("\t")
-    return np.loadtxt(run.name + ".tsv", skiprows=1, ndmin=2)[:, header.index("dnf")]
+    return np.loadtxt(run.name + ".tsv", skiprows=1, ndmin=2)[:, header.index(header[1] + "_dnf")]  # the signal's label, then _dnf
 
 
 def bit_identical(run, ref, name):

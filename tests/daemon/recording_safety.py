@@ -405,7 +405,7 @@ def section_5():
     # dnfkit clean's TSV: the time column gives 1000 Hz, as for dnfkit psd.
     cleaned = subprocess.run([DNFKIT, "clean", "sim1k.tsv", "-o", "sim1k-clean.tsv", "--fs", "1000", "-q"], capture_output=True)
     tsv = '[source]\ntype = "replay"\nfile = "sim1k-clean.tsv"\nreal_time = false\n' \
-          + chan.replace('"1"', '"signal"').replace('"2"', '"reference"')
+          + chan.replace('"1"', '"inner"').replace('"2"', '"outer"')
     with open("tsv.toml", "w") as f:
         f.write(tsv + "[prefilter]\nreference_highpass = 200\n")
     out = subprocess.run([DNFKITD, "--config", "tsv.toml", "--check"], capture_output=True, text=True)

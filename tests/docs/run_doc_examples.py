@@ -113,7 +113,7 @@ def check_tcp(counter: bool) -> Callable[[Context], list[str]]:
 
 def check_many_channels(ctx: Context) -> list[str]:
     header = (ctx.work / "all.tsv").open().readline().split()
-    want = ["time", "E1", "E1_lms", "E2", "E2_lms", "trigger"]
+    want = ["time", "inner1", "inner1_dnf", "inner1_lms", "inner1_reference", "inner2", "inner2_dnf", "trigger"]
     return [] if all(c in header for c in want) else [f"all.tsv's columns {header}, expected {want} among them"]
 
 

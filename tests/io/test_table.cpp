@@ -217,6 +217,40 @@ TEST(Recording, RoundTripsThroughEveryFormat) {
   }
 }
 
+// Issue 35: EDF/BDF keep each channel's unit (volts in uV, a count as it
+// is) and the recording's start; an EDF written without a start gets the
+// writer's clock, and none of these reach a text table.
+TEST(Recording, EdfKeepsUnitsAndTheStartTime) {
+  Recording r;
+  r.fs = 100.0;
+  r.labels = {"Cz", "trigger", "accel"};
+  r.units = {"V", "", "g"};
+  r.start = StartTime{2024, 3, 5, 10, 20, 30, 1'234'000};
+  r.channels.assign(3, std::vector<double>(200, 0.0));
+  for (std::size_t i = 0; i < 200; ++i) {
+    r.channels[0][i] = 30e-6 * std::sin(0.1 * static_cast<double>(i));
+    r.channels[1][i] = i % 50 == 0 ? 3.0 : 0.0;
+    r.channels[2][i] = 0.5 + 0.25 * std::cos(0.2 * static_cast<double>(i));
+  }
+  for (const char* name : {"u.edf", "u.bdf"}) {
+    SCOPED_TRACE(name);
+    const auto p = scratch_file(name);
+    write_recording(p, r);
+    const auto back = read_recording(p);
+    EXPECT_EQ(back.units, r.units);
+    ASSERT_TRUE(back.start.has_value());
+    EXPECT_EQ(*back.start, *r.start);
+    // A trigger of 3 and an accelerometer's 0.75 g come back as such, not
+    // scaled by 1e6 as volts would be (16 bits over the range: 1e-4 of it).
+    EXPECT_NEAR(back.channels[1][50], 3.0, 3.0 / 65535 * 2);
+    EXPECT_NEAR(back.channels[2][0], 0.75, 0.5 / 65535 * 2);
+    EXPECT_NEAR(back.channels[0][5], r.channels[0][5], 60e-6 / 65535 * 2);
+  }
+  const auto text = scratch_file("u.tsv");
+  write_recording(text, r);
+  EXPECT_TRUE(read_recording(text).units.empty());
+}
+
 // Arbitrary bytes never crash the readers (the sanitizer build checks
 // memory safety): they parse or throw std::runtime_error naming the file.
 TEST(Table, GarbageInputIsRejectedCleanly) {

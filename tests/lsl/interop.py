@@ -647,7 +647,8 @@ def daemon_inlet(peer, partner, env, processes, tool=None, daemon=None):
                    capture_output=True, timeout=120)
     with open(cleaned) as f:
         header = f.readline().rstrip("\n").split("\t")
-        dnf = [struct.pack("<d", float(line.split("\t")[header.index("Cz")])) for line in f]
+        # clean names the channel by its signal (inner_dnf); the daemon streams it as its label (Cz).
+        dnf = [struct.pack("<d", float(line.split("\t")[header.index("inner_dnf")])) for line in f]
     assert frames and frames[-1][0] == samples - 1, (len(frames), frames[-1][0] if frames else None)
     differ = [c for c, v in frames if v[0] != dnf[c]]
     assert not differ, f"{len(differ)} of {len(frames)} TCP frames differ from dnfkit clean (first at sample {differ[0]})"

@@ -305,3 +305,33 @@ TEST(Chain, NonFiniteInputIsBridgedAsADaemonGap) {
   ASSERT_EQ(channels[1].nonfinite_gaps.size(), 1u);
   EXPECT_EQ(channels[1].nonfinite_gaps[0].count, count);
 }
+
+// Issue 35: the files name a chain's columns by the signal's label, and the
+// analyses find them again in tables of one channel or many.
+TEST(OutputLabels, NameTheColumnsByTheSignalAndFindThemAgain) {
+  const std::vector<std::string> chain{"time", "signal", "dnf", "remover", "lms", "trigger", "reference"};
+  const auto one = dnfkit::pipeline::output_labels(chain, "Cz", "Ring");
+  EXPECT_EQ(one, (std::vector<std::string>{"time", "Cz", "Cz_dnf", "Cz_remover", "Cz_lms", "trigger", "Ring"}));
+  EXPECT_EQ(dnfkit::pipeline::output_labels(chain, "Cz")[6], "Cz_reference");
+  const auto found = dnfkit::pipeline::chain_columns_in(one);
+  ASSERT_EQ(found.size(), chain.size());
+  for (const auto& c : found) EXPECT_EQ(chain[c.index], c.column) << one[c.index];
+  // A table of two channels: each found by its signal, and only by naming it.
+  std::vector<std::string> two{"time", "Cz", "Cz_dnf", "Cz_remover", "Cz_reference", "Pz", "Pz_dnf", "Pz_remover",
+                               "Pz_reference", "trigger"};
+  const auto pz = dnfkit::pipeline::chain_columns_in(two, "Pz");
+  const auto index_of = [&](std::string_view column) {
+    for (const auto& c : pz) {
+      if (c.column == column) return c.index;
+    }
+    return std::size_t{99};
+  };
+  EXPECT_EQ(index_of("signal"), 5u);
+  EXPECT_EQ(index_of("dnf"), 6u);
+  EXPECT_EQ(index_of("reference"), 8u);
+  EXPECT_EQ(index_of("trigger"), 9u);
+  EXPECT_THROW((void)dnfkit::pipeline::chain_columns_in(two), std::runtime_error);
+  EXPECT_THROW((void)dnfkit::pipeline::chain_columns_in(two, "Fz"), std::runtime_error);
+  // The chain's own names (dnfkitd's recordings, older files) as they are.
+  EXPECT_EQ(dnfkit::pipeline::chain_columns_in(chain).size(), chain.size());
+}

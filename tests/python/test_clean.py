@@ -8,8 +8,25 @@ from conftest import chunks, identical, read_tsv, run_tool
 
 
 def cli_clean(tool, sim_path, out, *flags):
+    """The CLI's table by the chain's column names (it labels them by the signal: inner, inner_dnf, ...)."""
     run_tool(tool, "clean", sim_path, "-o", out, "--fs", 250, "-q", *flags)
-    return read_tsv(out)
+    table = read_tsv(out)
+    labels = list(table)
+    return {column: table[labels[i]] for column, i in sorted(dnfkit.chain_columns(labels).items(), key=lambda c: c[1])}
+
+
+def test_chain_columns_find_a_channel_among_many():
+    labels = ["time", "Cz", "Cz_dnf", "Cz_remover", "Cz_lms", "Cz_reference", "Pz", "Pz_dnf", "Pz_remover",
+              "Pz_reference", "trigger"]
+    assert dnfkit.chain_columns(labels, "Pz") == {"time": 0, "trigger": 10, "signal": 6, "dnf": 7, "remover": 8,
+                                                  "reference": 9}
+    with pytest.raises(ValueError, match="cleaned channels Cz, Pz: name one"):
+        dnfkit.chain_columns(labels)
+    with pytest.raises(ValueError, match="no cleaned channel 'Fz'"):
+        dnfkit.chain_columns(labels, "Fz")
+    # One channel: the reference under its own label, the one no role claims.
+    one = ["time", "Cz", "Cz_dnf", "Cz_remover", "trigger", "Ring"]
+    assert dnfkit.chain_columns(one)["reference"] == 5
 
 
 @pytest.mark.parametrize(

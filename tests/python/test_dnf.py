@@ -16,7 +16,9 @@ def test_dnf_equals_the_clis_dnf_column(tool, sim, tmp_path, single):
     path, rec = sim
     flags = ["--no-prefilter", "--baselines", "none", "--taps", 40, "--layers", 4] + (["--float"] if single else [])
     run_tool(tool, "clean", path, "-o", tmp_path / "o.tsv", "--fs", 250, "-q", *flags)
-    expected = read_tsv(tmp_path / "o.tsv")
+    table = read_tsv(tmp_path / "o.tsv")
+    labels = list(table)
+    expected = {column: table[labels[i]] for column, i in dnfkit.chain_columns(labels).items()}
     # The chain's settings, as the command line gives them ...
     g = dnfkit.DeepNeuronalFilter(250.0, enabled=False, taps=40, layers=4, float=single)
     # ... and spelled out as the [dnf] keys it resolves to, in their units (seconds).

@@ -30,19 +30,19 @@ def test_clean_raw_agrees_with_the_clis_edf(tool, sim_edf, raw, tmp_path):
     d = cleaned.dnfkit.delay
     assert d == dnfkit.resolve_settings(raw.info["sfreq"])["dnf.delay"] > 0
     n = raw.n_times
-    # The CLI's rows lag the input by D; clean_raw's channel is on the input's time axis.
-    for ours, theirs in (("inner_dnf", "dnf"), ("inner_remover", "remover"), ("inner_lms", "lms"),
-                         ("inner_nlms", "nlms"), ("inner_laplace", "laplace")):
-        a = cleaned.get_data(picks=[ours])[0]
-        b = cli.get_data(picks=[theirs])[0]
+    # The CLI's rows lag the input by D; clean_raw's channel is on the input's time axis. Both
+    # name the channels alike (issue 35).
+    for name in ("inner_dnf", "inner_remover", "inner_lms", "inner_nlms", "inner_laplace"):
+        a = cleaned.get_data(picks=[name])[0]
+        b = cli.get_data(picks=[name])[0]
         # EDF stores 16-bit integers over each channel's range: agreement to that step (and the
         # rounding of reading the input EDF in MNE and in EDFlib).
         step = (np.max(b) - np.min(b)) / 65535
-        assert np.max(np.abs(a[: n - d] - b[d:])) <= 2 * step + 1e-12, ours
+        assert np.max(np.abs(a[: n - d] - b[d:])) <= 2 * step + 1e-12, name
         assert np.all(a[n - d:] == 0)
         # ... and the alignment is that shift, not another.
         errs = [np.max(np.abs(a[: n - d - 5] - b[d + k: n - 5 + k])) for k in (-1, 0, 1)]
-        assert errs[1] < errs[0] and errs[1] < errs[2], ours
+        assert errs[1] < errs[0] and errs[1] < errs[2], name
     # Bit for bit what dnfkit.clean gives on the data MNE read.
     data = raw.get_data(picks=["inner", "outer"])
     direct = dnfkit.clean(data[0], data[1], raw.info["sfreq"])

@@ -38,7 +38,10 @@ def read_tsv(path):
     with open(path) as f:
         header = f.readline().rstrip("\n").split("\t")
     data = np.loadtxt(path, skiprows=1)
-    return {h: data[:, i] for i, h in enumerate(header)}
+    # clean names the columns by the signal's label (inner, inner_dnf, ...):
+    # here by the chain's names (signal, dnf, ...).
+    roles = [h[len("inner_"):] if h.startswith("inner_") else "signal" if h == "inner" else h for h in header]
+    return {h: data[:, i] for i, h in enumerate(roles)}
 
 
 def max_relative(a, b):
@@ -220,7 +223,7 @@ cells[2] = "nan"
 lines[501] = "\t".join(cells)
 with open("nan.tsv", "w") as f:
     f.writelines(lines)
-expect_error(["snr", "nan.tsv", "--fs", fs], "nan.tsv:502: output column 'dnf' holds nan", "NaN in a column")
+expect_error(["snr", "nan.tsv", "--fs", fs], "nan.tsv:502: output column 'inner_dnf' holds nan", "NaN in a column")
 expect_error(["psd", "nan.tsv", "--fs", fs, "--column", "dnf"], "nan.tsv:502", "psd: NaN")
 expect_error(["psd", files[0], "--fs", fs, "--column", "eeg"], "no PSD column 'eeg'", "psd: unknown column")
 expect_error(["p300", files[0], "--fs", fs, "--column", "dnf", "--mode", "mne", "--tmin", -20],

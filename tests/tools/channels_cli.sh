@@ -12,7 +12,7 @@ trap 'rm -rf "$work"' EXIT
 failures=0
 pass() { echo "ok: $*"; }
 fail() { echo "FAIL: $*"; failures=$((failures + 1)); }
-column() { awk -F'\t' -v name="$1" 'NR == 1 { for (i = 1; i <= NF; i++) if ($i == name) c = i; next } { print $c }' "$2"; }
+column() { awk -F'\t' -v name="$1" 'NR == 1 { for (i = 1; i <= NF; i++) if ($i == name) c = i; if (!c) { print "no column " name; exit } next } { print $c }' "$2"; }
 
 cd "$work"
 electrodes=64
@@ -37,13 +37,28 @@ done
   || fail "$same of $electrodes channels identical to their one-channel runs"
 cmp -s per/cap.E1.tsv per/cap.E2.tsv && fail "two electrodes cleaned alike" || pass "each channel its own data"
 
-# One table: each channel's DNF output under its label, its baselines beside.
+# One table: each channel's columns by its signal's label (issue 35: the
+# input's labels kept, the signal beside what is cleaned of it).
 "$dnfkit" clean cap.edf -o all.tsv -q --config cap.toml --baselines lms >/dev/null || fail "one table"
-[ "$(head -1 all.tsv | cut -f1-4)" = "$(printf 'time\tE1\tE1_lms\tE2')" ] && pass "columns LABEL, LABEL_lms per channel" \
-  || fail "header $(head -1 all.tsv | cut -f1-4)"
+[ "$(head -1 all.tsv | cut -f1-7)" = "$(printf 'time\tinner1\tinner1_dnf\tinner1_remover\tinner1_lms\tinner1_reference\tinner2')" ] \
+  && pass "columns SIGNAL, SIGNAL_dnf, ..., SIGNAL_reference per channel" || fail "header $(head -1 all.tsv | cut -f1-7)"
 "$dnfkit" clean cap.edf -o e7.tsv -q --config cap.toml --channel E7 --baselines lms >/dev/null
-[ "$(column E7 all.tsv | md5sum)" = "$(column dnf e7.tsv | md5sum)" ] && [ "$(column E7_lms all.tsv | md5sum)" = "$(column lms e7.tsv | md5sum)" ] \
-  && pass "the table's columns are the one-channel run's" || fail "table column E7 differs from --channel E7"
+[ "$(head -1 e7.tsv)" = "$(printf 'time\tinner7\tinner7_dnf\tinner7_remover\tinner7_lms\ttrigger\touter7')" ] \
+  && [ "$(column inner7_dnf all.tsv | md5sum)" = "$(column inner7_dnf e7.tsv | md5sum)" ] \
+  && [ "$(column inner7_lms all.tsv | md5sum)" = "$(column inner7_lms e7.tsv | md5sum)" ] \
+  && [ "$(column inner7_reference all.tsv | md5sum)" = "$(column outer7 e7.tsv | md5sum)" ] \
+  && pass "the table's columns are the one-channel run's" || fail "table columns of E7 differ from --channel E7"
+# The analyses read the table, a channel chosen by its signal's label.
+out=$("$dnfkit" psd all.tsv --column inner7_dnf 2>&1) && pass "psd reads a column of a table of many channels" \
+  || fail "psd: $out"
+out=$("$dnfkit" report rep --from all.tsv 2>&1) && fail "report chose one of many channels" \
+  || { grep -q "cleaned channels inner1, inner2, .*: name one (--channel)" <<<"$out" && pass "report asks which channel" \
+       || fail "report: $out"; }
+out=$("$dnfkit" report rep --from all.tsv --channel inner3 2>&1) && fail "report without laplace column" \
+  || { grep -q "no report column 'laplace'" <<<"$out" && pass "report names what a table lacks" || fail "report: $out"; }
+"$dnfkit" clean cap.edf -o allb.edf -q --config cap.toml --baselines lms,laplace >/dev/null \
+  && out=$("$dnfkit" report rep --from allb.edf --channel inner3 2>&1) && pass "report draws one channel of an EDF table" \
+  || fail "report --channel: $out"
 
 # Channels with different delays (docs/cleaning.md's example: 24 and 50
 # taps) share one table on the longer delay: the shorter one's column is its
@@ -53,9 +68,9 @@ out=$("$dnfkit" clean cap.edf -o mixed.tsv -q --config mixed.toml 2>&1) || fail 
 "$dnfkit" clean cap.edf -o m1.tsv -q --config mixed.toml --channel E1 >/dev/null
 "$dnfkit" clean cap.edf -o m2.tsv -q --config mixed.toml --channel E2 >/dev/null
 # E1 lags 12 samples, E2 25: E1's column is its own output 13 rows later.
-[ "$(column E2 mixed.tsv | md5sum)" = "$(column dnf m2.tsv | md5sum)" ] \
-  && [ "$(column E1 mixed.tsv | head -13 | sort -u)" = "0" ] \
-  && [ "$(column E1 mixed.tsv | tail -n +14 | md5sum)" = "$(column dnf m1.tsv | head -n -13 | md5sum)" ] \
+[ "$(column inner2_dnf mixed.tsv | md5sum)" = "$(column inner2_dnf m2.tsv | md5sum)" ] \
+  && [ "$(column inner1_dnf mixed.tsv | head -13 | sort -u)" = "0" ] \
+  && [ "$(column inner1_dnf mixed.tsv | tail -n +14 | md5sum)" = "$(column inner1_dnf m1.tsv | head -n -13 | md5sum)" ] \
   && [ "$(column trigger mixed.tsv | md5sum)" = "$(column trigger m2.tsv | md5sum)" ] \
   && pass "different delays: one table on the longer delay" || fail "different delays: $(head -3 mixed.tsv)"
 

@@ -93,7 +93,7 @@ p = run("report", "mine", "--from", "s1-clean.tsv", "--fs", 250)
 check(p.returncode != 0 and "not an earlier dnfkit report" in p.stderr and os.listdir("mine") == ["notes.txt"],
       "a foreign folder is refused and left as it was")
 p = run("report", "bad", "--from", "s1.tsv", "--fs", 250)
-check(p.returncode != 0 and "no report column" in p.stderr and not os.path.exists("bad"),
+check(p.returncode != 0 and "s1.tsv: no cleaned channel" in p.stderr and not os.path.exists("bad"),
       f"raw (uncleaned) input is refused: {p.stderr.strip()}")
 
 # A folder named with a trailing slash, as a shell completes it (issue 35).
@@ -147,7 +147,8 @@ volts = {"mV": 1e-3, "uV": 1e-6, "nV": 1e-9}
 warmup = 7.0  # s, `dnfkit clean`'s default warm-up at 250 Hz, rounded up
 traces = axes.get("r1-traces", [])
 check(len(traces) == 4, f"DC offset: the whole-run traces have 4 panels ({len(traces)})")
-for panel, label in zip(traces, ("signal", "reference", "remover", "dnf")):
+# The file's labels: the input's inner and outer, and what is cleaned of inner.
+for panel, label in zip(traces, ("inner", "outer", "inner_remover", "inner_dnf")):
     unit = volts.get(panel["y_label"])
     check(unit is not None, f"DC offset: traces '{panel['title']}' has a voltage unit ({panel['y_label']!r})")
     if unit is None:
@@ -159,7 +160,7 @@ for panel, label in zip(traces, ("signal", "reference", "remover", "dnf")):
     # The axis covers the settled run (its 99th percentile at least) and is
     # not stretched by the transient.
     typical = settled[int(0.99 * len(settled))]
-    if label == "remover" and max(settled) == 0.0:
+    if label == "inner_remover" and max(settled) == 0.0:
         # The do-no-harm guard applied none of the remover (the DNF, its
         # running RMS still full of the offset's transient, found no noise):
         # a flat trace gets a small axis of its own.
@@ -168,7 +169,7 @@ for panel, label in zip(traces, ("signal", "reference", "remover", "dnf")):
     check(hi - lo < 10 * max(settled) and max(abs(lo), abs(hi)) >= typical,
           f"DC offset: traces '{label}' y range {lo:.3g}..{hi:.3g} V fits the settled run "
           f"(99 % below {typical:.3g} V, all below {max(settled):.3g} V)")
-    if label != "remover":  # the DNF does not learn in the warm-up: no transient
+    if label != "inner_remover":  # the DNF does not learn in the warm-up: no transient
         check(transient > max(abs(lo), abs(hi)),
               f"DC offset: traces '{label}' transient {transient:.3g} V lies outside {lo:.3g}..{hi:.3g} V")
     check(panel["shade"] == [0, warmup], f"DC offset: traces '{label}' shades the warm-up ({panel['shade']})")

@@ -5,6 +5,7 @@
 # absence a failure (CI), otherwise the check is skipped, saying so.
 set -u
 dnfkit=$1 datasets=$2 python=${3:-} require_mne=${4:-0}
+here=$(cd "$(dirname "$0")" && pwd)
 work=$(mktemp -d)
 trap 'rm -rf "$work"' EXIT
 failures=0
@@ -14,7 +15,8 @@ fail() { echo "FAIL: $*"; failures=$((failures + 1)); }
 cd "$work"
 "$dnfkit" sim -o sim.tsv --seconds 30 --seed 4 >/dev/null || fail "sim"
 out=$("$dnfkit" clean sim.tsv -o clean.tsv --fs 250 2>&1) && pass "clean runs" || fail "clean: $out"
-[ "$(head -1 clean.tsv)" = "$(printf 'time\tsignal\tdnf\tremover\tlms\tnlms\tlaplace\ttrigger\treference')" ] \
+# Issue 35: the columns by the input's labels (sim.tsv's inner and outer).
+[ "$(head -1 clean.tsv)" = "$(printf 'time\tinner\tinner_dnf\tinner_remover\tinner_lms\tinner_nlms\tinner_laplace\ttrigger\touter')" ] \
   && pass "header row" || fail "header row: $(head -1 clean.tsv)"
 [ "$(wc -l < clean.tsv)" -eq 7501 ] && pass "one row per sample" || fail "rows: $(wc -l < clean.tsv)"
 grep -q "samples/s" <<<"$out" && grep -q "Divergence events 0" <<<"$out" && pass "summary" || fail "summary: $out"
@@ -59,9 +61,44 @@ if [ -n "$python" ] && "$python" -c "import mne" 2>/dev/null; then
 import mne
 raw = mne.io.read_raw_edf("clean.edf", preload=True, verbose="ERROR")
 assert raw.info["sfreq"] == 250.0, raw.info["sfreq"]
-assert raw.ch_names[:2] == ["signal", "dnf"], raw.ch_names
+assert raw.ch_names[:2] == ["inner", "inner_dnf"], raw.ch_names
 assert len(raw.annotations) > 0
+# The trigger column's rising edges under its label; a count, not microvolts.
+assert set(raw.annotations.description) == {"trigger"}, set(raw.annotations.description)
+assert raw._orig_units["trigger"] != "µV" and raw._orig_units["inner_dnf"] == "µV", raw._orig_units
 PY
+  # Issue 35 item 3: an EDF+ written per the specification (not by EDFlib), its labels, start, units and
+  # named events kept through clean (the events at the rows the delayed
+  # outputs carry them), and the analyses read the output as it is.
+  PYTHONPATH="$here" "$python" - <<'PY' || fail "EDF+ not written"
+import datetime, numpy as np
+from edf_plus import write_edf_plus
+fs, n = 250, 250 * 30
+rng = np.random.default_rng(3)
+ring = rng.standard_normal(n) * 20
+cz = rng.standard_normal(n) * 5 + 0.8 * ring
+onsets = np.arange(8.0, 28.0, 1.5)
+events = [(t, "P300" if i % 2 else "std") for i, t in enumerate(onsets)]
+write_edf_plus("mne.edf", ["Cz", "Ring"], ["uV", "uV"], np.vstack([cz, ring]), fs,
+               datetime.datetime(2024, 3, 5, 10, 20, 30), events)
+PY
+  "$dnfkit" clean mne.edf -o mne-clean.edf --signal-column Cz --reference-column Ring --baselines lms,laplace >/dev/null 2>&1 \
+    || fail "clean MNE's EDF"
+  "$python" - <<'PY' && pass "labels, units, start and event names kept" || fail "identity lost"
+import mne, numpy as np
+src = mne.io.read_raw_edf("mne.edf", verbose="ERROR")
+out = mne.io.read_raw_edf("mne-clean.edf", verbose="ERROR")
+assert out.ch_names == ["Cz", "Cz_dnf", "Cz_remover", "Cz_lms", "Cz_laplace", "trigger", "Ring"], out.ch_names
+assert out.info["meas_date"] == src.info["meas_date"], (out.info["meas_date"], src.info["meas_date"])
+assert list(out.annotations.description) == list(src.annotations.description), out.annotations.description
+# The outputs lag the input by the chain's delay (25 samples at 250 Hz).
+lag = out.annotations.onset - src.annotations.onset
+assert np.allclose(lag, 25 / 250, atol=1e-3), lag
+PY
+  for cmd in "report mne-report --from mne-clean.edf" "snr mne-clean.edf --columns signal dnf lms" \
+             "psd mne-clean.edf --column Cz_dnf" "p300 mne-clean.edf --column dnf"; do
+    out=$("$dnfkit" $cmd 2>&1) >/dev/null && pass "$cmd" || fail "$cmd: $out"
+  done
 elif [ "$require_mne" = 1 ]; then
   fail "MNE check required, but '${python:-no python}' cannot import mne"
 else

@@ -12,7 +12,7 @@ failures=0
 pass() { echo "ok: $*"; }
 fail() { echo "FAIL: $*"; failures=$((failures + 1)); }
 # column NAME FILE: that column of a TSV, by its header.
-column() { awk -F'\t' -v name="$1" 'NR == 1 { for (i = 1; i <= NF; i++) if ($i == name) c = i; next } { print $c }' "$2"; }
+column() { awk -F'\t' -v name="$1" 'NR == 1 { for (i = 1; i <= NF; i++) if ($i == name) c = i; if (!c) { print "no column " name; exit } next } { print $c }' "$2"; }
 
 cd "$work"
 "$dnfkit" sim -o sim.tsv --seconds 30 --seed 4 >/dev/null || fail "sim"
@@ -26,7 +26,7 @@ grep -q "DNF 150 taps, 3 layers, delay 75 samples, settings and weights from cha
   && pass "a loaded chain brings its settings" || fail "summary: $out"
 [ "$(column trigger a.tsv | md5sum)" = "$(column trigger b.tsv | md5sum)" ] && [ "$(column trigger b.tsv | grep -c '^1$')" -gt 0 ] \
   && pass "the loaded chain keeps the trigger's onsets" || fail "trigger column differs after loading"
-[ "$(column dnf a.tsv | md5sum)" != "$(column dnf b.tsv | md5sum)" ] && pass "the loaded weights take effect" \
+[ "$(column inner_dnf a.tsv | md5sum)" != "$(column inner_dnf b.tsv | md5sum)" ] && pass "the loaded weights take effect" \
   || fail "the loaded chain cleans like a fresh one"
 if out=$("$dnfkit" clean sim.tsv -o c.tsv --fs 250 -q --load-chain chain.toml --eta 0 2>&1); then
   fail "--eta 0 beside a loaded chain accepted"
@@ -53,10 +53,10 @@ out=$("$dnfkit" clean sim.tsv -o x.tsv --config i.toml 2>&1) && fail "fs = \"fas
 
 # Baselines on request.
 "$dnfkit" clean sim.tsv -o lean.tsv --fs 250 -q --baselines none >/dev/null || fail "--baselines none"
-[ "$(head -1 lean.tsv)" = "$(printf 'time\tsignal\tdnf\tremover\ttrigger\treference')" ] \
+[ "$(head -1 lean.tsv)" = "$(printf 'time\tinner\tinner_dnf\tinner_remover\ttrigger\touter')" ] \
   && pass "--baselines none writes no baseline column" || fail "header: $(head -1 lean.tsv)"
 "$dnfkit" clean sim.tsv -o full.tsv --fs 250 -q >/dev/null || fail "clean"
-[ -s lean.tsv ] && [ "$(column dnf lean.tsv | md5sum)" = "$(column dnf full.tsv | md5sum)" ] \
+[ -s lean.tsv ] && [ "$(column inner_dnf lean.tsv | md5sum)" = "$(column inner_dnf full.tsv | md5sum)" ] \
   && pass "the DNF output does not depend on the baselines" || fail "DNF output changed with --baselines none"
 out=$("$dnfkit" clean sim.tsv -o x.tsv --fs 250 -q --baselines lms,rls 2>&1) && fail "--baselines rls accepted" \
   || { grep -q "'rls': expected none, lms, nlms, laplace or regression" <<<"$out" && pass "unknown baseline refused" || fail "$out"; }

@@ -23,6 +23,17 @@ struct Event {
 /// The label of a text table's time column (seconds), as `dnfkit clean` writes it.
 inline constexpr std::string_view time_column_label = "time";
 
+/// When a recording started, as EDF+'s header keeps it (the clock of the
+/// amplifier's computer; EDF keeps no time zone).
+struct StartTime {
+  int year = 1985, month = 1, day = 1, hour = 0, minute = 0, second = 0;
+  long long subsecond = 0;  ///< 100 ns units, below 10'000'000
+  bool operator==(const StartTime&) const = default;
+};
+
+/// The unit of a channel in volts (EDF's uV and mV are read into it).
+inline constexpr std::string_view volts = "V";
+
 struct Recording {
   double fs = 0.0;  ///< the rate the file's header gives (EDF/BDF, audio); 0 for text tables
   /// A text table with a "time" column: the rate its uniform steps give
@@ -38,6 +49,16 @@ struct Recording {
   std::vector<std::string> labels;
   std::vector<std::vector<double>> channels;  ///< [channel][sample]
   std::vector<Event> events;
+  /// Each channel's unit: "V" (io::volts: its samples in volts), or what the
+  /// file says for any other ("" for a trigger or a counter, "g" for an
+  /// accelerometer), its samples as the file has them. Empty, or shorter
+  /// than `channels`: the rest in volts.
+  std::vector<std::string> units;
+  /// When the recording started, where the file says (EDF/BDF).
+  std::optional<StartTime> start;
+  [[nodiscard]] std::string_view unit(std::size_t channel) const noexcept {
+    return channel < units.size() ? std::string_view(units[channel]) : volts;
+  }
   /// Text tables: the 1-based line of each sample in the file, for error
   /// messages. Empty for other formats.
   std::vector<std::size_t> lines;
@@ -62,7 +83,8 @@ void infer_rate_from_time_column(const std::filesystem::path& file, Recording& r
 std::vector<std::filesystem::path> files_in(const std::filesystem::path& folder, const std::string& extension);
 
 /// Writes atomically (temporary file, then rename). EDF/BDF store the
-/// channels in uV with the events as annotations; audio stores doubles in
+/// channels in volts in uV and the others in their units, with their labels,
+/// the start time and the events as annotations; audio stores doubles in
 /// WAV (exact) and 24-bit integers in FLAC (full scale 1 V); text stores a
 /// header row of the labels, and of the events only the recorder's notes
 /// (gaps: io::is_recorder_note), each a comment line "# TEXT" before its row.

@@ -46,6 +46,31 @@ std::vector<ChannelSpec> read_channel_specs(const toml::table& root, const TomlR
 /// source has a, b, or 1..N)".
 std::size_t find_channel(std::span<const std::string> labels, std::string_view name, std::string_view where);
 
+/// How `dnfkit clean` labels a chain's columns (Chain::columns(), with or
+/// without "time" first) in the files it writes: each by the label of the
+/// signal it cleans, `prefix` ("Cz"): the signal as the outputs carry it
+/// (pre-filtered, delayed) as "Cz", the computed columns as "Cz_dnf",
+/// "Cz_remover", "Cz_lms" ..., the first reference as `reference` ("Ring")
+/// when given, else "Cz_reference"; "time" and "trigger" as they are.
+std::vector<std::string> output_labels(std::span<const std::string> chain_columns, std::string_view prefix,
+                                       std::string_view reference = {});
+
+/// A chain column found among a file's labels: `column` as Chain::columns()
+/// names it ("dnf"), at `index`.
+struct ChainColumn {
+  std::string column;
+  std::size_t index = 0;
+};
+/// The inverse of output_labels, for the analyses: the chain columns of the
+/// channel `prefix` among `labels` (a table of one channel or many, any
+/// format clean writes). Empty `prefix`: the only channel (one whose "_dnf"
+/// column is there), or a file whose labels are the chain's own ("dnf",
+/// as dnfkitd's recordings and older files have them). The reference is
+/// "PREFIX_reference", else in a table of one channel the one label no
+/// other role claims. Throws std::runtime_error naming the channels there
+/// when `prefix` is none of them or, empty, several are.
+std::vector<ChainColumn> chain_columns_in(std::span<const std::string> labels, std::string_view prefix = {});
+
 /// One channel's inputs over the whole recording.
 struct ChannelInputs {
   std::span<const double> signal;
