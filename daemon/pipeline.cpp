@@ -9,6 +9,7 @@
 #include <limits>
 #include <stdexcept>
 
+#include "dnfkit/dsp/format.hpp"
 #include "dnfkit/io/live_recorder.hpp"
 
 namespace dnfkit::daemon {
@@ -23,9 +24,25 @@ std::size_t find_channel(const std::vector<io::ChannelInfo>& channels, const std
   return pipeline::find_channel(labels, spec, config.where(key));
 }
 
+// The source's declared shape against what dnfkitd serves (max_source_rate).
+void check_source_shape(const DaemonConfig& config, const io::Source& source) {
+  const double fs = source.fs();
+  if (!(fs > 0.0 && fs <= max_source_rate)) {
+    throw std::runtime_error(config.where("source") + ": the source declares " + dsp::format_number(fs) +
+                             " Hz; dnfkitd takes rates above 0 and up to " + dsp::format_number(max_source_rate) +
+                             " Hz (the fastest EEG amplifiers)");
+  }
+  if (source.channels().size() > max_source_channels) {
+    throw std::runtime_error(config.where("source") + ": the source declares " +
+                             std::to_string(source.channels().size()) + " channels; dnfkitd takes up to " +
+                             std::to_string(max_source_channels));
+  }
+}
+
 // The chains saved in [record] chains, one per configured channel, when
 // that file exists (a first run starts untrained and creates it).
 std::vector<pipeline::LabelledChain> saved_chains(const DaemonConfig& config, const io::Source& source) {
+  check_source_shape(config, source);
   if (config.chains.empty() || !std::filesystem::exists(config.chains)) return {};
   try {
     return pipeline::load_chains_for(config.chains, config.channels, source.fs(), "the source");

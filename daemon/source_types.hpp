@@ -14,6 +14,7 @@
 // [source] is the type's own, the channels and chains checked at the
 // source's rate, the stream id) comes from the table.
 
+#include <cstddef>
 #include <filesystem>
 #include <memory>
 #include <optional>
@@ -27,6 +28,14 @@
 namespace dnfkit::daemon {
 
 struct DaemonConfig;
+
+/// The largest rate and channel count a source may declare: the fastest
+/// EEG amplifiers sample at 100 kHz (actiCHamp), the largest caps carry 256
+/// electrodes and their extras. A declared rate sizes the outlets' buffers,
+/// the recording's records and the bridged gaps: an absurd one is refused
+/// where --check and the start both see it (issue 37).
+inline constexpr double max_source_rate = 100000.0;
+inline constexpr std::size_t max_source_channels = 1024;
 
 /// A [source] table as its type read it.
 class SourceSettings {

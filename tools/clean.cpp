@@ -931,8 +931,23 @@ void write_json_summary(const CleanOptions& o, const std::vector<nlohmann::json>
   }
 }
 
+// A file clean writes after the cleaning (the summary, an EDF, the saved
+// chain) is checked before it: a folder that is not there is bad usage,
+// not an error after minutes of work.
+void check_folder_of(const std::string& file, const char* flag) {
+  if (file.empty()) return;
+  const auto folder = fs::path(file).parent_path();
+  if (folder.empty() || fs::is_directory(folder)) return;
+  throw CLI::ValidationError(flag, file + ": the folder " + folder.string() +
+                                       (fs::exists(folder) ? " is not a folder" : " does not exist"));
+}
+
 int run_clean(CleanOptions& o) {
   read_config(o);
+  check_folder_of(o.output, "-o");
+  check_folder_of(o.summary_file, "--summary");
+  check_folder_of(o.save_chain, "--save-chain");
+  check_folder_of(o.weight_distances, "--weight-distances");
   if (o.inputs.size() > 1 && o.output_dir.empty()) {
     throw CLI::ValidationError("several inputs need -O OUTDIR (one output per input)");
   }

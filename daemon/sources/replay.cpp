@@ -4,6 +4,8 @@
 #include <stdexcept>
 
 #include "config.hpp"
+#include "dnfkit/dsp/format.hpp"
+#include "source_types.hpp"
 #include "dnfkit/io/replay_source.hpp"
 
 namespace dnfkit::daemon {
@@ -45,7 +47,9 @@ std::unique_ptr<SourceSettings> read(const toml::table& source, const pipeline::
   if (c.file.is_relative()) c.file = config_file.parent_path() / c.file;
   if (!std::filesystem::exists(c.file)) r.fail(source.get("file"), "source.file", c.file.string() + " does not exist");
   c.fs = r.number(source, "source.", "fs");
-  if (c.fs && !(*c.fs > 0)) r.fail(source.get("fs"), "source.fs", "must be positive");
+  if (c.fs && !(*c.fs > 0 && *c.fs <= max_source_rate)) {
+    r.fail(source.get("fs"), "source.fs", "must be above 0 and at most " + dsp::format_number(max_source_rate) + " Hz");
+  }
   c.real_time = r.boolean(source, "source.", "real_time").value_or(true);
   c.loop = r.boolean(source, "source.", "loop").value_or(false);
   return std::make_unique<ReplaySettings>(std::move(c));

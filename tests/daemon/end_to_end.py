@@ -357,6 +357,8 @@ bad = {
                               'reference = "outer"\n[processing]\nrealtime_priority = 100\n',
                               "bad.toml:9: processing.realtime_priority: must be 0 (off) .. 99"),
     "TOML syntax": ('[source\n', "bad.toml:1"),
+    "absurd rate": ('[source]\ntype = "replay"\nfile = "fast.tsv"\nfs = 1e308\n[[channel]]\nsignal = "inner"\n'
+                    'reference = "outer"\n', "bad.toml:4: source.fs: must be above 0 and at most 100000 Hz"),
 }
 for what, (text, expect) in bad.items():
     with open("bad.toml", "w") as f:

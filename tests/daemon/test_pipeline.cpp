@@ -6,6 +6,8 @@
 
 #include <gtest/gtest.h>
 
+#include <limits>
+
 #include <unistd.h>
 
 #include <cmath>
@@ -35,7 +37,10 @@ constexpr double kFs = 250.0;
 // ch1 = a slow sine plus a faster "noise" that ch2 sees too, and din.
 class ScriptedSource final : public io::Source {
  public:
-  ScriptedSource() : channels_{{"ch1", "V", 1e-3}, {"ch2", "V", 1e-3}, {"din", "", 0.0}} {}
+  explicit ScriptedSource(double fs = kFs, std::size_t extra_channels = 0)
+      : fs_(fs), channels_{{"ch1", "V", 1e-3}, {"ch2", "V", 1e-3}, {"din", "", 0.0}} {
+    for (std::size_t k = 0; k < extra_channels; ++k) channels_.push_back({"x" + std::to_string(k), "V", 1e-3});
+  }
   void frames(std::uint64_t first, std::uint64_t end) {
     for (auto k = first; k < end; ++k) script_.emplace_back(k);
   }
@@ -48,7 +53,7 @@ class ScriptedSource final : public io::Source {
     return {1e-5 * std::sin(2 * pi * 3 * t) + noise, 0.8 * noise + 1e-6 * std::cos(2 * pi * 97 * t),
             k % 100 == 0 ? 1.0 : 0.0};
   }
-  [[nodiscard]] double fs() const override { return kFs; }
+  [[nodiscard]] double fs() const override { return fs_; }
   [[nodiscard]] const std::vector<io::ChannelInfo>& channels() const override { return channels_; }
   void run(io::SourceListener& listener, std::stop_token) override {
     for (const auto& step : script_) {
@@ -62,6 +67,7 @@ class ScriptedSource final : public io::Source {
   }
 
  private:
+  double fs_;
   std::vector<io::ChannelInfo> channels_;
   std::vector<std::variant<std::uint64_t, io::SourceGap>> script_;
 };
@@ -138,6 +144,28 @@ std::vector<std::string> logged;
 void keep_log(const std::string& m) { logged.push_back(m); }
 
 }  // namespace
+
+// Issue 37: a declared rate or channel count nothing can serve is refused
+// when the pipeline is made (at --check and at the start alike), naming it,
+// before a buffer is sized from it.
+TEST(Pipeline, AbsurdDeclaredShapesAreRefused) {
+  const auto message = [](double fs, std::size_t extra) {
+    ScriptedSource source(fs, extra);
+    try {
+      Pipeline pipeline(config(), source, keep_log);
+    } catch (const std::runtime_error& e) {
+      return std::string(e.what());
+    }
+    return std::string("accepted");
+  };
+  EXPECT_NE(message(1e6, 0).find("the source declares 1000000 Hz; dnfkitd takes rates above 0 and up to 100000 Hz"),
+            std::string::npos)
+      << message(1e6, 0);
+  EXPECT_NE(message(std::numeric_limits<double>::infinity(), 0).find("declares inf Hz"), std::string::npos);
+  EXPECT_NE(message(kFs, 2000).find("the source declares 2003 channels; dnfkitd takes up to 1024"), std::string::npos)
+      << message(kFs, 2000);
+  EXPECT_EQ(message(kFs, 0), "accepted");
+}
 
 TEST(Pipeline, EverySinkGetsTheFramesInOrder) {
   const auto c = config();

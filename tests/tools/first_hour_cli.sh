@@ -189,6 +189,14 @@ run clean short.tsv -o j.tsv --fs 250 -q --summary s.json
 [ "$rc" -eq 0 ] && grep -q "Noise band not scored" out.txt && json_check s.json "$c['noise_band']['before'] is None
     and $c['noise_band']['not_scored'].startswith('Noise band not scored') and $c['worst_band'] is None" \
   && pass "--summary F: JSON into F, the prose printed; not scored is null and why" || fail "--summary: exit $rc: $out $err"
+# A folder that is not there, for a file written after the cleaning: bad
+# usage before any work (exit 2), nothing written.
+for flag in --summary --save-chain -o; do
+  out_flag=(-o nf.edf); [ "$flag" = -o ] && out_flag=()
+  run clean sim.tsv "${out_flag[@]}" --fs 250 -q $flag no-such-folder/f.edf
+  [ "$rc" -eq 2 ] && grep -q "no-such-folder/f.edf: the folder no-such-folder does not exist" err.txt && [ ! -e nf.edf ] \
+    && pass "$flag into a missing folder refused first" || fail "$flag into a missing folder: exit $rc: $err"
+done
 run clean sim.tsv short.tsv -O batch --fs 250 -q
 [ "$rc" -eq 0 ] && [ "$(tail -1 out.txt)" = "2 of 2 files cleaned" ] && pass "a batch ends with 2 of 2 files cleaned" \
   || fail "batch line: exit $rc: $out"
