@@ -27,7 +27,8 @@ constexpr std::string_view stream_keys[] = {"address", "port",        "metadata_
                                             "token", "auth_seconds", "trigger", "id"};
 constexpr std::string_view processing_keys[] = {"threads", "realtime_priority"};
 constexpr std::string_view record_keys[] = {"file", "chains"};
-constexpr std::string_view lsl_keys[] = {"enabled", "name", "type", "source_id", "channel_format", "loopback_only", "config"};
+constexpr std::string_view lsl_keys[] = {"enabled", "name", "type", "source_id", "channel_format", "loopback_only", "dejitter",
+                                         "config"};
 constexpr std::string_view web_keys[] = {"enabled", "address", "port", "token", "max_viewers"};
 constexpr std::string_view source_common_keys[] = {"type", "bridge_seconds"};
 
@@ -257,6 +258,7 @@ void read_lsl(const toml::table& t, const TomlReader& r, const std::filesystem::
     r.fail(l->get("channel_format"), "lsl.channel_format", "'" + format + "': expected \"double64\" or \"float32\"");
   }
   s.loopback_only = r.boolean(*l, "lsl.", "loopback_only").value_or(s.loopback_only);
+  s.dejitter = r.boolean(*l, "lsl.", "dejitter").value_or(s.dejitter);
   if (const auto api = r.string(*l, "lsl.", "config")) {
     if (api->empty()) r.fail(l->get("config"), "lsl.config", "must name an lsl_api.cfg");
     s.api_file = *api;

@@ -38,6 +38,10 @@ struct LslSinkSettings {
   /// Sockets on 127.0.0.1 only, as the TCP stream's default: other
   /// machines neither find nor reach the outlets.
   bool loopback_only = true;
+  /// The data outlet's stamps on the fitted sample clock (dsp::StampClock),
+  /// not as the source gave them: a regular stream's jitter removed. Either
+  /// way a stamp off the clock (a glitch) is replaced.
+  bool dejitter = true;
   /// [lsl] config: an lsl_api.cfg (ports, SessionID, the scope) read when
   /// the configuration is; empty: liblsl's defaults.
   std::filesystem::path api_file;

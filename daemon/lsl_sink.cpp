@@ -79,6 +79,7 @@ LslSink::LslSink(LslSinkSettings settings) : settings_(std::move(settings)) {}
 
 void LslSink::start(const StreamDescription& stream) {
   fs_ = stream.fs;
+  clock_.emplace(dsp::StampClock::Config{.fs = fs_});
   width_ = stream.frame_width();
   has_trigger_ = stream.trigger.has_value();
   data_ = std::make_unique<io::LslOutlet>(lsl_outlet_config(settings_, stream));
@@ -113,11 +114,28 @@ void LslSink::push_frame(std::span<const double> values, double stamp) {
 }
 
 void LslSink::frame(const SinkFrame& f) {
-  const double given = f.timestamp != 0.0 ? f.timestamp : io::lsl::to_local_clock(f.arrival);
-  // Never before the stamp of the frame before: a bridged gap's stamps run
-  // on from the frame before the gap, and the frames after it may have
-  // arrived sooner (read together with the line that showed the loss).
-  const double stamp = last_sample_ ? std::max(given, last_stamp_) : given;
+  const double arrived = io::lsl::to_local_clock(f.arrival);
+  const double given = f.timestamp != 0.0 ? f.timestamp : arrived;
+  const auto checked = clock_->stamp(f.sample, given);
+  double stamp = settings_.dejitter ? checked.fitted : checked.checked;
+  if (!std::isfinite(stamp)) stamp = arrived;  // nothing finite anchored the clock yet
+  char text[120];
+  if (checked.replaced && !replacing_) {
+    std::snprintf(text, sizeof text, "timestamp %+.6g s off the sample clock: replaced (%llu so far)",
+                  given - checked.fitted, static_cast<unsigned long long>(clock_->replaced()));
+    push_marker(text, stamp);
+  }
+  replacing_ = checked.replaced;
+  if (checked.reanchored) {
+    std::snprintf(text, sizeof text, "timestamps re-anchored: the source's clock stepped %+.6g s",
+                  given - (last_sample_ ? stamp_of(f.sample) : given));
+    push_marker(text, stamp);
+  } else if (last_sample_) {
+    // Never before the stamp of the frame before: a bridged gap's stamps run
+    // on from the frame before the gap, and the frames after it may have
+    // arrived sooner (read together with the line that showed the loss).
+    stamp = std::max(stamp, last_stamp_);
+  }
   push_frame(f.cleaned, stamp);
   last_sample_ = f.sample;
   last_stamp_ = stamp;
@@ -145,6 +163,8 @@ void LslSink::status(nlohmann::json& counters) const {
                      {"inlets", data_->inlets().size()},
                      {"pushed", d.pushed},
                      {"dropped", d.samples_dropped},
+                     {"stamps_replaced", clock_->replaced()},
+                     {"clock_reanchored", clock_->reanchored()},
                      {"markers", {{"name", settings_.name + "-markers"},
                                   {"inlets", markers_->inlets().size()},
                                   {"pushed", m.pushed},

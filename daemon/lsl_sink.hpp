@@ -15,13 +15,20 @@
 // Timestamps are lsl::local_clock() seconds (CLOCK_MONOTONIC, liblsl's
 // clock): the source's own when it has one (an LSL inlet), else the
 // frame's arrival at the source (frames read together from a link share
-// it, as with liblsl drivers that stamp each sample on arrival). A bridged
+// it, as with liblsl drivers that stamp each sample on arrival). They are
+// checked against the sample clock (dsp::StampClock, issue 37): a stamp
+// off it by more than 0.25 s, or non-finite, is replaced by the clock and
+// counted (status lsl.stamps_replaced; a marker when a run of them
+// starts), so that one glitch costs one stamp; a source clock that steps
+// for good is followed after 2 s (lsl.clock_reanchored, a marker with the
+// step). With [lsl] dejitter (the default) every stamp is the fitted
+// clock's: the chunks' shared arrival times spread out at 1/fs. A bridged
 // gap's frames go out too, one per lost instant, stamped at 1/fs steps
 // after the last frame, so that an inlet gets one sample per sample
 // instant as a TCP client does; a restarted gap sends no frames (the
 // timestamps jump, and a marker says why), as the TCP stream with sample
-// counters. Stamps never decrease: a frame that arrived before the last
-// bridged stamp takes that stamp.
+// counters. Stamps never decrease but at a re-anchor: a frame that arrived
+// before the last bridged stamp takes that stamp.
 //
 // LslOutlet::push never waits for an inlet: a slow inlet loses its oldest
 // samples (counted under "dropped"), the daemon goes on.
@@ -31,6 +38,7 @@
 #include <vector>
 
 #include "config.hpp"
+#include "dnfkit/dsp/stamp_clock.hpp"
 #include "dnfkit/io/lsl_outlet.hpp"
 #include "frame_sink.hpp"
 
@@ -47,7 +55,8 @@ class LslSink final : public FrameSink {
   void gap(const SinkGap& gap) override;
   void note(std::uint64_t sample, const std::string& text) override;
   /// Adds "lsl": the outlets' names, inlets connected, samples pushed and
-  /// dropped (over all inlets), markers pushed.
+  /// dropped (over all inlets), markers pushed, stamps replaced and the
+  /// clock's re-anchors.
   void status(nlohmann::json& counters) const override;
 
   /// The outlets' descriptions, for the tests (valid after start()).
@@ -69,6 +78,8 @@ class LslSink final : public FrameSink {
   // The last frame's counter and stamp: gaps and notes are stamped from it.
   std::optional<std::uint64_t> last_sample_;
   double last_stamp_ = 0;
+  std::optional<dsp::StampClock> clock_;
+  bool replacing_ = false;  // the last frame's stamp was replaced
   double trigger_ = 0;  // the last frame's trigger value
 };
 

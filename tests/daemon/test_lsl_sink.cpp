@@ -10,6 +10,10 @@
 // daemon_outlet, daemon_inlet, daemon_gaps and daemon_restart.
 
 #include <gtest/gtest.h>
+
+#include <limits>
+
+#include <functional>
 #include <unistd.h>
 
 #include <algorithm>
@@ -94,13 +98,14 @@ TEST(LslSinkConfig, EveryKeyIsRead) {
   const auto c = load_config(test::write_scratch_file("all.toml", replay_config() +
                                                    "[lsl]\nenabled = true\nname = \"clean\"\ntype = \"ExG\"\n"
                                                    "source_id = \"bench-3\"\nchannel_format = \"float32\"\n"
-                                                   "loopback_only = false\nconfig = \"lab_api.cfg\"\n"));
+                                                   "loopback_only = false\ndejitter = false\nconfig = \"lab_api.cfg\"\n"));
   EXPECT_TRUE(c.lsl.enabled);
   EXPECT_EQ(c.lsl.name, "clean");
   EXPECT_EQ(c.lsl.type, "ExG");
   EXPECT_EQ(c.lsl.source_id, "bench-3");
   EXPECT_EQ(c.lsl.channel_format, io::lsl::ChannelFormat::float32);
   EXPECT_FALSE(c.lsl.loopback_only);
+  EXPECT_FALSE(c.lsl.dejitter);
   EXPECT_EQ(c.lsl.api_file, test::scratch_file("lab_api.cfg"));  // beside the configuration
   EXPECT_EQ(c.lsl.api.base_port, 17000);
   EXPECT_EQ(c.lsl.api.session_id, "lab7");
@@ -229,7 +234,9 @@ constexpr double kFs = 250.0;
 // goes to 1 every 100 samples.
 class PacedSource final : public io::Source {
  public:
-  explicit PacedSource(std::chrono::steady_clock::time_point t0) : t0_(t0), channels_{{"inner", "V", 0}, {"outer", "V", 0}, {"trigger", "", 0}} {}
+  /// stamps: the source's own stamp of sample k (an LSL inlet's); none: 0, the arrival counts.
+  explicit PacedSource(std::chrono::steady_clock::time_point t0, std::function<double(std::uint64_t)> stamps = {})
+      : t0_(t0), stamps_(std::move(stamps)), channels_{{"inner", "V", 0}, {"outer", "V", 0}, {"trigger", "", 0}} {}
   [[nodiscard]] double fs() const override { return kFs; }
   [[nodiscard]] const std::vector<io::ChannelInfo>& channels() const override { return channels_; }
   static std::vector<double> values(std::uint64_t k) {
@@ -248,12 +255,13 @@ class PacedSource final : public io::Source {
         continue;
       }
       const auto v = values(k);
-      listener.on_frame({k, arrival(k), v});
+      listener.on_frame({k, arrival(k), v, stamps_ ? stamps_(k) : 0.0});
     }
   }
 
  private:
   std::chrono::steady_clock::time_point t0_;
+  std::function<double(std::uint64_t)> stamps_;
   std::vector<io::ChannelInfo> channels_;
 };
 
@@ -299,34 +307,39 @@ bool same_bits(double a, double b) { return std::memcmp(&a, &b, sizeof a) == 0; 
 
 }  // namespace
 
-TEST(LslSink, AnInletGetsEveryStreamedFrameWithItsArrivalStamp) {
-  auto c = load_config(test::write_scratch_file("sink.toml", replay_config() + "[lsl]\nenabled = true\nname = \"dnfkit-sink-test\"\n"));
+// The source's 400 instants through the pipeline and an LslSink (this
+// test's own ports) into dnfkit's inlet: what the stream carried, what the
+// inlet got, and the pipeline's status.
+struct ThroughInlet {
+  std::vector<std::vector<double>> streamed;
+  Received received;
+  nlohmann::json status;
+};
+
+void run_through_inlet(DaemonConfig& c, PacedSource& source, ThroughInlet& out, std::uint16_t base_port) {
   c.bridge_seconds = 0.1;
   // Ports of this test's own, and KnownPeers on loopback (as interop.py's configuration).
   c.lsl.api = io::loopback_lsl_config();
-  c.lsl.api.multicast_port = 28571;
-  c.lsl.api.base_port = 28572;
-  const auto t0 = std::chrono::steady_clock::now();
-  PacedSource source(t0);
+  c.lsl.api.multicast_port = static_cast<std::uint16_t>(base_port - 1);
+  c.lsl.api.base_port = base_port;
   Pipeline pipeline(c, source, no_log);
-  std::vector<std::vector<double>> streamed;
-  pipeline.add_sink(std::make_unique<StreamedFrames>(streamed));
+  pipeline.add_sink(std::make_unique<StreamedFrames>(out.streamed));
   auto owned = std::make_unique<LslSink>(c.lsl);
   const auto& sink = *owned;
   pipeline.add_sink(std::move(owned));
   pipeline.start();
-  EXPECT_EQ(sink.data().info().name, "dnfkit-sink-test");
-  EXPECT_EQ(sink.markers().info().name, "dnfkit-sink-test-markers");
+  EXPECT_EQ(sink.data().info().name, c.lsl.name);
+  EXPECT_EQ(sink.markers().info().name, c.lsl.name + "-markers");
   EXPECT_EQ(sink.markers().info().type, "Markers");
   EXPECT_EQ(sink.markers().info().source_id, c.stream_id + "-markers");
 
-  io::LslInletConfig inlet_config{.query = "name='dnfkit-sink-test'", .lsl = c.lsl.api, .resolve_timeout_seconds = 10};
+  io::LslInletConfig inlet_config{.query = "name='" + c.lsl.name + "'", .lsl = c.lsl.api, .resolve_timeout_seconds = 10};
   io::LslInletSource inlet(inlet_config);
   ASSERT_EQ(inlet.channels().size(), 2u);  // Cz, trigger
   EXPECT_EQ(inlet.channels()[0].label, "Cz");
   EXPECT_EQ(inlet.channels()[1].label, "trigger");
   EXPECT_EQ(inlet.fs(), kFs);
-  Received received;
+  auto& received = out.received;
   received.source = &inlet;
   std::jthread reader([&](std::stop_token stop) { inlet.run(received, stop); });
   // No history in LSL: push once the inlet is connected.
@@ -336,7 +349,28 @@ TEST(LslSink, AnInletGetsEveryStreamedFrameWithItsArrivalStamp) {
   for (int k = 0; k < 500 && received.count() < 400; ++k) std::this_thread::sleep_for(std::chrono::milliseconds(10));
   reader.request_stop();
   reader.join();
+  out.status = pipeline.status();
+  pipeline.stop();
+}
 
+// The trigger's rises in what the stream carried (bridged frames included).
+std::size_t trigger_rises(const std::vector<std::vector<double>>& streamed) {
+  std::size_t rises = 0;
+  for (std::size_t k = 0; k < streamed.size(); ++k) {
+    if (streamed[k][1] != 0.0 && (k == 0 || streamed[k - 1][1] == 0.0)) ++rises;
+  }
+  return rises;
+}
+
+TEST(LslSink, AnInletGetsEveryStreamedFrameWithItsArrivalStamp) {
+  auto c = load_config(test::write_scratch_file("sink.toml", replay_config() + "[lsl]\nenabled = true\nname = \"dnfkit-sink-test\"\n"
+                                                "dejitter = false\n"));
+  const auto t0 = std::chrono::steady_clock::now();
+  PacedSource source(t0);
+  ThroughInlet run;
+  run_through_inlet(c, source, run, 28572);
+  const auto& streamed = run.streamed;
+  const auto& received = run.received;
   ASSERT_EQ(streamed.size(), 400u);  // 390 frames and 10 bridged ones
   ASSERT_EQ(received.frames.size(), 400u);
   for (std::size_t k = 0; k < 400; ++k) {
@@ -352,19 +386,40 @@ TEST(LslSink, AnInletGetsEveryStreamedFrameWithItsArrivalStamp) {
   }
   // Markers: each rise of the streamed (delayed) trigger, bridged frames
   // included, and the gap.
-  std::size_t rises = 0;
-  for (std::size_t k = 0; k < 400; ++k) {
-    if (streamed[k][1] != 0.0 && (k == 0 || streamed[k - 1][1] == 0.0)) ++rises;
-  }
+  const auto rises = trigger_rises(streamed);
   EXPECT_GE(rises, 3u);
-  const auto status = pipeline.status();
+  const auto& status = run.status;
   ASSERT_TRUE(status.contains("lsl"));
   EXPECT_EQ(status["lsl"]["name"], "dnfkit-sink-test");
   EXPECT_EQ(status["lsl"]["pushed"], 400);
   EXPECT_EQ(status["lsl"]["dropped"], 0);
+  EXPECT_EQ(status["lsl"]["stamps_replaced"], 0);
   EXPECT_EQ(status["lsl"]["markers"]["pushed"], rises + 1);
   EXPECT_EQ(received.gaps, 0u);
-  pipeline.stop();
+}
+
+// Issue 37: a source whose stamps glitch (sample 100 stamped +1e6 s, 200
+// +inf, 300 10 s back): the outlet's stamps stay on the sample clock, each
+// glitch costs its own sample only, replaced and counted, a marker each.
+TEST(LslSink, AGlitchInTheSourcesStampsCostsOnlyThatSample) {
+  auto c = load_config(test::write_scratch_file("glitch.toml", replay_config() +
+                                                "[lsl]\nenabled = true\nname = \"dnfkit-glitch-test\"\n"));
+  const auto stamp = [](std::uint64_t k) { return 5000.0 + static_cast<double>(k) / kFs; };
+  PacedSource source(std::chrono::steady_clock::now(), [&](std::uint64_t k) {
+    return k == 100 ? stamp(k) + 1e6 : k == 200 ? std::numeric_limits<double>::infinity() : k == 300 ? stamp(k) - 10 : stamp(k);
+  });
+  ThroughInlet run;
+  run_through_inlet(c, source, run, 28582);
+  ASSERT_EQ(run.received.stamps.size(), 400u);
+  for (std::size_t k = 0; k < 400; ++k) {
+    // The bridged frames' stamps are counted on from the one before: the
+    // rounding of a few additions.
+    ASSERT_NEAR(run.received.stamps[k], stamp(k), 1e-9) << "sample " << k;
+  }
+  const auto& lsl = run.status["lsl"];
+  EXPECT_EQ(lsl["stamps_replaced"], 3);
+  EXPECT_EQ(lsl["clock_reanchored"], 0);
+  EXPECT_EQ(lsl["markers"]["pushed"], trigger_rises(run.streamed) + 1 + 3);
 }
 
 // [source] type = "lsl" (daemon/sources/lsl.cpp): its keys read and checked
