@@ -233,8 +233,8 @@ struct LslOutlet::Impl {
   udp::endpoint responder_endpoint;  // where this outlet's responder is bound
 
   std::atomic<std::uint64_t> pushed{0}, queries_answered{0}, probes_answered{0}, datagrams_rejected{0},
-      requests_rejected{0}, inlets_connected{0}, inlets_disconnected{0}, inlets_refused{0}, samples_dropped{0},
-      markers_truncated{0};
+      requests_rejected{0}, inlets_connected{0}, inlets_disconnected{0}, inlets_refused{0}, zero_buffer_feeds_closed{0},
+      samples_dropped{0}, markers_truncated{0};
   std::thread thread;
 
   explicit Impl(LslOutletConfig c);
@@ -727,7 +727,13 @@ void LslOutlet::Impl::write_some(const std::shared_ptr<Feed>& f) {
 }
 
 void LslOutlet::Impl::fill(const std::shared_ptr<Feed>& f) {
-  if (f->closed || f->writing || f->limit == 0) return;
+  if (f->closed || f->writing) return;
+  if (f->limit == 0) {
+    // Asked for no data (Max-Buffer-Length 0): the header was all it gets.
+    close_feed(f);
+    zero_buffer_feeds_closed.fetch_add(1, std::memory_order_relaxed);
+    return;
+  }
   f->out.clear();
   f->offset = 0;
   f->batch_samples = 0;
@@ -873,7 +879,7 @@ LslOutletCounters LslOutlet::counters() const {
   const auto& d = *impl_;
   return {d.pushed.load(), d.queries_answered.load(), d.probes_answered.load(), d.datagrams_rejected.load(),
           d.requests_rejected.load(), d.inlets_connected.load(), d.inlets_disconnected.load(), d.inlets_refused.load(),
-          d.samples_dropped.load(), d.markers_truncated.load()};
+          d.zero_buffer_feeds_closed.load(), d.samples_dropped.load(), d.markers_truncated.load()};
 }
 
 }  // namespace dnfkit::io

@@ -299,12 +299,13 @@ TEST(LslOutlet, FeedSendsHeaderPatternsThenEverySampleBitForBit) {
   EXPECT_EQ(outlet.inlets().at(0).dropped, 0u);
   EXPECT_THROW(outlet.push(std::vector<double>(3)), std::invalid_argument);
   EXPECT_THROW(outlet.push_marker("x"), std::invalid_argument);
-  // Max-Buffer-Length 0: header and patterns, then nothing (as liblsl).
+  // Max-Buffer-Length 0: header and patterns, then nothing (as liblsl),
+  // and the connection closed: it holds no slot (issue 37).
   Socket idle(SOCK_STREAM);
   ASSERT_TRUE(idle.connect(outlet.data_port()));
   idle.send(feed_request(outlet.info(), 0));
   ASSERT_EQ(idle.receive_exactly(expected_head.size() + patterns.size()).size(), expected_head.size() + patterns.size());
-  ASSERT_TRUE(eventually([&] { return outlet.inlets().size() == 2; }));
+  ASSERT_TRUE(eventually([&] { return outlet.counters().zero_buffer_feeds_closed == 1 && outlet.inlets().size() == 1; }));
   outlet.push(frame);
   timeval tv{0, 200000};
   ::setsockopt(idle.fd, SOL_SOCKET, SO_RCVTIMEO, &tv, sizeof tv);
@@ -406,6 +407,46 @@ TEST(LslOutlet, ASlowInletLosesItsOldestSamplesAndNobodyElseWaits) {
   const auto counters = outlet.counters();
   EXPECT_EQ(counters.pushed, n);
   EXPECT_EQ(counters.samples_dropped, n - slow_got.indices.size());
+}
+
+// Issue 37: 40 connections that ask for a zero buffer, all held open: they
+// take no slot (each gets the header and is closed), and a new inlet gets
+// samples within a second, every time.
+TEST(LslOutlet, ZeroBufferFeedsHoldNoSlot) {
+  auto config = outlet_config("zero", 8, 250);
+  config.max_inlets = 8;
+  LslOutlet outlet(config);
+  std::atomic<bool> pushing{true};
+  std::jthread pusher([&] {
+    std::vector<double> frame(8);
+    for (std::uint64_t i = 0; pushing; ++i) {
+      for (std::size_t c = 0; c < 8; ++c) frame[c] = value(i, c);
+      outlet.push(frame, static_cast<double>(i + 1));
+      std::this_thread::sleep_for(4ms);
+    }
+  });
+  std::vector<std::unique_ptr<Socket>> held;
+  for (int k = 0; k < 40; ++k) {
+    held.push_back(std::make_unique<Socket>(SOCK_STREAM));
+    ASSERT_TRUE(held.back()->connect(outlet.data_port()));
+    held.back()->send(feed_request(outlet.info(), 0));
+  }
+  const auto head = feed_head_bytes(outlet);
+  const std::size_t sample = 8 * 8 + 9;
+  for (int round = 0; round < 3; ++round) {
+    SCOPED_TRACE(round);
+    const auto start = std::chrono::steady_clock::now();
+    Socket live(SOCK_STREAM);
+    ASSERT_TRUE(live.connect(outlet.data_port()));
+    live.send(feed_request(outlet.info()));
+    const auto got = live.receive_exactly(head + 2 * sample);
+    const auto waited = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+    EXPECT_EQ(got.size(), head + 2 * sample) << "a 503 is " << got.size() << " bytes";
+    EXPECT_LT(waited, 1.0) << "the inlet waited " << waited << " s for its first samples";
+  }
+  EXPECT_TRUE(eventually([&] { return outlet.counters().zero_buffer_feeds_closed == 40; }));
+  EXPECT_EQ(outlet.counters().inlets_refused, 0u);
+  pushing = false;
 }
 
 TEST(LslOutlet, AVanishedInletIsClosedAndPushNeverWaits) {

@@ -36,6 +36,9 @@
 // Max-Buffer-Length and buffer_seconds) loses its oldest samples (counted);
 // one that takes no byte for stuck_inlet_seconds is disconnected. A peer
 // that sends anything malformed loses its own connection or datagram only.
+//
+// A feed that asks for a zero buffer gets the header and is closed: it
+// would hold a slot and take nothing (issue 37).
 
 #include <cstdint>
 #include <memory>
@@ -112,6 +115,8 @@ struct LslOutletCounters {
   std::uint64_t inlets_connected = 0;    ///< feeds started, over the outlet's life
   std::uint64_t inlets_disconnected = 0; ///< stuck inlets closed
   std::uint64_t inlets_refused = 0;      ///< for want of a slot (max_inlets)
+  /// Feeds that asked for no data (Max-Buffer-Length 0): given the header and closed.
+  std::uint64_t zero_buffer_feeds_closed = 0;
   std::uint64_t samples_dropped = 0;     ///< over all inlets
   std::uint64_t markers_truncated = 0;
 };
