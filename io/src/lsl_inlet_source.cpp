@@ -211,6 +211,27 @@ struct LslInletSource::Session {
            (stream.source_id.empty() ? "none: by name, type and channels" : stream.source_id) + ")");
   }
 
+  // An outlet back under the stream's source_id with another shape (its
+  // channels, format) matches no recovery query: named once in the status
+  // (issue 37), as it cannot be the same stream.
+  void report_other_shape() {
+    if (stream.source_id.empty()) return;
+    std::vector<LslResolvedStream> same_id;
+    try {
+      same_id = LslResolver(source.config_.lsl).resolve("source_id=" + lsl::query_literal(stream.source_id), 0.5, 1, 0.2, stop);
+    } catch (const std::runtime_error&) {
+      return;
+    }
+    for (const auto& f : same_id) {
+      if (reported.insert("shape " + f.info.uid).second) {
+        status("the outlet of source_id " + stream.source_id + " is back as " + describe(f.info) + ", " +
+               std::string(lsl::to_string(f.info.channel_format)) + ", where the stream had " +
+               std::to_string(stream.channel_count) + " channels, " + std::string(lsl::to_string(stream.channel_format)) +
+               ": not used (restart dnfkitd to take its new shape)");
+      }
+    }
+  }
+
   // Finds the stream again; true with `stream` set to the outlet to connect to.
   bool recover() {
     const auto query = recovery_query(stream);
@@ -231,6 +252,7 @@ struct LslInletSource::Session {
                " Hz: not used");
       }
     }
+    if (found.empty()) report_other_shape();
     if (fitting.empty()) return false;
     if (fitting.size() > 1) {
       std::string uids;

@@ -167,6 +167,10 @@ struct Collector final : SourceListener {
     std::lock_guard l(lock);
     messages.emplace_back(m);
   }
+  std::vector<std::string> message_list() {
+    std::lock_guard l(lock);
+    return messages;
+  }
   std::size_t frames() {
     std::lock_guard l(lock);
     return samples.size();
@@ -634,6 +638,36 @@ TEST(LslInletSource, RecoversARestartedOutletWithTheSameSourceId) {
   for (const auto& m : got.messages) log += m + "\n";
   EXPECT_NE(log.find("LSL: lost 'restart'"), std::string::npos) << log;
   EXPECT_NE(log.find("LSL: receiving 'restart'"), std::string::npos) << log;
+}
+
+// Issue 37: an outlet back under the same source_id with another channel
+// count is not the stream: not used, and named once in the log.
+TEST(LslInletSource, AnOutletBackWithAnotherShapeIsNamed) {
+  auto config = outlet_config("reshaped", 2, 200);
+  auto outlet = std::make_unique<LslOutlet>(config);
+  LslInletSource source({.query = "name='reshaped'", .lsl = test_config(), .resolve_timeout_seconds = 5, .watchdog_seconds = 1});
+  Collector got;
+  std::jthread run([&](std::stop_token stop) { source.run(got, stop); });
+  ASSERT_TRUE(eventually([&] { return outlet->inlets().size() == 1; }));
+  outlet.reset();
+  config.channels.push_back({"ch3", "microvolts", "EEG", {}});
+  outlet = std::make_unique<LslOutlet>(config);  // the same source_id, 3 channels
+  const auto named = [&] {
+    for (const auto& m : got.message_list()) {
+      if (m.find("the outlet of source_id reshaped-source is back as 'reshaped'") != std::string::npos &&
+          m.find("3 channels") != std::string::npos && m.find("where the stream had 2 channels") != std::string::npos) {
+        return true;
+      }
+    }
+    return false;
+  };
+  EXPECT_TRUE(eventually(named, 15s));
+  EXPECT_TRUE(outlet->inlets().empty());
+  run.request_stop();
+  run.join();
+  std::size_t times = 0;
+  for (const auto& m : got.messages) times += m.find("is back as") != std::string::npos;
+  EXPECT_EQ(times, 1u);
 }
 
 TEST(LslInletSource, RefusesWhatCannotBeASource) {
