@@ -1022,7 +1022,7 @@ int run_clean(CleanOptions& o) {
 // The extensions clean writes: -o's and --format's (io::write_recording
 // would write any other as a text table, the other audio ones as WAV).
 const std::vector<std::string>& output_formats() {
-  static const std::vector<std::string> formats{"tsv", "edf", "bdf", "wav", "flac"};
+  static const std::vector<std::string> formats{"tsv", "edf", "bdf", "vhdr", "wav", "flac"};
   return formats;
 }
 

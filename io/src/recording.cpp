@@ -12,6 +12,7 @@
 #include <stdexcept>
 
 #include "dnfkit/io/atomic_file.hpp"
+#include "dnfkit/io/brainvision.hpp"
 #include "dnfkit/io/live_recorder.hpp"
 #include "dnfkit/io/table.hpp"
 
@@ -250,6 +251,7 @@ FileKind file_kind(const std::filesystem::path& file) {
   const std::string ext = lower_extension(file);
   if (ext == ".edf") return FileKind::edf;
   if (ext == ".bdf") return FileKind::bdf;
+  if (ext == ".vhdr") return FileKind::brainvision;
   for (const char* a : {".wav", ".flac", ".ogg", ".aiff", ".aif", ".au", ".caf"}) {
     if (ext == a) return FileKind::audio;
   }
@@ -260,6 +262,7 @@ Recording read_recording(const std::filesystem::path& file) {
   switch (file_kind(file)) {
     case FileKind::edf:
     case FileKind::bdf: return read_edf(file);
+    case FileKind::brainvision: return read_brainvision(file);
     case FileKind::audio: return read_audio(file);
     case FileKind::text: break;
   }
@@ -281,6 +284,7 @@ void write_recording(const std::filesystem::path& file, const Recording& r) {
   switch (file_kind(file)) {
     case FileKind::edf: return write_edf(file, r, false);
     case FileKind::bdf: return write_edf(file, r, true);
+    case FileKind::brainvision: return write_brainvision(file, r);
     case FileKind::audio: return write_audio(file, r);
     case FileKind::text: break;
   }

@@ -32,6 +32,7 @@ endfunction()
 
 dnfkit_fuzzer(table LINK dnfkit::io)
 dnfkit_fuzzer(edf LINK dnfkit::io)
+dnfkit_fuzzer(brainvision LINK dnfkit::io)
 dnfkit_fuzzer(sndfile LINK dnfkit::io)
 dnfkit_fuzzer(attys_line LINK dnfkit::io)
 dnfkit_fuzzer(chain_config LINK dnfkit::pipeline)

@@ -72,6 +72,16 @@ std::string written(const io::Recording& r, const std::string& extension) {
 void recordings() {
   const auto r = small_recording(16, 48);
   write("edf", "edfplus.edf", written(r, ".edf"));
+  {
+    // The three files of a BrainVision recording, as fuzz_brainvision splits them.
+    const auto header = out_dir / "scratch.vhdr";
+    io::write_recording(header, r);
+    auto markers = header, data = header;
+    markers.replace_extension(".vmrk");
+    data.replace_extension(".eeg");
+    write("brainvision", "float32.bv", read(header) + '\0' + read(markers) + '\0' + read(data));
+    for (const auto& f : {header, markers, data}) fs::remove(f);
+  }
   write("edf", "bdfplus.bdf", written(r, ".bdf"));
   write("sndfile", "double.wav", written(r, ".wav"));
   write("sndfile", "pcm24.flac", written(r, ".flac"));

@@ -251,6 +251,55 @@ TEST(Recording, EdfKeepsUnitsAndTheStartTime) {
   EXPECT_TRUE(read_recording(text).units.empty());
 }
 
+// Issue 38: BrainVision as dnfkit writes it reads back whole: labels (a
+// comma in one), units (a count stays a count), the start, the events (a
+// BrainVision marker as it was, any other text as a Comment), the samples
+// to float32's precision (2^-24 of each value in uV).
+TEST(Recording, BrainVisionRoundTrips) {
+  Recording r;
+  r.fs = 500.0;
+  r.labels = {"Cz", "trigger", "EMG, left"};
+  r.units = {"V", "", "V"};
+  r.start = StartTime{2024, 3, 5, 10, 20, 30, 1'234'560};
+  r.channels.assign(3, std::vector<double>(1000, 0.0));
+  for (std::size_t i = 0; i < 1000; ++i) {
+    r.channels[0][i] = 30e-6 * std::sin(0.1 * static_cast<double>(i));
+    r.channels[1][i] = i % 100 == 0 ? 2.0 : 0.0;
+    r.channels[2][i] = 1e-3 * std::cos(0.3 * static_cast<double>(i));
+  }
+  r.events = {{100, "Stimulus/S  1"}, {250, "P300"}, {999, "Response/R 16"}};
+  const auto p = scratch_file("bv.vhdr");
+  write_recording(p, r);
+  const auto back = read_recording(p);
+  EXPECT_EQ(back.fs, 500.0);
+  EXPECT_EQ(back.labels, r.labels);
+  EXPECT_EQ(back.units, r.units);
+  ASSERT_TRUE(back.start.has_value());
+  EXPECT_EQ(*back.start, *r.start);
+  ASSERT_EQ(back.events.size(), 3u);
+  EXPECT_EQ(back.events[0].sample, 100u);
+  EXPECT_EQ(back.events[0].text, "Stimulus/S  1");
+  EXPECT_EQ(back.events[1].text, "Comment/P300");
+  EXPECT_EQ(back.events[2].text, "Response/R 16");
+  ASSERT_EQ(back.samples(), 1000u);
+  for (std::size_t c = 0; c < 3; ++c) {
+    for (std::size_t i = 0; i < 1000; ++i) {
+      ASSERT_NEAR(back.channels[c][i], r.channels[c][i], std::abs(r.channels[c][i]) * 6e-8 + 1e-300) << c << " " << i;
+    }
+  }
+  // The header names its data file: without it, an error naming both.
+  auto data = p;
+  data.replace_extension(".eeg");
+  fs::remove(data);
+  try {
+    (void)read_recording(p);
+    FAIL() << "read without its data file";
+  } catch (const std::runtime_error& e) {
+    EXPECT_NE(std::string(e.what()).find("bv.vhdr:6: DataFile = 'bv.eeg': no such file beside the header"), std::string::npos)
+        << e.what();
+  }
+}
+
 // Arbitrary bytes never crash the readers (the sanitizer build checks
 // memory safety): they parse or throw std::runtime_error naming the file.
 TEST(Table, GarbageInputIsRejectedCleanly) {

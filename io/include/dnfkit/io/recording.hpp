@@ -3,6 +3,7 @@
 // writes, chosen by extension:
 //   .edf / .bdf              EDF+/BDF+ via EDFlib (uV and mV scaled to volts;
 //                            annotations become events)
+//   .vhdr                    BrainVision (io/brainvision.hpp: .vhdr, .vmrk, .eeg)
 //   .wav .flac .ogg .aiff .au .caf   via libsndfile
 //   anything else            a text table (io/table.hpp)
 
@@ -68,7 +69,7 @@ struct Recording {
   [[nodiscard]] std::size_t samples() const noexcept { return channels.empty() ? 0 : channels.front().size(); }
 };
 
-enum class FileKind { text, audio, edf, bdf };
+enum class FileKind { text, audio, edf, bdf, brainvision };
 FileKind file_kind(const std::filesystem::path& file);
 
 Recording read_recording(const std::filesystem::path& file);
