@@ -9,6 +9,8 @@ set -euo pipefail
 packages=(
   build-essential cmake ninja-build pkg-config
   libfftw3-dev libeigen3-dev libsleef-dev libsndfile1-dev libedf-dev libtomlplusplus-dev
+  # the reference XDF reader the tests check dnfkit's against (tests/python/test_xdf.py)
+  libxdf-dev
   libcli11-dev nlohmann-json3-dev libboost-dev libbluetooth-dev libplplot-dev plplot-driver-cairo
   libgtest-dev libgmock-dev libbenchmark-dev
   # clang with libFuzzer and its sanitizer runtimes (libclang-rt is only a

@@ -6,7 +6,7 @@
 pkg_check_modules(SNDFILE REQUIRED IMPORTED_TARGET sndfile)
 dnfkit_library(io
   SOURCES src/atomic_file.cpp src/attys_emulator.cpp src/attys_protocol.cpp src/attys_source.cpp src/live_recorder.cpp
-          src/brainvision.cpp src/lsl_config.cpp src/lsl_inlet_source.cpp src/lsl_outlet.cpp src/lsl_protocol.cpp src/lsl_query.cpp
+          src/brainvision.cpp src/xdf.cpp src/lsl_config.cpp src/lsl_inlet_source.cpp src/lsl_outlet.cpp src/lsl_protocol.cpp src/lsl_query.cpp
           src/lsl_resolver.cpp src/lsl_xml.cpp src/recording.cpp src/recording_session.cpp src/replay_source.cpp
           src/table.cpp
   PRIVATE PkgConfig::SNDFILE edf bluetooth Boost::headers Threads::Threads)

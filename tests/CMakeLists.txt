@@ -233,6 +233,22 @@ endif()
 # The Python bindings (python/, issue 14): pytest with Debian's python3,
 # the package from this build and the dnfkit command line of the same tree
 # (every comparison is against it, never against stored numbers).
+# Issue 38: libxdf (Debian's libxdf-dev), the reference reader that the XDF
+# tests check dnfkit's own reader against (tests/python/test_xdf.py).
+find_path(DNFKIT_LIBXDF_INCLUDE xdf.h)
+find_library(DNFKIT_LIBXDF xdf)
+if(DNFKIT_LIBXDF_INCLUDE AND DNFKIT_LIBXDF)
+  add_executable(xdf_libxdf_dump io/xdf_libxdf_dump.cpp)
+  target_include_directories(xdf_libxdf_dump SYSTEM PRIVATE ${DNFKIT_LIBXDF_INCLUDE})
+  target_link_libraries(xdf_libxdf_dump PRIVATE ${DNFKIT_LIBXDF} nlohmann_json::nlohmann_json)
+  set(_dnfkit_xdf_dump "DNFKIT_XDF_DUMP=$<TARGET_FILE:xdf_libxdf_dump>")
+elseif(DNFKIT_REQUIRE_REFERENCE_TOOLS)
+  message(FATAL_ERROR "libxdf-dev is needed to check the XDF reader against libxdf (run .ci/install-deps.sh)")
+else()
+  message(STATUS "libxdf not found: the XDF reader is not checked against it")
+  set(_dnfkit_xdf_dump "")
+endif()
+
 if(TARGET dnfkit_python AND DNFKIT_BUILD_TOOLS)
   execute_process(COMMAND ${DNFKIT_PYTHON_INTERPRETER} -c "import pytest"
                   RESULT_VARIABLE _dnfkit_pytest_missing OUTPUT_QUIET ERROR_QUIET)
@@ -240,7 +256,7 @@ if(TARGET dnfkit_python AND DNFKIT_BUILD_TOOLS)
     add_test(NAME python_bindings
              COMMAND ${DNFKIT_PYTHON_INTERPRETER} -m pytest -q -p no:cacheprovider ${CMAKE_CURRENT_SOURCE_DIR}/python)
     set_tests_properties(python_bindings PROPERTIES
-      ENVIRONMENT "PYTHONPATH=${PROJECT_BINARY_DIR}/python;DNFKIT_TOOL=$<TARGET_FILE:dnfkit>;MPLBACKEND=Agg"
+      ENVIRONMENT "PYTHONPATH=${PROJECT_BINARY_DIR}/python;DNFKIT_TOOL=$<TARGET_FILE:dnfkit>;MPLBACKEND=Agg;${_dnfkit_xdf_dump}"
       TIMEOUT 300)
   else()
     message(STATUS "python3-pytest not found: the Python binding tests are not registered (run .ci/install-deps.sh)")

@@ -19,8 +19,8 @@ using dsp::format_number;
 // The writer's label of the time column is the one the reader infers a rate from.
 static_assert(pipeline::time_label == io::time_column_label);
 
-LoadedRecording load_recording(const std::filesystem::path& file, std::optional<double> fs) {
-  LoadedRecording r{file, io::read_recording(file), 0.0};
+LoadedRecording load_recording(const std::filesystem::path& file, std::optional<double> fs, const io::ReadOptions& read) {
+  LoadedRecording r{file, io::read_recording(file, read), 0.0};
   if (r.data.fs > 0) {
     if (fs && std::abs(*fs - r.data.fs) > 1e-9) {
       throw std::runtime_error(file.string() + ": --fs " + format_number(*fs) + " contradicts the file's " +

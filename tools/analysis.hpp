@@ -27,7 +27,9 @@ struct LoadedRecording {
 /// fs: the command line's --fs; must agree with the rate of files that
 /// carry one (EDF, audio). Text tables take --fs, else the rate of their
 /// "time" column (seconds, uniform steps; throws FILE:LINE where not).
-LoadedRecording load_recording(const std::filesystem::path& file, std::optional<double> fs);
+/// read: how a file of several streams is read (XDF: --stream).
+LoadedRecording load_recording(const std::filesystem::path& file, std::optional<double> fs,
+                               const io::ReadOptions& read = {});
 
 /// --fs against the rate of the table's time column, if it gives one: throws
 /// naming the file and both rates when they differ by more than 1 %.

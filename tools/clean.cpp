@@ -62,6 +62,7 @@ struct CleanOptions {
   /// name in each input unless columns are given.
   std::optional<pipeline::ChannelSpec> selected;
   std::optional<std::string> trigger_name;  ///< a --config's [stream] trigger
+  io::ReadOptions read;                     ///< --stream: an XDF file's stream
 };
 
 struct Columns {
@@ -567,12 +568,12 @@ constexpr std::size_t kBlockRows = std::size_t{1} << 15;
 // gives (from its whole span), is loaded whole: one block.
 class InputBlocks {
  public:
-  InputBlocks(const fs::path& file, std::optional<double> fs) {
+  InputBlocks(const fs::path& file, std::optional<double> fs, const io::ReadOptions& read) {
     if (io::file_kind(file) == io::FileKind::text && fs) {
       table_.emplace(file);
       fs_ = *fs;
     } else {
-      auto loaded = load_recording(file, fs);
+      auto loaded = load_recording(file, fs, read);
       fs_ = loaded.fs;
       whole_ = std::move(loaded.data);
     }
@@ -717,7 +718,7 @@ std::string channels_named(const nlohmann::json& figures) {
 
 FileSummary clean_one(const CleanOptions& o, const fs::path& input, const fs::path& output, bool show_progress) {
   const auto start = std::chrono::steady_clock::now();
-  InputBlocks blocks(input, o.fs);
+  InputBlocks blocks(input, o.fs, o.read);
   io::Recording block, next;
   if (!blocks.read(block)) throw std::runtime_error(input.string() + ": no data rows");
   // load_recording checks a table read whole; one read as it streams, here by its first block.
@@ -791,7 +792,7 @@ FileSummary clean_one(const CleanOptions& o, const fs::path& input, const fs::pa
 // per channel, STEM.LABEL.EXT, each what `--channel LABEL` writes.
 FileSummary clean_channels(const CleanOptions& o, const fs::path& input, const fs::path& output, bool per_channel) {
   const auto start = std::chrono::steady_clock::now();
-  const auto loaded = load_recording(input, o.fs);
+  const auto loaded = load_recording(input, o.fs, o.read);
   const io::Recording& in = loaded.data;
   std::vector<pipeline::ChannelInputs> inputs;
   std::vector<ChannelNaming> naming;
@@ -1121,6 +1122,8 @@ Action add_clean_command(CLI::App& app) {
       ->trigger_on_parse();
   cmd->add_option("--channel", o->channel, "With a dnfkitd --config: the [[channel]] whose own settings apply");
   cmd->add_option("--fs", o->fs, "Sampling rate in Hz (required for text files)")->check(CLI::PositiveNumber);
+  cmd->add_option("--stream", o->read.stream,
+                  "XDF: the stream to clean, by name (default: the first of type EEG); the marker streams give the triggers");
   cmd->add_option("--signal-column", o->signal_column,
                   "Column/channel of the signal: its label (Cz) or 1-based number (default 2 text, 1 audio/EDF)");
   cmd->add_option("--reference-column", o->reference_columns,

@@ -14,6 +14,7 @@
 #include "dnfkit/io/atomic_file.hpp"
 #include "dnfkit/io/brainvision.hpp"
 #include "dnfkit/io/live_recorder.hpp"
+#include "dnfkit/io/xdf.hpp"
 #include "dnfkit/io/table.hpp"
 
 namespace dnfkit::io {
@@ -252,14 +253,16 @@ FileKind file_kind(const std::filesystem::path& file) {
   if (ext == ".edf") return FileKind::edf;
   if (ext == ".bdf") return FileKind::bdf;
   if (ext == ".vhdr") return FileKind::brainvision;
+  if (ext == ".xdf") return FileKind::xdf;
   for (const char* a : {".wav", ".flac", ".ogg", ".aiff", ".aif", ".au", ".caf"}) {
     if (ext == a) return FileKind::audio;
   }
   return FileKind::text;
 }
 
-Recording read_recording(const std::filesystem::path& file) {
+Recording read_recording(const std::filesystem::path& file, const ReadOptions& options) {
   switch (file_kind(file)) {
+    case FileKind::xdf: return read_xdf(file, options.stream);
     case FileKind::edf:
     case FileKind::bdf: return read_edf(file);
     case FileKind::brainvision: return read_brainvision(file);
@@ -285,6 +288,7 @@ void write_recording(const std::filesystem::path& file, const Recording& r) {
     case FileKind::edf: return write_edf(file, r, false);
     case FileKind::bdf: return write_edf(file, r, true);
     case FileKind::brainvision: return write_brainvision(file, r);
+    case FileKind::xdf: throw std::runtime_error(file.string() + ": dnfkit reads XDF but does not write it (LabRecorder records dnfkitd's [lsl] outlet)");
     case FileKind::audio: return write_audio(file, r);
     case FileKind::text: break;
   }

@@ -174,7 +174,7 @@ std::size_t TableReader::read(Table& table, std::size_t max_rows) {
     if (at == std::string_view::npos) return;
     const auto byte = s.consumed + static_cast<std::size_t>(line.data() - s.block.data()) + at;
     throw std::runtime_error(s.file.string() + ": not a text table (binary data at byte " + std::to_string(byte) +
-                             "); dnfkit reads TSV/CSV, EDF/BDF, BrainVision (.vhdr), WAV/FLAC");
+                             "); dnfkit reads TSV/CSV, EDF/BDF, BrainVision (.vhdr), XDF, WAV/FLAC");
   };
   std::size_t rows = 0;
   std::string_view line;

@@ -6,6 +6,7 @@
 
 #include <cmath>
 #include <cstdio>
+#include <cstring>
 #include <filesystem>
 #include <fstream>
 #include <numbers>
@@ -60,6 +61,45 @@ io::Recording small_recording(double fs, std::size_t samples) {
   return r;
 }
 
+// A small XDF session by hand (dnfkit writes no XDF): an EEG stream of two
+// double64 channels, stamped and unstamped samples, a clock offset, and a
+// marker stream with one marker.
+std::string small_xdf() {
+  const auto le = [](std::uint64_t v, std::size_t n) {
+    std::string b;
+    for (std::size_t i = 0; i < n; ++i) b += static_cast<char>((v >> (8 * i)) & 0xff);
+    return b;
+  };
+  const auto f64 = [&](double v) {
+    std::uint64_t u = 0;
+    std::memcpy(&u, &v, 8);
+    return le(u, 8);
+  };
+  const auto chunk = [&](std::uint16_t tag, const std::string& content) {
+    const std::string body = le(tag, 2) + content;
+    return std::string(1, '\x04') + le(body.size(), 4) + body;
+  };
+  const auto header = [](const char* name, const char* type, int channels, const char* rate, const char* format) {
+    return std::string("<?xml version=\"1.0\"?><info><name>") + name + "</name><type>" + type + "</type><channel_count>" +
+           std::to_string(channels) + "</channel_count><nominal_srate>" + rate + "</nominal_srate><channel_format>" + format +
+           "</channel_format><uid>u</uid><desc><channels><channel><label>Cz</label><unit>microvolts</unit></channel>"
+           "<channel><label>Ring</label><unit>microvolts</unit></channel></channels></desc></info>";
+  };
+  std::string x = "XDF:" + chunk(1, "<?xml version=\"1.0\"?><info><version>1.0</version></info>");
+  x += chunk(2, le(1, 4) + header("amp", "EEG", 2, "100", "double64"));
+  x += chunk(2, le(2, 4) + header("markers", "Markers", 1, "0", "string"));
+  std::string samples = le(1, 4) + std::string(1, '\x01') + std::string(1, '\x04');
+  for (int k = 0; k < 4; ++k) {
+    samples += k % 2 == 0 ? std::string(1, '\x08') + f64(10.0 + k * 0.01) : std::string(1, '\x00');
+    samples += f64(1.5 * k) + f64(-2.0 * k);
+  }
+  x += chunk(3, samples);
+  x += chunk(4, le(1, 4) + f64(10.0) + f64(0.25));
+  x += chunk(3, le(2, 4) + std::string(1, '\x01') + std::string(1, '\x01') + std::string(1, '\x08') + f64(10.02) +
+                    std::string(1, '\x01') + std::string(1, '\x06') + "target");
+  return x;
+}
+
 // What the project's writer makes of `r` in the format of `extension`.
 std::string written(const io::Recording& r, const std::string& extension) {
   const auto file = out_dir / ("scratch" + extension);
@@ -80,6 +120,7 @@ void recordings() {
     markers.replace_extension(".vmrk");
     data.replace_extension(".eeg");
     write("brainvision", "float32.bv", read(header) + '\0' + read(markers) + '\0' + read(data));
+    write("xdf", "session.xdf", small_xdf());
     for (const auto& f : {header, markers, data}) fs::remove(f);
   }
   write("edf", "bdfplus.bdf", written(r, ".bdf"));

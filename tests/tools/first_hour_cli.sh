@@ -133,7 +133,7 @@ printf 'a\tb\tc\n1\t2\t3\n4\t\xff\xfe\t6\n' > late.tsv
 for case in "image.png|0" "raw.fif|0" "late.tsv|14"; do
   file=${case%%|*} byte=${case#*|}
   run clean "$file" -o x.tsv --fs 250 -q
-  [ "$rc" -eq 1 ] && grep -q "dnfkit: error: $file: not a text table (binary data at byte $byte); dnfkit reads TSV/CSV, EDF/BDF, BrainVision (.vhdr), WAV/FLAC" err.txt \
+  [ "$rc" -eq 1 ] && grep -q "dnfkit: error: $file: not a text table (binary data at byte $byte); dnfkit reads TSV/CSV, EDF/BDF, BrainVision (.vhdr), XDF, WAV/FLAC" err.txt \
     && plain_text err.txt && pass "$file: not a text table, at byte $byte" || fail "$file: exit $rc: $(cat -v err.txt)"
 done
 printf 'time\tCz \xc2\xb5V\tref\n0\t1\t2\n0.004\t1\tx\n' > labels.tsv

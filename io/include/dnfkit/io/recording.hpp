@@ -4,6 +4,7 @@
 //   .edf / .bdf              EDF+/BDF+ via EDFlib (uV and mV scaled to volts;
 //                            annotations become events)
 //   .vhdr                    BrainVision (io/brainvision.hpp: .vhdr, .vmrk, .eeg)
+//   .xdf                     XDF, LabRecorder's (io/xdf.hpp; read only)
 //   .wav .flac .ogg .aiff .au .caf   via libsndfile
 //   anything else            a text table (io/table.hpp)
 
@@ -69,10 +70,14 @@ struct Recording {
   [[nodiscard]] std::size_t samples() const noexcept { return channels.empty() ? 0 : channels.front().size(); }
 };
 
-enum class FileKind { text, audio, edf, bdf, brainvision };
+enum class FileKind { text, audio, edf, bdf, brainvision, xdf };
 FileKind file_kind(const std::filesystem::path& file);
 
-Recording read_recording(const std::filesystem::path& file);
+/// What a file with several streams needs to be read as one recording.
+struct ReadOptions {
+  std::string stream;  ///< XDF: the stream's name (empty: the first EEG stream)
+};
+Recording read_recording(const std::filesystem::path& file, const ReadOptions& options = {});
 /// What read_recording does for a text table: the rate of its "time" column
 /// into r.time_column_fs, or why it gives none into r.time_column_problem
 /// (at the first line where the steps stop being uniform). Also for the
