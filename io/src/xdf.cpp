@@ -241,6 +241,8 @@ std::optional<double> volts_per(std::string_view unit) {
 // Gaps longer than this are filled only this far (and restart the chain):
 // the rows of an hour's break would not fit in memory.
 constexpr double kLongestFilledGap = 60.0;
+// ... and at most this many rows, whatever the rate (60 s at 4 kHz).
+constexpr double kMostFilledRows = 262144;
 // dnfkitd's default [source] bridge_seconds: shorter gaps are bridged.
 constexpr double kBridgedGap = 0.5;
 
@@ -318,7 +320,11 @@ Recording parse_xdf(std::span<const std::uint8_t> bytes, const std::string& name
   }
   for (auto& [id, s] : streams) synchronize(s);
   const auto& s = *chosen;
+  // A stamp that is not a number takes the one before's plus 1/fs.
   auto stamps = s.stamps;
+  for (std::size_t i = 0; i < stamps.size(); ++i) {
+    if (!std::isfinite(stamps[i])) stamps[i] = i > 0 ? stamps[i - 1] + 1.0 / s.srate : 0.0;
+  }
   const auto segments = segments_of(stamps, s.srate);
   dejitter(stamps, segments);
 
@@ -336,11 +342,11 @@ Recording parse_xdf(std::span<const std::uint8_t> bytes, const std::string& name
   for (std::size_t g = 0; g < segments.size(); ++g) {
     const auto& seg = segments[g];
     if (g > 0) {
-      const double missing_s = stamps[seg.first] - row_times.back();
-      const auto missing = static_cast<long long>(std::llround(missing_s * s.srate)) - 1;
+      // The instants missing between the segments (none when the stamps went back).
+      const double missing = std::round((stamps[seg.first] - row_times.back()) * s.srate) - 1;
       if (missing > 0) {
-        const auto filled = static_cast<std::size_t>(std::min<double>(static_cast<double>(missing), kLongestFilledGap * s.srate));
-        r.events.push_back({row_times.size(), gap_annotation(filled, "xdf", static_cast<double>(missing) <= kBridgedGap * s.srate)});
+        const auto filled = static_cast<std::size_t>(std::min({missing, kLongestFilledGap * s.srate, kMostFilledRows}));
+        r.events.push_back({row_times.size(), gap_annotation(filled, "xdf", missing <= kBridgedGap * s.srate)});
         const double last = row_times.back();
         for (std::size_t k = 0; k < filled; ++k) {
           row_times.push_back(last + static_cast<double>(k + 1) / s.srate);
