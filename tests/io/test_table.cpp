@@ -20,6 +20,24 @@ using dnfkit::test::scratch_file;
 
 const auto& write_file = dnfkit::test::write_scratch_file;
 
+// Cz (a 30 uV sine, volts), a trigger (a count of 3 every 50 samples) and
+// a third channel, offset + amplitude x a cosine, in `unit`.
+Recording three_channels(double fs, std::size_t n, std::string label, std::string unit, double offset, double amplitude,
+                         StartTime start) {
+  Recording r;
+  r.fs = fs;
+  r.labels = {"Cz", "trigger", std::move(label)};
+  r.units = {"V", "", std::move(unit)};
+  r.start = start;
+  r.channels.assign(3, std::vector<double>(n, 0.0));
+  for (std::size_t i = 0; i < n; ++i) {
+    r.channels[0][i] = 30e-6 * std::sin(0.1 * static_cast<double>(i));
+    r.channels[1][i] = i % 50 == 0 ? 3.0 : 0.0;
+    r.channels[2][i] = offset + amplitude * std::cos(0.2 * static_cast<double>(i));
+  }
+  return r;
+}
+
 }  // namespace
 
 TEST(Table, ReadsAllLineEndingsCommentsAndHeaders) {
@@ -221,17 +239,7 @@ TEST(Recording, RoundTripsThroughEveryFormat) {
 // is) and the recording's start; an EDF written without a start gets the
 // writer's clock, and none of these reach a text table.
 TEST(Recording, EdfKeepsUnitsAndTheStartTime) {
-  Recording r;
-  r.fs = 100.0;
-  r.labels = {"Cz", "trigger", "accel"};
-  r.units = {"V", "", "g"};
-  r.start = StartTime{2024, 3, 5, 10, 20, 30, 1'234'000};
-  r.channels.assign(3, std::vector<double>(200, 0.0));
-  for (std::size_t i = 0; i < 200; ++i) {
-    r.channels[0][i] = 30e-6 * std::sin(0.1 * static_cast<double>(i));
-    r.channels[1][i] = i % 50 == 0 ? 3.0 : 0.0;
-    r.channels[2][i] = 0.5 + 0.25 * std::cos(0.2 * static_cast<double>(i));
-  }
+  const auto r = three_channels(100.0, 200, "accel", "g", 0.5, 0.25, {2024, 3, 5, 10, 20, 30, 1'234'000});
   for (const char* name : {"u.edf", "u.bdf"}) {
     SCOPED_TRACE(name);
     const auto p = scratch_file(name);
@@ -256,17 +264,7 @@ TEST(Recording, EdfKeepsUnitsAndTheStartTime) {
 // BrainVision marker as it was, any other text as a Comment), the samples
 // to float32's precision (2^-24 of each value in uV).
 TEST(Recording, BrainVisionRoundTrips) {
-  Recording r;
-  r.fs = 500.0;
-  r.labels = {"Cz", "trigger", "EMG, left"};
-  r.units = {"V", "", "V"};
-  r.start = StartTime{2024, 3, 5, 10, 20, 30, 1'234'560};
-  r.channels.assign(3, std::vector<double>(1000, 0.0));
-  for (std::size_t i = 0; i < 1000; ++i) {
-    r.channels[0][i] = 30e-6 * std::sin(0.1 * static_cast<double>(i));
-    r.channels[1][i] = i % 100 == 0 ? 2.0 : 0.0;
-    r.channels[2][i] = 1e-3 * std::cos(0.3 * static_cast<double>(i));
-  }
+  auto r = three_channels(500.0, 1000, "EMG, left", "V", 0.0, 1e-3, {2024, 3, 5, 10, 20, 30, 1'234'560});
   r.events = {{100, "Stimulus/S  1"}, {250, "P300"}, {999, "Response/R 16"}};
   const auto p = scratch_file("bv.vhdr");
   write_recording(p, r);
