@@ -30,9 +30,11 @@ ReplaySource::ReplaySource(const ReplayConfig& config) : config_(config), record
   for (std::size_t c = 0; c < recording_.labels.size(); ++c) {
     double peak = 0;
     for (const double v : recording_.channels[c]) peak = std::isfinite(v) ? std::max(peak, std::abs(v)) : peak;
-    // A trigger column is a digital input (recorded exactly), the rest volts.
-    const bool digital = recording_.labels[c] == "trigger";
-    channels_.push_back({recording_.labels[c], digital ? "" : "V", peak > 0 ? peak : 1.0});
+    // A count (no unit: a trigger, a digital input) is recorded exactly; a
+    // text table's trigger column is one; the rest in the file's units.
+    const auto unit = recording_.unit(c);
+    const bool digital = unit.empty() || recording_.labels[c] == "trigger";
+    channels_.push_back({recording_.labels[c], digital ? "" : std::string(unit), peak > 0 ? peak : 1.0});
   }
   if (recording_.samples() == 0) throw std::runtime_error(config_.file.string() + ": no samples");
   find_gaps();

@@ -116,6 +116,32 @@ TEST(SourceTable, ReplayOfACleanOutputTakesItsTimeColumnsRate) {
   }
 }
 
+// Issue 35/38: a replayed file's channels keep its units (a BrainVision
+// recording with a count and an accelerometer), so that the recording and
+// the outlets carry them; its markers come as they were recorded.
+TEST(SourceTable, ReplayKeepsTheFilesUnits) {
+  io::Recording r;
+  r.fs = 250;
+  r.labels = {"inner", "outer", "din", "accel_x"};
+  r.units = {"V", "V", "", "m/s^2"};
+  r.channels.assign(4, std::vector<double>(500, 0.0));
+  for (std::size_t i = 0; i < 500; ++i) {
+    r.channels[0][i] = 1e-5 * std::sin(0.1 * static_cast<double>(i));
+    r.channels[1][i] = 1e-5 * std::cos(0.1 * static_cast<double>(i));
+    r.channels[2][i] = i % 100 == 0 ? 1.0 : 0.0;
+    r.channels[3][i] = 9.81;
+  }
+  io::write_recording(test::scratch_file("units.vhdr"), r);
+  const auto file = test::write_scratch_file("units.toml", "[source]\ntype = \"replay\"\nfile = \"units.vhdr\"\n" + kChannel);
+  const auto config = load_config(file);
+  const auto source = config.source->open(config, true);
+  ASSERT_EQ(source->channels().size(), 4u);
+  EXPECT_EQ(source->channels()[0].unit, "V");
+  EXPECT_EQ(source->channels()[2].unit, "");
+  EXPECT_EQ(source->channels()[3].unit, "m/s^2");
+  EXPECT_EQ(source->fs(), 250.0);
+}
+
 TEST(SourceTable, ReplayOfATableWithoutItsRateSaysWhy) {
   test::write_scratch_file("gap.tsv", "time\tsignal\treference\n0\t0\t0\n0.004\t0\t0\n0.012\t0\t0\n");
   const auto gap = test::write_scratch_file("gap.toml", "[source]\ntype = \"replay\"\nfile = \"gap.tsv\"\n" + kChannel);
