@@ -389,13 +389,13 @@ class Chain {
 
 // Recordings and the simulator ------------------------------------------------
 
-py::dict read_recording(const py::object& path_obj) {
+py::dict read_recording(const py::object& path_obj, const std::string& stream) {
   const auto path = path_of(path_obj);
   if (!fs::exists(path)) file_not_found(path);
   io::Recording r;
   {
     py::gil_scoped_release nogil;
-    r = io::read_recording(path);
+    r = io::read_recording(path, {.stream = stream});
   }
   py::array_t<double> data({static_cast<py::ssize_t>(r.channels.size()), static_cast<py::ssize_t>(r.samples())});
   double* d = data.mutable_data();
@@ -587,10 +587,12 @@ void bind_pipeline(py::module_& m) {
       .def_property_readonly("settings", [](const Chain& c) { return settings_dict(c.chain().config()); },
                              "Every setting that runs, {'section.key': value}.");
 
-  m.def("read_recording", &read_recording, "path"_a,
+  m.def("read_recording", &read_recording, "path"_a, "stream"_a = "",
         R"doc(Reads a recording as ``dnfkit clean`` does: EDF/BDF (uV and mV in volts, annotations as events),
-WAV/FLAC and other audio, or a text table. Returns a dict: fs (0 for text), labels, units ('V' for
-volts, else the file's: '' for a trigger), data (channels x samples, float64), events [(sample, text)].)doc");
+BrainVision (.vhdr), XDF (``stream``: the stream's name; default the first EEG stream; its marker
+streams as events), WAV/FLAC and other audio, or a text table. Returns a dict: fs (0 for text),
+labels, units ('V' for volts, else the file's: '' for a trigger), data (channels x samples,
+float64), events [(sample, text)].)doc");
   m.def("chain_columns", &chain_columns, "labels"_a, "channel"_a = "",
         R"doc(Where the chain's columns are among the labels of a file ``dnfkit clean`` wrote, which names them by
 the signal's label (Cz, Cz_dnf, Cz_remover, Cz_lms ..., the reference by its label or Cz_reference):

@@ -123,6 +123,9 @@ def test_cleaning_it_equals_cleaning_the_same_table(tool, tmp_path):
 def test_streams_are_chosen_by_name(tool, tmp_path):
     path = tmp_path / "s.xdf"
     session(path)
+    assert dnfkit.read_recording(str(path), stream="amp")["labels"] == ["Cz", "Ring"]
+    with pytest.raises(RuntimeError, match="no stream named 'markerz'"):
+        dnfkit.read_recording(str(path), stream="markerz")
     p = subprocess.run([tool, "clean", str(path), "-o", str(tmp_path / "x.tsv"), "--stream", "nope"],
                        capture_output=True, text=True)
     assert p.returncode == 1
