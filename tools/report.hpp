@@ -29,7 +29,4 @@ struct ReportOptions {
 void write_report(const std::filesystem::path& folder, const std::vector<ReportRecording>& recordings,
                   const ReportOptions& options);
 
-/// HTML text with &, <, > and " escaped.
-std::string html_escape(const std::string& text);
-
 }  // namespace dnfkit::tools

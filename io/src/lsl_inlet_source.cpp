@@ -16,18 +16,14 @@
 
 #include "dnfkit/io/lsl_protocol.hpp"
 #include "dnfkit/io/lsl_query.hpp"
+#include "asio_support.hpp"
 #include "dnfkit/io/lsl_resolver.hpp"
 
 namespace dnfkit::io {
 
 namespace {
 
-namespace asio = boost::asio;
-using tcp = asio::ip::tcp;
-using udp = asio::ip::udp;
-using Clock = std::chrono::steady_clock;
-
-Clock::duration seconds(double s) { return std::chrono::duration_cast<Clock::duration>(std::chrono::duration<double>(s)); }
+using namespace detail;  // the Asio aliases, Clock and seconds() (asio_support.hpp)
 
 std::string lower(std::string_view s) {
   std::string out(s);

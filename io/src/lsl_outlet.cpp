@@ -22,15 +22,13 @@
 
 #include "dnfkit/io/lsl_protocol.hpp"
 #include "dnfkit/io/lsl_query.hpp"
+#include "asio_support.hpp"
 
 namespace dnfkit::io {
 
 namespace {
 
-namespace asio = boost::asio;
-using tcp = asio::ip::tcp;
-using udp = asio::ip::udp;
-using Clock = std::chrono::steady_clock;
+using namespace detail;  // the Asio aliases, Clock and seconds() (asio_support.hpp)
 
 // Handshake connections waiting for their request, at most; the oldest is
 // closed to make room (a peer that connects and says nothing cannot lock
@@ -558,7 +556,7 @@ void LslOutlet::Impl::accept() {
       }
       auto r = std::make_shared<Request>(std::move(socket));
       requests.push_back(r);
-      r->deadline.expires_after(std::chrono::duration_cast<Clock::duration>(std::chrono::duration<double>(config.request_seconds)));
+      r->deadline.expires_after(seconds(config.request_seconds));
       r->deadline.async_wait([this, r](const boost::system::error_code& e) {
         if (e || r->done) return;
         r->done = true;
@@ -607,7 +605,7 @@ void LslOutlet::Impl::handle_request(const std::shared_ptr<Request>& r, std::siz
   // Writes `reply` and closes (the fullinfo's reader waits for the close).
   const auto answer_and_close = [this, r](std::string reply) {
     r->reply = std::make_shared<const std::string>(std::move(reply));
-    r->deadline.expires_after(std::chrono::duration_cast<Clock::duration>(std::chrono::duration<double>(config.stuck_inlet_seconds)));
+    r->deadline.expires_after(seconds(config.stuck_inlet_seconds));
     r->deadline.async_wait([r](const boost::system::error_code& e) {
       if (e) return;
       boost::system::error_code ignored;
