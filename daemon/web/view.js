@@ -259,7 +259,8 @@
     if (!s || !s.metadata) return;
     const c = s.metadata.counters;
     const source = s.metadata.source ? s.metadata.source.type + ' ' + s.metadata.source.origin : '';
-    const rec = c.recording ? c.recording.state + ' ' + c.recording.file +
+    // "recording rec.bdf (1.20 MB)"; another state is named: "recording stopped rec.bdf".
+    const rec = c.recording ? (c.recording.state === 'recording' ? '' : c.recording.state + ' ') + c.recording.file +
                 (s.recording_bytes !== undefined && s.recording_bytes !== null ? ' (' + (s.recording_bytes / 1e6).toFixed(2) + ' MB)' : '') : 'off';
     const handling = c.frame_handling_ms;
     const parts = [

@@ -265,8 +265,14 @@ try:
 
     # Status as a person reads it.
     status = browser.find_element(By.ID, "status").text
-    check("frames" in status and "viewers 1" in status and "handling p50" in status and "recording recording" in status,
-          f"the status line: {status[:200]}")
+    check("frames" in status and "viewers 1" in status and "handling p50" in status and "session.bdf" in status
+          and "recording recording" not in status, f"the status line: {status[:200]}")
+    # Nothing the page asks for is missing (a favicon's 404 was, issue 35).
+    try:
+        missing = [e["message"] for e in browser.get_log("browser") if "404" in e["message"]]
+        check(not missing, f"no request of the page answered 404 ({missing})")
+    except Exception as e:  # noqa: BLE001  (a driver without console logs)
+        print(f"skip: the browser's console log cannot be read ({e}); the 404 check is not done")
     state = browser.find_element(By.CSS_SELECTOR, 'section.channel[data-label="Cz"] .state').text
     check("guard" in state and "do-no-harm" in state and "weights moved" in state, f"the channel's state: {state[:200]}")
 
