@@ -58,6 +58,7 @@
     hello: () => view.hello,
     status: () => view.status,
     messages: () => view.messages,
+    colours: () => Object.assign({}, colours),
     costs: () => ({ render: view.renderTimes.slice(), take: view.messageTimes.slice(),
                     visible: view.panels.filter(p => p.visible).length }),
   };
@@ -410,6 +411,16 @@
   document.getElementById('pause').addEventListener('click', e => {
     view.paused = !view.paused;
     e.target.textContent = view.paused ? 'Resume' : 'Pause';
+  });
+  // The colour key: each trace's switch carries a swatch of its colour (issue 35).
+  Object.keys(colours).forEach(kind => {
+    const box = document.getElementById('show-' + kind);
+    if (!box) return;
+    const swatch = document.createElement('span');
+    swatch.className = 'swatch';
+    swatch.dataset.kind = kind;
+    swatch.style.backgroundColor = colours[kind];
+    box.parentNode.insertBefore(swatch, box.nextSibling);
   });
   document.getElementById('window').addEventListener('change', e => { view.windowSeconds = Number(e.target.value); });
   document.getElementById('show-spectra').addEventListener('change', e => {

@@ -267,6 +267,16 @@ try:
     status = browser.find_element(By.ID, "status").text
     check("frames" in status and "viewers 1" in status and "handling p50" in status and "session.bdf" in status
           and "recording recording" not in status, f"the status line: {status[:200]}")
+    # The colour key: each trace's switch shows its trace's colour (issue 35).
+    colours = browser.execute_script("return window.dnfkitView.colours()")
+    keyed = browser.execute_script(
+        "return Array.from(document.querySelectorAll('.controls .swatch')).map(s => "
+        "[s.dataset.kind, getComputedStyle(s).backgroundColor, s.previousSibling.id])")
+    def rgb(hex_colour):
+        return "rgb({}, {}, {})".format(*(int(hex_colour[i:i + 2], 16) for i in (1, 3, 5)))
+    check(sorted(k for k, _, _ in keyed) == sorted(colours)
+          and all(c == rgb(colours[k]) and box == "show-" + k for k, c, box in keyed),
+          f"a colour key: each switch carries its trace's colour ({keyed} vs {colours})")
     # Nothing the page asks for is missing (a favicon's 404 was, issue 35).
     try:
         missing = [e["message"] for e in browser.get_log("browser") if "404" in e["message"]]
