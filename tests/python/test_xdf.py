@@ -89,6 +89,44 @@ def test_stamps_offsets_and_markers(tmp_path):
     assert [t for _, t in rec["events"]][:4] == ["target", "standard", "standard", "target"]
 
 
+def test_markers_on_a_clock_behind(tool, tmp_path):
+    """The issue's target: float32 microvolts, stamps with 0.2 ms jitter and most deduced (one in
+    ten stamped), a Markers stream recorded on a clock 0.5 s behind (ClockOffset chunks of +0.5 s):
+    cleaning equals cleaning the same float32 values from a table in volts, and each marker's
+    trigger lies on its sample (+-1)."""
+    rng = np.random.default_rng(9)
+    values = (rng.standard_normal((N, 2)) * [5.0, 20.0]).astype(np.float32)
+    values[:, 0] += (0.8 * values[:, 1]).astype(np.float32)
+    stamps = T0 + np.arange(N) / FS + rng.uniform(0.0, 0.0002, N)
+    w = xdf_writer.Writer()
+    w.header(1, xdf_writer.stream_header("amp", "EEG", 2, FS, "float32", ["Cz", "Ring"], ["microvolts", "microvolts"]))
+    w.header(2, xdf_writer.stream_header("markers", "Markers", 1, 0, "string"))
+    for first in range(0, N, 250):
+        w.samples(1, "float32", stamps[first:first + 250], values[first:first + 250],
+                  stamped=[(first + k) % 10 == 0 for k in range(250)])
+    behind = [t - 0.5 for t in MARKER_TIMES]
+    for t in (T0, T0 + 10, T0 + 19):
+        w.clock_offset(2, t - 0.5, 0.5)
+    w.samples(2, "string", behind, [f"S {k}" for k in range(10)])
+    path = tmp_path / "behind.xdf"
+    w.save(path)
+    table = tmp_path / "behind.tsv"
+    with open(table, "w") as f:
+        f.write("Cz\tRing\n")
+        for a, b in values.astype(float) * 1e-6:
+            f.write(f"{a!r}\t{b!r}\n")
+    run_tool(tool, "clean", path, "-o", tmp_path / "a.tsv", "-q", "--signal-column", "Cz", "--reference-column", "Ring")
+    run_tool(tool, "clean", table, "-o", tmp_path / "b.tsv", "-q", "--fs", FS, "--signal-column", "Cz",
+             "--reference-column", "Ring", "--trigger-column", "0")
+    a, b = read_tsv(tmp_path / "a.tsv"), read_tsv(tmp_path / "b.tsv")
+    rms = np.sqrt(np.mean((a["Cz_dnf"] - b["Cz_dnf"]) ** 2) / np.mean(b["Cz_dnf"] ** 2))
+    assert rms <= 1e-6, rms
+    d = dnfkit.resolve_settings(FS)["dnf.delay"]
+    rises = np.flatnonzero(a["trigger"])
+    want = np.array([round((t - T0) * FS) + d for t in MARKER_TIMES])
+    assert len(rises) == len(want) and np.max(np.abs(rises - want)) <= 1, (rises, want)
+
+
 def test_a_gap_is_filled_and_bridged(tool, tmp_path):
     path = tmp_path / "g.xdf"
     session(path, gap=range(2000, 2050))  # 0.2 s lost
