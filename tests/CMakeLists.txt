@@ -152,7 +152,8 @@ if(DNFKIT_BUILD_TOOLS)
   add_test(NAME dnfkit_robot_cli COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/tools/robot_cli.sh $<TARGET_FILE:dnfkit>
                                           ${DNFKIT_PYTHON})
   if(DNFKIT_SANITIZE)
-    set_tests_properties(dnfkit_report_renders dnfkit_robot_cli PROPERTIES
+    # (dnfkit_clean_cli and dnfkit_channels_cli draw reports of what clean wrote.)
+    set_tests_properties(dnfkit_report_renders dnfkit_robot_cli dnfkit_clean_cli dnfkit_channels_cli PROPERTIES
       ENVIRONMENT "LSAN_OPTIONS=suppressions=${CMAKE_CURRENT_SOURCE_DIR}/sanitizer/lsan.supp")
   endif()
   add_test(NAME dnfkitd_example_config_is_valid
