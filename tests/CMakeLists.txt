@@ -250,6 +250,10 @@ else()
   set(_dnfkit_xdf_dump "")
 endif()
 
+set(_dnfkit_daemon "")
+if(TARGET dnfkitd)
+  set(_dnfkit_daemon "DNFKITD=$<TARGET_FILE:dnfkitd>")  # replays of the formats (tests/python/test_xdf.py)
+endif()
 if(TARGET dnfkit_python AND DNFKIT_BUILD_TOOLS)
   execute_process(COMMAND ${DNFKIT_PYTHON_INTERPRETER} -c "import pytest"
                   RESULT_VARIABLE _dnfkit_pytest_missing OUTPUT_QUIET ERROR_QUIET)
@@ -257,7 +261,7 @@ if(TARGET dnfkit_python AND DNFKIT_BUILD_TOOLS)
     add_test(NAME python_bindings
              COMMAND ${DNFKIT_PYTHON_INTERPRETER} -m pytest -q -p no:cacheprovider ${CMAKE_CURRENT_SOURCE_DIR}/python)
     set_tests_properties(python_bindings PROPERTIES
-      ENVIRONMENT "PYTHONPATH=${PROJECT_BINARY_DIR}/python;DNFKIT_TOOL=$<TARGET_FILE:dnfkit>;MPLBACKEND=Agg;${_dnfkit_xdf_dump}"
+      ENVIRONMENT "PYTHONPATH=${PROJECT_BINARY_DIR}/python;DNFKIT_TOOL=$<TARGET_FILE:dnfkit>;MPLBACKEND=Agg;${_dnfkit_xdf_dump};${_dnfkit_daemon}"
       TIMEOUT 300)
   else()
     message(STATUS "python3-pytest not found: the Python binding tests are not registered (run .ci/install-deps.sh)")

@@ -11,7 +11,7 @@
 namespace dnfkit::daemon {
 namespace {
 
-constexpr std::string_view keys[] = {"file", "fs", "real_time", "loop"};
+constexpr std::string_view keys[] = {"file", "fs", "real_time", "loop", "stream"};
 
 class ReplaySettings final : public SourceSettings {
  public:
@@ -52,6 +52,7 @@ std::unique_ptr<SourceSettings> read(const toml::table& source, const pipeline::
   }
   c.real_time = r.boolean(source, "source.", "real_time").value_or(true);
   c.loop = r.boolean(source, "source.", "loop").value_or(false);
+  c.stream = r.string(source, "source.", "stream").value_or("");
   return std::make_unique<ReplaySettings>(std::move(c));
 }
 

@@ -11,7 +11,8 @@
 
 namespace dnfkit::io {
 
-ReplaySource::ReplaySource(const ReplayConfig& config) : config_(config), recording_(read_recording(config.file)) {
+ReplaySource::ReplaySource(const ReplayConfig& config)
+    : config_(config), recording_(read_recording(config.file, {.stream = config.stream})) {
   // The header's rate, else the configuration's, else a text table's time
   // column's (as the analysis commands take --fs). The configuration's
   // mistakes are invalid_argument, the file's runtime_error.

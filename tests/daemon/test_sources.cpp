@@ -61,7 +61,7 @@ TEST(SourceTable, TypesAreNamedFromTheTable) {
   const auto other = test::write_scratch_file("other-key.toml", "[source]\ntype = \"replay\"\nfile = \"keys.tsv\"\nrate = 500\n" + kChannel);
   EXPECT_EQ(message_of(other), other.string() +
                                    ":4: source.rate: a key of the \"attys\" source, not of type = \"replay\" (which takes "
-                                   "type, bridge_seconds, file, fs, real_time, loop)");
+                                   "type, bridge_seconds, file, fs, real_time, loop, stream)");
   const auto unknown = test::write_scratch_file("unknown-key.toml", "[source]\ntype = \"attys\"\ndevice = \"/dev/null\"\nspeed = 1\n" + kChannel);
   EXPECT_EQ(message_of(unknown), unknown.string() +
                                      ":4: source.speed: unknown key (a \"attys\" source takes type, bridge_seconds, device, "

@@ -172,3 +172,20 @@ def test_streams_are_chosen_by_name(tool, tmp_path):
         f.truncate(path.stat().st_size - 7)
     with pytest.raises(RuntimeError, match=r"s.xdf: byte \d+: a chunk of \d+ bytes where \d+ are left"):
         dnfkit.read_recording(str(path))
+
+
+def test_dnfkitd_replays_a_stream_by_name(tmp_path):
+    daemon = os.environ.get("DNFKITD")
+    if not daemon:
+        pytest.skip("dnfkitd is not built here: its replay of an XDF is not checked")
+    path = tmp_path / "s.xdf"
+    session(path)
+    channel = '[[channel]]\nlabel = "Cz_clean"\nsignal = "Cz"\nreference = "Ring"\n'
+    for stream, ok in (("amp", True), ("nope", False)):
+        config = tmp_path / f"{stream}.toml"
+        config.write_text(f'[source]\ntype = "replay"\nfile = "s.xdf"\nstream = "{stream}"\n' + channel)
+        p = subprocess.run([daemon, "--config", str(config), "--check"], capture_output=True, text=True)
+        if ok:
+            assert p.returncode == 0 and "configuration OK" in p.stdout, p.stderr
+        else:
+            assert p.returncode != 0 and "no stream named 'nope' (the file has 'amp' (EEG), 'markers' (Markers))" in p.stderr

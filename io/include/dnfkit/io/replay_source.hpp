@@ -10,6 +10,7 @@
 // source's does.
 
 #include <filesystem>
+#include <string>
 #include <optional>
 
 #include "dnfkit/io/recording.hpp"
@@ -24,6 +25,7 @@ struct ReplayConfig {
   std::optional<double> fs;
   bool real_time = true;
   bool loop = false;         ///< start again at the end instead of stopping
+  std::string stream;        ///< XDF: the stream to play, by name (empty: the first EEG stream)
 };
 
 class ReplaySource final : public Source {
