@@ -85,7 +85,7 @@ void prepare_process() {
 void log_to_stderr(const std::string& message) { std::fprintf(stderr, "dnfkitd: %s\n", message.c_str()); }
 
 // A configuration the daemon cannot read or accept: bad usage, exit 2 as a
-// bad flag is (issue 35); what fails after it (a device, a port) exits 1.
+// bad flag is; what fails after it (a device, a port) exits 1.
 struct ConfigurationError : std::runtime_error {
   using std::runtime_error::runtime_error;
 };

@@ -16,7 +16,7 @@
 // clock): the source's own when it has one (an LSL inlet), else the
 // frame's arrival at the source (frames read together from a link share
 // it, as with liblsl drivers that stamp each sample on arrival). They are
-// checked against the sample clock (dsp::StampClock, issue 37): a stamp
+// checked against the sample clock (dsp::StampClock): a stamp
 // off it by more than 0.25 s, or non-finite, is replaced by the clock and
 // counted (status lsl.stamps_replaced; a marker when a run of them
 // starts), so that one glitch costs one stamp; a source clock that steps

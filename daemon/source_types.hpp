@@ -33,7 +33,7 @@ struct DaemonConfig;
 /// EEG amplifiers sample at 100 kHz (actiCHamp), the largest caps carry 256
 /// electrodes and their extras. A declared rate sizes the outlets' buffers,
 /// the recording's records and the bridged gaps: an absurd one is refused
-/// where --check and the start both see it (issue 37).
+/// where --check and the start both see it.
 inline constexpr double max_source_rate = 100000.0;
 inline constexpr std::size_t max_source_channels = 1024;
 

@@ -389,7 +389,7 @@ struct WebSink::Impl::HttpSession : std::enable_shared_from_this<HttpSession> {
       return respond(http::status::ok, "text/html; charset=utf-8", web_assets::index_html, keep, req.version());
     }
     // The page's code and the library: nothing of the stream's.
-    // Every browser asks for one: an empty answer, not a 404 in the console (issue 35).
+    // Every browser asks for one: an empty answer, not a 404 in the console.
     if (target.path == "/favicon.ico") return respond(http::status::no_content, "image/x-icon", {}, keep, req.version());
     if (target.path == "/view.js") return respond(http::status::ok, "text/javascript", web_assets::view_js, keep, req.version());
     if (target.path == "/view.css") return respond(http::status::ok, "text/css", web_assets::view_css, keep, req.version());

@@ -412,7 +412,7 @@
     view.paused = !view.paused;
     e.target.textContent = view.paused ? 'Resume' : 'Pause';
   });
-  // The colour key: each trace's switch carries a swatch of its colour (issue 35).
+  // The colour key: each trace's switch carries a swatch of its colour.
   Object.keys(colours).forEach(kind => {
     const box = document.getElementById('show-' + kind);
     if (!box) return;

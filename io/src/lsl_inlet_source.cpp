@@ -208,8 +208,8 @@ struct LslInletSource::Session {
   }
 
   // An outlet back under the stream's source_id with another shape (its
-  // channels, format) matches no recovery query: named once in the status
-  // (issue 37), as it cannot be the same stream.
+  // channels, format) matches no recovery query: named once in the status,
+  // as it cannot be the same stream.
   void report_other_shape() {
     if (stream.source_id.empty()) return;
     std::vector<LslResolvedStream> same_id;

@@ -1,6 +1,6 @@
 #pragma once
-// The timestamps of a regular stream checked against its sample clock
-// (issue 37). A regular stream's stamps follow its rate: stamp(n) = t0 +
+// The timestamps of a regular stream checked against its sample clock.
+// A regular stream's stamps follow its rate: stamp(n) = t0 +
 // n / fs plus jitter (frames stamped on arrival share their chunk's time)
 // and a slow drift between the amplifier's clock and the host's. The clock
 // is that line, its offset tracked from the stamps that fit it (an

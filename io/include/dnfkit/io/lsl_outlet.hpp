@@ -38,7 +38,7 @@
 // that sends anything malformed loses its own connection or datagram only.
 //
 // A feed that asks for a zero buffer gets the header and is closed: it
-// would hold a slot and take nothing (issue 37).
+// would hold a slot and take nothing.
 
 #include <cstdint>
 #include <memory>

@@ -1,6 +1,6 @@
 #pragma once
 // XDF (Extensible Data Format, what LabRecorder writes: the LSL streams of
-// a session in one file), read into a Recording (issue 38):
+// a session in one file), read into a Recording:
 //
 //  - one stream, by name (`stream`), else the first of type EEG, else the
 //    first regular numeric stream; its channels by the labels and units of
