@@ -949,6 +949,13 @@ int run_clean(CleanOptions& o) {
   check_folder_of(o.summary_file, "--summary");
   check_folder_of(o.save_chain, "--save-chain");
   check_folder_of(o.weight_distances, "--weight-distances");
+  if (!o.read.stream.empty()) {
+    for (const auto& input : o.inputs) {
+      if (io::file_kind(input) != io::FileKind::xdf) {
+        throw CLI::ValidationError("--stream", input + ": not an XDF file; --stream chooses a stream of an XDF recording");
+      }
+    }
+  }
   if (o.inputs.size() > 1 && o.output_dir.empty()) {
     throw CLI::ValidationError("several inputs need -O OUTDIR (one output per input)");
   }
@@ -1176,16 +1183,6 @@ Action add_clean_command(CLI::App& app) {
   cmd->add_flag("-q,--quiet", o->quiet, "No progress bar");
   cmd->add_flag("--json", o->json, "Print the summary as JSON on stdout instead of the prose");
   cmd->add_option("--summary", o->summary_file, "Write the summary as JSON to this file as well (atomically)");
-  // CLI11 reads an empty value as 0 (--delay "" as --delay 0), and a
-  // negative one for a whole number modulo 2^64 (--warmup -1 as 2^64 - 1).
-  const CLI::Validator not_empty([](std::string& v) { return v.empty() ? std::string("an empty value") : std::string(); }, "");
-  const CLI::Validator not_negative(
-      [](std::string& v) { return v.starts_with('-') ? v + ": expected a whole number >= 0" : std::string(); }, "");
-  for (auto* option : cmd->get_options()) {
-    if (option->get_type_size() == 0) continue;  // a flag
-    option->check(not_empty);
-    if (option->get_type_name().starts_with("UINT")) option->check(not_negative);
-  }
   return [o] { return run_clean(*o); };
 }
 

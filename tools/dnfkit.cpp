@@ -13,6 +13,20 @@ namespace {
 
 constexpr int kUsageError = 2;
 
+// Every sub-command's values: CLI11 reads an empty value as 0 (--delay ""
+// as --delay 0) or as nothing given (report --channel ""), and a negative
+// one for a whole number modulo 2^64 (--warmup -1 as 2^64 - 1).
+void refuse_empty_and_negative_values(CLI::App& command) {
+  const CLI::Validator not_empty([](std::string& v) { return v.empty() ? std::string("an empty value") : std::string(); }, "");
+  const CLI::Validator not_negative(
+      [](std::string& v) { return v.starts_with('-') ? v + ": expected a whole number >= 0" : std::string(); }, "");
+  for (auto* option : command.get_options()) {
+    if (option->get_type_size() == 0) continue;  // a flag
+    option->check(not_empty);
+    if (option->get_type_name().starts_with("UINT")) option->check(not_negative);
+  }
+}
+
 }  // namespace
 
 int main(int argc, char** argv) {
@@ -25,7 +39,9 @@ int main(int argc, char** argv) {
   const auto register_command = [&](auto add) {
     const auto before = app.get_subcommands({}).size();
     auto action = add(app);
-    commands.emplace_back(app.get_subcommands({}).at(before), std::move(action));
+    auto* command = app.get_subcommands({}).at(before);
+    refuse_empty_and_negative_values(*command);
+    commands.emplace_back(command, std::move(action));
   };
   register_command(dnfkit::tools::add_clean_command);
   register_command(dnfkit::tools::add_sim_command);

@@ -197,6 +197,14 @@ for flag in --summary --save-chain -o; do
   [ "$rc" -eq 2 ] && grep -q "no-such-folder/f.edf: the folder no-such-folder does not exist" err.txt && [ ! -e nf.edf ] \
     && pass "$flag into a missing folder refused first" || fail "$flag into a missing folder: exit $rc: $err"
 done
+# Values of the newer flags: --stream of a file that is not XDF, an empty
+# --channel of the analyses: bad usage, exit 2.
+run clean sim.tsv -o st.tsv --fs 250 -q --stream amp
+[ "$rc" -eq 2 ] && grep -q -- "--stream: sim.tsv: not an XDF file" err.txt && [ ! -e st.tsv ] \
+  && pass "--stream of a table refused" || fail "--stream of a table: exit $rc: $err"
+run report rep-empty --from j.tsv --channel ""
+[ "$rc" -eq 2 ] && grep -q -- "--channel: an empty value" err.txt && [ ! -e rep-empty ] \
+  && pass "report --channel \"\" refused" || fail "report --channel '': exit $rc: $err"
 run clean sim.tsv short.tsv -O batch --fs 250 -q
 [ "$rc" -eq 0 ] && [ "$(tail -1 out.txt)" = "2 of 2 files cleaned" ] && pass "a batch ends with 2 of 2 files cleaned" \
   || fail "batch line: exit $rc: $out"
