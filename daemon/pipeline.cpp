@@ -24,8 +24,9 @@ std::size_t find_channel(const std::vector<io::ChannelInfo>& channels, const std
   return pipeline::find_channel(labels, spec, config.where(key));
 }
 
-// The source's declared shape against what dnfkitd serves (max_source_rate).
-void check_source_shape(const DaemonConfig& config, const io::Source& source) {
+// The source, once its declared shape is one dnfkitd serves
+// (max_source_rate): checked before anything is sized from it.
+const io::Source& served_shape(const DaemonConfig& config, const io::Source& source) {
   const double fs = source.fs();
   if (!(fs > 0.0 && fs <= max_source_rate)) {
     throw std::runtime_error(config.where("source") + ": the source declares " + dsp::format_number(fs) +
@@ -37,12 +38,12 @@ void check_source_shape(const DaemonConfig& config, const io::Source& source) {
                              std::to_string(source.channels().size()) + " channels; dnfkitd takes up to " +
                              std::to_string(max_source_channels));
   }
+  return source;
 }
 
 // The chains saved in [record] chains, one per configured channel, when
 // that file exists (a first run starts untrained and creates it).
 std::vector<pipeline::LabelledChain> saved_chains(const DaemonConfig& config, const io::Source& source) {
-  check_source_shape(config, source);
   if (config.chains.empty() || !std::filesystem::exists(config.chains)) return {};
   try {
     return pipeline::load_chains_for(config.chains, config.channels, source.fs(), "the source");
@@ -117,7 +118,7 @@ Pipeline::Pipeline(const DaemonConfig& config, io::Source& source, Log log)
       source_(source),
       log_(std::move(log)),
       realtime_priority_(realtime_priority_now()),
-      saved_(saved_chains(config, source)),
+      saved_(saved_chains(config, served_shape(config, source))),
       bank_(make_bank(config, source, saved_)) {
   // A chain saved by dnfkitd goes on where it stopped; one saved by
   // `dnfkit clean --save-chain` brings its trained weights.

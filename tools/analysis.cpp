@@ -75,8 +75,8 @@ std::size_t column_index(const LoadedRecording& r, const std::string& spec, cons
                            std::to_string(r.data.channels.size()) + ": " + known + ")" + why);
 }
 
-io::Recording with_chain_labels(const LoadedRecording& r) {
-  io::Recording out = r.data;
+io::Recording with_chain_labels(LoadedRecording r) {
+  io::Recording out = std::move(r.data);
   out.fs = r.fs;
   std::vector<pipeline::ChainColumn> columns;
   try {

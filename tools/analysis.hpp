@@ -43,7 +43,7 @@ std::size_t column_index(const LoadedRecording& r, const std::string& spec, cons
 /// The recording with the columns of its cleaned channel r.channel under
 /// the chain's names ("Cz_dnf" as "dnf") and a time column if it had none
 /// (EDF): as the report draws a cleaned recording.
-io::Recording with_chain_labels(const LoadedRecording& r);
+io::Recording with_chain_labels(LoadedRecording r);
 
 /// The column, after checking every sample is finite.
 std::span<const double> finite_column(const LoadedRecording& r, std::size_t index, const char* role);

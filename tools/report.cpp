@@ -513,7 +513,8 @@ int run_report(const ReportOptionsCli& c) {
     for (const auto& file : c.from) {
       auto read = load_recording(file, c.fs);
       read.channel = c.channel;
-      LoadedRecording loaded{read.file, with_chain_labels(read), read.fs, {}};
+      const auto rate = read.fs;
+      LoadedRecording loaded{file, with_chain_labels(std::move(read)), rate, {}};
       // What the figures draw: the traces, the compared outputs and the trigger.
       std::vector<std::string> drawn{std::string(pipeline::time_label)};
       for (const auto output : {dnf::signal_column, dnf::reference_column, dnf::remover_column, dnf::dnf_column,

@@ -14,6 +14,7 @@
 #include <vector>
 
 #include "dnfkit/io/atomic_file.hpp"
+#include "text_number.hpp"
 
 namespace dnfkit::io {
 namespace {
@@ -24,12 +25,6 @@ struct Entry {
   std::size_t line = 0;
 };
 using Section = std::map<std::string, Entry, std::less<>>;
-
-std::string_view trim(std::string_view s) {
-  while (!s.empty() && (s.front() == ' ' || s.front() == '\t')) s.remove_prefix(1);
-  while (!s.empty() && (s.back() == ' ' || s.back() == '\t' || s.back() == '\r')) s.remove_suffix(1);
-  return s;
-}
 
 // Printable ASCII of a value for a message (the files may be Latin-1).
 std::string shown(std::string_view s) {
@@ -48,7 +43,7 @@ std::map<std::string, Section, std::less<>> parse_ini(std::string_view text, con
   bool identified = false;
   while (!text.empty()) {
     const auto end = text.find('\n');
-    auto line = trim(text.substr(0, end));
+    auto line = detail::trim_blanks(text.substr(0, end));
     text = end == std::string_view::npos ? std::string_view() : text.substr(end + 1);
     ++line_number;
     if (line_number == 1) {
@@ -73,7 +68,7 @@ std::map<std::string, Section, std::less<>> parse_ini(std::string_view text, con
     }
     const auto equals = line.find('=');
     if (!current || equals == std::string_view::npos) continue;  // free text outside the keys: ignored as MNE does
-    (*current)[std::string(trim(line.substr(0, equals)))] = {std::string(trim(line.substr(equals + 1))), line_number};
+    (*current)[std::string(detail::trim_blanks(line.substr(0, equals)))] = {std::string(detail::trim_blanks(line.substr(equals + 1))), line_number};
   }
   return sections;
 }
@@ -89,14 +84,6 @@ const Entry& required(const Section& s, std::string_view section, std::string_vi
   return it->second;
 }
 
-template <typename T>
-std::optional<T> number(std::string_view text) {
-  T value{};
-  const auto [end, ec] = std::from_chars(text.data(), text.data() + text.size(), value);
-  if (ec != std::errc() || end != text.data() + text.size()) return std::nullopt;
-  return value;
-}
-
 // "a,b,,c" with "\1" standing for a comma inside a field.
 std::vector<std::string> fields(std::string_view text) {
   std::vector<std::string> out(1);
@@ -110,7 +97,7 @@ std::vector<std::string> fields(std::string_view text) {
       out.back() += text[i];
     }
   }
-  for (auto& f : out) f = std::string(trim(f));
+  for (auto& f : out) f = std::string(detail::trim_blanks(f));
   return out;
 }
 
@@ -157,7 +144,7 @@ std::optional<StartTime> start_of(std::string_view date) {
   if (date.size() < 14 || !std::all_of(date.begin(), date.end(), [](char c) { return c >= '0' && c <= '9'; })) {
     return std::nullopt;
   }
-  const auto part = [&](std::size_t at, std::size_t n) { return *number<int>(date.substr(at, n)); };
+  const auto part = [&](std::size_t at, std::size_t n) { return *detail::parse_number<int>(date.substr(at, n)); };
   StartTime t{part(0, 4), part(4, 2), part(6, 2), part(8, 2), part(10, 2), part(12, 2), 0};
   if (date.size() >= 20) t.subsecond = static_cast<long long>(part(14, 6)) * 10;  // us in 100 ns
   if (t.year < 1985 || t.year > 2084 || t.month < 1 || t.month > 12 || t.day < 1 || t.day > 31 || t.hour > 23 ||
@@ -196,12 +183,12 @@ Recording parse_brainvision(std::string_view header, std::string_view markers, s
     }
   }
   const auto& channels_entry = required(common, "Common Infos", "NumberOfChannels", name);
-  const auto channel_count = number<std::size_t>(channels_entry.value);
+  const auto channel_count = detail::parse_number<std::size_t>(channels_entry.value);
   if (!channel_count || *channel_count == 0 || *channel_count > 65536) {
     fail(name, channels_entry, "NumberOfChannels", "expected a whole number 1..65536");
   }
   const auto& interval_entry = required(common, "Common Infos", "SamplingInterval", name);
-  const auto interval = number<double>(interval_entry.value);
+  const auto interval = detail::parse_number<double>(interval_entry.value);
   if (!interval || !(*interval > 0) || !std::isfinite(*interval)) {
     fail(name, interval_entry, "SamplingInterval", "expected the sampling interval in microseconds, above 0");
   }
@@ -233,7 +220,7 @@ Recording parse_brainvision(std::string_view header, std::string_view markers, s
     if (f[0].empty()) fail(name, entry, key, "the channel has no name");
     double resolution = 1.0;
     if (f.size() > 2 && !f[2].empty()) {
-      const auto res = number<double>(f[2]);
+      const auto res = detail::parse_number<double>(f[2]);
       if (!res || !std::isfinite(*res) || *res == 0) fail(name, entry, key, "its resolution '" + shown(f[2]) + "' is not a number");
       resolution = *res;
     }
@@ -266,13 +253,13 @@ Recording parse_brainvision(std::string_view header, std::string_view markers, s
   // Mk1, Mk2, ... in their order.
   std::vector<std::pair<std::size_t, const Entry*>> ordered;
   for (const auto& [key, entry] : it->second) {
-    const auto k = key.starts_with("Mk") ? number<std::size_t>(std::string_view(key).substr(2)) : std::nullopt;
+    const auto k = key.starts_with("Mk") ? detail::parse_number<std::size_t>(std::string_view(key).substr(2)) : std::nullopt;
     if (k) ordered.emplace_back(*k, &entry);
   }
   std::sort(ordered.begin(), ordered.end(), [](const auto& a, const auto& b) { return a.first < b.first; });
   for (const auto& [k, entry] : ordered) {
     const auto f = fields(entry->value);
-    const auto position = f.size() > 2 ? number<std::size_t>(f[2]) : std::nullopt;
+    const auto position = f.size() > 2 ? detail::parse_number<std::size_t>(f[2]) : std::nullopt;
     if (!position || *position == 0) fail(marker_name, *entry, "Mk" + std::to_string(k), "expected TYPE,DESCRIPTION,POSITION,...");
     if (f[0] == "New Segment") {
       if (f.size() > 5 && !r.start) r.start = start_of(f[5]);
@@ -330,10 +317,11 @@ void write_brainvision(const std::filesystem::path& header_file, const Recording
   {
     AtomicFile out(data_file);
     std::vector<char> row(4 * r.channels.size());
+    std::vector<double> scale;  // volts in uV, any other unit as it is
+    for (std::size_t c = 0; c < r.channels.size(); ++c) scale.push_back(r.unit(c) == volts ? 1e6 : 1.0);
     for (std::size_t i = 0; i < n; ++i) {
       for (std::size_t c = 0; c < r.channels.size(); ++c) {
-        const double scale = r.unit(c) == volts ? 1e6 : 1.0;
-        const auto v = static_cast<float>(r.channels[c][i] * scale);
+        const auto v = static_cast<float>(r.channels[c][i] * scale[c]);
         std::memcpy(row.data() + 4 * c, &v, 4);
       }
       out.stream().write(row.data(), static_cast<std::streamsize>(row.size()));

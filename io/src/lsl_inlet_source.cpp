@@ -207,30 +207,13 @@ struct LslInletSource::Session {
            (stream.source_id.empty() ? "none: by name, type and channels" : stream.source_id) + ")");
   }
 
-  // An outlet back under the stream's source_id with another shape (its
-  // channels, format) matches no recovery query: named once in the status,
-  // as it cannot be the same stream.
-  void report_other_shape() {
-    if (stream.source_id.empty()) return;
-    std::vector<LslResolvedStream> same_id;
-    try {
-      same_id = LslResolver(source.config_.lsl).resolve("source_id=" + lsl::query_literal(stream.source_id), 0.5, 1, 0.2, stop);
-    } catch (const std::runtime_error&) {
-      return;
-    }
-    for (const auto& f : same_id) {
-      if (reported.insert("shape " + f.info.uid).second) {
-        status("the outlet of source_id " + stream.source_id + " is back as " + describe(f.info) + ", " +
-               std::string(lsl::to_string(f.info.channel_format)) + ", where the stream had " +
-               std::to_string(stream.channel_count) + " channels, " + std::string(lsl::to_string(stream.channel_format)) +
-               ": not used (restart dnfkitd to take its new shape)");
-      }
-    }
-  }
-
   // Finds the stream again; true with `stream` set to the outlet to connect to.
+  // A stream with a source_id is asked for by it alone, so that an outlet
+  // back under it with another shape (name, type, channels, format), which
+  // cannot be the same stream, is named once rather than never found.
   bool recover() {
-    const auto query = recovery_query(stream);
+    const auto by_id = lsl::query_literal(stream.source_id);
+    const auto query = stream.source_id.empty() || by_id.empty() ? recovery_query(stream) : "source_id=" + by_id;
     std::vector<LslResolvedStream> found;
     try {
       found = LslResolver(source.config_.lsl).resolve(query, 1.0, 1, 0.2, stop);
@@ -241,14 +224,22 @@ struct LslInletSource::Session {
     }
     std::vector<LslResolvedStream> fitting;
     for (auto& f : found) {
-      if (f.info.nominal_srate == source.fs_ && f.info.v4data_port != 0 && f.info.v4service_port != 0) {
+      const auto& i = f.info;
+      if (i.name != stream.name || i.type != stream.type || i.channel_count != stream.channel_count ||
+          i.channel_format != stream.channel_format) {
+        if (reported.insert("shape " + i.uid).second) {
+          status("the outlet of source_id " + stream.source_id + " is back as " + describe(i) + ", " +
+                 std::string(lsl::to_string(i.channel_format)) + ", where the stream had " +
+                 std::to_string(stream.channel_count) + " channels, " + std::string(lsl::to_string(stream.channel_format)) +
+                 ": not used (restart dnfkitd to take its new shape)");
+        }
+      } else if (i.nominal_srate == source.fs_ && i.v4data_port != 0 && i.v4service_port != 0) {
         fitting.push_back(std::move(f));
       } else if (reported.insert("rate " + f.info.uid).second) {
         status(describe(f.info) + " matches but its rate or ports do not fit the stream's " + number(source.fs_) +
                " Hz: not used");
       }
     }
-    if (found.empty()) report_other_shape();
     if (fitting.empty()) return false;
     if (fitting.size() > 1) {
       std::string uids;

@@ -14,7 +14,9 @@
 #include <vector>
 
 #include "dnfkit/io/live_recorder.hpp"
+#include "dnfkit/io/lsl_inlet_source.hpp"
 #include "dnfkit/io/lsl_xml.hpp"
+#include "text_number.hpp"
 
 namespace dnfkit::io {
 namespace {
@@ -76,16 +78,6 @@ struct Stream {
   [[nodiscard]] bool numeric() const noexcept { return format != lsl::ChannelFormat::string; }
 };
 
-template <typename T>
-std::optional<T> number(std::string_view text) {
-  T v{};
-  while (!text.empty() && (text.front() == ' ' || text.front() == '\n')) text.remove_prefix(1);
-  while (!text.empty() && (text.back() == ' ' || text.back() == '\n' || text.back() == '\r')) text.remove_suffix(1);
-  const auto [end, ec] = std::from_chars(text.data(), text.data() + text.size(), v);
-  if (ec != std::errc() || end != text.data() + text.size()) return std::nullopt;
-  return v;
-}
-
 Stream stream_of(std::string_view xml, const Bytes& at) {
   lsl::XmlNode root;
   try {
@@ -98,12 +90,12 @@ Stream stream_of(std::string_view xml, const Bytes& at) {
   Stream s;
   s.name = info->child_text("name");
   s.type = info->child_text("type");
-  const auto channels = number<std::uint32_t>(info->child_text("channel_count"));
+  const auto channels = detail::parse_number<std::uint32_t>(info->child_text("channel_count"));
   if (!channels || *channels == 0 || *channels > lsl::kMaxChannels) {
     at.fail("stream '" + s.name + "': channel_count '" + info->child_text("channel_count") + "' (1..65536)");
   }
   s.channels = *channels;
-  const auto srate = number<double>(info->child_text("nominal_srate"));
+  const auto srate = detail::parse_number<double>(info->child_text("nominal_srate"));
   if (!srate || !std::isfinite(*srate) || *srate < 0) at.fail("stream '" + s.name + "': nominal_srate '" + info->child_text("nominal_srate") + "'");
   s.srate = *srate;
   const auto format = lsl::parse_channel_format(info->child_text("channel_format"));
@@ -231,13 +223,6 @@ void dejitter(std::vector<double>& t, const std::vector<Segment>& segments) {
   }
 }
 
-std::optional<double> volts_per(std::string_view unit) {
-  if (unit == "microvolts" || unit == "uV" || unit == "\xc2\xb5V" || unit == "\xb5V") return 1e-6;
-  if (unit == "millivolts" || unit == "mV") return 1e-3;
-  if (unit == "volts" || unit == "V") return 1.0;
-  return std::nullopt;
-}
-
 // Gaps longer than this are filled only this far (and restart the chain):
 // the rows of an hour's break would not fit in memory.
 constexpr double kLongestFilledGap = 60.0;
@@ -333,9 +318,10 @@ Recording parse_xdf(std::span<const std::uint8_t> bytes, const std::string& name
   r.labels = s.labels;
   std::vector<double> scale(s.channels, 1.0);
   for (std::uint32_t c = 0; c < s.channels; ++c) {
-    const auto per = volts_per(s.units[c]);
-    scale[c] = per.value_or(1.0);
-    r.units.push_back(per ? std::string(volts) : s.units[c]);
+    // LSL's spelling of the units (microvolts, ...), as the LSL inlet reads them.
+    const double per = lsl_unit_to_volts(s.units[c]);
+    scale[c] = per > 0 ? per : 1.0;
+    r.units.push_back(per > 0 ? std::string(volts) : s.units[c]);
   }
   r.channels.assign(s.channels, {});
   std::vector<double> row_times;
