@@ -13,7 +13,7 @@ RecordingSink::RecordingSink(std::filesystem::path file, io::RecordingSession::L
 
 void RecordingSink::start(const StreamDescription& stream) {
   io::RecordingSessionConfig rc{.file = file_, .fs = static_cast<int>(std::lround(stream.fs))};
-  for (const auto& c : stream.raw) rc.channels.push_back(io::recorder_channel(c));
+  rc.channels = io::recorder_channels(stream.raw);
   digital_.clear();
   for (std::size_t k = 0; k < stream.raw.size(); ++k) {
     if (stream.raw[k].unit.empty()) digital_.push_back({k, stream.raw[k].label});

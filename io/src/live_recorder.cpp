@@ -7,6 +7,7 @@
 #include <unistd.h>
 
 #include <algorithm>
+#include <cctype>
 #include <cmath>
 #include <cstdio>
 #include <cstring>
@@ -113,7 +114,30 @@ RecorderChannel recorder_channel(const ChannelInfo& source_channel) {
     }
   }
   const double bound = std::ceil(full_scale * per_unit);
-  return {source_channel.label, unit, -bound, bound};
+  if (source_channel.unit != "V") {
+    return {"MISC " + source_channel.label, unit, -bound, bound, "source channel " + source_channel.label};
+  }
+  return {source_channel.label, unit, -bound, bound, {}};
+}
+
+std::vector<RecorderChannel> recorder_channels(std::span<const ChannelInfo> source_channels) {
+  std::vector<RecorderChannel> out;
+  std::vector<std::size_t> digital;
+  bool trigger_name_taken = false;
+  for (const auto& c : source_channels) {
+    if (c.unit.empty()) digital.push_back(out.size());
+    const auto named = [&](std::string_view name) {
+      return std::ranges::equal(c.label, name, [](unsigned char a, unsigned char b) { return std::tolower(a) == b; });
+    };
+    trigger_name_taken = trigger_name_taken || named("status") || named("trigger");
+    out.push_back(recorder_channel(c));
+  }
+  if (digital.size() == 1 && !trigger_name_taken) {
+    auto& din = out[digital.front()];
+    din.transducer = "digital input " + din.label;
+    din.label = "Status";
+  }
+  return out;
 }
 
 RecorderChannel cleaned_recorder_channel(const std::string& label) { return {label, "uV", -100000, 100000}; }
@@ -211,7 +235,7 @@ LiveRecorder::LiveRecorder(RecorderConfig config) : config_(validated(std::move(
   };
   const auto is_annotation = [&](std::size_t s) { return s == ns - 1; };
   each([&](std::size_t s) { return is_annotation(s) ? std::string("BDF Annotations") : config_.channels[s].label; }, 16);
-  each([](std::size_t) { return std::string(); }, 80);
+  each([&](std::size_t s) { return is_annotation(s) ? std::string() : config_.channels[s].transducer; }, 80);
   each([&](std::size_t s) { return is_annotation(s) ? std::string() : config_.channels[s].unit; }, 8);
   each([&](std::size_t s) { return is_annotation(s) ? number(-1, 8) : number(config_.channels[s].physical_min, 8); }, 8);
   each([&](std::size_t s) { return is_annotation(s) ? number(1, 8) : number(config_.channels[s].physical_max, 8); }, 8);

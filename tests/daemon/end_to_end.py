@@ -225,8 +225,24 @@ d = start([DNFKITD, "--config", "din.toml"], "din.log")
 Client(port).read_for(3.0)
 stop(d)
 stop(emu)
-raw = mne.io.read_raw_bdf("din.bdf", preload=True)
-din = raw.get_data(picks=["din"])[0]
+raw = mne.io.read_raw_bdf("din.bdf", preload=True, infer_types=True)
+# Types where MNE looks for them: volts EEG, the digital input the "Status"
+# channel (stim, MNE's default name for it), the sensors misc by their
+# "MISC " prefix, in their own units (not volts).
+types = dict(zip(raw.ch_names, raw.get_channel_types()))
+check(types.get("ch1") == "eeg" and types.get("Status") == "stim" and types.get("accel_x") == "misc"
+      and types.get("mag_z") == "misc" and "din" not in types, f"MNE's channel types of the recording: {types}")
+with open("din.bdf", "rb") as f:
+    head = f.read(256 * 12)
+ns = int(head[252:256])
+transducers = [head[256 + 16 * ns + 80 * k:256 + 16 * ns + 80 * (k + 1)].decode().strip() for k in range(ns)]
+dimensions = [head[256 + 96 * ns + 8 * k:256 + 96 * ns + 8 * (k + 1)].decode().strip() for k in range(ns)]
+# MNE 1.3 keeps "T" but shows "m/s^2", outside its list of BIDS units, as "n/a": the header says it.
+check(dimensions[3] == "m/s^2" and raw._orig_units.get("mag_x") == "T",
+      f"the sensors in their units: {dimensions[:6]}, MNE {raw._orig_units}")
+check(transducers[2] == "digital input din" and transducers[3] == "source channel accel_x",
+      f"the source's labels kept in the transducer field: {transducers[:4]}")
+din = raw.get_data(picks=["Status"])[0]
 changes = [i for i in range(len(din)) if din[i] != 0 and (i == 0 or din[i] != din[i - 1])]
 din_notes = [a for a in raw.annotations if a["description"].startswith("din ")]
 onsets = [int(round(a["onset"] * 250)) for a in din_notes]
@@ -235,6 +251,8 @@ check(len(changes) >= 5 and onsets == changes,
 events, ids = mne.events_from_annotations(raw)
 din_ids = {v for k, v in ids.items() if k.startswith("din ")}
 check(sum(e[2] in din_ids for e in events) == len(changes), f"MNE reads them as events ({ids})")
+found = mne.find_events(raw, shortest_event=1)
+check([int(e[0]) for e in found] == changes, f"mne.find_events finds the DIN's events on its own ({len(found)})")
 
 fs = 1000
 t = np.arange(fs * 30) / fs

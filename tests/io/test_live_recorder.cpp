@@ -55,9 +55,27 @@ TEST(RecorderChannel, UnknownFullScaleIsOneVolt) {
   EXPECT_TRUE(is_channel(recorder_channel({"ch", "V", 0}), "ch", "uV", 1000100));
 }
 
-TEST(RecorderChannel, OtherUnitsAreKeptAsIs) {
-  EXPECT_TRUE(is_channel(recorder_channel({"accel_x", "m/s^2", 2 * 9.80665}), "accel_x", "m/s^2", 20));
-  EXPECT_TRUE(is_channel(recorder_channel({"mag_x", "T", 4800e-6}), "mag_x", "T", 1));
+TEST(RecorderChannel, OtherUnitsAreKeptAsIsAndTypedMisc) {
+  // The EDF+ type prefix: MNE's read_raw_bdf(infer_types=True) makes them misc channels named accel_x, mag_x.
+  EXPECT_TRUE(is_channel(recorder_channel({"accel_x", "m/s^2", 2 * 9.80665}), "MISC accel_x", "m/s^2", 20));
+  EXPECT_TRUE(is_channel(recorder_channel({"mag_x", "T", 4800e-6}), "MISC mag_x", "T", 1));
+  EXPECT_EQ(recorder_channel({"mag_x", "T", 4800e-6}).transducer, "source channel mag_x");
+  EXPECT_EQ(recorder_channel({"ch1", "V", 1}).transducer, "");
+}
+
+TEST(RecorderChannel, TheOneDigitalInputIsTheStatusChannel) {
+  const std::vector<ChannelInfo> attys{{"ch1", "V", 0.4}, {"din", "", 3}, {"accel_x", "m/s^2", 19.6}};
+  const auto recorded = recorder_channels(attys);
+  ASSERT_EQ(recorded.size(), 3u);
+  EXPECT_EQ(recorded[0].label, "ch1");
+  EXPECT_EQ(recorded[1].label, "Status");
+  EXPECT_EQ(recorded[1].transducer, "digital input din");
+  EXPECT_EQ(recorded[2].label, "MISC accel_x");
+  // Two digital inputs, or a name a reader already takes for the trigger: nothing renamed.
+  const std::vector<ChannelInfo> two{{"din1", "", 1}, {"din2", "", 1}};
+  EXPECT_EQ(recorder_channels(two)[0].label, "din1");
+  const std::vector<ChannelInfo> named{{"din", "", 1}, {"TRIGGER", "V", 1}};
+  EXPECT_EQ(recorder_channels(named)[0].label, "din");
 }
 
 TEST(RecorderChannel, DigitalInputsRecordTheDigitalValues) {

@@ -44,6 +44,7 @@ struct RecorderChannel {
   std::string label;
   std::string unit = "uV";  ///< "uV" or "mV" (values given in volts), or a unit taken as is
   double physical_min = -100000, physical_max = 100000;  ///< in `unit`; integers keep the mapping exact
+  std::string transducer;  ///< the header's transducer field: where a renamed channel came from
 };
 
 /// How a raw source channel is recorded. Volts go in as uV, mV or V,
@@ -53,7 +54,18 @@ struct RecorderChannel {
 /// inputs (no unit) record physical = digital, -8388607..8388607, so that
 /// integers stay exact. Every channel's digital range is symmetric, so that
 /// 0 (V or otherwise) is recorded exactly.
+///
+/// Channel types go where EDF readers look for them. Volts keep their bare
+/// label (EEG, every reader's default); a sensor in another unit gets the
+/// EDF+ type prefix "MISC " (MNE's `infer_types=True` reads it as a misc
+/// channel named by the label). Digital inputs: see recorder_channels().
 RecorderChannel recorder_channel(const ChannelInfo& source_channel);
+/// Every raw source channel as recorder_channel() records it, and a source's
+/// one digital input under the name BDF readers take for the trigger channel,
+/// "Status" (BioSemi's; MNE types it stim, so `mne.find_events` finds its
+/// events), its own label kept in the transducer field. With several digital
+/// inputs, or a channel already named "Status" or "trigger", none is renamed.
+std::vector<RecorderChannel> recorder_channels(std::span<const ChannelInfo> source_channels);
 /// How a cleaned (DNF output) channel is recorded: volts as uV, +-100000.
 RecorderChannel cleaned_recorder_channel(const std::string& label);
 
