@@ -95,6 +95,30 @@ assert list(out.annotations.description) == list(src.annotations.description), o
 lag = out.annotations.onset - src.annotations.onset
 assert np.allclose(lag, 25 / 250, atol=1e-3), lag
 PY
+  # Issue 38 item 3: channel types, kept as EDF+ keeps them (the label's type
+  # prefix, which MNE's infer_types reads; the trigger by its name), and units.
+  PYTHONPATH="$here" "$python" - <<'PY' || fail "typed EDF+ not written"
+import datetime, numpy as np
+from edf_plus import write_edf_plus
+fs, n = 250, 250 * 20
+rng = np.random.default_rng(4)
+ring = rng.standard_normal(n) * 20
+cz = rng.standard_normal(n) * 5 + 0.8 * ring
+write_edf_plus("typed.edf", ["EEG Cz", "EMG Ring", "ECG"], ["uV", "uV", "mV"],
+               np.vstack([cz, ring, rng.standard_normal(n)]), fs, datetime.datetime(2024, 3, 5, 10, 20, 30), [])
+PY
+  "$dnfkit" clean typed.edf -o typed-clean.bdf --signal-column "EEG Cz" --reference-column "EMG Ring" --baselines lms \
+    >/dev/null 2>&1 || fail "clean a typed EDF+"
+  "$python" - <<'PY' && pass "channel types and units kept" || fail "channel types lost"
+import mne
+out = mne.io.read_raw_bdf("typed-clean.bdf", infer_types=True, verbose="ERROR")
+types = dict(zip(out.ch_names, out.get_channel_types()))
+assert types == {"Cz": "eeg", "Cz_dnf": "eeg", "Cz_remover": "eeg", "Cz_lms": "eeg", "trigger": "stim",
+                 "Ring": "emg"}, types
+assert out._orig_units["Cz_dnf"] == "µV" and out._orig_units["Ring"] == "µV", out._orig_units
+plain = mne.io.read_raw_bdf("typed-clean.bdf", verbose="ERROR")
+assert plain.get_channel_types(picks=["trigger"]) == ["stim"], "the trigger is MNE's stim channel without options"
+PY
   for cmd in "report mne-report --from mne-clean.edf" "snr mne-clean.edf --columns signal dnf lms" \
              "psd mne-clean.edf --column Cz_dnf" "p300 mne-clean.edf --column dnf"; do
     out=$("$dnfkit" $cmd 2>&1) >/dev/null && pass "$cmd" || fail "$cmd: $out"
