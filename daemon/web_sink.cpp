@@ -456,7 +456,8 @@ void WebSink::Impl::layout(const StreamDescription& stream) {
     add("output", c.label);
     add("remover", c.label);
     jc.push_back({{"label", c.label}, {"unit", c.unit}, {"signal", s["signal"]}, {"references", names},
-                  {"delay_samples", c.delay}, {"first_series", c.first_series}, {"series", names.size() + 3}});
+                  {"delay_samples", c.delay}, {"warmup_samples", s["filter"].value("warmup_samples", std::size_t{0})},
+                  {"first_series", c.first_series}, {"series", names.size() + 3}});
     channels.push_back(std::move(c));
   }
   hello["mains_hz"] = mains;

@@ -54,6 +54,18 @@
       if (!s) return null;
       return { frequencies: Array.from(view.spectra.frequencies), signal: Array.from(s.signal), output: Array.from(s.output) };
     },
+    // A panel's traces as drawn: the series' names in drawing order (the
+    // last on top), its value range, the peak the scale came from, the warm-ups.
+    traces: label => {
+      const p = view.panels.find(x => x.label === label);
+      return p && p.traces ? { labels: p.traces.getLabels(), valueRange: p.valueRange, peak: p.scalePeak, warmups: p.warmups,
+                               rows: p.rows } : null;
+    },
+    montage: () => (view.montage && !document.getElementById('montage').hidden ? {
+      labels: view.montage.graph.getLabels(), rows: view.montage.rows, gains: view.montage.gains,
+      ticks: Array.from(document.querySelectorAll('#montage .dygraph-axis-label-y')).map(e => e.textContent),
+      range: view.montage.graph.xAxisRange(), height: document.querySelector('#montage .montage-plot').clientHeight,
+    } : null),
     marks: () => view.marks,
     hello: () => view.hello,
     status: () => view.status,
@@ -69,6 +81,22 @@
     if (peak < 1e-3) return { factor: 1e6, unit: 'µV' };
     if (peak < 1) return { factor: 1e3, unit: 'mV' };
     return { factor: 1, unit: 'V' };
+  }
+
+  // A tick label that fits its axis on one line: 0.05, 20, 700, 3e-3, 2e+5
+  // (dygraphs' own "3.00e-3" wrapped, and showed as "4.00e-").
+  function compactNumber(v) {
+    if (v === 0) return '0';
+    const a = Math.abs(v);
+    if (a >= 0.01 && a < 1e4) return String(Number(v.toPrecision(2)));
+    return v.toExponential(0).replace('e+', 'e');
+  }
+
+  // The largest 1, 2 or 5 times a power of ten not above x.
+  function niceStep(x) {
+    const decade = Math.pow(10, Math.floor(Math.log10(x)));
+    const m = x / decade;
+    return (m >= 5 ? 5 : m >= 2 ? 2 : 1) * decade;
   }
 
   function shown(kind) {
@@ -87,7 +115,8 @@
       'Traces: each ' + h.bucket_samples + ' sample(s) drawn from their minimum to their maximum (spikes kept); the inner signal and reference ' +
       'are delayed by the DNF\'s delay (' + Array.from(new Set(delays)).join(', ') + ' samples) to line up with the ' +
       'output, and drawn without their mean over the window. Marks: red = gap (restarted), orange = gap (bridged), ' +
-      'blue = trigger, green = guard note. Spectra: Welch, computed by the daemon every second over the last 4 s.';
+      'blue = trigger, green = guard note, grey = the chain\'s warm-up (left out of the scale). ' +
+      'Spectra: Welch, computed by the daemon every second over the last 4 s.';
     h.channels.forEach((c, index) => {
       const div = document.createElement('section');
       div.className = 'channel';
@@ -111,10 +140,20 @@
     return all;
   }
 
-  function marksUnderlay(ctx, area, g) {
+  function marksUnderlay(ctx, area, g, warmupSpans) {
     const fs = view.hello.fs;
     const range = g.xAxisRange();
     const x = t => g.toDomXCoord(t);
+    // The warm-up: grey, named.
+    for (const [a, b] of warmupSpans || []) {
+      if (b / fs < range[0] || a / fs > range[1]) continue;
+      const left = Math.max(area.x, x(a / fs)), right = Math.min(area.x + area.w, x(b / fs));
+      ctx.fillStyle = 'rgba(120,120,120,0.12)';
+      ctx.fillRect(left, area.y, right - left, area.h);
+      ctx.fillStyle = 'rgba(80,80,80,0.9)';
+      ctx.font = '11px sans-serif';
+      if (right - left > 60) ctx.fillText('warm-up', left + 4, area.y + 12);
+    }
     for (const gap of view.marks.gaps) {
       const a = gap.first / fs, b = (gap.first + gap.count) / fs;
       if (b < range[0] || a > range[1]) continue;
@@ -128,9 +167,28 @@
     for (const n of view.marks.notes) ctx.fillRect(x(n.sample / fs), area.y, 1.5, area.h);
   }
 
+  // Drawn later is drawn on top: the reference below the inner signal, the
+  // cleaned output above both (the reference used to hide the inner trace).
+  const drawOrder = { reference: 0, signal: 1, remover: 2, output: 3 };
+
+  // The samples where the channel's chain is still warming up: from the
+  // start, and after each restart, its warm-up (the guard's, the net's
+  // first steps), which the scale ignores and the traces mark.
+  function warmups(c) {
+    const w = c.warmup_samples || 0;
+    if (!w) return [];
+    const spans = [[0, w]];
+    for (const gap of view.marks.gaps) if (!gap.bridged) spans.push([gap.first + gap.count, gap.first + gap.count + w]);
+    return spans;
+  }
+
+  function inWarmup(spans, sample) {
+    return spans.some(([a, b]) => sample >= a && sample < b);
+  }
+
   function drawTraces(panel) {
     const h = view.hello, c = panel.channel;
-    const list = seriesOf(c);
+    const list = seriesOf(c).sort((a, b) => drawOrder[h.series[a].kind] - drawOrder[h.series[b].kind]);
     const store = view.data[panel.index];
     const n = store.starts.length;
     if (n === 0) return;
@@ -149,14 +207,23 @@
       }
       return count ? sum / count : 0;
     });
-    let peak = 0;
-    list.forEach((s, k) => {
-      if (!shown(kinds[k])) return;
-      for (let b = first; b < n; ++b) {
-        const lo = store.minmax[b][2 * (s - c.first_series)], hi = store.minmax[b][2 * (s - c.first_series) + 1];
-        if (!Number.isNaN(lo)) peak = Math.max(peak, Math.abs(lo - means[k]), Math.abs(hi - means[k]));
-      }
-    });
+    // The peak for the scale, over what lies outside the warm-ups (the
+    // pre-filters' start transient would set it for the first seconds),
+    // over everything where nothing does.
+    const spans = warmups(c);
+    const peakOf = skipWarmup => {
+      let peak = 0;
+      list.forEach((s, k) => {
+        if (!shown(kinds[k])) return;
+        for (let b = first; b < n; ++b) {
+          if (skipWarmup && inWarmup(spans, store.starts[b])) continue;
+          const lo = store.minmax[b][2 * (s - c.first_series)], hi = store.minmax[b][2 * (s - c.first_series) + 1];
+          if (!Number.isNaN(lo)) peak = Math.max(peak, Math.abs(lo - means[k]), Math.abs(hi - means[k]));
+        }
+      });
+      return peak;
+    };
+    const peak = peakOf(true) || peakOf(false);
     const scale = scaleFor(c.unit, peak);
     // At most one bucket per pixel: neighbouring buckets merge (min of the
     // minima, max of the maxima), and each is drawn as its minimum then its
@@ -191,13 +258,23 @@
       const x = h.series[s];
       return kindNames[x.kind] + (x.kind === 'reference' || x.kind === 'signal' ? ' (' + x.source + ')' : '');
     }));
-    const span = Math.max(peak * scale.factor * 1.05, 1e-9);
+    panel.rows = rows;
+    // The value axis in whole 1-2-5 steps, a tick at each: three steps or
+    // more each side of 0 (dygraphs' own ticker gave -200, 0, 200 on a 170 px panel).
+    const step = niceStep(Math.max(peak * scale.factor * 1.05, 1e-9) / 3);
+    const span = Math.max(1, Math.ceil(peak * scale.factor * 1.05 / step)) * step;
+    const yTicks = [];
+    for (let v = -span; v <= span + step / 2; v += step) yTicks.push({ v, label: compactNumber(Math.abs(v) < step / 2 ? 0 : v) });
     const options = {
       file: rows, labels, dateWindow: [tStart, tEnd], valueRange: [-span, span],
       visibility: kinds.map(k => shown(k)), colors: kinds.map(k => colours[k]),
-      ylabel: scale.unit, xlabel: 's', legend: 'never', underlayCallback: marksUnderlay,
-      axes: { x: { valueFormatter: v => v.toFixed(2) + ' s' } }, strokeWidth: 1,
+      ylabel: scale.unit, xlabel: 's', legend: 'never', underlayCallback: (ctx, area, g) => marksUnderlay(ctx, area, g, spans),
+      // A tick per 1-2-5 step about every 20 px: five or more on a 170 px panel at any window.
+      axes: { x: { valueFormatter: v => v.toFixed(2) + ' s', pixelsPerLabel: 60 }, y: { ticker: () => yTicks } }, strokeWidth: 1,
     };
+    panel.warmups = spans;
+    panel.valueRange = [-span, span];
+    panel.scalePeak = peak * scale.factor;
     if (!panel.traces) {
       panel.traces = new Dygraph(panel.div.querySelector('.traces'), rows, options);
     } else {
@@ -221,7 +298,8 @@
       rows.push([view.spectra.frequencies[k], a > 0 ? a : null, b > 0 ? b : null]);
     }
     const options = { file: rows, labels: ['Hz', 'inner signal', 'cleaned'], logscale: true, colors: [colours.signal, colours.output],
-                      ylabel: unit + '²/Hz', xlabel: 'Hz', legend: 'never', strokeWidth: 1 };
+                      ylabel: unit + '²/Hz', xlabel: 'Hz', legend: 'never', strokeWidth: 1,
+                      axes: { y: { axisLabelFormatter: compactNumber, axisLabelWidth: 44 } } };
     if (!panel.spectrum) {
       panel.spectrum = new Dygraph(panel.div.querySelector('.spectrum'), rows, options);
     } else {
@@ -275,6 +353,130 @@
     document.getElementById('status').innerHTML = parts.join(' · ');
   }
 
+  // ------------------------------------------------------------ montage
+  // Every channel's cleaned output (and, ticked, its inner signal beneath)
+  // on one time axis, one band per channel from the top, each without its
+  // mean over the window. The scale: "shared" makes the median channel's
+  // peak reach half a band (a louder one crosses into its neighbours', as on
+  // paper), "each channel" scales every channel to its own peak, or a fixed
+  // ±value per band.
+  function montageOn() {
+    const box = document.getElementById('show-montage');
+    return box ? box.checked : false;
+  }
+
+  function drawMontage() {
+    const box = document.getElementById('montage');
+    if (!montageOn()) { box.hidden = true; return; }
+    box.hidden = false;
+    const h = view.hello, N = h.channels.length;
+    const plot = box.querySelector('.montage-plot');
+    const height = Math.round(Math.min(0.8 * window.innerHeight, Math.max(300, 40 * N)));
+    if (plot.style.height !== height + 'px') plot.style.height = height + 'px';
+    let tEnd = -Infinity;
+    view.data.forEach(store => {
+      if (store.starts.length) tEnd = Math.max(tEnd, (store.starts[store.starts.length - 1] + h.bucket_samples) / h.fs);
+    });
+    if (!Number.isFinite(tEnd)) return;
+    const tStart = tEnd - view.windowSeconds;
+    const withSignal = shown('signal');
+    // Per channel: the output's (and the signal's) slot, mean and peak in the window.
+    const picks = h.channels.map((c, k) => {
+      const out = seriesOf(c).find(s => h.series[s].kind === 'output') - c.first_series;
+      const sig = seriesOf(c).find(s => h.series[s].kind === 'signal') - c.first_series;
+      const store = view.data[k], spans = warmups(c);
+      const slots = withSignal ? [sig, out] : [out];
+      const means = slots.map(() => 0), counts = slots.map(() => 0);
+      let peakAll = 0, peakOut = 0;
+      for (let b = 0; b < store.starts.length; ++b) {
+        if (store.starts[b] / h.fs < tStart) continue;
+        slots.forEach((q, i) => {
+          const lo = store.minmax[b][2 * q], hi = store.minmax[b][2 * q + 1];
+          if (!Number.isNaN(lo)) { means[i] += (lo + hi) / 2; ++counts[i]; }
+        });
+      }
+      slots.forEach((q, i) => { means[i] = counts[i] ? means[i] / counts[i] : 0; });
+      for (let b = 0; b < store.starts.length; ++b) {
+        if (store.starts[b] / h.fs < tStart) continue;
+        const warm = inWarmup(spans, store.starts[b]);
+        slots.forEach((q, i) => {
+          const lo = store.minmax[b][2 * q], hi = store.minmax[b][2 * q + 1];
+          if (Number.isNaN(lo)) return;
+          const p = Math.max(Math.abs(lo - means[i]), Math.abs(hi - means[i]));
+          if (!warm) peakOut = Math.max(peakOut, p);
+          peakAll = Math.max(peakAll, p);
+        });
+      }
+      return { slots, means, peak: peakOut || peakAll, store };
+    });
+    const mode = document.getElementById('montage-scale').value;
+    const peaks = picks.map(p => p.peak).filter(p => p > 0).sort((a, b) => a - b);
+    const median = peaks.length ? peaks[Math.floor(peaks.length / 2)] : 1;
+    const half = mode === 'shared' ? median : mode === 'each' ? null : Number(mode);
+    const gains = picks.map(p => 0.5 / ((half === null ? p.peak : half) || 1));
+    // One row pair (minimum, maximum) per group of buckets: at most a group per pixel.
+    const width = Math.max(200, plot.clientWidth || 1000);
+    const perWindow = view.windowSeconds * h.fs / h.bucket_samples;
+    const merge = Math.max(1, Math.ceil(perWindow / width));
+    const groupSamples = merge * h.bucket_samples;
+    const columns = picks.reduce((n, p) => n + p.slots.length, 0);
+    const groups = new Map();
+    let column = 0;
+    picks.forEach((p, k) => {
+      const offset = N - 1 - k;
+      p.slots.forEach((q, i) => {
+        for (let b = 0; b < p.store.starts.length; ++b) {
+          const start = p.store.starts[b];
+          if (start / h.fs < tStart) continue;
+          const lo = p.store.minmax[b][2 * q], hi = p.store.minmax[b][2 * q + 1];
+          if (Number.isNaN(lo)) continue;
+          const g = Math.floor(start / groupSamples);
+          let row = groups.get(g);
+          if (!row) { row = { lows: new Array(columns).fill(null), highs: new Array(columns).fill(null) }; groups.set(g, row); }
+          const a = offset + (lo - p.means[i]) * gains[k], z = offset + (hi - p.means[i]) * gains[k];
+          if (row.lows[column] === null || a < row.lows[column]) row.lows[column] = a;
+          if (row.highs[column] === null || z > row.highs[column]) row.highs[column] = z;
+        }
+        ++column;
+      });
+    });
+    const keys = Array.from(groups.keys()).sort((a, b) => a - b);
+    const rows = [];
+    keys.forEach((g, j) => {
+      const t = g * groupSamples / h.fs;
+      if (j > 0 && g - keys[j - 1] > 1) rows.push([(keys[j - 1] + 1) * groupSamples / h.fs].concat(new Array(columns).fill(null)));
+      rows.push([t].concat(groups.get(g).lows));
+      rows.push([t + groupSamples / h.fs / 2].concat(groups.get(g).highs));
+    });
+    const labels = ['t'], colors = [];
+    picks.forEach((p, k) => p.slots.forEach((q, i) => {
+      const kind = withSignal && i === 0 ? 'signal' : 'output';
+      labels.push(h.channels[k].label + ' ' + kindNames[kind]);
+      colors.push(colours[kind]);
+    }));
+    const ticks = h.channels.map((c, k) => ({ v: N - 1 - k, label: c.label }));
+    const options = {
+      file: rows.length ? rows : [[tStart].concat(new Array(columns).fill(null))], labels, colors,
+      dateWindow: [tStart, tEnd], valueRange: [-0.75, N - 0.25], legend: 'never', strokeWidth: 1, xlabel: 's',
+      axes: { y: { ticker: () => ticks, axisLabelWidth: 70 }, x: { pixelsPerLabel: 60 } },
+      underlayCallback: (ctx, area, g) => marksUnderlay(ctx, area, g, warmups(h.channels[0])),
+    };
+    if (!view.montage || view.montage.columns !== columns) {
+      if (view.montage) view.montage.graph.destroy();
+      view.montage = { graph: new Dygraph(plot, options.file, options), columns };
+    } else {
+      view.montage.graph.updateOptions(options);
+    }
+    view.montage.rows = rows;
+    view.montage.gains = gains;
+    const unitOf = c => scaleFor(c.unit, half === null ? median : half);
+    const c0 = h.channels[0];
+    box.querySelector('.montage-note').textContent = 'montage: ' + N + ' channels, the cleaned output' +
+      (withSignal ? ' over the inner signal (grey)' : '') + '; half a band = ' +
+      (half === null ? 'each channel\'s own peak' : (half * unitOf(c0).factor).toPrecision(3) + ' ' + unitOf(c0).unit) +
+      (mode === 'shared' ? ' (the median channel\'s peak)' : '');
+  }
+
   function render() {
     if (!view.hello) return;
     const began = performance.now();
@@ -283,6 +485,7 @@
 
   function renderNow() {
     if (!view.paused) {
+      drawMontage();
       for (const p of view.panels) {
         if (!p.visible && p.traces) continue;  // off screen: drawn when scrolled to
         drawTraces(p);
@@ -362,7 +565,7 @@
     if (visibleTimer) return;
     visibleTimer = setTimeout(() => {
       visibleTimer = null;
-      const list = view.panels.filter(p => p.visible).map(p => p.index);
+      const list = view.panels.filter(p => p.visible || montageOn()).map(p => p.index);
       const text = JSON.stringify({ visible: list });
       if (socket && socket.readyState === WebSocket.OPEN && text !== visibleTold) {
         socket.send(text);
@@ -388,6 +591,8 @@
           view.hello = m;
           view.data = m.channels.map(() => ({ starts: [], minmax: [] }));
           view.spectra = null;
+          if (view.montage) { view.montage.graph.destroy(); view.montage = null; }
+          document.getElementById('show-montage').checked = m.channels.length >= 4;
           buildPanels();
           tellVisible();
         } else if (m.type === 'marks') {
@@ -423,6 +628,8 @@
     box.parentNode.insertBefore(swatch, box.nextSibling);
   });
   document.getElementById('window').addEventListener('change', e => { view.windowSeconds = Number(e.target.value); });
+  document.getElementById('show-montage').addEventListener('change', () => { tellVisible(); render(); });
+  document.getElementById('montage-scale').addEventListener('change', () => render());
   document.getElementById('show-spectra').addEventListener('change', e => {
     for (const p of view.panels) p.div.classList.toggle('no-spectra', !e.target.checked);
   });

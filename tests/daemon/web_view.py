@@ -166,6 +166,10 @@ def ws_open(token=TOKEN):
     return s, head.split(b"\r\n")[0].decode(errors="replace")
 
 
+CHOOSE_WINDOW = """
+  const sel = document.getElementById('window'); sel.value = arguments[0]; sel.dispatchEvent(new Event('change'));"""
+
+
 def ws_frame(opcode, payload, fin=True):
     mask = os.urandom(4)
     head = bytes([(0x80 if fin else 0) | opcode])
@@ -303,6 +307,34 @@ try:
     else:
         check(False, "the page holds a spectrum")
 
+    # Axes a person can read at every window (issue 35): five or more
+    # ticks on the value axis, four or more on the time axis, spectrum labels on one line.
+    for w in ("1", "2", "5", "10"):
+        browser.execute_script(CHOOSE_WINDOW, w)
+        time.sleep(0.6)
+        ticks = browser.execute_script("""
+          const q = s => Array.from(document.querySelectorAll('section.channel[data-label="Cz"] ' + s));
+          return [q('.traces .dygraph-axis-label-x').map(e => e.textContent),
+                  q('.traces .dygraph-axis-label-y').map(e => e.textContent),
+                  q('.spectrum .dygraph-axis-label-y').filter(e => e.textContent)
+                    .map(e => [e.textContent, e.offsetHeight, e.scrollWidth <= e.clientWidth])];""")
+        x_ticks, y_ticks, spectrum_ticks = ticks
+        check(len(y_ticks) >= 5 and len(x_ticks) >= 4, f"{w} s window: {len(x_ticks)} time ticks, {len(y_ticks)} value ticks "
+                                                      f"({x_ticks}, {y_ticks})")
+        check(spectrum_ticks and all(height <= 18 and fits for _, height, fits in spectrum_ticks),
+              f"{w} s window: the spectrum's labels each on one line ({spectrum_ticks})")
+    browser.execute_script(CHOOSE_WINDOW, "10")
+    # The reference drawn under the inner signal, the cleaned output on top.
+    drawn = browser.execute_script("return window.dnfkitView.traces('Cz')")["labels"][1:]
+    check(drawn[0].startswith("reference") and drawn[1].startswith("inner signal") and drawn[-1] == "cleaned",
+          f"drawing order: the reference under the inner signal, the cleaned output on top ({drawn})")
+    # One channel: no montage unless asked for; asked, one band named Cz.
+    check(browser.execute_script("return window.dnfkitView.montage()") is None, "one channel: no montage by default")
+    browser.execute_script("document.getElementById('show-montage').click()")
+    one = wait_for(lambda: browser.execute_script("return window.dnfkitView.montage()"), 3)
+    check(one is not None and one["ticks"] == ["Cz"], f"the montage, asked for, shows the channel ({one and one['ticks']})")
+    browser.execute_script("document.getElementById('show-montage').click()")
+
     # The marks: wait until the replay is past the restarted gap plus 2 s.
     wait_for(lambda: time.monotonic() - started > RESTARTED[0] + RESTARTED[1] + 3, 30)
     marks = browser.execute_script("return window.dnfkitView.marks()")
@@ -322,6 +354,28 @@ try:
           f"both gaps lie in the shown window {window}")
     state = browser.find_element(By.CSS_SELECTOR, 'section.channel[data-label="Cz"] .state').text
     check("gaps bridged 1, restarts 1" in state, f"the panel counts the gaps ({state[-60:]})")
+    # No hole in the traces but the gaps' own (widened by the view's delay and a bucket each side).
+    traces = browser.execute_script("return window.dnfkitView.traces('Cz')")
+    hello = browser.execute_script("return window.dnfkitView.hello()")
+    slack = (delay + 2 * hello["bucket_samples"]) / FS
+    breaks = [r[0] for r in traces["rows"] if any(v is None for v in r[1:])]
+    stray = [t for t in breaks if not any(g["first"] / FS - slack <= t <= (g["first"] + g["count"]) / FS + slack for g in gaps)]
+    check(breaks and not stray, f"the traces break at the gaps only ({len(breaks)} breaks, outside them {stray[:5]})")
+    # The warm-ups (from the start, after the restart) marked, and left out of the scale.
+    warm = hello["channels"][0]["warmup_samples"]
+    restart_end = RESTARTED[0] * FS + RESTARTED[1] * FS
+    check(warm > 0 and traces["warmups"] == [[0, warm], [restart_end, restart_end + warm]],
+          f"the warm-ups are marked: {traces['warmups']} (warm-up {warm} samples)")
+    shown_columns = [i + 1 for i, name in enumerate(traces["labels"][1:]) if name != "remover"]
+    bucket = hello["bucket_samples"]
+    def peak_outside(margin):  # the largest value drawn outside the warm-ups, each widened by `margin` samples
+        values = [abs(r[i]) for r in traces["rows"] for i in shown_columns if r[i] is not None
+                  and all(not (a - margin <= r[0] * FS < b + margin) for a, b in traces["warmups"])]
+        return max(values) if values else None
+    # Row times are bucket starts (and mid-buckets): 2 buckets either way covers the edges.
+    strict, loose = peak_outside(2 * bucket), peak_outside(-2 * bucket)
+    check(strict is not None and strict <= traces["peak"] * (1 + 1e-9) and traces["peak"] <= loose * (1 + 1e-9),
+          f"the scale follows the traces outside the warm-ups ({traces['peak']:.4g}; there {strict} .. {loose})")
     os.makedirs(os.path.dirname(SCREENSHOT), exist_ok=True)
     browser.set_window_size(1400, 420)  # the one panel, without the empty page below it
     time.sleep(0.5)
@@ -377,6 +431,78 @@ try:
     still_serving("150 viewers connecting and vanishing, 100 silent connections", stream, before)
     count = wait_for(lambda: (browser.find_element(By.ID, "status").text.count("viewers 1") == 1), 5)
     check(count, "the status counts the browser alone again: " + browser.find_element(By.ID, "status").text[:160])
+
+    # ------------------------------------------------- many channels: the montage
+    # Six channels of a generated table (channel k: a (5 + k) Hz rhythm at
+    # (k + 1) x 10 uV, with its own noise in its ring), from a second daemon.
+    import math
+    import random
+    rng = random.Random(7)
+    six = os.path.join(work, "six.tsv")
+    with open(six, "w") as f:
+        f.write("\t".join(["sample"] + [f"{side}{k}" for k in range(1, 7) for side in ("inner", "outer")]) + "\n")
+        for i in range(40 * FS):
+            row = [str(i)]
+            for k in range(1, 7):
+                noise = rng.gauss(0, 5e-6)
+                row += [f"{(k * 1e-5) * math.sin(2 * math.pi * (4 + k) * i / FS) + noise:.9g}", f"{noise:.9g}"]
+            f.write("\t".join(row) + "\n")
+    port6, meta6, web6 = free_ports(3)
+    config6 = os.path.join(work, "six.toml")
+    with open(config6, "w") as f:
+        f.write(f'[source]\ntype = "replay"\nfile = "{six}"\nfs = {FS}\n'
+                + "".join(f'[[channel]]\nlabel = "E{k}"\nsignal = "inner{k}"\nreference = "outer{k}"\n' for k in range(1, 7))
+                + f'[stream]\nport = {port6}\nmetadata_port = {meta6}\n[web]\nenabled = true\nport = {web6}\n')
+    daemon6 = subprocess.Popen([DNFKITD, "--config", config6], stdout=open(log + ".six", "w"), stderr=subprocess.STDOUT)
+    children.append(daemon6)
+    def listening(p):
+        try:
+            socket.create_connection(("127.0.0.1", p), timeout=1).close()
+            return True
+        except OSError:
+            return False
+    check(wait_for(lambda: listening(web6), 10), "the six-channel daemon serves its view")
+    browser.get(f"http://127.0.0.1:{web6}/")
+    montage = wait_for(lambda: (lambda m: m if m and m["rows"] else None)(
+        browser.execute_script("return window.dnfkitView.montage()")), 10)
+    time.sleep(3)
+    montage = browser.execute_script("return window.dnfkitView.montage()")
+    labels = [f"E{k}" for k in range(1, 7)]
+    check(montage is not None and montage["ticks"] == labels,
+          f"six channels: the montage is on, one band per channel named from the top ({montage and montage['ticks']})")
+    if montage:
+        columns = montage["labels"][1:]
+        check(columns == [f"{c} {kind}" for c in labels for kind in ("inner signal", "cleaned")],
+              f"each band the channel's inner signal beneath its cleaned output ({columns})")
+        def band(column):  # the column's values, about its band's centre
+            centre = 5 - columns.index(column) // 2
+            return [r[1 + columns.index(column)] - centre for r in montage["rows"] if r[1 + columns.index(column)] is not None]
+        centred = all(band(f"{c} cleaned") and abs(sorted(band(f"{c} cleaned"))[len(band(f"{c} cleaned")) // 2]) < 0.2
+                      for c in labels)
+        check(centred and len(set(montage["gains"])) == 1 and montage["range"][1] - montage["range"][0] > 9.9,
+              f"every band drawn about its place on one time axis, at one shared scale ({montage['gains']})")
+        browser.execute_script("const s = document.getElementById('montage-scale'); s.value = 'each';"
+                               "s.dispatchEvent(new Event('change'));")
+        time.sleep(0.6)
+        each = browser.execute_script("return window.dnfkitView.montage()")
+        check(len(set(round(g, 12) for g in each["gains"])) == 6 and each["gains"][0] > each["gains"][5],
+              f"'each channel': every channel at its own scale, the quiet one larger ({each['gains']})")
+    browser.execute_script("const s = document.getElementById('montage-scale'); s.value = 'shared';"
+                           "s.dispatchEvent(new Event('change')); window.scrollTo(0, 0);")
+    browser.set_window_size(1400, 560)
+    time.sleep(0.8)
+    browser.save_screenshot(SCREENSHOT.replace(".png", "-montage.png"))
+    # From a 13-inch laptop to a wall screen: the montage fits the height, nothing runs off the side.
+    for size in ((1280, 720), (3840, 2160)):
+        browser.set_window_size(*size)
+        time.sleep(0.8)
+        fit = browser.execute_script("return [window.dnfkitView.montage().height, window.innerHeight,"
+                                     " document.documentElement.scrollWidth, window.innerWidth]")
+        check(300 <= fit[0] <= 0.8 * fit[1] + 1 and fit[2] <= fit[3], f"{size[0]}x{size[1]}: the montage {fit[0]} px high "
+              f"in {fit[1]}, the page {fit[2]} px wide in {fit[3]}")
+    browser.set_window_size(1400, 820)
+    daemon6.send_signal(signal.SIGTERM)
+    daemon6.wait(timeout=15)
     browser.quit()
 finally:
     daemon.send_signal(signal.SIGTERM)
