@@ -103,14 +103,11 @@ void LslSink::push_marker(const std::string& text, double timestamp) { markers_-
 void LslSink::push_frame(std::span<const double> values, double stamp) {
   data_->push(values, stamp);
   if (!has_trigger_) return;
-  const double trigger = values.back();
-  // A change to a non-zero value is an event; its end (back to 0) is not.
-  if (trigger != 0.0 && !std::isnan(trigger) && trigger != trigger_) {
+  if (trigger_.onset(values.back())) {
     char text[48];
-    std::snprintf(text, sizeof text, "trigger %.17g", trigger);
+    std::snprintf(text, sizeof text, "trigger %.17g", trigger_.code());
     push_marker(text, stamp);
   }
-  trigger_ = trigger;
 }
 
 void LslSink::frame(const SinkFrame& f) {

@@ -40,6 +40,7 @@
 #include "config.hpp"
 #include "dnfkit/dsp/stamp_clock.hpp"
 #include "dnfkit/io/lsl_outlet.hpp"
+#include "dnfkit/dsp/trigger_onsets.hpp"
 #include "frame_sink.hpp"
 
 namespace dnfkit::daemon {
@@ -80,7 +81,7 @@ class LslSink final : public FrameSink {
   double last_stamp_ = 0;
   std::optional<dsp::StampClock> clock_;
   bool replacing_ = false;  // the last frame's stamp was replaced
-  double trigger_ = 0;  // the last frame's trigger value
+  dsp::TriggerOnsets trigger_;  // the frames' trigger events
 };
 
 /// The outlet's configuration for `stream`: channels, units, types, desc.

@@ -45,9 +45,7 @@ void RecordingSink::frame(const SinkFrame& f) {
   }
   write(f.raw, f.cleaned);
   for (auto& d : digital_) {
-    const double v = f.raw[d.channel];
-    if (v != d.last && v != 0.0 && std::isfinite(v)) session_->annotate(f.sample, d.label + " " + dsp::format_number(v));
-    if (std::isfinite(v)) d.last = v;
+    if (d.onsets.onset(f.raw[d.channel])) session_->annotate(f.sample, d.label + " " + dsp::format_number(d.onsets.code()));
   }
 }
 

@@ -21,6 +21,7 @@
 #include <vector>
 
 #include "dnfkit/io/recording_session.hpp"
+#include "dnfkit/dsp/trigger_onsets.hpp"
 #include "frame_sink.hpp"
 
 namespace dnfkit::daemon {
@@ -55,7 +56,7 @@ class RecordingSink final : public FrameSink {
   struct DigitalInput {
     std::size_t channel;
     std::string label;
-    double last = 0;
+    dsp::TriggerOnsets onsets;
   };
   std::vector<DigitalInput> digital_;  // the raw channels without a unit
 };

@@ -25,6 +25,7 @@
 #include <thread>
 
 #include "dnfkit/dsp/delay_line.hpp"
+#include "dnfkit/dsp/trigger_onsets.hpp"
 #include "dnfkit/dsp/welch.hpp"
 #include "dnfkit/pipeline/channels.hpp"
 #include "requests.hpp"
@@ -181,7 +182,7 @@ struct WebSink::Impl {
   std::optional<dsp::Welch> welch;
   std::vector<float> spectra;  // [channel][signal, output][bin], filled a group of channels each tick
   std::vector<double> spectrum_input;
-  double last_trigger = 0;
+  dsp::TriggerOnsets trigger_events;
   std::deque<std::uint64_t> trigger_onsets;
   std::deque<GapMark> gaps;
   std::deque<std::pair<std::uint64_t, std::string>> notes;
@@ -528,12 +529,10 @@ void WebSink::Impl::take_frame(const double* rec) {
   spectrum_at = (spectrum_at + 1) % spectrum_length;
   spectrum_filled = std::min(spectrum_filled + 1, spectrum_length);
   if (trigger) {
-    const double t = values[series];
-    if (t != 0 && last_trigger == 0) {
+    if (trigger_events.onset(values[series])) {
       trigger_onsets.push_back(sample);
       marks_changed = true;
     }
-    last_trigger = t;
   }
   last_sample = sample;
   have_frame = true;

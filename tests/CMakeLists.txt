@@ -22,7 +22,8 @@ endfunction()
 
 dnfkit_test(dnfkit_dsp_tests
   SOURCES dsp/test_biquad.cpp dsp/test_butterworth.cpp dsp/test_delay_line.cpp dsp/test_epochs.cpp
-          dsp/test_fir.cpp dsp/test_lms.cpp dsp/test_stamp_clock.cpp dsp/test_stats.cpp dsp/test_welch.cpp dsp/test_zero_phase.cpp
+          dsp/test_fir.cpp dsp/test_lms.cpp dsp/test_stamp_clock.cpp dsp/test_stats.cpp dsp/test_trigger_onsets.cpp dsp/test_welch.cpp
+          dsp/test_zero_phase.cpp
   LINK dnfkit::dsp)
 dnfkit_test(dnfkit_dnf_tests SOURCES dnf/test_network.cpp dnf/test_controller.cpp dnf/test_dnf.cpp dnf/test_learning_rules.cpp dnf/test_fcl_reference.cpp dnf/test_signal_preservation.cpp dnf/test_gaps.cpp dnf/test_running_state.cpp dnf/test_cancellers.cpp dnf/test_kernels.cpp LINK dnfkit::dnf dnfkit::datasets)
 # (Not under the sanitizers: they add a module constructor to every object.)

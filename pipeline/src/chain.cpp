@@ -16,7 +16,7 @@ constexpr std::int64_t chain_format = 1;
 CleanedRecording run_chain(dnf::NoiseCanceller& chain, std::span<const double> signal,
                            std::span<const std::span<const double>> references, std::span<const double> trigger,
                            const ProgressCallback& progress, std::span<const LinkGap> gaps, std::size_t before,
-                           double& previous_trigger, std::size_t& bridged, bool distances) {
+                           dsp::TriggerOnsets& trigger_onsets, std::size_t& bridged, bool distances) {
   const std::size_t n = signal.size(), layers = chain.dnf().layers();
   if (references.size() != chain.config().dnf.references) {
     throw std::invalid_argument("clean: " + std::to_string(references.size()) + " references given to a chain of " +
@@ -77,11 +77,9 @@ CleanedRecording run_chain(dnf::NoiseCanceller& chain, std::span<const double> s
       net_power += chain.dnf().net_remover() * chain.dnf().net_remover();
       remover_power += y * y;
     }
-    // The trigger's level carries over from the last call: a pulse across
+    // The trigger's code carries over from the last call: a pulse across
     // two chunks is one event.
-    const double t = row[trigger_index];
-    if (t > 0.5 && previous_trigger <= 0.5) out.events.push_back({i, "trigger"});
-    previous_trigger = t;
+    if (trigger_onsets.onset(row[trigger_index])) out.events.push_back({i, "trigger"});
     if (distances && (before + i) % distance_step == 0) {
       r.distance_times.push_back(static_cast<double>(before + i) / fs);
       for (std::size_t l = 0; l < layers; ++l) r.distances[l].push_back(chain.dnf().weight_distance(l));
@@ -130,7 +128,7 @@ CleanedRecording Chain::run(std::span<const double> signal, std::span<const doub
 CleanedRecording Chain::run(std::span<const double> signal, std::span<const std::span<const double>> references,
                             std::span<const double> trigger, const ProgressCallback& progress,
                             std::span<const LinkGap> gaps) {
-  auto r = run_chain(chain_, signal, references, trigger, progress, gaps, samples_, last_trigger_, bridged_,
+  auto r = run_chain(chain_, signal, references, trigger, progress, gaps, samples_, trigger_onsets_, bridged_,
                     weight_distances_);
   samples_ += signal.size();
   return r;

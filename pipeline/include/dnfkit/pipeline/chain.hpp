@@ -21,6 +21,7 @@
 #include <vector>
 
 #include "dnfkit/dnf/noise_canceller.hpp"
+#include "dnfkit/dsp/trigger_onsets.hpp"
 #include "dnfkit/io/recording.hpp"
 #include "dnfkit/pipeline/chain_settings.hpp"
 
@@ -112,7 +113,7 @@ class Chain {
   ChainConfig config_;
   std::size_t samples_ = 0;
   std::size_t bridged_ = 0;    ///< non-finite instants bridged so far
-  double last_trigger_ = 0.0;  ///< the delayed trigger's last value, for rising edges across calls
+  dsp::TriggerOnsets trigger_onsets_;  ///< the delayed trigger's events, across calls
   bool weight_distances_ = true;
   dnf::NoiseCanceller chain_;
 };
