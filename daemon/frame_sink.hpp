@@ -11,8 +11,8 @@
 //     making it from the DaemonConfig (nothing when the configuration does
 //     not ask for it); recording_sink.cpp and stream_sink.cpp are models;
 //   - in dnfkitd.cpp's run(), that function's declaration and its
-//     Pipeline::add_sink before Pipeline::start; the file in dnfkit_daemon's
-//     list (daemon/CMakeLists.txt).
+//     Pipeline::add_sink before Pipeline::start (daemon/CMakeLists.txt
+//     takes every *_sink.cpp by itself).
 // A sink with settings of its own reads them from its own TOML table in
 // config.cpp, where [stream] and [record] are read.
 

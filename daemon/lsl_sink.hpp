@@ -1,5 +1,5 @@
 #pragma once
-// The streamed frames as a Lab Streaming Layer outlet ([lsl], issue 25), so
+// The streamed frames as a Lab Streaming Layer outlet ([lsl]), so
 // that LabRecorder, OpenViBE, MNE-LSL, ... read the cleaned stream:
 //
 //  - the data outlet: the TCP stream's values in its order (each cleaned

@@ -8,8 +8,8 @@
 // Adding a source type takes one file and one line:
 //   - daemon/sources/NAME.cpp: a SourceSettings for what its keys hold and a
 //     `const SourceType NAME_source` (sources/replay.cpp is a short model);
-//   - its line in source_types() (source_types.cpp), and the file in
-//     dnfkit_daemon's list (daemon/CMakeLists.txt).
+//   - its line in source_types() (source_types.cpp); daemon/CMakeLists.txt
+//     takes every file of sources/ by itself.
 // Everything else (the type's name in messages, the check that every key of
 // [source] is the type's own, the channels and chains checked at the
 // source's rate, the stream id) comes from the table.

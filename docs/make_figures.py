@@ -17,6 +17,7 @@ written only when asked (tests/docs/check_docs.py checks that they are committed
                   the web-view browser test (tests/daemon/web_view.py, which
                   also leaves it in the build folder); written here with
                   --dnfkitd build/daemon/dnfkitd (about 40 s more).
+    web-view-montage.png: the same test's montage of six channels.
 
 Runs in about 15 s on two cores. The output folder is created; its images
 are replaced.
@@ -35,6 +36,7 @@ from pathlib import Path
 # Linked from the docs but produced by another program (name: what makes it).
 PRODUCED_ELSEWHERE = {
     "web-view.png": "tests/daemon/web_view.py (the web-view browser test; make_figures.py --dnfkitd)",
+    "web-view-montage.png": "tests/daemon/web_view.py (the same test, its six-channel montage)",
 }
 
 # Every image this script writes, and where it is linked (checked by tests/docs/check_docs.py).
@@ -293,7 +295,8 @@ def main() -> int:
                                str(datasets), str(out / "web-view.png")], capture_output=True, text=True)
         if done.returncode != 0:
             sys.exit(f"make_figures: the web-view browser test failed:\n{done.stdout[-3000:]}")
-        print("web-view.png: the live view of a replayed ring-eeg recording, in chromium")
+        print("web-view.png: the live view of a replayed ring-eeg recording, in chromium; "
+              "web-view-montage.png: its six-channel montage")
     missing = [f for f in FIGURES if not (out / f).is_file() or (out / f).stat().st_size == 0]
     if missing:
         sys.exit(f"make_figures: not written: {', '.join(missing)}")

@@ -182,7 +182,7 @@ void read_config(CleanOptions& o) {
 // The trigger of a [[channel]] run: the column given, else the
 // configuration's [stream] trigger by name; 0 = the file's events.
 // A column flag's value: a 1-based number as given (channel() names one
-// that does not exist), else a label of the input (issue 35: --signal-column Cz).
+// that does not exist), else a label of the input (--signal-column Cz).
 std::size_t column_given(const std::string& spec, const io::Recording& in, const std::string& where) {
   if (!spec.empty() && spec.size() < 10 && std::all_of(spec.begin(), spec.end(), [](char c) { return c >= '0' && c <= '9'; })) {
     return static_cast<std::size_t>(std::stoul(spec));

@@ -1,7 +1,7 @@
 // `dnfkit quality`: the quality benchmark. Simulated recordings (four
 // models, several seeds): SNR against the clean signal, scale-invariant
-// SNR, best-fit signal gain and noise-band residual power, and issue 10's
-// SI-SNR and gain in 1-40 Hz, for the inner signal, DNF, LMS, NLMS and
+// SNR, best-fit signal gain and noise-band residual power, and the
+// signal-aware SI-SNR and gain in 1-40 Hz, for the inner signal, DNF, LMS, NLMS and
 // Laplace. Semi-synthetic EEG with real EMG (datasets/eeg_emg.hpp): SI-SNR
 // and gain in 1-40 Hz against the recording. Real recordings: the ECG
 // beat-locked SNR (ecg-emg), and noise-band power and DNF divergence events
@@ -262,7 +262,7 @@ int run_quality(QualityOptions& o) {
               o.config_file.empty() ? "default settings of `dnfkit clean`" : ("settings of " + o.config_file).c_str());
   std::printf("signal-aware figures (they see the signal: cancelling it counts against) are marked [signal-aware];\n"
               "noise-band power alone is marked [NOT signal-aware]\n");
-  // The crosstalk and nonlinear-path models of issue 10 (datasets/simulator.hpp).
+  // The signal-aware crosstalk and nonlinear-path models (datasets/simulator.hpp).
   constexpr double kCrosstalk = 0.15, kKnee = 3.0;
   char crosstalk[96], nonlinear[160];
   std::snprintf(crosstalk, sizeof crosstalk, "ring model with crosstalk %g (default ring: 0.1)", kCrosstalk);

@@ -1,4 +1,4 @@
-// `dnfkit quality --families`: the benchmark families of issue 23
+// `dnfkit quality --families`: the benchmark families
 // (datasets/families.hpp), each member scored signal-aware for the inner
 // channel, the DNF and the baselines, in a tuning and a report part; the
 // do-no-harm targets checked on both, and the monitor's confusion matrix.
@@ -43,8 +43,9 @@ constexpr std::size_t kDnf = 1, kLms = 2, kNlms = 3, kRegression = 4;
 constexpr std::size_t kLinear[] = {kLms, kNlms, kRegression};
 static_assert(kScored[kRegression].first == "regression");
 
-// Issue 34's classes: noisy is an input SI-SNR of at most 10 dB; the
-// whole-band rule allows 0.5 dB over the input in any octave.
+// The member classes of ../shared/docs/benchmarks.md: noisy is an input
+// SI-SNR of at most 10 dB; the whole-band rule allows 0.5 dB over the input
+// in any octave.
 constexpr double kNoisyDb = 10.0, kBandDb = 0.5;
 
 struct CaseResult {

@@ -1,7 +1,7 @@
 #pragma once
 // The quality benchmark's scores, shared by its tables (quality.cpp) and its
 // families (quality_families.cpp): the chain run over a case, and the
-// signal-aware scores of issue 10.
+// signal-aware scores (against the truth, in the EEG band).
 
 #include <cstddef>
 #include <span>
@@ -37,7 +37,7 @@ struct Outputs {
 Outputs run_chain(const pipeline::ChainConfig& config, const std::vector<double>& signal,
                   const std::vector<double>& reference);
 
-/// Issue 10's signal-aware score: output and truth (already through the
+/// The signal-aware score: output and truth (already through the
 /// pre-filter and delay) band-passed 1-40 Hz (2nd-order Butterworth, zero
 /// phase) over the whole recording, then from `from` on: SI-SNR in dB and
 /// the least-squares gain of the output on the truth (1 = all the signal

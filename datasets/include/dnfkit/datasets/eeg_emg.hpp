@@ -1,5 +1,5 @@
 #pragma once
-// Semi-synthetic EEG with real muscle noise (issue 10; the definition is in
+// Semi-synthetic EEG with real muscle noise (the definition is in
 // ../shared/docs/benchmarks.md): real two-channel EEG from the `ring-eeg`
 // recordings, with real EMG from the `ecg-emg` recordings' reference
 // channel added. The truth is the recorded inner channel, so a filter's

@@ -1,5 +1,5 @@
 #pragma once
-// Benchmark families (issue 23; the definitions are in the project's
+// Benchmark families (the definitions are in the project's
 // benchmark notes, "Benchmark families and the tuning/report split"): sets
 // of recordings with the truth known, each family varying one thing over
 // its range, each member split by recording and seed into a tuning part

@@ -14,7 +14,7 @@
 //   subtraction is not optimal) and the ring picks up `crosstalk` times the
 //   signal (default 0.1).
 //
-// Signal-aware variants (issue 10), both off by default so that the default
+// Signal-aware variants, both off by default so that the default
 // output stays bit-identical:
 // - crosstalk: `crosstalk` (ring) and `published_crosstalk` (published) are
 //   the fraction of the clean signal added to the ring/outer channel: outer =

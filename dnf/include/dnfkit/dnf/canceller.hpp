@@ -1,6 +1,6 @@
 #pragma once
 // The baseline cancellers of a cleaning chain, behind one interface, and
-// their registry (issue 24; model: GNU Radio's adaptive algorithm objects
+// their registry (model: GNU Radio's adaptive algorithm objects
 // handed to an equaliser, JUCE's prepare/process/reset).
 //
 // A chain (noise_canceller.hpp) pre-filters the signal and its K references,

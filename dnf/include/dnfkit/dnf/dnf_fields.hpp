@@ -1,5 +1,5 @@
 #pragma once
-// DnfConfig's fields in one table (issue 24). DnfConfig's comparison, the
+// DnfConfig's fields in one table. DnfConfig's comparison, the
 // DNF's text format (save and load, with the version that added each field)
 // and the cleaning chain's [dnf] rows (the TOML schema, the command line's
 // help, saved chains, Python's keyword arguments and settings dicts) all

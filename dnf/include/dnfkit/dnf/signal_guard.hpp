@@ -1,5 +1,5 @@
 #pragma once
-// The do-no-harm guard and monitor (issue 23): how much of the remover the
+// The do-no-harm guard and monitor: how much of the remover the
 // chain applies, decided at run time from the chain's own evidence, causally
 // and without the truth; and whether what it applies probably removes signal.
 //
