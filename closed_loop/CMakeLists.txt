@@ -1,5 +1,6 @@
-# dnfkit::closed_loop -- the closed-loop experiments: a trial of the line
-# follower (datasets' line world) steered by a learning controller (dnf's).
+# dnfkit::closed_loop -- the closed-loop learners (the thesis' rules on dnf's
+# network, the controller with its filter banks) and their experiments: a
+# trial of the line follower (datasets' line world).
 dnfkit_library(closed_loop
-  SOURCES src/robot_trial.cpp
+  SOURCES src/controller.cpp src/learning_rules.cpp src/robot_trial.cpp
   PUBLIC dnfkit::datasets dnfkit::dnf)

@@ -6,7 +6,7 @@ pkg_check_modules(SLEEF REQUIRED IMPORTED_TARGET sleef)
 # src/canceller_registry.cpp): a new one needs no edit here.
 file(GLOB DNFKIT_CANCELLER_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/src/cancellers/*.cpp)
 dnfkit_library(dnf
-  SOURCES src/activation.cpp src/backprop.cpp src/closed_loop_controller.cpp src/deep_neuronal_filter.cpp src/dnf_fields.cpp src/learning_rules.cpp src/network.cpp src/signal_guard.cpp src/canceller_registry.cpp ${DNFKIT_CANCELLER_SOURCES}
+  SOURCES src/activation.cpp src/backprop.cpp src/deep_neuronal_filter.cpp src/dnf_fields.cpp src/network.cpp src/signal_guard.cpp src/canceller_registry.cpp ${DNFKIT_CANCELLER_SOURCES}
           src/noise_canceller.cpp src/text_format.cpp src/kernels/dispatch.cpp src/kernels/kernels_baseline.cpp src/worker_pool.cpp
   PUBLIC dnfkit::dsp Eigen3::Eigen Threads::Threads
   PRIVATE PkgConfig::SLEEF)

@@ -25,16 +25,19 @@ dnfkit_test(dnfkit_dsp_tests
           dsp/test_fir.cpp dsp/test_lms.cpp dsp/test_stamp_clock.cpp dsp/test_stats.cpp dsp/test_trigger_onsets.cpp dsp/test_welch.cpp
           dsp/test_zero_phase.cpp
   LINK dnfkit::dsp)
-dnfkit_test(dnfkit_dnf_tests SOURCES dnf/test_network.cpp dnf/test_controller.cpp dnf/test_dnf.cpp dnf/test_learning_rules.cpp dnf/test_fcl_reference.cpp dnf/test_signal_preservation.cpp dnf/test_gaps.cpp dnf/test_running_state.cpp dnf/test_cancellers.cpp dnf/test_kernels.cpp LINK dnfkit::dnf dnfkit::datasets)
+dnfkit_test(dnfkit_dnf_tests SOURCES dnf/test_network.cpp dnf/test_dnf.cpp dnf/test_signal_preservation.cpp dnf/test_gaps.cpp dnf/test_running_state.cpp dnf/test_cancellers.cpp dnf/test_kernels.cpp LINK dnfkit::dnf dnfkit::datasets)
 # (Not under the sanitizers: they add a module constructor to every object.)
 if(CMAKE_SYSTEM_PROCESSOR MATCHES "^(x86_64|AMD64|amd64)$" AND CMAKE_NM AND CMAKE_OBJDUMP AND NOT DNFKIT_SANITIZE)
   add_test(NAME dnf_kernel_objects_run_nothing_before_dispatch
            COMMAND ${CMAKE_COMMAND} -DNM=${CMAKE_NM} -DOBJDUMP=${CMAKE_OBJDUMP} -Dchecked=0
                    "-DOBJECTS=$<TARGET_OBJECTS:dnfkit_dnf>" -P ${CMAKE_CURRENT_SOURCE_DIR}/dnf/kernel_objects.cmake)
 endif()
-dnfkit_test(dnfkit_no_allocation_tests SOURCES dnf/test_no_allocation.cpp LINK dnfkit::dnf)
+dnfkit_test(dnfkit_no_allocation_tests SOURCES dnf/test_no_allocation.cpp LINK dnfkit::dnf dnfkit::closed_loop)
 dnfkit_test(dnfkit_datasets_tests SOURCES datasets/test_datasets.cpp datasets/test_line_world.cpp
   LINK dnfkit::datasets dnfkit::closed_loop)
+dnfkit_test(dnfkit_closed_loop_tests SOURCES closed_loop/test_controller.cpp closed_loop/test_learning_rules.cpp
+          closed_loop/test_fcl_reference.cpp
+  LINK dnfkit::closed_loop dnfkit::datasets)
 dnfkit_test(dnfkit_io_tests SOURCES io/test_atomic_file.cpp io/test_attys.cpp io/test_attys_link.cpp io/test_live_recorder.cpp io/test_table.cpp
   LINK dnfkit::io)
 # Lab Streaming Layer: the parsers and the XML, then dnfkit's outlet and

@@ -36,7 +36,7 @@ int run_robot(const RobotOptions& options) {
   std::vector<double> xs, ys, steps, errors;
   bool header = false;
   const bool want_log = !options.log.empty() || !options.plot.empty();
-  const auto result = datasets::run_trial(config, !want_log ? datasets::TrialLog{} : [&](const datasets::TrialStep& s) {
+  const auto result = closed_loop::run_trial(config, !want_log ? closed_loop::TrialLog{} : [&](const closed_loop::TrialStep& s) {
     if (!header) {
       csv << "step,error,action,reflex_action,predictive_action";
       for (std::size_t l = 0; l < s.distances.size(); ++l) csv << ",distance_layer" << l + 1;
@@ -123,17 +123,17 @@ std::vector<std::size_t> parse_layers(const std::string& text) {
   return layers;
 }
 
-datasets::TrialConfig trial_config(const RobotTrialOptions& o) {
-  datasets::TrialConfig c;
+closed_loop::TrialConfig trial_config(const RobotTrialOptions& o) {
+  closed_loop::TrialConfig c;
   c.world.track = datasets::parse_track(o.track);
   c.world.motor_noise = o.noise;
   c.world.seed = o.seed;
-  c.controller.learner = dnf::parse_learner(o.learner);
+  c.controller.learner = closed_loop::parse_learner(o.learner);
   c.controller.hidden = parse_layers(o.layers);
   c.controller.outputs = o.outputs;
-  c.controller.rule.eta = o.eta.value_or(datasets::default_learning_rate(c.controller.learner));
+  c.controller.rule.eta = o.eta.value_or(closed_loop::default_learning_rate(c.controller.learner));
   c.controller.rule.sar_sign_at_update = o.published;
-  if (o.published) c.controller.rule.fcl_normalisation = dnf::ForwardNormalisation::previous_layer;
+  if (o.published) c.controller.rule.fcl_normalisation = closed_loop::ForwardNormalisation::previous_layer;
   c.published_pam_cue = o.published;
   c.controller.seed = o.seed;
   c.steps = o.steps;
@@ -143,12 +143,12 @@ datasets::TrialConfig trial_config(const RobotTrialOptions& o) {
 
 std::string default_rates_text() {
   std::string text;
-  for (const auto learner : {dnf::Learner::cldl, dnf::Learner::sar, dnf::Learner::pam, dnf::Learner::fcl,
-                             dnf::Learner::echo, dnf::Learner::ico}) {
+  for (const auto learner : {closed_loop::Learner::cldl, closed_loop::Learner::sar, closed_loop::Learner::pam, closed_loop::Learner::fcl,
+                             closed_loop::Learner::echo, closed_loop::Learner::ico}) {
     // The defaults are powers of e, as the thesis quotes its rates.
     char exponent[16];
-    std::snprintf(exponent, sizeof exponent, "%g", std::log(datasets::default_learning_rate(learner)));
-    text += (text.empty() ? "" : ", ") + dnf::to_string(learner) + " e^" + exponent;
+    std::snprintf(exponent, sizeof exponent, "%g", std::log(closed_loop::default_learning_rate(learner)));
+    text += (text.empty() ? "" : ", ") + closed_loop::to_string(learner) + " e^" + exponent;
   }
   return text;
 }

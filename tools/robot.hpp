@@ -12,7 +12,7 @@ namespace dnfkit::tools {
 
 struct RobotTrialOptions {
   std::string learner = "cldl", track = "c-loop", layers = "11,11";
-  /// Unset: the learner's own default (datasets::default_learning_rate).
+  /// Unset: the learner's own default (closed_loop::default_learning_rate).
   std::optional<double> eta;
   double noise = 0.0, gain = 10.0;
   std::uint64_t seed = 1;
@@ -22,7 +22,7 @@ struct RobotTrialOptions {
 
 /// "11,11" -> {11, 11}; "none" or "" -> no hidden layer.
 std::vector<std::size_t> parse_layers(const std::string& text);
-datasets::TrialConfig trial_config(const RobotTrialOptions& options);
+closed_loop::TrialConfig trial_config(const RobotTrialOptions& options);
 /// "cldl e^-1, sar e^-2, ...": the default rates, for help texts.
 std::string default_rates_text();
 

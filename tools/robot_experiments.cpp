@@ -28,11 +28,11 @@ struct ExperimentOptions {
   std::string which = "all";
 };
 
-std::vector<datasets::TrialResult> run_all(const std::vector<datasets::TrialConfig>& trials, unsigned jobs) {
-  std::vector<datasets::TrialResult> results(trials.size());
+std::vector<closed_loop::TrialResult> run_all(const std::vector<closed_loop::TrialConfig>& trials, unsigned jobs) {
+  std::vector<closed_loop::TrialResult> results(trials.size());
   std::atomic<std::size_t> next{0};
   const auto worker = [&] {
-    for (std::size_t i; (i = next++) < trials.size();) results[i] = datasets::run_trial(trials[i]);
+    for (std::size_t i; (i = next++) < trials.size();) results[i] = closed_loop::run_trial(trials[i]);
   };
   std::vector<std::thread> pool;
   const unsigned n = jobs ? jobs : std::max(1u, std::thread::hardware_concurrency());
@@ -43,7 +43,7 @@ std::vector<datasets::TrialResult> run_all(const std::vector<datasets::TrialConf
 
 // "median [q1, q3]" of the steps to success; a trial that never succeeds
 // counts as later than any that does ("never" where the quantile is one).
-std::string steps_summary(const std::vector<datasets::TrialResult>& r) {
+std::string steps_summary(const std::vector<closed_loop::TrialResult>& r) {
   std::vector<double> s;
   for (const auto& t : r) s.push_back(t.success_step && !t.lost ? static_cast<double>(*t.success_step) : 1e12);
   // A quantile between a success and a "never" is "never" too.
@@ -53,7 +53,7 @@ std::string steps_summary(const std::vector<datasets::TrialResult>& r) {
 
 // A lost trial ended early: its integral is not comparable, and counts as
 // worse than any other.
-std::string integral_summary(const std::vector<datasets::TrialResult>& r, bool final_only) {
+std::string integral_summary(const std::vector<closed_loop::TrialResult>& r, bool final_only) {
   std::vector<double> s;
   for (const auto& t : r) s.push_back(t.lost ? 1e300 : final_only ? t.final_error_integral : t.error_integral);
   const auto show = [](double v) {
@@ -65,11 +65,11 @@ std::string integral_summary(const std::vector<datasets::TrialResult>& r, bool f
   return show(dsp::quantile(s, 0.5)) + " [" + show(dsp::quantile(s, 0.25)) + ", " + show(dsp::quantile(s, 0.75)) + "]";
 }
 
-std::size_t successes(const std::vector<datasets::TrialResult>& r) {
+std::size_t successes(const std::vector<closed_loop::TrialResult>& r) {
   return static_cast<std::size_t>(std::count_if(r.begin(), r.end(), [](const auto& t) { return t.success_step && !t.lost; }));
 }
 
-std::size_t lost(const std::vector<datasets::TrialResult>& r) {
+std::size_t lost(const std::vector<closed_loop::TrialResult>& r) {
   return static_cast<std::size_t>(std::count_if(r.begin(), r.end(), [](const auto& t) { return t.lost; }));
 }
 
@@ -79,7 +79,7 @@ struct Cell {
 };
 
 void table(const char* title, const std::vector<Cell>& cells, const ExperimentOptions& o) {
-  std::vector<datasets::TrialConfig> trials;
+  std::vector<closed_loop::TrialConfig> trials;
   for (const auto& c : cells) {
     for (unsigned s = 1; s <= o.seeds; ++s) {
       auto opt = c.options;
@@ -93,7 +93,7 @@ void table(const char* title, const std::vector<Cell>& cells, const ExperimentOp
   std::printf("\n%s\n  %-30s %7s %5s  %-26s %-26s %s\n", title, "", "success", "lost", "steps to success [IQR]",
               "sum|E| whole trial [IQR]", "sum|E| last 1000 steps [IQR]");
   for (std::size_t c = 0; c < cells.size(); ++c) {
-    const std::vector<datasets::TrialResult> r(results.begin() + static_cast<std::ptrdiff_t>(c * o.seeds),
+    const std::vector<closed_loop::TrialResult> r(results.begin() + static_cast<std::ptrdiff_t>(c * o.seeds),
                                                results.begin() + static_cast<std::ptrdiff_t>((c + 1) * o.seeds));
     std::printf("  %-30s %4zu/%-2u %5zu  %-26s %-26s %s\n", cells[c].label.c_str(), successes(r), o.seeds, lost(r),
                 steps_summary(r).c_str(), integral_summary(r, false).c_str(), integral_summary(r, true).c_str());
@@ -108,18 +108,18 @@ const char* const kLearners[] = {"cldl", "sar", "pam", "fcl", "echo", "ico"};
 // One trial and its error integral up to the step at which the success
 // condition was first met (the whole trial's when it never was).
 struct TimedResult {
-  datasets::TrialResult result;
+  closed_loop::TrialResult result;
   double error_to_success = 0;
 };
 
-std::vector<TimedResult> run_all_timed(const std::vector<datasets::TrialConfig>& trials, unsigned jobs) {
+std::vector<TimedResult> run_all_timed(const std::vector<closed_loop::TrialConfig>& trials, unsigned jobs) {
   std::vector<TimedResult> results(trials.size());
   std::atomic<std::size_t> next{0};
   const auto worker = [&] {
     for (std::size_t i; (i = next++) < trials.size();) {
-      dnf::SuccessDetector success;  // the run's own, fed the same errors
+      closed_loop::SuccessDetector success;  // the run's own, fed the same errors
       double sum = 0.0;
-      results[i].result = datasets::run_trial(trials[i], [&](const datasets::TrialStep& s) {
+      results[i].result = closed_loop::run_trial(trials[i], [&](const closed_loop::TrialStep& s) {
         if (!success.success_step()) sum += std::abs(s.error);
         (void)success.update(s.error);
       });
@@ -166,7 +166,7 @@ void thesis_comparison(const ExperimentOptions& o) {
       }
     }
   }
-  std::vector<datasets::TrialConfig> trials;
+  std::vector<closed_loop::TrialConfig> trials;
   for (const auto& r : rows) {
     for (unsigned s = 1; s <= o.seeds; ++s) {
       auto opt = r.options;
@@ -211,7 +211,7 @@ int run_experiments(const ExperimentOptions& o) {
   if (all || o.which == "learners") {
     std::vector<Cell> cells{{"reflex only", {.learner = "none"}}};
     for (const char* l : kLearners) {
-      const double eta = datasets::default_learning_rate(dnf::parse_learner(l));
+      const double eta = closed_loop::default_learning_rate(closed_loop::parse_learner(l));
       char label[64];
       std::snprintf(label, sizeof label, "%s, default eta e^%g", l, std::log(eta));
       cells.push_back({label, {.learner = l}});

@@ -2,7 +2,7 @@
 
 #include <cmath>
 
-namespace dnfkit::datasets {
+namespace dnfkit::closed_loop {
 
 double line_follower_modulation(const LineWorld& world, double error, double previous_error, bool published_cue) {
   const double largest = world.config().reflex_gain * (1.0 / (1.0 + std::exp(-1.0)) - 0.5);
@@ -12,7 +12,7 @@ double line_follower_modulation(const LineWorld& world, double error, double pre
     const auto a = world.darkest_sensor(0), b = world.darkest_sensor(1);
     cue = a && b ? std::abs(static_cast<double>(*a) - static_cast<double>(*b)) + 1.0 : 0.0;
   }
-  return dnf::pam_modulation(e, de, cue);
+  return pam_modulation(e, de, cue);
 }
 
 // Measured (docs/design/closed-loop.md, "Default learning rates"): on a grid of rates
@@ -20,31 +20,31 @@ double line_follower_modulation(const LineWorld& world, double error, double pre
 // each rate is half a step of e below the lowest at which any trial failed
 // (never succeeded, got lost, or diverged after an early success). ICO has
 // no such margin anywhere; its rate is the best found.
-double default_learning_rate(dnf::Learner learner) {
+double default_learning_rate(Learner learner) {
   switch (learner) {
-    case dnf::Learner::none: return 0.0;
-    case dnf::Learner::cldl: return std::exp(-1.0);
-    case dnf::Learner::sar: return std::exp(-2.0);
-    case dnf::Learner::pam: return std::exp(-6.5);
-    case dnf::Learner::fcl: return std::exp(-5.5);
-    case dnf::Learner::echo: return std::exp(-3.5);
-    case dnf::Learner::ico: return std::exp(-5.0);
+    case Learner::none: return 0.0;
+    case Learner::cldl: return std::exp(-1.0);
+    case Learner::sar: return std::exp(-2.0);
+    case Learner::pam: return std::exp(-6.5);
+    case Learner::fcl: return std::exp(-5.5);
+    case Learner::echo: return std::exp(-3.5);
+    case Learner::ico: return std::exp(-5.0);
   }
   return 0.0;
 }
 
-dnf::ControllerConfig controller_for(const LineWorld& world, dnf::ControllerConfig controller) {
+ControllerConfig controller_for(const LineWorld& world, ControllerConfig controller) {
   controller.predictors = world.predictor_count();
   return controller;
 }
 
 TrialResult run_trial(const TrialConfig& config, const TrialLog& log) {
   LineWorld world(config.world);
-  const bool learning = config.controller.learner != dnf::Learner::none;
-  std::optional<dnf::ClosedLoopController> controller;
+  const bool learning = config.controller.learner != Learner::none;
+  std::optional<ClosedLoopController> controller;
   if (learning) controller.emplace(controller_for(world, config.controller));
   std::vector<double> predictors(world.predictor_count());
-  dnf::SuccessDetector success;
+  SuccessDetector success;
   TrialResult r;
   double previous_error = 0.0;
   TrialStep row;
@@ -53,7 +53,7 @@ TrialResult run_trial(const TrialConfig& config, const TrialLog& log) {
     double predictive = 0.0;
     if (controller) {
       world.predictors(predictors);
-      const double modulation = config.controller.learner == dnf::Learner::pam
+      const double modulation = config.controller.learner == Learner::pam
                                     ? line_follower_modulation(world, e, previous_error, config.published_pam_cue)
                                     : 1.0;
       predictive = config.predictive_gain * controller->step(predictors, e, modulation);
@@ -87,4 +87,4 @@ TrialResult run_trial(const TrialConfig& config, const TrialLog& log) {
   return r;
 }
 
-}  // namespace dnfkit::datasets
+}  // namespace dnfkit::closed_loop

@@ -13,7 +13,7 @@ add_executable(dnfkit_bench_dnf bench_dnf.cpp)
 target_link_libraries(dnfkit_bench_dnf PRIVATE dnfkit::dnf benchmark::benchmark dnfkit_build_flags)
 
 add_executable(dnfkit_bench_learners bench_learners.cpp)
-target_link_libraries(dnfkit_bench_learners PRIVATE dnfkit::dnf benchmark::benchmark dnfkit_build_flags)
+target_link_libraries(dnfkit_bench_learners PRIVATE dnfkit::closed_loop benchmark::benchmark dnfkit_build_flags)
 
 add_executable(dnfkit_bench_pipeline bench_pipeline.cpp)
 target_link_libraries(dnfkit_bench_pipeline PRIVATE dnfkit::pipeline dnfkit::datasets benchmark::benchmark

@@ -9,18 +9,18 @@
 #include <cmath>
 #include <vector>
 
-#include "dnfkit/dnf/closed_loop_controller.hpp"
+#include "dnfkit/closed_loop/controller.hpp"
 
 using namespace dnfkit;
 
 namespace {
 
 void BM_ControllerStep(benchmark::State& state) {
-  const auto learner = static_cast<dnf::Learner>(state.range(0));
+  const auto learner = static_cast<closed_loop::Learner>(state.range(0));
   const auto predictors = static_cast<std::size_t>(state.range(1));
-  dnf::ControllerConfig c{.predictors = predictors, .hidden = std::vector<std::size_t>(11, 11), .outputs = 3,
+  closed_loop::ControllerConfig c{.predictors = predictors, .hidden = std::vector<std::size_t>(11, 11), .outputs = 3,
                           .learner = learner, .rule = {.eta = std::exp(-5.0)}};
-  dnf::ClosedLoopController controller(c);
+  closed_loop::ClosedLoopController controller(c);
   std::vector<double> p(predictors);
   std::size_t k = 0;
   for (auto _ : state) {
@@ -29,7 +29,7 @@ void BM_ControllerStep(benchmark::State& state) {
     ++k;
   }
   state.SetItemsProcessed(state.iterations());
-  state.SetLabel(dnf::to_string(learner) + ", " + std::to_string(c.inputs()) + " inputs");
+  state.SetLabel(closed_loop::to_string(learner) + ", " + std::to_string(c.inputs()) + " inputs");
   state.counters["controllers_at_33Hz"] =
       benchmark::Counter(1.0 / 33.0, benchmark::Counter::kIsIterationInvariantRate);
 }
@@ -37,10 +37,10 @@ void BM_ControllerStep(benchmark::State& state) {
 }  // namespace
 
 BENCHMARK(BM_ControllerStep)
-    ->ArgsProduct({{static_cast<long>(dnf::Learner::none), static_cast<long>(dnf::Learner::cldl),
-                    static_cast<long>(dnf::Learner::sar), static_cast<long>(dnf::Learner::pam),
-                    static_cast<long>(dnf::Learner::fcl), static_cast<long>(dnf::Learner::echo),
-                    static_cast<long>(dnf::Learner::ico)},
+    ->ArgsProduct({{static_cast<long>(closed_loop::Learner::none), static_cast<long>(closed_loop::Learner::cldl),
+                    static_cast<long>(closed_loop::Learner::sar), static_cast<long>(closed_loop::Learner::pam),
+                    static_cast<long>(closed_loop::Learner::fcl), static_cast<long>(closed_loop::Learner::echo),
+                    static_cast<long>(closed_loop::Learner::ico)},
                    {48, 144}});
 
 BENCHMARK_MAIN();

@@ -7,6 +7,7 @@
 
 using namespace dnfkit;
 using namespace dnfkit::datasets;
+using namespace dnfkit::closed_loop;
 
 TEST(LineWorld, SensorsReadHalfOnBlackAndSigmoidOneOnWhite) {
   LineWorld w({});
@@ -49,7 +50,7 @@ TEST(LineWorld, ReflexAloneFollowsAFullLap) {
 TEST(LineWorld, DeterministicForASeed) {
   TrialConfig c;
   c.world.motor_noise = 0.05;
-  c.controller.learner = dnf::Learner::cldl;
+  c.controller.learner = closed_loop::Learner::cldl;
   c.controller.rule.eta = 0.05;
   c.steps = 600;
   const auto run = [&](std::uint64_t seed) {
@@ -69,13 +70,13 @@ TEST(LineWorld, DeterministicForASeed) {
 // in the README).
 TEST(LineWorld, EveryLearnerSucceedsInTheDefaultWorld) {
   struct Case {
-    dnf::Learner learner;
+    closed_loop::Learner learner;
     double eta;
     std::size_t within;
   };
-  const Case cases[] = {{dnf::Learner::cldl, std::exp(-1.0), 400}, {dnf::Learner::sar, std::exp(-5.0), 1000},
-                        {dnf::Learner::pam, std::exp(-5.0), 400},  {dnf::Learner::fcl, std::exp(-5.5), 900},
-                        {dnf::Learner::echo, std::exp(-5.0), 1000}, {dnf::Learner::ico, std::exp(-5.0), 3000}};
+  const Case cases[] = {{closed_loop::Learner::cldl, std::exp(-1.0), 400}, {closed_loop::Learner::sar, std::exp(-5.0), 1000},
+                        {closed_loop::Learner::pam, std::exp(-5.0), 400},  {closed_loop::Learner::fcl, std::exp(-5.5), 900},
+                        {closed_loop::Learner::echo, std::exp(-5.0), 1000}, {closed_loop::Learner::ico, std::exp(-5.0), 3000}};
   for (const auto& k : cases) {
     for (const std::uint64_t seed : {1u, 2u, 3u}) {
       TrialConfig c;
@@ -85,13 +86,13 @@ TEST(LineWorld, EveryLearnerSucceedsInTheDefaultWorld) {
       c.steps = k.within;
       c.stop_at_success = true;
       const auto r = run_trial(c);
-      EXPECT_TRUE(r.success_step.has_value()) << dnf::to_string(k.learner) << " seed " << seed;
+      EXPECT_TRUE(r.success_step.has_value()) << closed_loop::to_string(k.learner) << " seed " << seed;
       EXPECT_FALSE(r.lost);
     }
   }
   // The reflex alone never meets it: the error returns on every bend.
   TrialConfig reflex;
-  reflex.controller.learner = dnf::Learner::none;
+  reflex.controller.learner = closed_loop::Learner::none;
   reflex.steps = 3000;
   const auto r = run_trial(reflex);
   EXPECT_FALSE(r.success_step.has_value());

@@ -42,10 +42,11 @@ TEST(NoAllocation, CleaningChainPerSample) {
   EXPECT_GT(chain.dnf().weight_distance(0), 0.0);
 }
 
-#include "dnfkit/dnf/learning_rules.hpp"
+#include "dnfkit/closed_loop/learning_rules.hpp"
 
 TEST(NoAllocation, ClosedLoopRulesPerStep) {
   using namespace dnfkit::dnf;
+  using namespace dnfkit::closed_loop;
   NetworkConfig nc{.inputs = 24, .layers = {{11, Activation::shifted_logistic}, {11, Activation::shifted_logistic},
                                             {3, Activation::shifted_logistic}}};
   for (const auto rule : {LearningRule::cldl, LearningRule::sar, LearningRule::pam, LearningRule::fcl, LearningRule::echo}) {

@@ -14,7 +14,7 @@
 #include <string>
 #include <vector>
 
-#include "dnfkit/dnf/closed_loop_controller.hpp"
+#include "dnfkit/closed_loop/controller.hpp"
 #include "dnfkit/dnf/deep_neuronal_filter.hpp"
 #include "dnfkit/io/attys_protocol.hpp"
 #include "dnfkit/io/lsl_protocol.hpp"
@@ -227,12 +227,12 @@ void weight_files() {
   }
   write("dnf_load", "format_v1.txt", v1);
 
-  for (const auto learner : {dnf::Learner::cldl, dnf::Learner::ico, dnf::Learner::fcl}) {
-    dnf::ControllerConfig c{.predictors = 2, .filter_bank = {.filters = 2}, .hidden = {2}, .outputs = 2, .learner = learner};
-    dnf::ClosedLoopController controller(c);
+  for (const auto learner : {closed_loop::Learner::cldl, closed_loop::Learner::ico, closed_loop::Learner::fcl}) {
+    closed_loop::ControllerConfig c{.predictors = 2, .filter_bank = {.filters = 2}, .hidden = {2}, .outputs = 2, .learner = learner};
+    closed_loop::ClosedLoopController controller(c);
     const std::vector<double> predictors{0.1, -0.2};
     for (int i = 0; i < 20; ++i) (void)controller.step(predictors, std::sin(0.2 * i));
-    write("controller_load", dnf::to_string(learner) + ".txt", saved(controller));
+    write("controller_load", closed_loop::to_string(learner) + ".txt", saved(controller));
   }
 }
 

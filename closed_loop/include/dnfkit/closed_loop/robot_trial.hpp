@@ -5,8 +5,7 @@
 //   wheel speeds = base +- (E + k * predictive action).
 //
 // An experiment runner, so not in datasets/ (which simulates and loads
-// data and uses no dnf). The names keep their namespace, datasets, until
-// their users (tools/robot*.cpp, the learners' tests) are next edited.
+// data and uses no dnf).
 
 #include <cstddef>
 #include <functional>
@@ -14,14 +13,18 @@
 #include <vector>
 
 #include "dnfkit/datasets/line_world.hpp"
-#include "dnfkit/dnf/closed_loop_controller.hpp"
+#include "dnfkit/closed_loop/controller.hpp"
 
-namespace dnfkit::datasets {
+namespace dnfkit::closed_loop {
+
+using datasets::LineWorld;
+using datasets::LineWorldConfig;
+using datasets::Pose;
 
 struct TrialConfig {
   LineWorldConfig world;
   /// predictors is taken from the world; learner none = reflex only.
-  dnf::ControllerConfig controller;
+  ControllerConfig controller;
   std::size_t steps = 5000;
   double predictive_gain = 10.0;  ///< k
   double lost_distance = 20.0;    ///< cm from the path: the trial ends, lost
@@ -66,9 +69,9 @@ TrialResult run_trial(const TrialConfig& config, const TrialLog& log = {});
 /// rules differ by orders of magnitude (SaR, PaM and Echo change the weights
 /// far more per unit error than CLDL), so one rate cannot serve them all.
 /// none: 0 (nothing learns).
-double default_learning_rate(dnf::Learner learner);
+double default_learning_rate(Learner learner);
 
 /// The controller configuration for a world: predictors from the world.
-dnf::ControllerConfig controller_for(const LineWorld& world, dnf::ControllerConfig controller);
+ControllerConfig controller_for(const LineWorld& world, ControllerConfig controller);
 
-}  // namespace dnfkit::datasets
+}  // namespace dnfkit::closed_loop

@@ -2,7 +2,7 @@
 // Fully connected feed-forward network. It holds weights and the per-sample
 // state every learning rule needs (inputs, weighted sums, outputs, deltas);
 // the rules themselves, and whatever else they compute, live apart
-// (backprop.hpp, learning_rules.hpp), so that every rule works on the same
+// (backprop.hpp, and closed_loop/learning_rules.hpp), so that every rule works on the same
 // layers.
 
 #include <Eigen/Core>

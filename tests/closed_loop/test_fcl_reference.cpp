@@ -12,7 +12,7 @@
 #include <string>
 #include <vector>
 
-#include "dnfkit/dnf/learning_rules.hpp"
+#include "dnfkit/closed_loop/learning_rules.hpp"
 #include "dnfkit/dsp/filter_bank.hpp"
 #include "support/reference.hpp"
 
@@ -61,16 +61,16 @@ TEST(FclReference, EveryStepMatchesTheAuthorsImplementation) {
   ASSERT_EQ(ref["forms"].size(), 2u);
   std::size_t steps_checked = 0;
   for (const auto& form : ref["forms"]) {
-    const auto normalisation = dnf::parse_forward_normalisation(form["normalisation"].get<std::string>());
+    const auto normalisation = closed_loop::parse_forward_normalisation(form["normalisation"].get<std::string>());
     for (const auto& c : form["cases"]) {
       auto net = reference_net(c);
-      const dnf::RuleConfig rule{
-          .rule = dnf::LearningRule::fcl, .eta = c["eta"].get<double>(), .fcl_normalisation = normalisation};
+      const closed_loop::RuleConfig rule{
+          .rule = closed_loop::LearningRule::fcl, .eta = c["eta"].get<double>(), .fcl_normalisation = normalisation};
       std::size_t t = 0;
       for (const auto& step : c["steps"]) {
         const auto input = step["input"].get<std::vector<double>>();
         (void)net.forward(input);
-        (void)dnf::learn(net, rule, step["error"].get<double>());
+        (void)closed_loop::learn(net, rule, step["error"].get<double>());
         for (std::size_t l = 0; l < net.size(); ++l) {
           const auto& layer = net.layer(l);
           const auto& expected = step["layers"][l];

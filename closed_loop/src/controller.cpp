@@ -1,4 +1,4 @@
-#include "dnfkit/dnf/closed_loop_controller.hpp"
+#include "dnfkit/closed_loop/controller.hpp"
 
 #include <array>
 #include <cmath>
@@ -9,7 +9,9 @@
 #include "dnfkit/dnf/text_format.hpp"
 #include "dnfkit/dsp/enum_names.hpp"
 
-namespace dnfkit::dnf {
+namespace dnfkit::closed_loop {
+
+using namespace dnf;  // the network and its building blocks
 namespace {
 
 constexpr std::string_view kMagic = "dnfkit-controller";
@@ -341,4 +343,4 @@ bool SuccessDetector::update(double error) {
   return success_.has_value();
 }
 
-}  // namespace dnfkit::dnf
+}  // namespace dnfkit::closed_loop

@@ -8,7 +8,7 @@
 //   PaM   CLDL's sign (priming) times a global modulating factor
 //   FCL   E injected at the first layer's neurons, travelling forward
 //         through the weights, normalised (checked step by step against
-//         the authors' implementation: tests/dnf/test_fcl_reference.cpp)
+//         the authors' implementation: tests/closed_loop/test_fcl_reference.cpp)
 //   Echo  alternating CLDL and FCL passes until the terminating layer's
 //         summed absolute weight change falls below epsilon
 // A net with several output neurons gets the same E at each of them.
@@ -18,7 +18,12 @@
 
 #include "dnfkit/dnf/backprop.hpp"
 
-namespace dnfkit::dnf {
+namespace dnfkit::closed_loop {
+
+// The shared network and its building blocks, from dnf/.
+using dnf::BasicNetwork;
+using dnf::Network;
+using dnf::VectorT;
 
 enum class LearningRule { cldl, sar, pam, fcl, echo };
 LearningRule parse_learning_rule(const std::string& name);
@@ -63,4 +68,4 @@ std::size_t learn(BasicNetwork<T>& net, const RuleConfig& config, double error, 
 /// L_C the environment cue (line following: |atan(h / d)|).
 double pam_modulation(double error, double error_derivative, double cue);
 
-}  // namespace dnfkit::dnf
+}  // namespace dnfkit::closed_loop

@@ -22,12 +22,20 @@
 #include <string>
 #include <vector>
 
-#include "dnfkit/dnf/learning_rules.hpp"
+#include "dnfkit/closed_loop/learning_rules.hpp"
 #include "dnfkit/dnf/network.hpp"
 #include "dnfkit/dsp/biquad.hpp"
 #include "dnfkit/dsp/filter_bank.hpp"
 
 namespace dnfkit::dnf {
+class TextReader;
+class TextWriter;
+}  // namespace dnfkit::dnf
+
+namespace dnfkit::closed_loop {
+
+using dnf::Activation;
+using dnf::NetworkConfig;
 
 enum class Learner { none, cldl, sar, pam, fcl, echo, ico };
 Learner parse_learner(const std::string& name);
@@ -49,8 +57,8 @@ struct ControllerConfig {
   [[nodiscard]] std::size_t inputs() const noexcept { return predictors * filter_bank.filters; }
 };
 
-class TextReader;
-class TextWriter;
+using dnf::TextReader;
+using dnf::TextWriter;
 
 /// What learns behind the filter banks: from the filtered predictors to the
 /// predictive action, learning from E. The controller calls it through
@@ -169,4 +177,4 @@ class SuccessDetector {
   std::optional<std::size_t> success_;
 };
 
-}  // namespace dnfkit::dnf
+}  // namespace dnfkit::closed_loop

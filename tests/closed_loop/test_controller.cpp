@@ -6,7 +6,7 @@
 #include <string>
 #include <vector>
 
-#include "dnfkit/dnf/closed_loop_controller.hpp"
+#include "dnfkit/closed_loop/controller.hpp"
 #include "dnfkit/dsp/filter_bank.hpp"
 
 using namespace dnfkit;
@@ -59,13 +59,13 @@ TEST(FilterBank, DelaysAndMemoryResumeExactly) {
 }
 
 TEST(SuccessDetector, ErrorBelowOnePercentOfItsMaximumForAHundredSteps) {
-  dnf::SuccessDetector d;
+  closed_loop::SuccessDetector d;
   for (int i = 1; i <= 150; ++i) EXPECT_FALSE(d.update(i % 7 == 0 ? 10.0 : 1.0));
   for (int i = 151; i <= 249; ++i) EXPECT_FALSE(d.update(0.05)) << i;
   EXPECT_TRUE(d.update(-0.05));
   EXPECT_EQ(d.success_step(), 250u);
   // The first 100 steps do not count, and a single large error restarts the count.
-  dnf::SuccessDetector early;
+  closed_loop::SuccessDetector early;
   early.update(5.0);
   for (int i = 2; i <= 150; ++i) early.update(0.0);
   early.update(5.0);
@@ -75,7 +75,7 @@ TEST(SuccessDetector, ErrorBelowOnePercentOfItsMaximumForAHundredSteps) {
 
 namespace {
 
-dnf::ControllerConfig small(dnf::Learner learner) {
+closed_loop::ControllerConfig small(closed_loop::Learner learner) {
   return {.predictors = 6, .hidden = {5, 4}, .outputs = 2, .learner = learner, .rule = {.eta = 0.05}, .seed = 3};
 }
 
@@ -90,21 +90,21 @@ double error_at(int step) { return std::sin(0.05 * step + 1.3) * (step % 50 < 10
 }  // namespace
 
 TEST(ClosedLoopController, SaveAndLoadResumeIdentically) {
-  for (const auto learner : {dnf::Learner::none, dnf::Learner::cldl, dnf::Learner::sar, dnf::Learner::pam,
-                             dnf::Learner::fcl, dnf::Learner::echo, dnf::Learner::ico}) {
-    SCOPED_TRACE(dnf::to_string(learner));
-    dnf::ClosedLoopController a(small(learner));
+  for (const auto learner : {closed_loop::Learner::none, closed_loop::Learner::cldl, closed_loop::Learner::sar, closed_loop::Learner::pam,
+                             closed_loop::Learner::fcl, closed_loop::Learner::echo, closed_loop::Learner::ico}) {
+    SCOPED_TRACE(closed_loop::to_string(learner));
+    closed_loop::ClosedLoopController a(small(learner));
     for (int k = 0; k < 300; ++k) (void)a.step(predictors_at(k), error_at(k), 1.5);
     std::stringstream file;
     a.save(file);
-    auto b = dnf::ClosedLoopController::load(file);
+    auto b = closed_loop::ClosedLoopController::load(file);
     EXPECT_EQ(b.steps(), a.steps());
     for (int k = 300; k < 500; ++k) {
       const double x = a.step(predictors_at(k), error_at(k), 1.5), y = b.step(predictors_at(k), error_at(k), 1.5);
       ASSERT_EQ(x, y) << "step " << k;
     }
     EXPECT_EQ(a.weight_distances(), b.weight_distances());
-    if (learner == dnf::Learner::none) {
+    if (learner == closed_loop::Learner::none) {
       for (const double d : a.weight_distances()) EXPECT_EQ(d, 0.0);
     } else {
       EXPECT_GT(a.weight_distances().front(), 0.0);
@@ -121,13 +121,13 @@ TEST(ClosedLoopController, SaveAndLoadResumeIdentically) {
 TEST(ClosedLoopController, FclLearnsAnActionWithTheErrorsSign) {
   for (const std::uint64_t seed : {1u, 2u, 3u, 4u, 5u, 6u, 7u, 8u}) {
     SCOPED_TRACE("seed " + std::to_string(seed));
-    auto config = small(dnf::Learner::fcl);
+    auto config = small(closed_loop::Learner::fcl);
     config.seed = seed;
     config.rule.eta = 0.01;
-    dnf::ClosedLoopController fcl(config);
+    closed_loop::ClosedLoopController fcl(config);
     auto other = config;
-    other.learner = dnf::Learner::cldl;
-    const dnf::ClosedLoopController cldl(other);
+    other.learner = closed_loop::Learner::cldl;
+    const closed_loop::ClosedLoopController cldl(other);
     for (std::size_t l = 0; l < fcl.network()->size(); ++l) {
       const auto& w = fcl.network()->layer(l);
       EXPECT_EQ(w.weights, cldl.network()->layer(l).weights.cwiseAbs()) << "layer " << l;
@@ -151,7 +151,7 @@ TEST(ClosedLoopController, FclLearnsAnActionWithTheErrorsSign) {
 }
 
 TEST(ClosedLoopController, NonFiniteErrorDoesNotLearnOrPoison) {
-  dnf::ClosedLoopController c(small(dnf::Learner::cldl));
+  closed_loop::ClosedLoopController c(small(closed_loop::Learner::cldl));
   for (int k = 0; k < 50; ++k) (void)c.step(predictors_at(k), error_at(k));
   const auto before = c.weight_distances();
   (void)c.step(predictors_at(50), std::nan(""));
@@ -162,8 +162,8 @@ TEST(ClosedLoopController, NonFiniteErrorDoesNotLearnOrPoison) {
   ASSERT_NE(c.network(), nullptr);
   EXPECT_TRUE(c.network()->finite());
   EXPECT_THROW((void)c.step(std::vector<double>(3), 0.1), std::invalid_argument);
-  EXPECT_THROW(dnf::ClosedLoopController({.predictors = 6, .outputs = 2, .output_weights = {1, 2, 3}}), std::invalid_argument);
-  EXPECT_THROW((void)dnf::parse_learner("hebbian"), std::invalid_argument);
+  EXPECT_THROW(closed_loop::ClosedLoopController({.predictors = 6, .outputs = 2, .output_weights = {1, 2, 3}}), std::invalid_argument);
+  EXPECT_THROW((void)closed_loop::parse_learner("hebbian"), std::invalid_argument);
 }
 
 // ICO by hand: one predictor, one resonator. u = resonator(x), u0 =
@@ -171,8 +171,8 @@ TEST(ClosedLoopController, NonFiniteErrorDoesNotLearnOrPoison) {
 // c_{t-1}) / 2 with c = (u0_t - u0_{t-1}) u_t; the action is w u before the update.
 TEST(ClosedLoopController, IcoFollowsTheDifferentialHebbianRule) {
   const double eta = 0.3;
-  dnf::ClosedLoopController ico({.predictors = 1, .filter_bank = {.filters = 1, .longest_period = 5, .shortest_period = 5},
-                                 .learner = dnf::Learner::ico, .rule = {.eta = eta}});
+  closed_loop::ClosedLoopController ico({.predictors = 1, .filter_bank = {.filters = 1, .longest_period = 5, .shortest_period = 5},
+                                 .learner = closed_loop::Learner::ico, .rule = {.eta = eta}});
   dsp::BiquadCascade<double> fx(std::vector{dsp::resonator_section(5, 0.51)}), fe(std::vector{dsp::resonator_section(5, 0.51)});
   double w = 0, last_c = 0, last_u0 = 0;
   for (int k = 0; k < 40; ++k) {
@@ -206,7 +206,7 @@ std::string with_value(const std::string& saved, const std::string& key, const s
 std::string load_error(const std::string& text) {
   std::istringstream in(text);
   try {
-    (void)dnf::ClosedLoopController::load(in);
+    (void)closed_loop::ClosedLoopController::load(in);
   } catch (const std::runtime_error& e) {
     return e.what();
   }
@@ -219,7 +219,7 @@ std::string load_error(const std::string& text) {
 // net that computes nothing defined); now it, and every other bad value,
 // is an error that names the key and what was found.
 TEST(ClosedLoopController, CorruptedFileIsAClearError) {
-  dnf::ClosedLoopController c(small(dnf::Learner::cldl));
+  closed_loop::ClosedLoopController c(small(closed_loop::Learner::cldl));
   for (int k = 0; k < 20; ++k) (void)c.step(predictors_at(k), error_at(k));
   std::stringstream file;
   c.save(file);
@@ -242,10 +242,10 @@ TEST(ClosedLoopController, CorruptedFileIsAClearError) {
 // ICO is a learner of its own behind the same step(): no network, one
 // layer of weights; copies of either kind continue identically.
 TEST(ClosedLoopController, IcoIsItsOwnLearner) {
-  dnf::ClosedLoopController ico(small(dnf::Learner::ico)), cldl(small(dnf::Learner::cldl));
-  EXPECT_NE(dynamic_cast<const dnf::IcoLearner*>(&ico.learner()), nullptr);
+  closed_loop::ClosedLoopController ico(small(closed_loop::Learner::ico)), cldl(small(closed_loop::Learner::cldl));
+  EXPECT_NE(dynamic_cast<const closed_loop::IcoLearner*>(&ico.learner()), nullptr);
   EXPECT_EQ(ico.network(), nullptr);
-  EXPECT_NE(dynamic_cast<const dnf::NetworkLearner*>(&cldl.learner()), nullptr);
+  EXPECT_NE(dynamic_cast<const closed_loop::NetworkLearner*>(&cldl.learner()), nullptr);
   ASSERT_NE(cldl.network(), nullptr);
   EXPECT_EQ(cldl.network()->size(), 3u);
   for (auto* c : {&ico, &cldl}) {

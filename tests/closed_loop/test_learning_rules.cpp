@@ -3,9 +3,10 @@
 #include <cmath>
 #include <vector>
 
-#include "dnfkit/dnf/learning_rules.hpp"
+#include "dnfkit/closed_loop/learning_rules.hpp"
 
 using namespace dnfkit::dnf;
+using namespace dnfkit::closed_loop;
 
 namespace {
 

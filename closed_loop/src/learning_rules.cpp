@@ -1,4 +1,4 @@
-#include "dnfkit/dnf/learning_rules.hpp"
+#include "dnfkit/closed_loop/learning_rules.hpp"
 
 #include <array>
 #include <cmath>
@@ -6,7 +6,9 @@
 
 #include "dnfkit/dsp/enum_names.hpp"
 
-namespace dnfkit::dnf {
+namespace dnfkit::closed_loop {
+
+using namespace dnf;  // the network and its building blocks
 
 namespace {
 constexpr std::array<dsp::EnumName<LearningRule>, 5> rule_names{{{LearningRule::cldl, "cldl"},
@@ -192,4 +194,4 @@ DNFKIT_INSTANTIATE(double)
 DNFKIT_INSTANTIATE(float)
 #undef DNFKIT_INSTANTIATE
 
-}  // namespace dnfkit::dnf
+}  // namespace dnfkit::closed_loop
