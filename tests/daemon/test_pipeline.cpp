@@ -435,7 +435,8 @@ TEST(RecordingSink, RowsNotesAndStoredValues) {
   pipeline.stop();
 
   const auto rec = io::read_recording(dir / "rec.bdf");
-  ASSERT_EQ(rec.labels, (std::vector<std::string>{"ch1", "ch2", "din", "Cz", "Cz_lms"}));
+  // The one digital input is recorded as BDF's Status channel.
+  ASSERT_EQ(rec.labels, (std::vector<std::string>{"ch1", "ch2", "Status", "Cz", "Cz_lms"}));
   ASSERT_EQ(rec.samples(), 1000u);  // 800 samples, the last second padded
   for (std::size_t i = 0; i < 50; ++i) {
     for (std::size_t ch = 0; ch < 5; ++ch) ASSERT_EQ(rec.channels[ch][i], 0.0) << "row " << i << " channel " << ch;
