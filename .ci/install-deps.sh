@@ -27,6 +27,9 @@ packages=(
   # dnfkitd's live view ([web]): Debian's dygraphs, which the daemon serves;
   # the browser test drives Debian's chromium (tests/daemon/web_view.py)
   libjs-dygraphs chromium chromium-driver python3-selenium
+  # `dnfkit bids` on a cluster (python/dnfkit/bids.py: Dask's distributed),
+  # and the BIDS path check of its tests (tests/tools/bids_cli.sh)
+  python3-distributed python3-bids-validator
 )
 
 missing=()

@@ -22,6 +22,7 @@
 #include <nlohmann/json.hpp>
 
 #include "analysis.hpp"
+#include "clean.hpp"
 #include "commands.hpp"
 #include "dnfkit/dnf/noise_canceller.hpp"
 #include "dnfkit/dsp/format.hpp"
@@ -1112,6 +1113,26 @@ void add_baseline_options(CLI::App* cmd, const std::shared_ptr<CleanOptions>& o)
 }
 
 }  // namespace
+
+nlohmann::json clean_file(const std::filesystem::path& input, const std::filesystem::path& output,
+                          const std::filesystem::path& config, std::size_t threads) {
+  CleanOptions o;
+  o.inputs = {input.string()};
+  o.output = output.string();
+  o.config_file = config.string();
+  o.quiet = true;
+  o.threads = threads;
+  read_config(o);
+  auto summary = o.channels.empty() ? clean_one(o, input, output, false) : clean_channels(o, input, output, false);
+  return std::move(summary.figures);
+}
+
+bool config_has_channels(const std::filesystem::path& config) {
+  CleanOptions o;
+  o.config_file = config.string();
+  read_config(o);
+  return !o.channels.empty();
+}
 
 Action add_clean_command(CLI::App& app) {
   auto o = std::make_shared<CleanOptions>();

@@ -16,6 +16,7 @@ inline constexpr const char* kSharedDatasets = "../shared/datasets";
 
 Action add_demo_command(CLI::App& app);
 Action add_clean_command(CLI::App& app);
+Action add_bids_command(CLI::App& app);
 Action add_sim_command(CLI::App& app);
 Action add_quality_command(CLI::App& app);
 Action add_psd_command(CLI::App& app);

@@ -44,6 +44,7 @@ int main(int argc, char** argv) {
     commands.emplace_back(command, std::move(action));
   };
   register_command(dnfkit::tools::add_clean_command);
+  register_command(dnfkit::tools::add_bids_command);
   register_command(dnfkit::tools::add_sim_command);
   register_command(dnfkit::tools::add_quality_command);
   register_command(dnfkit::tools::add_demo_command);
