@@ -64,7 +64,7 @@ target_compile_definitions(dnfkit_python PRIVATE DNFKIT_VERSION="${PROJECT_VERSI
 target_link_libraries(dnfkit_python PRIVATE dnfkit::pipeline dnfkit::datasets dnfkit_build_flags)
 
 # The pure-Python files, copied beside the module at build time.
-set(_dnfkit_python_sources __init__.py __init__.pyi mne.py py.typed)
+set(_dnfkit_python_sources __init__.py __init__.pyi bids.py mne.py py.typed)
 set(_dnfkit_python_copies)
 foreach(f ${_dnfkit_python_sources})
   add_custom_command(OUTPUT ${DNFKIT_PYTHON_PACKAGE_DIR}/${f}

@@ -125,6 +125,11 @@ if(DNFKIT_BUILD_TOOLS)
   add_test(NAME dnfkit_clean_cli
            COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/tools/clean_cli.sh $<TARGET_FILE:dnfkit>
                    ${DNFKIT_SHARED_DATASETS} "${DNFKIT_REFERENCE_PYTHON}" $<BOOL:${DNFKIT_REQUIRE_REFERENCE_TOOLS}>)
+  # A BIDS study in, a derivatives dataset out (MNE reads both, bids-validator checks the raw paths).
+  if(DNFKIT_REFERENCE_PYTHON)
+    add_test(NAME dnfkit_bids_cli COMMAND ${DNFKIT_REFERENCE_PYTHON} ${CMAKE_CURRENT_SOURCE_DIR}/tools/bids_cli.py
+                                          $<TARGET_FILE:dnfkit>)
+  endif()
   add_test(NAME dnfkit_pipeline_cli COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/tools/pipeline_cli.sh $<TARGET_FILE:dnfkit>)
   add_test(NAME dnfkit_channels_cli COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/tools/channels_cli.sh $<TARGET_FILE:dnfkit>)
   # Issue 35's first hour: errors as messages with exit 1 or 2, --version, -O, --mains, --fs, binary files,

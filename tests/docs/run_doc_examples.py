@@ -53,7 +53,7 @@ TIMEOUT = 90
 
 @dataclasses.dataclass
 class Case:
-    make: list = dataclasses.field(default_factory=list)  # ("sim", FILE, [flags]) | ("relabel", FILE, {old: new}) | ("toml-block", FILE)
+    make: list = dataclasses.field(default_factory=list)  # ("sim", FILE, [flags]) | ("relabel", FILE, {old: new}) | ("toml-block", FILE) | ("bids-study", FOLDER)
     prologue: str = ""  # bash, before the block (5555/5556 rewritten as in the block)
     epilogue: str = ""  # bash, after it
     files: list = dataclasses.field(default_factory=list)  # must exist afterwards, not empty (a trailing / : a folder)
@@ -207,6 +207,17 @@ CASES: dict[str, list[Case]] = {
               ("sim", "data/c.tsv", ["--seconds", "20", "--seed", "3"])],
         stubs=["parallel"], env={"SLURM_ARRAY_TASK_ID": "0"},
         files=["out/a.tsv", "out/b.tsv", "out/c.tsv"], check=check_batch)],
+    "bids/bids": [Case(
+        make=[("bids-study", "raw"), ("toml-block", "study.toml")],
+        files=["derivatives/dnfkit/dataset_description.json", "derivatives/dnfkit/code/dnfkit/study.toml",
+               "derivatives/dnfkit/sub-03/eeg/sub-03_task-oddball_desc-dnfkit_eeg.vhdr"],
+        text=["5 of 5 cleaned, 0 skipped, 0 failed", "0 of 5 cleaned, 5 skipped, 0 failed",
+              "sub-02/ses-1/eeg/sub-02_ses-1_task-oddball_eeg.edf"])],
+    "bids/bids-dask": [Case(python=True, modules=["distributed"], make=[("bids-study", "raw"), ("toml-block", "study.toml")],
+                            files=["derivatives/dnfkit/dataset_description.json"], text=["5 cleaned, 0 skipped"])],
+    "bids/bids-slurm": [Case(make=[("bids-study", "raw"), ("toml-block", "study.toml")], env={"SLURM_ARRAY_TASK_ID": "1"},
+                             files=["derivatives/dnfkit/sub-02/ses-2/eeg/sub-02_ses-2_task-oddball_desc-dnfkit_summary.json"],
+                             text=["2 of 2 cleaned, 0 skipped, 0 failed"])],
     "closed-loop/robot": [Case(
         files=["robot/trajectory.png", "robot/error.png", "trial.csv"],
         text=["learner cldl, seed 1", '"learner":"fcl"', "10/10"])],
@@ -326,6 +337,10 @@ def run_case(page: Path, name: str, lang: str, body: str, offset: int, case: Cas
                 relabel_edf(target, item[2])
             elif item[0] == "toml-block":
                 target.write_text(toml_before(page, offset))
+            elif item[0] == "bids-study":  # tests/tools/bids_dataset.py's raw study: 3 subjects, 5 recordings
+                sys.path.insert(0, str(root / "tests" / "tools"))
+                import bids_dataset
+                bids_dataset.write_dataset(str(target), seconds=20)
 
         def ports(text: str) -> str:
             return text.replace("5555", str(port)).replace("5556", str(meta))
