@@ -14,6 +14,7 @@
 #include <span>
 #include <stdexcept>
 
+#include "dnfkit/dnf/canceller.hpp"
 #include "dnfkit/io/recording_session.hpp"
 
 namespace dnfkit::daemon {
@@ -86,9 +87,10 @@ void read_source(const toml::table& t, const TomlReader& r, const std::filesyste
   c.source = c.source_type->read(*source, r, file);
 }
 
-// The daemon streams what it computes: baselines only where asked for.
+// The daemon streams what it computes: baselines only where asked for
+// (every registered one off unless the configuration turns it on).
 void add_daemon_defaults(pipeline::ChainSettings& s) {
-  for (const char* key : {"baselines.lms", "baselines.nlms", "baselines.laplace"}) s.set(key, false, "dnfkitd's default");
+  for (const auto* type : dnf::baseline_types()) s.set(type->enabled_key, false, "dnfkitd's default");
 }
 
 void read_channels(const toml::table& t, const TomlReader& r, DaemonConfig& c) {
