@@ -453,6 +453,45 @@ TEST(LslOutlet, ZeroBufferFeedsHoldNoSlot) {
   pushing = false;
 }
 
+// 200 connections with a valid feed request that never read: with the
+// default slots they cannot fill them, and a new inlet gets samples within
+// a second, every time, while every one of them is still open.
+TEST(LslOutlet, NeverReadingFeedsLeaveSlotsForARealInlet) {
+  auto config = outlet_config("idle", 8, 250);
+  LslOutlet outlet(config);
+  // Stopped by its destructor on every way out (a failed ASSERT too).
+  std::jthread pusher([&](std::stop_token stop) {
+    std::vector<double> frame(8);
+    for (std::uint64_t i = 0; !stop.stop_requested(); ++i) {
+      for (std::size_t c = 0; c < 8; ++c) frame[c] = value(i, c);
+      outlet.push(frame, static_cast<double>(i + 1));
+      std::this_thread::sleep_for(4ms);
+    }
+  });
+  std::vector<std::unique_ptr<Socket>> idle;
+  for (int k = 0; k < 200; ++k) {
+    idle.push_back(std::make_unique<Socket>(SOCK_STREAM));
+    ASSERT_TRUE(idle.back()->connect(outlet.data_port()));
+    idle.back()->send(feed_request(outlet.info()));
+  }
+  ASSERT_TRUE(eventually([&] { return outlet.inlets().size() == 200; }));
+  const auto head = feed_head_bytes(outlet);
+  const std::size_t sample = 8 * 8 + 9;
+  for (int round = 0; round < 3; ++round) {
+    SCOPED_TRACE(round);
+    const auto start = std::chrono::steady_clock::now();
+    Socket live(SOCK_STREAM);
+    ASSERT_TRUE(live.connect(outlet.data_port()));
+    live.send(feed_request(outlet.info()));
+    const auto got = live.receive_exactly(head + 2 * sample);
+    const auto waited = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+    EXPECT_EQ(got.size(), head + 2 * sample) << "a 503 is " << got.size() << " bytes";
+    EXPECT_LT(waited, 1.0) << "the inlet waited " << waited << " s for its first samples";
+  }
+  EXPECT_EQ(outlet.counters().inlets_refused, 0u);
+  EXPECT_GE(outlet.inlets().size(), 200u);  // the idle ones are all still there
+}
+
 TEST(LslOutlet, AVanishedInletIsClosedAndPushNeverWaits) {
   auto config = outlet_config("vanished", 64, 1000);
   config.buffer_seconds = 1.0;

@@ -86,7 +86,11 @@ struct LslOutletConfig {
   /// samples (at least 64 KiB, at most 4 MiB), so that the outlet's own
   /// bound, not the kernel's buffers, decides what an inlet may lag.
   double send_buffer_seconds = 0.1;
-  std::size_t max_inlets = 32;
+  /// Feeds at once. LSL inlets send nothing after their request, so a peer
+  /// that never reads cannot be told from a slow one for seconds (the
+  /// kernel's buffers take its samples): the slots are many and cheap, so
+  /// that hundreds of such peers leave room for real inlets.
+  std::size_t max_inlets = 512;
   /// A connection must complete its request within this time.
   double request_seconds = 5.0;
   /// String outlets: the most bytes of one sample's strings; a longer
