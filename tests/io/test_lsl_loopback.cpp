@@ -413,54 +413,12 @@ TEST(LslOutlet, ASlowInletLosesItsOldestSamplesAndNobodyElseWaits) {
   EXPECT_EQ(counters.samples_dropped, n - slow_got.indices.size());
 }
 
-// Issue 37: 40 connections that ask for a zero buffer, all held open: they
-// take no slot (each gets the header and is closed), and a new inlet gets
-// samples within a second, every time.
-TEST(LslOutlet, ZeroBufferFeedsHoldNoSlot) {
-  auto config = outlet_config("zero", 8, 250);
-  config.max_inlets = 8;
-  LslOutlet outlet(config);
-  std::atomic<bool> pushing{true};
-  std::jthread pusher([&] {
-    std::vector<double> frame(8);
-    for (std::uint64_t i = 0; pushing; ++i) {
-      for (std::size_t c = 0; c < 8; ++c) frame[c] = value(i, c);
-      outlet.push(frame, static_cast<double>(i + 1));
-      std::this_thread::sleep_for(4ms);
-    }
-  });
-  std::vector<std::unique_ptr<Socket>> held;
-  for (int k = 0; k < 40; ++k) {
-    held.push_back(std::make_unique<Socket>(SOCK_STREAM));
-    ASSERT_TRUE(held.back()->connect(outlet.data_port()));
-    held.back()->send(feed_request(outlet.info(), 0));
-  }
-  const auto head = feed_head_bytes(outlet);
-  const std::size_t sample = 8 * 8 + 9;
-  for (int round = 0; round < 3; ++round) {
-    SCOPED_TRACE(round);
-    const auto start = std::chrono::steady_clock::now();
-    Socket live(SOCK_STREAM);
-    ASSERT_TRUE(live.connect(outlet.data_port()));
-    live.send(feed_request(outlet.info()));
-    const auto got = live.receive_exactly(head + 2 * sample);
-    const auto waited = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
-    EXPECT_EQ(got.size(), head + 2 * sample) << "a 503 is " << got.size() << " bytes";
-    EXPECT_LT(waited, 1.0) << "the inlet waited " << waited << " s for its first samples";
-  }
-  EXPECT_TRUE(eventually([&] { return outlet.counters().zero_buffer_feeds_closed == 40; }));
-  EXPECT_EQ(outlet.counters().inlets_refused, 0u);
-  pushing = false;
-}
+namespace {
 
-// 200 connections with a valid feed request that never read: with the
-// default slots they cannot fill them, and a new inlet gets samples within
-// a second, every time, while every one of them is still open.
-TEST(LslOutlet, NeverReadingFeedsLeaveSlotsForARealInlet) {
-  auto config = outlet_config("idle", 8, 250);
-  LslOutlet outlet(config);
-  // Stopped by its destructor on every way out (a failed ASSERT too).
-  std::jthread pusher([&](std::stop_token stop) {
+// An 8-channel outlet's samples at 250 Hz from a thread of their own,
+// stopped when it goes (on every way out of a test, a failed ASSERT too).
+std::jthread paced_pushes(LslOutlet& outlet) {
+  return std::jthread([&outlet](std::stop_token stop) {
     std::vector<double> frame(8);
     for (std::uint64_t i = 0; !stop.stop_requested(); ++i) {
       for (std::size_t c = 0; c < 8; ++c) frame[c] = value(i, c);
@@ -468,13 +426,11 @@ TEST(LslOutlet, NeverReadingFeedsLeaveSlotsForARealInlet) {
       std::this_thread::sleep_for(4ms);
     }
   });
-  std::vector<std::unique_ptr<Socket>> idle;
-  for (int k = 0; k < 200; ++k) {
-    idle.push_back(std::make_unique<Socket>(SOCK_STREAM));
-    ASSERT_TRUE(idle.back()->connect(outlet.data_port()));
-    idle.back()->send(feed_request(outlet.info()));
-  }
-  ASSERT_TRUE(eventually([&] { return outlet.inlets().size() == 200; }));
+}
+
+// Three new inlets one after another: each gets the header and two samples
+// within a second (a refused one would get a 503 line instead).
+void expect_new_inlets_served_within_a_second(LslOutlet& outlet) {
   const auto head = feed_head_bytes(outlet);
   const std::size_t sample = 8 * 8 + 9;
   for (int round = 0; round < 3; ++round) {
@@ -488,6 +444,43 @@ TEST(LslOutlet, NeverReadingFeedsLeaveSlotsForARealInlet) {
     EXPECT_EQ(got.size(), head + 2 * sample) << "a 503 is " << got.size() << " bytes";
     EXPECT_LT(waited, 1.0) << "the inlet waited " << waited << " s for its first samples";
   }
+}
+
+}  // namespace
+
+// 40 connections that ask for a zero buffer, all held open: they take no
+// slot (each gets the header and is closed), and a new inlet gets samples
+// within a second, every time.
+TEST(LslOutlet, ZeroBufferFeedsHoldNoSlot) {
+  auto config = outlet_config("zero", 8, 250);
+  config.max_inlets = 8;
+  LslOutlet outlet(config);
+  const auto pusher = paced_pushes(outlet);
+  std::vector<std::unique_ptr<Socket>> held;
+  for (int k = 0; k < 40; ++k) {
+    held.push_back(std::make_unique<Socket>(SOCK_STREAM));
+    ASSERT_TRUE(held.back()->connect(outlet.data_port()));
+    held.back()->send(feed_request(outlet.info(), 0));
+  }
+  expect_new_inlets_served_within_a_second(outlet);
+  EXPECT_TRUE(eventually([&] { return outlet.counters().zero_buffer_feeds_closed == 40; }));
+  EXPECT_EQ(outlet.counters().inlets_refused, 0u);
+}
+
+// 200 connections with a valid feed request that never read: with the
+// default slots they cannot fill them, and a new inlet gets samples within
+// a second, every time, while every one of them is still open.
+TEST(LslOutlet, NeverReadingFeedsLeaveSlotsForARealInlet) {
+  LslOutlet outlet(outlet_config("idle", 8, 250));
+  const auto pusher = paced_pushes(outlet);
+  std::vector<std::unique_ptr<Socket>> idle;
+  for (int k = 0; k < 200; ++k) {
+    idle.push_back(std::make_unique<Socket>(SOCK_STREAM));
+    ASSERT_TRUE(idle.back()->connect(outlet.data_port()));
+    idle.back()->send(feed_request(outlet.info()));
+  }
+  ASSERT_TRUE(eventually([&] { return outlet.inlets().size() == 200; }));
+  expect_new_inlets_served_within_a_second(outlet);
   EXPECT_EQ(outlet.counters().inlets_refused, 0u);
   EXPECT_GE(outlet.inlets().size(), 200u);  // the idle ones are all still there
 }
