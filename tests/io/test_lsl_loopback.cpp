@@ -467,19 +467,22 @@ TEST(LslOutlet, ZeroBufferFeedsHoldNoSlot) {
   EXPECT_EQ(outlet.counters().inlets_refused, 0u);
 }
 
-// 200 connections with a valid feed request that never read: with the
-// default slots they cannot fill them, and a new inlet gets samples within
-// a second, every time, while every one of them is still open.
+// 200 connections with a valid feed request that never read, and 40 that
+// ask for a zero buffer: with the default slots they cannot fill them, and
+// a new inlet gets samples within a second, every time, while every one of
+// the 200 is still open.
 TEST(LslOutlet, NeverReadingFeedsLeaveSlotsForARealInlet) {
   LslOutlet outlet(outlet_config("idle", 8, 250));
   const auto pusher = paced_pushes(outlet);
   std::vector<std::unique_ptr<Socket>> idle;
-  for (int k = 0; k < 200; ++k) {
+  for (int k = 0; k < 240; ++k) {
     idle.push_back(std::make_unique<Socket>(SOCK_STREAM));
     ASSERT_TRUE(idle.back()->connect(outlet.data_port()));
-    idle.back()->send(feed_request(outlet.info()));
+    idle.back()->send(feed_request(outlet.info(), k < 200 ? 10000 : 0));
   }
-  ASSERT_TRUE(eventually([&] { return outlet.inlets().size() == 200; }));
+  ASSERT_TRUE(eventually([&] {
+    return outlet.inlets().size() == 200 && outlet.counters().zero_buffer_feeds_closed == 40;
+  }));
   expect_new_inlets_served_within_a_second(outlet);
   EXPECT_EQ(outlet.counters().inlets_refused, 0u);
   EXPECT_GE(outlet.inlets().size(), 200u);  // the idle ones are all still there
