@@ -15,6 +15,7 @@
 #include <stdexcept>
 
 #include "dnfkit/dnf/canceller.hpp"
+#include "dnfkit/io/fingerprint.hpp"
 #include "dnfkit/io/recording_session.hpp"
 
 namespace dnfkit::daemon {
@@ -311,10 +312,8 @@ std::string derived_stream_id(const DaemonConfig& c) {
     what += "|" + ch.label + ":" + ch.signal;
     for (const auto& r : ch.references) what += "-" + r;  // one reference: as it always was
   }
-  std::uint64_t h = 1469598103934665603ULL;  // FNV-1a
-  for (const char ch : what) h = (h ^ static_cast<unsigned char>(ch)) * 1099511628211ULL;
   char id[32];
-  std::snprintf(id, sizeof id, "dnfkit-%016llx", static_cast<unsigned long long>(h));
+  std::snprintf(id, sizeof id, "dnfkit-%016llx", static_cast<unsigned long long>(io::fnv1a64(what)));
   return id;
 }
 

@@ -35,6 +35,8 @@
 #include "commands.hpp"
 #include "dnfkit/dsp/format.hpp"
 #include "dnfkit/io/atomic_file.hpp"
+#include "dnfkit/io/brainvision.hpp"
+#include "dnfkit/io/fingerprint.hpp"
 
 namespace dnfkit::tools {
 namespace {
@@ -126,16 +128,16 @@ std::string file_bytes(const fs::path& file) {
   return {std::istreambuf_iterator<char>(in), std::istreambuf_iterator<char>()};
 }
 
-// FNV-1a over a file's bytes, as text: what the skip compares (a change of
-// the recording, or of a BrainVision recording's marker or data file).
+// The files' bytes' fingerprint, as text: what the skip compares (a change
+// of the recording, or of a BrainVision recording's marker or data file).
 std::string fingerprint(const std::vector<fs::path>& files) {
-  std::uint64_t h = 1469598103934665603ULL;
+  std::uint64_t h = io::kFnv1a64Start;
   for (const auto& f : files) {
     std::ifstream in(f, std::ios::binary);
     if (!in) throw std::runtime_error(f.string() + ": cannot read");
     char block[1 << 16];
     while (in.read(block, sizeof block) || in.gcount() > 0) {
-      for (std::streamsize i = 0; i < in.gcount(); ++i) h = (h ^ static_cast<unsigned char>(block[i])) * 1099511628211ULL;
+      h = io::fnv1a64(std::string_view(block, static_cast<std::size_t>(in.gcount())), h);
     }
   }
   char text[24];
@@ -143,18 +145,13 @@ std::string fingerprint(const std::vector<fs::path>& files) {
   return text;
 }
 
-// The files a recording is made of: a BrainVision header names its marker
-// and data files.
+// The files a recording is made of: a BrainVision header names its data
+// and marker files.
 std::vector<fs::path> recording_files(const fs::path& file) {
-  std::vector<fs::path> out{file};
-  if (file.extension() != ".vhdr") return out;
-  std::ifstream in(file);
-  for (std::string line; std::getline(in, line);) {
-    if (!line.empty() && line.back() == '\r') line.pop_back();
-    for (const char* key : {"DataFile=", "MarkerFile="}) {
-      if (line.starts_with(key)) out.push_back(file.parent_path() / line.substr(std::string(key).size()));
-    }
-  }
+  if (file.extension() != ".vhdr") return {file};
+  const auto named = io::brainvision_files(file);
+  std::vector<fs::path> out{file, named.data};
+  if (!named.markers.empty()) out.push_back(named.markers);
   return out;
 }
 

@@ -270,24 +270,38 @@ Recording parse_brainvision(std::string_view header, std::string_view markers, s
   return r;
 }
 
-Recording read_brainvision(const std::filesystem::path& header_file) {
+namespace {
+
+BrainVisionFiles files_named_in(std::string_view header, const std::filesystem::path& header_file) {
   const auto name = header_file.string();
-  const auto header = read_file(header_file, name);
-  // The data and marker files, named in the header, beside it.
   const auto ini = parse_ini(header, name, {"Brain Vision Data Exchange Header File", "BrainVision Data Exchange Header File"});
   const auto common = ini.find("Common Infos");
   if (common == ini.end()) throw std::runtime_error(name + ": no [Common Infos] section");
   const auto& data_entry = required(common->second, "Common Infos", "DataFile", name);
   const auto folder = header_file.parent_path();
-  const auto data_file = folder / data_entry.value;
-  if (!std::filesystem::exists(data_file)) fail(name, data_entry, "DataFile", "no such file beside the header: " + data_file.string());
-  const auto data = read_file(data_file, name);
-  std::string markers;
+  BrainVisionFiles files{folder / data_entry.value, {}};
+  if (!std::filesystem::exists(files.data)) fail(name, data_entry, "DataFile", "no such file beside the header: " + files.data.string());
   if (const auto m = common->second.find("MarkerFile"); m != common->second.end() && !m->second.value.empty()) {
-    const auto marker_file = folder / m->second.value;
-    if (!std::filesystem::exists(marker_file)) fail(name, m->second, "MarkerFile", "no such file beside the header: " + marker_file.string());
-    markers = read_file(marker_file, name);
+    files.markers = folder / m->second.value;
+    if (!std::filesystem::exists(files.markers)) {
+      fail(name, m->second, "MarkerFile", "no such file beside the header: " + files.markers.string());
+    }
   }
+  return files;
+}
+
+}  // namespace
+
+BrainVisionFiles brainvision_files(const std::filesystem::path& header_file) {
+  return files_named_in(read_file(header_file, header_file.string()), header_file);
+}
+
+Recording read_brainvision(const std::filesystem::path& header_file) {
+  const auto name = header_file.string();
+  const auto header = read_file(header_file, name);
+  const auto files = files_named_in(header, header_file);
+  const auto data = read_file(files.data, name);
+  const auto markers = files.markers.empty() ? std::string() : read_file(files.markers, name);
   return parse_brainvision(header, markers, {reinterpret_cast<const std::uint8_t*>(data.data()), data.size()}, name);
 }
 

@@ -25,6 +25,13 @@ namespace dnfkit::io {
 /// Throws std::runtime_error naming the file, the line and the value.
 Recording read_brainvision(const std::filesystem::path& header_file);
 
+/// The data and marker files a .vhdr names, beside it (no marker file:
+/// empty), each checked to exist; what read_brainvision reads.
+struct BrainVisionFiles {
+  std::filesystem::path data, markers;
+};
+BrainVisionFiles brainvision_files(const std::filesystem::path& header_file);
+
 /// The parser itself, on the files' contents: `header` (.vhdr), `markers`
 /// (.vmrk, empty when there is none) and `data` (.eeg); `name` starts the
 /// messages. read_brainvision reads the files and calls it.
