@@ -281,9 +281,10 @@ try:
     check(sorted(k for k, _, _ in keyed) == sorted(colours)
           and all(c == rgb(colours[k]) and box == "show-" + k for k, c, box in keyed),
           f"a colour key: each switch carries its trace's colour ({keyed} vs {colours})")
-    # Nothing the page asks for is missing (a favicon's 404 was, issue 35).
+    # Nothing the page asks for is missing (a favicon's 404 was). Matched on
+    # the status phrase, not "404" alone: a port such as 44041 holds it too.
     try:
-        missing = [e["message"] for e in browser.get_log("browser") if "404" in e["message"]]
+        missing = [e["message"] for e in browser.get_log("browser") if "status of 404" in e["message"]]
         check(not missing, f"no request of the page answered 404 ({missing})")
     except Exception as e:  # noqa: BLE001  (a driver without console logs)
         print(f"skip: the browser's console log cannot be read ({e}); the 404 check is not done")
