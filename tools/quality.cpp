@@ -18,6 +18,8 @@
 #include <utility>
 #include <vector>
 
+#include <Eigen/Dense>
+
 #include "commands.hpp"
 #include "quality_families.hpp"
 #include "quality_scores.hpp"
@@ -63,6 +65,8 @@ Outputs run_chain(const pipeline::ChainConfig& config, const std::vector<double>
   o.warned = cleaned.guard && cleaned.guard->overall().harm();
   for (const auto& d : cleaned.distances) o.layer_distance.push_back(d.empty() ? 0.0 : d.back());
   o.net_share = cleaned.net_share;
+  o.wiener_share = cleaned.wiener_share;
+  o.reference = pipeline::column(cleaned.output, dnf::reference_column);
   return o;
 }
 
@@ -74,6 +78,43 @@ InBand in_band(std::span<const double> output, std::span<const double> truth, do
   const auto y = dsp::sosfiltfilt(band, output), c = dsp::sosfiltfilt(band, truth);
   const auto ys = std::span<const double>(y).subspan(from), cs = std::span<const double>(c).subspan(from);
   return {dsp::scale_invariant_snr_db(ys, cs), dsp::best_fit_gain(ys, cs)};
+}
+
+InBand linear_ceiling(std::span<const double> signal, std::span<const double> reference, std::span<const double> truth,
+                      std::size_t taps, std::size_t delay, double fs, std::size_t from) {
+  const std::size_t n = signal.size();
+  const auto band = dsp::butterworth_bandpass(2, fs, 1.0, 40.0);
+  std::vector<double> noise(n);
+  for (std::size_t i = 0; i < n; ++i) noise[i] = signal[i] - truth[i];
+  const auto noise_in_band = dsp::sosfiltfilt(band, noise), reference_in_band = dsp::sosfiltfilt(band, reference);
+  // Tap k of output i is the reference column at i + delay - k (the column
+  // is delayed by D already); outside the recording it is 0.
+  const auto windows = [&](const std::vector<double>& r, std::size_t first, std::size_t count) {
+    Eigen::MatrixXd x = Eigen::MatrixXd::Zero(static_cast<Eigen::Index>(count), static_cast<Eigen::Index>(taps));
+    for (std::size_t i = 0; i < count; ++i) {
+      for (std::size_t k = 0; k < taps; ++k) {
+        const auto at = static_cast<std::ptrdiff_t>(first + i + delay) - static_cast<std::ptrdiff_t>(k);
+        if (at >= 0 && at < static_cast<std::ptrdiff_t>(n)) x(static_cast<Eigen::Index>(i), static_cast<Eigen::Index>(k)) = r[static_cast<std::size_t>(at)];
+      }
+    }
+    return x;
+  };
+  const auto block = static_cast<std::size_t>(10.0 * fs);
+  const std::vector<double> reference_copy(reference.begin(), reference.end());
+  std::vector<double> output(signal.begin(), signal.end());
+  for (std::size_t start = block; start < n; start += block) {
+    const Eigen::MatrixXd fit = windows(reference_in_band, start - block, block);
+    const Eigen::Map<const Eigen::VectorXd> target(noise_in_band.data() + (start - block), static_cast<Eigen::Index>(block));
+    Eigen::MatrixXd gram = fit.transpose() * fit;
+    // A ridge of 1e-4 of the mean eigenvalue: the band-limited lags are
+    // nearly collinear, and an unloaded fit amplifies what lies outside the band.
+    gram.diagonal().array() += 1e-4 * gram.trace() / static_cast<double>(taps);
+    const Eigen::VectorXd w = gram.ldlt().solve(fit.transpose() * target);
+    const std::size_t count = std::min(block, n - start);
+    const Eigen::VectorXd remover = windows(reference_copy, start, count) * w;
+    for (std::size_t i = 0; i < count; ++i) output[start + i] -= remover(static_cast<Eigen::Index>(i));
+  }
+  return in_band(output, truth, fs, from);
 }
 
 std::size_t scored_from(std::size_t n, double fs) {

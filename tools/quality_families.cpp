@@ -55,7 +55,8 @@ struct CaseResult {
   double input_db = 0;                 ///< the input's signal-aware figure (SI-SNR; NaN for ECG)
   double band_db[kOutputs] = {};       ///< each output's worst octave band over the input's, dB
   std::vector<double> layer_distance;  ///< the DNF's, per layer
-  double net_share = 0;
+  double net_share = 0, wiener_share = 0;
+  double ceiling_db = std::nan("");    ///< the truth-aware linear ceiling's change (NaN for ECG)
   [[nodiscard]] bool noisy() const { return input_db <= kNoisyDb; }
   /// The member's best linear baseline (by change).
   [[nodiscard]] std::size_t best_linear() const {
@@ -77,7 +78,7 @@ struct CaseResult {
 CaseResult score_case(const BenchmarkCase& c, const pipeline::ChainConfig& config) {
   const auto out = run_chain(config, c.inner, c.outer);
   CaseResult r{.c = &c, .warned = out.warned, .input_db = std::nan(""), .layer_distance = out.layer_distance,
-               .net_share = out.net_share};
+               .net_share = out.net_share, .wiener_share = out.wiener_share};
   // The whole-band rule over the scored stretch (after learning has begun).
   const auto whole_from = std::min(config.canceller.dnf.warmup, c.inner.size());
   const auto after = [&](const std::vector<double>& x) { return std::span<const double>(x).subspan(whole_from); };
@@ -95,6 +96,9 @@ CaseResult score_case(const BenchmarkCase& c, const pipeline::ChainConfig& confi
       const auto s = in_band(out.column[k], truth, c.fs, from);
       r.score[k] = {s.si_snr_db - input.si_snr_db, s.gain / input.gain};
     }
+    const auto& dnf = config.canceller.dnf;
+    r.ceiling_db = linear_ceiling(out.column[0], out.reference, truth, dnf.taps, dnf.delay(), c.fs, from).si_snr_db -
+                   input.si_snr_db;
   } else {
     const dsp::BeatSnrConfig beats{.fs = c.fs};
     const auto& input = out.column[0];
@@ -111,7 +115,8 @@ CaseResult score_case(const BenchmarkCase& c, const pipeline::ChainConfig& confi
 struct Tally {
   double sum[kOutputs] = {}, worst[kOutputs], lowest_kept[kOutputs], worst_band[kOutputs];
   std::size_t n = 0, harmed[kOutputs] = {}, warned = 0, below_linear = 0;
-  double input_db = 0, net_share = 0;
+  double input_db = 0, net_share = 0, wiener_share = 0, ceiling_db = 0;
+  std::size_t ceilings = 0;  ///< members with a ceiling (scored on the truth)
   std::vector<double> layer_distance;
   Tally() {
     std::fill(std::begin(worst), std::end(worst), 1e300);
@@ -124,6 +129,11 @@ struct Tally {
     below_linear += r.below_linear();
     input_db += r.input_db;
     net_share += r.net_share;
+    wiener_share += r.wiener_share;
+    if (std::isfinite(r.ceiling_db)) {
+      ceiling_db += r.ceiling_db;
+      ++ceilings;
+    }
     layer_distance.resize(std::max(layer_distance.size(), r.layer_distance.size()), 0.0);
     for (std::size_t l = 0; l < r.layer_distance.size(); ++l) layer_distance[l] += r.layer_distance[l];
     for (std::size_t k = 0; k < kOutputs; ++k) {
@@ -141,6 +151,10 @@ struct Tally {
     return best;
   }
   [[nodiscard]] double per_case(double total) const { return n ? total / static_cast<double>(n) : 0.0; }
+  /// The mean truth-aware linear ceiling, NaN unless every member has one.
+  [[nodiscard]] double ceiling_mean() const {
+    return ceilings == n && n ? ceiling_db / static_cast<double>(n) : std::nan("");
+  }
 };
 
 struct Confusion {
@@ -161,7 +175,8 @@ void print_family(const std::string& family, const std::vector<CaseResult>& resu
               "harmed = below %.1f dB or kept < %.2f\n  %-16s %-7s %3s", family.c_str(), kHarmDb, kKeptAtLeast, "member",
               "part", "n");
   for (std::size_t k = 1; k < kOutputs; ++k) std::printf(" %27s", kScored[k].second);
-  std::printf(" %6s %5s %8s %9s  %s\n", "warned", "below", "input", "DNF band", "net share, layer distances");
+  std::printf(" %6s %5s %8s %8s %9s  %s\n", "warned", "below", "input", "ceiling", "DNF band",
+              "Wiener and net share, layer distances");
   std::vector<std::pair<std::string, FamilyPart>> keys;
   std::map<std::pair<std::string, FamilyPart>, Tally> tallies;
   for (const auto& r : results) {
@@ -175,8 +190,8 @@ void print_family(const std::string& family, const std::vector<CaseResult>& resu
     for (std::size_t k = 1; k < kOutputs; ++k) {
       std::printf("   %+6.2f %+6.2f %5.2f h%-3zu", t.mean(k), t.worst[k], t.lowest_kept[k], t.harmed[k]);
     }
-    std::printf(" %6zu %5zu %+8.2f %+9.2f  %.2f,", t.warned, t.below_linear, t.per_case(t.input_db), t.worst_band[kDnf],
-                t.per_case(t.net_share));
+    std::printf(" %6zu %5zu %+8.2f %+8.2f %+9.2f  %.2f %.2f,", t.warned, t.below_linear, t.per_case(t.input_db),
+                t.ceiling_mean(), t.worst_band[kDnf], t.per_case(t.wiener_share), t.per_case(t.net_share));
     for (const double d : t.layer_distance) std::printf(" %.3g", t.per_case(d));
     std::printf("\n");
   }
@@ -199,7 +214,7 @@ int run_families(const FamiliesOptions& o, const std::function<pipeline::ChainCo
     if (!cases_out) throw std::runtime_error(o.cases_file + ": cannot write");
     cases_out << "family\tmember\tname\tpart\tscore\tquiet\twarned";
     for (const auto& s : kScored) cases_out << '\t' << s.second << "_change_db\t" << s.second << "_kept";
-    cases_out << '\n';
+    cases_out << "\tlinear_ceiling_change_db\n";
   }
   Confusion confusion[2];
   struct Target {
@@ -226,7 +241,7 @@ int run_families(const FamiliesOptions& o, const std::function<pipeline::ChainCo
         cases_out << c.family << '\t' << c.member << '\t' << c.name << '\t' << part_name(c.part) << '\t'
                   << (c.score == datasets::CaseScore::truth ? "truth" : "ecg_beats") << '\t' << c.quiet << '\t' << r.warned;
         for (const auto& s : r.score) cases_out << '\t' << s.change_db << '\t' << s.kept;
-        cases_out << '\n';
+        cases_out << '\t' << r.ceiling_db << '\n';
       }
     }
     print_family(family, results);
@@ -263,9 +278,18 @@ int run_families(const FamiliesOptions& o, const std::function<pipeline::ChainCo
       for (const auto* t : {&noisy, &nonlinear_noisy}) {
         if (t->n == 0) continue;
         const double margin = t == &noisy ? 0.5 : 1.5;
-        std::snprintf(text, sizeof text, "%s: %s members (input <= 10 dB), DNF mean %+.2f dB >= best linear %+.2f + %.1f (over %zu)",
+        // The truth-aware linear ceiling beside it: where the target lies
+        // above it, only the part of the noise no linear filter predicts can
+        // make it up.
+        const double ceiling = t->ceiling_mean();
+        char beside[96] = "";
+        if (!std::isnan(ceiling)) {
+          std::snprintf(beside, sizeof beside, "; truth-aware linear ceiling %+.2f%s", ceiling,
+                        t->best_linear_mean() + margin > ceiling ? ", the target above it" : "");
+        }
+        std::snprintf(text, sizeof text, "%s: %s members (input <= 10 dB), DNF mean %+.2f dB >= best linear %+.2f + %.1f (over %zu%s)",
                       where.c_str(), t == &noisy ? "noisy" : "nonlinear-path noisy", t->mean(kDnf), t->best_linear_mean(),
-                      margin, t->n);
+                      margin, t->n, beside);
         targets.push_back({text, t->mean(kDnf) >= t->best_linear_mean() + margin});
       }
     }

@@ -29,7 +29,10 @@ struct Outputs {
   /// weights at the end, and the net's share of the DNF's remover (RMS of
   /// the net's part over the whole remover's, after the warm-up).
   std::vector<double> layer_distance;
-  double net_share = 0;
+  double net_share = 0, wiener_share = 0;  ///< the Wiener stage's share, likewise
+  /// The chain's `reference` column (the first reference through its
+  /// pre-filter, delayed by D), for the truth-aware ceiling.
+  std::vector<double> reference;
 };
 
 /// Runs the chain with the regression baseline on (it is one of the linear
@@ -46,6 +49,18 @@ struct InBand {
   double si_snr_db = 0, gain = 0;
 };
 InBand in_band(std::span<const double> output, std::span<const double> truth, double fs, std::size_t from);
+
+/// The truth-aware linear ceiling (the benchmark notes: "the best causal
+/// filter fitted with the truth"): an FIR of the DNF's own window of the
+/// reference (`taps` samples ending `delay` samples after the output instant,
+/// as the DNF sees them) that best predicts the part of the inner channel that
+/// is not the truth, fitted in 1-40 Hz by least squares on each 10 s block and
+/// applied to the next one, as an adaptive filter with that memory would be
+/// (the first block is left as it is). Its output is scored as in_band(). No
+/// canceller without the truth can know this filter; a linear canceller that
+/// reaches it has nothing left to gain on a linear noise path.
+InBand linear_ceiling(std::span<const double> signal, std::span<const double> reference, std::span<const double> truth,
+                      std::size_t taps, std::size_t delay, double fs, std::size_t from);
 
 /// Scored on the last 60 s (or the second half if shorter): after learning.
 std::size_t scored_from(std::size_t n, double fs);

@@ -37,7 +37,10 @@ NetworkConfig network_config(const DnfConfig& c) {
 // which every earlier reader reads.
 // Version 4 made the linear path a stage before the net (and added
 // linear_feeds_net and net_highpass): a filter with that stage writes 4.
+// Version 5 added the Wiener stage (wiener_rate, wiener_highpass and its
+// weights), written only by a filter that has it.
 int format_version(const DnfConfig& c) {
+  if (c.wiener_rate > 0.0 || c.wiener_highpass > 0.0) return 5;
   if (c.linear_rate > 0.0 || !c.linear_feeds_net || c.net_highpass > 0.0) return 4;
   return c.references == 1 ? 2 : 3;
 }
@@ -93,6 +96,13 @@ void DnfConfig::validate() const {
     throw std::invalid_argument("DNF: net high-pass " + format_number(net_highpass) +
                                 " cycles per sample must lie in [0, 0.5) (below Nyquist)");
   }
+  if (!std::isfinite(wiener_rate) || wiener_rate < 0.0 || wiener_rate >= 1.0) {
+    throw std::invalid_argument("DNF: Wiener stage step " + format_number(wiener_rate) + " must lie in [0, 1)");
+  }
+  if (!std::isfinite(wiener_highpass) || wiener_highpass < 0.0 || wiener_highpass >= 0.5) {
+    throw std::invalid_argument("DNF: Wiener stage high-pass " + format_number(wiener_highpass) +
+                                " cycles per sample must lie in [0, 0.5) (below Nyquist)");
+  }
   if (!(divergence_bound > 0.0)) {
     throw std::invalid_argument("DNF: divergence bound " + format_number(divergence_bound) + " must be positive");
   }
@@ -122,9 +132,15 @@ BasicDeepNeuronalFilter<T>::BasicDeepNeuronalFilter(const DnfConfig& config)
       burst_power_(config.references, dsp::RunningPower(config.burst_time_constant)),
       burst_mean_(config.power_time_constant),
       net_input_(config.net_inputs(), 0.0),
-      linear_(config.linear_rate > 0.0 ? config.taps * config.references : 0, T(0)) {
+      linear_(config.linear_rate > 0.0 ? config.taps * config.references : 0, T(0)),
+      wiener_power_(config.power_time_constant) {
   if (config_.linear_rate > 0.0 && config_.net_highpass > 0.0) {
     net_target_filter_.emplace(dsp::butterworth_highpass(2, 1.0, config_.net_highpass));
+  }
+  if (config_.has_wiener_stage() && config_.wiener_highpass > 0.0) {
+    const auto band = dsp::butterworth_highpass(2, 1.0, config_.wiener_highpass);
+    wiener_shape_filters_.assign(kWienerShapes, dsp::BiquadCascade<double>(band));
+    wiener_target_filter_.emplace(band);
   }
   if (config_.zero_output_weights) {
     // A random output layer makes the untrained remover a random filter of
@@ -185,16 +201,41 @@ double BasicDeepNeuronalFilter<T>::filter(double signal, std::span<const double>
     linear_output = static_cast<double>(sum);
     if (config_.feeds_net()) net_input_[window_inputs] = static_cast<T>(linear_output);
   }
+  // The Wiener stage: fixed odd shapes of the linear prediction, weighted.
+  std::array<double, kWienerShapes> shapes{};
+  double wiener_output = 0.0;
+  if (config_.has_wiener_stage()) {
+    const double p_power = wiener_power_.push(linear_output);
+    const double z = linear_output * dsp::inverse_rms(p_power);
+    shapes = {std::tanh(4.0 * z), std::tanh(2.0 * z), std::tanh(z), std::tanh(0.5 * z), 0.25 * z * std::abs(z)};
+    for (std::size_t i = 0; i < kWienerShapes; ++i) wiener_output += wiener_weights_[i] * shapes[i];
+  }
   const double net_output = static_cast<double>(net_.forward(net_input_)(0));
-  const double y = linear_output + net_output;
+  const double y = linear_output + wiener_output + net_output;
   // The untrained net's output is arbitrary: subtract it only once the
   // net learns, so that the warm-up passes the signal through unchanged.
   const bool learning = samples_ > config_.warmup && config_.learning_rate > 0.0;
   remover_ = learning ? y * out_scale : 0.0;
   net_remover_ = learning ? net_output * out_scale : 0.0;
-  // With a band for the net: its target, the linear stage's residual there.
-  const double net_target =
-      net_target_filter_ ? net_target_filter_->filter(delayed_signal_ - linear_output * out_scale) : 0.0;
+  wiener_remover_ = learning ? wiener_output * out_scale : 0.0;
+  // With a band for the net: its target, the residual of the stages before it there.
+  const double net_target = net_target_filter_ ? net_target_filter_->filter(delayed_signal_ - (linear_output + wiener_output) *
+                                                                                                  out_scale)
+                                               : 0.0;
+  // The Wiener stage's shapes and target in its learning band (filtered-x:
+  // the same filter on both, so that the weights fitted there are the
+  // weights of the whole band). The target is the linear stage's residual.
+  std::array<double, kWienerShapes> band_shapes = shapes;
+  double wiener_target = 0.0;
+  if (config_.has_wiener_stage()) {
+    const double residual = config_.normalise ? (out_scale > 0.0 ? delayed_signal_ / out_scale : 0.0) - linear_output
+                                              : delayed_signal_ - linear_output;
+    wiener_target = residual;
+    if (wiener_target_filter_) {
+      wiener_target = wiener_target_filter_->filter(residual);
+      for (std::size_t i = 0; i < kWienerShapes; ++i) band_shapes[i] = wiener_shape_filters_[i].filter(shapes[i]);
+    }
+  }
   const bool update = learning && learn && samples_ > frozen_until_;
   error_ = delayed_signal_ - remover_;
   if (!std::isfinite(y) || std::abs(y) > config_.divergence_bound || !std::isfinite(error_)) {
@@ -217,6 +258,18 @@ double BasicDeepNeuronalFilter<T>::filter(double signal, std::span<const double>
                                            : delayed_signal_ - linear_output;
       const T step = static_cast<T>(config_.linear_rate * own) / input_energy;
       for (std::size_t k = 0; k < window_inputs; ++k) linear_[k] += step * net_input_[k];
+    }
+    if (config_.has_wiener_stage()) {
+      // NLMS on the shapes in the learning band. They are bounded and of
+      // order 1, so the regulariser 1 (a shape energy of about 1) keeps a
+      // step small where they all pass near 0.
+      double band_output = 0.0, energy = 1.0;
+      for (std::size_t i = 0; i < kWienerShapes; ++i) {
+        band_output += wiener_weights_[i] * band_shapes[i];
+        energy += band_shapes[i] * band_shapes[i];
+      }
+      const double step = config_.wiener_rate * (wiener_target - band_output) / energy;
+      for (std::size_t i = 0; i < kWienerShapes; ++i) wiener_weights_[i] += step * band_shapes[i];
     }
     // A cheap periodic scan catches weights that overflowed without (yet)
     // reaching the output.
@@ -254,7 +307,8 @@ void BasicDeepNeuronalFilter<T>::diverged() {
   ++divergences_;
   net_.reset_weights();
   std::fill(linear_.begin(), linear_.end(), T(0));
-  remover_ = net_remover_ = 0.0;
+  wiener_weights_.fill(0.0);
+  remover_ = net_remover_ = wiener_remover_ = 0.0;
   error_ = delayed_signal_;
 }
 
@@ -268,14 +322,22 @@ void BasicDeepNeuronalFilter<T>::reset() {
   burst_mean_.reset();
   samples_ = 0;
   frozen_until_ = 0;
+  wiener_power_.reset();
+  reset_band_filters();
+}
+
+template <class T>
+void BasicDeepNeuronalFilter<T>::reset_band_filters() {
   if (net_target_filter_) net_target_filter_->reset();
+  if (wiener_target_filter_) wiener_target_filter_->reset();
+  for (auto& f : wiener_shape_filters_) f.reset();
 }
 
 template <class T>
 void BasicDeepNeuronalFilter<T>::restart() {
   for (auto& l : reference_lines_) l.reset();
   signal_line_.reset();
-  if (net_target_filter_) net_target_filter_->reset();
+  reset_band_filters();
   frozen_until_ = samples_ + config_.taps + config_.delay();
 }
 
@@ -291,7 +353,11 @@ void BasicDeepNeuronalFilter<T>::archive(dsp::StateArchive& a) {
   a.values(std::span<T>(net_input_));
   a.values(std::span<T>(linear_));
   if (net_target_filter_) net_target_filter_->archive(a);
-  for (double* x : {&adaptation_weight_, &remover_, &delayed_signal_, &error_, &net_remover_}) {
+  a.values(std::span<double>(wiener_weights_));
+  wiener_power_.archive(a);
+  if (wiener_target_filter_) wiener_target_filter_->archive(a);
+  for (auto& f : wiener_shape_filters_) f.archive(a);
+  for (double* x : {&adaptation_weight_, &remover_, &delayed_signal_, &error_, &net_remover_, &wiener_remover_}) {
     a.value(*x);
   }
   for (std::size_t* n : {&samples_, &divergences_, &nonfinite_, &frozen_until_}) a.value(*n);
@@ -307,13 +373,14 @@ void BasicDeepNeuronalFilter<T>::save(std::ostream& stream) const {
   }
   net_.save(stream);
   out.sequence("linear", linear_);
+  if (format_version(config_) >= 5) out.sequence("wiener", wiener_weights_);
 }
 
 template <class T>
 BasicDeepNeuronalFilter<T> BasicDeepNeuronalFilter<T>::load(std::istream& stream) {
   TextReader in(stream, "DNF file");
   // Version 1 had neither adaptation mode control nor the linear path; 3 has K references.
-  const int version = in.header("dnfkit-dnf", 1, 4);
+  const int version = in.header("dnfkit-dnf", 1, 5);
   DnfConfig c;
   for (const auto& field : dnf_fields()) {
     if (field.since > version) continue;  // a field the file predates keeps its default
@@ -341,6 +408,10 @@ BasicDeepNeuronalFilter<T> BasicDeepNeuronalFilter<T>::load(std::istream& stream
   if (version >= 2) {
     in.expect("linear");
     for (auto& w : f.linear_) w = in.finite_as<T>("a linear path weight");
+  }
+  if (version >= 5) {
+    in.expect("wiener");
+    for (auto& w : f.wiener_weights_) w = in.finite_as<double>("a Wiener stage weight");
   }
   return f;
 }

@@ -152,8 +152,18 @@ void CancellerConfig::validate() const {
     throw std::invalid_argument("dnf.net_highpass " + format_number(dnf.net_highpass * fs) + " Hz must lie in [0, fs/2 = " +
                                 format_number(fs / 2) + " Hz) (0: the net learns the whole band)");
   }
+  if (!std::isfinite(dnf.wiener_highpass) || dnf.wiener_highpass < 0.0 || dnf.wiener_highpass >= 0.5) {
+    throw std::invalid_argument("dnf.wiener_highpass " + format_number(dnf.wiener_highpass * fs) +
+                                " Hz must lie in [0, fs/2 = " + format_number(fs / 2) +
+                                " Hz) (0: the Wiener stage learns the whole band)");
+  }
   dnf.validate();
   guard.validate();
+  if (prefilter.enabled && guard.gate_low > 0.0 && !(guard.gate_low < prefilter.reference_highpass)) {
+    throw std::invalid_argument("guard.gate_low " + format_number(guard.gate_low) +
+                                " Hz must lie below prefilter.reference_highpass = " +
+                                format_number(prefilter.reference_highpass) + " Hz: the gate's band runs between them");
+  }
   for (const auto& [key, value] : baselines) {
     bool declared = false;
     for (const auto* t : baseline_types()) {
@@ -179,6 +189,12 @@ CancellerConfig CancellerConfig::defaults_for(double fs) {
   // residual is EEG the net cannot predict, and learning it filled an EEG
   // band with junk (signal-preservation.md, attempt 11: 0, 5, 10, 20, 30, 40 Hz).
   c.dnf.net_highpass = 5.0 / fs;
+  // The Wiener stage (a static nonlinearity after the linear stage) learns
+  // where the reference holds noise only, above its 40 Hz high-pass (at most
+  // fs / 4 at low rates); step 0.03, chosen on the families' tuning parts
+  // among 0.003-0.3 and 10-60 Hz (signal-preservation.md, attempt 12).
+  c.dnf.wiener_rate = 0.03;
+  c.dnf.wiener_highpass = std::min(40.0, fs / 4.0) / fs;
   c.guard.time_constant = 5.0 * fs;
   // A band-stop that does not fit below Nyquist has nothing to stop: the
   // amplifier's anti-alias filter has already removed the mains there.

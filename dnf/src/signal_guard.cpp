@@ -23,6 +23,9 @@ constexpr double kSnrCapDb = GuardReading::kSnrCapDb;
 }  // namespace
 
 void GuardConfig::validate() const {
+  if (!std::isfinite(gate_low) || gate_low < 0.0) {
+    throw std::invalid_argument("guard: gate_low " + dsp::format_number(gate_low) + " Hz must be 0 or positive");
+  }
   if (!std::isfinite(noise_share) || !(noise_share > 0.0)) {
     throw std::invalid_argument("guard: noise share " + dsp::format_number(noise_share) + " must be positive");
   }
@@ -46,7 +49,9 @@ SignalGuard::SignalGuard(const GuardConfig& config, double fs, double reference_
       applied_cross_(config.time_constant),
       applied_power_(config.time_constant),
       applied_(config.time_constant),
+      gate_signal_(config.time_constant),
       fs_(fs) {
+  if (config_.gate_low > 0.0) gate_highpass_.emplace(dsp::butterworth_highpass(2, fs, config_.gate_low));
   if (!config_.bands || !config_.enabled) return;
   // The whole-band rule's octave edges, while a 2nd-order low-pass there is well below Nyquist.
   for (const auto& band : dsp::octave_bands(fs)) {
@@ -90,7 +95,8 @@ double SignalGuard::apply(double d, double y, bool active, bool counted) noexcep
     return d - y;
   }
   if (!active) {
-    (void)d_low_.filter(d);
+    const double d_low = d_low_.filter(d);
+    if (gate_highpass_) (void)gate_highpass_->filter(d_low);
     (void)y_low_.filter(y);
     applied_remover_ = y;
     return d - y;
@@ -101,8 +107,10 @@ double SignalGuard::apply(double d, double y, bool active, bool counted) noexcep
   noise_cross_.push(d_high * y_high);
   noise_remover_.push(y_high * y_high);
   signal_input_.push(d_low * d_low);
+  const double d_gate = gate_highpass_ ? gate_highpass_->filter(d_low) : d_low;
+  gate_signal_.push(d_gate * d_gate);
   Moments now{.noise_cross = noise_cross_.value(), .noise_remover = noise_remover_.value(),
-              .signal_input = signal_input_.value()};
+              .signal_input = signal_input_.value(), .gate_signal = gate_signal_.value()};
   fraction_ = fraction_for(reading(now).snr_db);
   const double applied_low = fraction_ * y_low;
   applied_cross_.push(d_low * applied_low);
@@ -117,6 +125,7 @@ double SignalGuard::apply(double d, double y, bool active, bool counted) noexcep
     total_.applied_cross += d_low * applied_low;
     total_.applied_power += applied_low * applied_low;
     total_.applied += fraction_;
+    total_.gate_signal += d_gate * d_gate;
   }
   applied_remover_ = fraction_ * y;
   if (octaves_) octaves_->push(d, d - applied_remover_, counted);
@@ -148,8 +157,10 @@ GuardReading SignalGuard::reading(const Moments& m) const noexcept {
   GuardReading r;
   const double noise = config_.noise_share * std::max(0.0, 2.0 * m.noise_cross - m.noise_remover);
   const double signal = std::max(0.0, m.signal_input - noise);
+  // The gate's SNR, in its band (the whole signal band without gate_low).
+  const double gate_signal = std::max(0.0, m.gate_signal - noise);
   if (noise > 0.0) {
-    r.snr_db = signal > 0.0 ? std::clamp(10.0 * std::log10(signal / noise), -kSnrCapDb, kSnrCapDb) : -kSnrCapDb;
+    r.snr_db = gate_signal > 0.0 ? std::clamp(10.0 * std::log10(gate_signal / noise), -kSnrCapDb, kSnrCapDb) : -kSnrCapDb;
   } else {
     r.snr_db = kSnrCapDb;
   }
@@ -164,14 +175,14 @@ GuardReading SignalGuard::reading(const Moments& m) const noexcept {
 
 GuardReading SignalGuard::recent() const noexcept {
   return reading({noise_cross_.value(), noise_remover_.value(), signal_input_.value(), applied_cross_.value(),
-                  applied_power_.value(), applied_.value()});
+                  applied_power_.value(), applied_.value(), gate_signal_.value()});
 }
 
 GuardReading SignalGuard::overall() const noexcept {
   if (counted_ == 0) return {};
   const double n = static_cast<double>(counted_);
   return reading({total_.noise_cross / n, total_.noise_remover / n, total_.signal_input / n, total_.applied_cross / n,
-                  total_.applied_power / n, total_.applied / n});
+                  total_.applied_power / n, total_.applied / n, total_.gate_signal / n});
 }
 
 double SignalGuard::held_back_share() const noexcept {
@@ -181,6 +192,8 @@ double SignalGuard::held_back_share() const noexcept {
 void SignalGuard::reset() noexcept {
   d_low_.reset();
   y_low_.reset();
+  if (gate_highpass_) gate_highpass_->reset();
+  gate_signal_.reset();
   for (auto& f : band_d_) f.reset();
   for (auto& f : band_y_) f.reset();
   for (auto& m : band_cross_) m.reset();
@@ -195,6 +208,8 @@ void SignalGuard::reset() noexcept {
 void SignalGuard::archive(dsp::StateArchive& a) {
   d_low_.archive(a);
   y_low_.archive(a);
+  if (gate_highpass_) gate_highpass_->archive(a);
+  gate_signal_.archive(a);
   for (auto& f : band_d_) f.archive(a);
   for (auto& f : band_y_) f.archive(a);
   for (auto& m : band_cross_) m.archive(a);
@@ -204,7 +219,7 @@ void SignalGuard::archive(dsp::StateArchive& a) {
     m->archive(a);
   }
   for (double* x : {&total_.noise_cross, &total_.noise_remover, &total_.signal_input, &total_.applied_cross,
-                    &total_.applied_power, &total_.applied, &fraction_, &applied_remover_}) {
+                    &total_.applied_power, &total_.applied, &total_.gate_signal, &fraction_, &applied_remover_}) {
     a.value(*x);
   }
   a.value(counted_);

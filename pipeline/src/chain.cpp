@@ -43,7 +43,7 @@ CleanedRecording run_chain(dnf::NoiseCanceller& chain, std::span<const double> s
   const std::size_t trigger_index = chain.trigger_index();
   std::vector<double> refs(references.size());
   std::size_t next_gap = 0;
-  double net_power = 0.0, remover_power = 0.0;
+  double net_power = 0.0, wiener_power = 0.0, remover_power = 0.0;
   for (std::size_t i = 0; i < n; ++i) {
     while (next_gap < gaps.size() && gaps[next_gap].first + gaps[next_gap].count <= i) ++next_gap;
     const LinkGap* gap = next_gap < gaps.size() && gaps[next_gap].first <= i ? &gaps[next_gap] : nullptr;
@@ -75,6 +75,7 @@ CleanedRecording run_chain(dnf::NoiseCanceller& chain, std::span<const double> s
     // A diagnostic, with the weight distances (dnfkit quality), not for every run.
     if (const double y = chain.dnf().remover(); distances && std::isfinite(y)) {
       net_power += chain.dnf().net_remover() * chain.dnf().net_remover();
+      wiener_power += chain.dnf().wiener_remover() * chain.dnf().wiener_remover();
       remover_power += y * y;
     }
     // The trigger's code carries over from the last call: a pulse across
@@ -91,6 +92,7 @@ CleanedRecording run_chain(dnf::NoiseCanceller& chain, std::span<const double> s
   r.nonfinite = bridged + chain.dnf().nonfinite_events() + chain.nonfinite_events();
   r.guard = chain.guard();
   r.net_share = remover_power > 0.0 ? std::sqrt(net_power / remover_power) : 0.0;
+  r.wiener_share = remover_power > 0.0 ? std::sqrt(wiener_power / remover_power) : 0.0;
   return r;
 }
 

@@ -133,6 +133,40 @@ TEST(SignalGuard, RejectsImpossibleSettings) {
   g = {};
   g.time_constant = 0.5;
   EXPECT_THROW(dnf::SignalGuard(g, 250.0, 40.0), std::invalid_argument);
+  g = {};
+  g.gate_low = -1.0;
+  EXPECT_THROW(g.validate(), std::invalid_argument);
+  auto chain = dnf::CancellerConfig::defaults_for(250.0);
+  chain.guard.gate_low = 40.0;  // the gate's band would be empty below the 40 Hz reference high-pass
+  EXPECT_THROW(chain.validate(), std::invalid_argument);
+}
+
+// The gate's band (gate_low): a recording whose power is a slow wave (eye
+// movements at 1 Hz) with muscle noise at 20 Hz and above looks quiet to a
+// gate counting the whole band below f_r (estimated SNR about 21 dB, so it
+// applies nothing), and noisy to one counting from 4 Hz up, where the slow
+// wave keeps 1/256 of its power (so it applies the whole remover).
+TEST(SignalGuard, TheGatesBandLeavesOutTheSlowWaves) {
+  const double fs = 250.0, pi = 3.14159265358979;
+  dsp::BiquadCascade<double> muscle_band(dsp::butterworth_highpass(4, fs, 20.0));
+  double applied[2] = {};
+  for (const double gate_low : {0.0, 4.0}) {
+    std::uint64_t state = 5;
+    const auto noise = [&] {
+      state = state * 6364136223846793005ULL + 1442695040888963407ULL;
+      return static_cast<double>(state >> 11) / 9007199254740992.0 - 0.5;
+    };
+    muscle_band.reset();
+    dnf::SignalGuard guard({.time_constant = 2.0 * fs, .gate_low = gate_low}, fs, 40.0);
+    for (int i = 0; i < 60 * 250; ++i) {
+      const double muscle = std::sqrt(12.0) * muscle_band.filter(noise());  // power about 0.7
+      const double d = 10.0 * std::sin(2 * pi * 1.0 * i / fs) + muscle;
+      (void)guard.apply(d, muscle, true, true);
+    }
+    applied[gate_low > 0.0] = guard.recent().applied;  // the mean fraction over the last 2 s
+  }
+  EXPECT_LT(applied[0], 0.1);
+  EXPECT_GT(applied[1], 0.9);
 }
 
 // Adaptation mode control: with a steady reference every weight is 1 (q
@@ -379,6 +413,88 @@ TEST(GuardBaselines, KeepAQuietRecordingFromTheBaselinesToo) {
   }
   EXPECT_LT(change[0], -0.5) << "the unguarded NLMS column no longer harms this recording: pick a harder one";
   EXPECT_GE(change[1], -0.5);
+}
+
+}  // namespace
+
+namespace {
+
+// The Wiener stage: an electrode that compresses (k tanh(x / k), knee at
+// `knee` times the noise's RMS) after a linear path of the reference. With
+// the net kept still, the linear stage alone leaves the compression's
+// distortion; the stage's shapes of the linear prediction hold it (tanh(2z)
+// is the 0.5-RMS knee exactly), so the residual noise falls by far more
+// than the 6 dB asked (measured: -8.2 dB of the noise left by the linear
+// stage alone, -21.8 dB with the Wiener stage). The signal, a 3 Hz
+// sine below the stage's 40 Hz learning band, is kept. On a linear path
+// the stage has nothing to learn and changes the residual by under 0.5 dB
+// (measured 0.2 dB, at -49 dB of the noise).
+double wiener_residual_db(double knee, double wiener_rate, double* kept = nullptr) {
+  const double fs = 250.0, pi = 3.14159265358979;
+  dnf::DnfConfig c;
+  c.taps = 8;
+  c.signal_delay = 0;
+  c.learning_rate = 1e-12;
+  c.linear_rate = 0.05;
+  c.wiener_rate = wiener_rate;
+  c.wiener_highpass = 40.0 / fs;
+  c.power_time_constant = 2500.0;
+  dnf::DeepNeuronalFilter f(c);
+  dsp::BiquadCascade<double> muscle_band(dsp::butterworth_highpass(4, fs, 40.0));
+  std::uint64_t state = 7;
+  const auto noise = [&] {
+    state = state * 6364136223846793005ULL + 1442695040888963407ULL;
+    return static_cast<double>(state >> 11) / 9007199254740992.0 - 0.5;
+  };
+  const double rms = 0.5 / std::sqrt(3.0) * 0.8;  // of the high-passed uniform noise, about
+  double residual = 0, noise_power = 0, signal_in = 0, signal_out = 0;
+  const int n = 120 * 250, from = 60 * 250;
+  for (int i = 0; i < n; ++i) {
+    const double r = muscle_band.filter(noise());
+    const double x = 2.0 * r;
+    const double k = knee * 2.0 * rms;
+    const double inner_noise = knee > 0 ? k * std::tanh(x / k) : x;
+    const double signal = 0.05 * std::sin(2 * pi * 3.0 * i / fs);
+    const double e = f.filter(signal + inner_noise, r);
+    if (i >= from) {
+      residual += (e - signal) * (e - signal);
+      noise_power += inner_noise * inner_noise;
+      signal_in += signal * signal;
+      signal_out += e * signal;
+    }
+  }
+  if (kept) *kept = signal_out / signal_in;
+  return 10 * std::log10(residual / noise_power);
+}
+
+TEST(WienerStage, LearnsACompressingElectrodeAndKeepsTheSignal) {
+  double kept = 0;
+  const double linear_only = wiener_residual_db(0.5, 0.0), with_stage = wiener_residual_db(0.5, 0.03, &kept);
+  EXPECT_LT(with_stage, linear_only - 6.0) << "linear stage alone " << linear_only << " dB, with the Wiener stage "
+                                           << with_stage << " dB";
+  EXPECT_NEAR(kept, 1.0, 0.05);
+  EXPECT_NEAR(wiener_residual_db(0.0, 0.03), wiener_residual_db(0.0, 0.0), 0.5);
+}
+
+// The file keeps the stage's settings and weights (version 5); the running
+// state is the archive's (Chains/RunningState, with the defaults' stage).
+TEST(WienerStage, SaveAndLoadKeepItsWeights) {
+  dnf::DnfConfig c;
+  c.taps = 12;
+  c.linear_rate = 0.05;
+  c.wiener_rate = 0.05;
+  c.wiener_highpass = 0.1;
+  c.power_time_constant = 400.0;
+  dnf::DeepNeuronalFilter a(c);
+  const auto input = [](int i) { return std::tanh(2 * std::cos(0.9 * i)) + 0.1 * std::sin(0.05 * i); };
+  for (int i = 0; i < 3000; ++i) a.filter(input(i), std::cos(0.9 * i));
+  std::stringstream file;
+  a.save(file);
+  EXPECT_EQ(file.str().rfind("dnfkit-dnf 5", 0), 0u) << file.str().substr(0, 20);
+  auto b = dnf::DeepNeuronalFilter::load(file);
+  EXPECT_EQ(b.config(), a.config());
+  EXPECT_EQ(b.wiener_weights(), a.wiener_weights());
+  EXPECT_NE(a.wiener_weights()[0], 0.0);
 }
 
 }  // namespace

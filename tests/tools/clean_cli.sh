@@ -235,11 +235,24 @@ fi
 out=$("$dnfkit" quality --families sim-type --part tuning --seconds 30 --cases cases.tsv 2>&1)
 if grep -q "targets (issues 23 and 34)" <<<"$out" && grep -q "the do-no-harm monitor against the truth" <<<"$out" \
   && grep -q "every member at least max(0, its best linear) - 1 dB" <<<"$out" && grep -q "no octave band of the DNF above" <<<"$out" \
-  && grep -q "net share, layer distances" <<<"$out" \
+  && grep -q "Wiener and net share, layer distances" <<<"$out" \
   && [ "$(tail -n +2 cases.tsv | wc -l)" -eq 4 ] && ! grep -q $'\treport\t' cases.tsv; then
   pass "quality --families scores one family's tuning part"
 else
   fail "quality --families: $out"
+fi
+# The truth-aware linear ceiling of each member: on sim-type's linear path
+# with the signal leaking into the reference, the filter fitted with the
+# truth must beat every power-minimising linear baseline (they cancel some of
+# the signal through the leak; sim-type: about +20 dB against +14).
+ceiling_check=$(awk -F'\t' 'NR == 1 { for (i = 1; i <= NF; ++i) col[$i] = i; next }
+  { best = $col["LMS_change_db"]; if ($col["NLMS_change_db"] > best) best = $col["NLMS_change_db"]
+    if ($col["regression_change_db"] > best) best = $col["regression_change_db"]
+    c = $col["linear_ceiling_change_db"]; if (!(c + 0 > best + 1)) print "member " NR - 1 ": ceiling " c " best linear " best }' cases.tsv)
+if [ -z "$ceiling_check" ] && head -1 cases.tsv | grep -q $'\tlinear_ceiling_change_db$'; then
+  pass "quality --families: the truth-aware linear ceiling lies above every linear baseline on a linear path"
+else
+  fail "linear ceiling: $ceiling_check $(head -1 cases.tsv)"
 fi
 out=$("$dnfkit" quality --part tuning 2>&1) && fail "--part without --families accepted" \
   || { grep -q -- "--part requires --families" <<<"$out" && pass "--part needs --families" || fail "--part: $out"; }

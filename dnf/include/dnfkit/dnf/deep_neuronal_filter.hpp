@@ -10,6 +10,7 @@
 // So the output lags the input by exactly D samples (the trigger, if any,
 // must be delayed by D as well).
 
+#include <array>
 #include <cstddef>
 #include <cstdint>
 #include <iosfwd>
@@ -88,7 +89,25 @@ struct DnfConfig {
   /// +2.7 dB into 8-16 Hz). 0 = the whole band.
   double net_highpass = 0.0;
 
+  /// With the linear stage: a static nonlinearity after it (a Wiener model:
+  /// a linear filter, then a memoryless function), the shape of an electrode
+  /// that compresses strong bursts. Its output is a weighted sum of fixed odd
+  /// shapes of the stage's prediction p, z = p / RMS(p): tanh(4z), tanh(2z),
+  /// tanh(z), tanh(z / 2) (knees from 0.25 to 2 RMS) and z|z| / 4 (the other
+  /// curvature); the weights learn by NLMS with this step (0 = none) from
+  /// the stage's residual. A memoryless function has the same weights at
+  /// every frequency, so they are learned in the band above
+  /// `wiener_highpass`, where the residual is noise, and applied to the whole
+  /// band, where the distortion's products also fall among the signal's
+  /// (docs/design/signal-preservation.md, attempt 12).
+  double wiener_rate = 0.0;
+  /// In cycles per sample (the chain gives it in Hz): where the Wiener
+  /// stage learns (2nd-order Butterworth high-pass of its shapes and of its
+  /// target alike, the filtered-x form); 0 = the whole band.
+  double wiener_highpass = 0.0;
+
   [[nodiscard]] bool feeds_net() const noexcept { return linear_rate > 0.0 && linear_feeds_net; }
+  [[nodiscard]] bool has_wiener_stage() const noexcept { return linear_rate > 0.0 && wiener_rate > 0.0; }
   /// The net's inputs: the K windows, and with feeds_net() the stage's
   /// prediction, padded with zero inputs to a multiple of 8 so that each
   /// row of the first layer's weights stays cache-line aligned (101 inputs
@@ -105,6 +124,9 @@ struct DnfConfig {
   /// n_l = ceil(taps / b^l), b = exp(ln(taps) / (L - 1)), l = 0 .. L-1; last = 1.
   [[nodiscard]] std::vector<std::size_t> layer_sizes() const;
 };
+
+/// The Wiener stage's shapes (DnfConfig::wiener_rate).
+inline constexpr std::size_t kWienerShapes = 5;
 
 /// Samples are double at the interface; T is the net's arithmetic (double,
 /// or float for speed).
@@ -129,6 +151,10 @@ class BasicDeepNeuronalFilter {
   /// The net's part of the last remover, in the signal's units (the rest is
   /// the linear stage's); 0 during the warm-up.
   [[nodiscard]] double net_remover() const noexcept { return net_remover_; }
+  /// The Wiener stage's part of the last remover, in the signal's units.
+  [[nodiscard]] double wiener_remover() const noexcept { return wiener_remover_; }
+  /// The Wiener stage's weights, one per shape (zero without the stage).
+  [[nodiscard]] const std::array<double, kWienerShapes>& wiener_weights() const noexcept { return wiener_weights_; }
   [[nodiscard]] double delayed_signal() const noexcept { return delayed_signal_; }
   /// Equals the output: delayed signal minus remover.
   [[nodiscard]] double error() const noexcept { return error_; }
@@ -165,6 +191,7 @@ class BasicDeepNeuronalFilter {
 
  private:
   void diverged();
+  void reset_band_filters();
   double next_adaptation_weight();
 
   DnfConfig config_;
@@ -178,6 +205,13 @@ class BasicDeepNeuronalFilter {
   std::vector<T> net_input_;
   std::vector<T> linear_;
   std::optional<dsp::BiquadCascade<double>> net_target_filter_;  // net_highpass, with the linear stage
+  // The Wiener stage: its weights, the running power of the linear
+  // prediction, and the learning band's filters of its shapes and target.
+  std::array<double, kWienerShapes> wiener_weights_{};
+  dsp::RunningPower wiener_power_;
+  std::vector<dsp::BiquadCascade<double>> wiener_shape_filters_;
+  std::optional<dsp::BiquadCascade<double>> wiener_target_filter_;
+  double wiener_remover_ = 0.0;
   double adaptation_weight_ = 1.0;
   double remover_ = 0.0, delayed_signal_ = 0.0, error_ = 0.0, net_remover_ = 0.0;
   std::size_t samples_ = 0, divergences_ = 0, nonfinite_ = 0;

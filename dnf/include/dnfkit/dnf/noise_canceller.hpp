@@ -132,6 +132,7 @@ class PrecisionAwareDnf {
   }
   [[nodiscard]] double remover() const noexcept { return visit([](const auto& f) { return f.remover(); }); }
   [[nodiscard]] double net_remover() const noexcept { return visit([](const auto& f) { return f.net_remover(); }); }
+  [[nodiscard]] double wiener_remover() const noexcept { return visit([](const auto& f) { return f.wiener_remover(); }); }
   [[nodiscard]] double delayed_signal() const noexcept { return visit([](const auto& f) { return f.delayed_signal(); }); }
   [[nodiscard]] double error() const noexcept { return visit([](const auto& f) { return f.error(); }); }
   [[nodiscard]] std::size_t delay() const noexcept { return visit([](const auto& f) { return f.delay(); }); }

@@ -66,6 +66,13 @@ struct GuardConfig {
   double noisy_db = 5.0;     ///< signal-band SNR at or below which the whole remover is applied
   double quiet_db = 11.0;    ///< at or above which none of it is
   double time_constant = 1250.0;  ///< samples of the running averages
+  /// Hz: the gate's SNR counts the signal from here up to f_r (2nd-order
+  /// high-pass); 0 = the whole band below f_r. Muscle noise holds almost
+  /// nothing below a few Hz, while eye movements and drifts there can hold
+  /// most of a recording's power: counted as signal, they make a noisy
+  /// recording look quiet to the gate although the remover never touches
+  /// their band. The monitor's loss and addition stay on the whole band.
+  double gate_low = 0.0;
   /// Scale the remover per octave band (above). Off by default: on the
   /// families it cost 0.1-0.6 dB and no family broke the whole-band rule
   /// without it (docs/design/signal-preservation.md, attempt 11).
@@ -147,6 +154,7 @@ class SignalGuard {
     double signal_input = 0;                    // <d_L^2>
     double applied_cross = 0, applied_power = 0;  // <d_L a y_L>, <(a y_L)^2>
     double applied = 0;                         // <a>
+    double gate_signal = 0;                     // <d_G^2>, the gate's band (gate_low .. f_r)
   };
   [[nodiscard]] GuardReading reading(const Moments& m) const noexcept;
   [[nodiscard]] double fraction_for(double snr_db) const noexcept;
@@ -156,7 +164,9 @@ class SignalGuard {
   GuardConfig config_;
   double reference_highpass_;
   dsp::BiquadCascade<double> d_low_, y_low_;
+  std::optional<dsp::BiquadCascade<double>> gate_highpass_;  // with gate_low
   dsp::RunningMean noise_cross_, noise_remover_, signal_input_, applied_cross_, applied_power_, applied_;
+  dsp::RunningMean gate_signal_;
   Moments total_;  // sums over the counted samples
   std::size_t counted_ = 0, held_ = 0;
   // The bands: one low-pass per edge for d and for y, each band's <d y> and <y^2>.

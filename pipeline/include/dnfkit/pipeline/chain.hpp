@@ -56,6 +56,8 @@ struct CleanedRecording {
   /// net's output over RMS of the whole remover (the rest is the linear
   /// stage's), over this run; 0 unless weight distances are sampled.
   double net_share = 0;
+  /// The same for the Wiener stage's part (DnfConfig::wiener_rate).
+  double wiener_share = 0;
   /// The do-no-harm guard after the run (none without a pre-filter).
   std::optional<dnf::SignalGuard> guard;
 };
