@@ -10,7 +10,9 @@
 #include <vector>
 
 #include "dnfkit/datasets/simulator.hpp"
+#include "dnfkit/pipeline/chain.hpp"
 #include "dnfkit/pipeline/channels.hpp"
+#include "dnfkit/pipeline/chain_settings.hpp"
 
 using namespace dnfkit;
 
@@ -52,6 +54,23 @@ void BM_CleanChannels(benchmark::State& state) {
   state.SetItemsProcessed(state.iterations() * static_cast<std::int64_t>(kElectrodes * c.electrodes[0].inner.size()));
 }
 BENCHMARK(BM_CleanChannels)->Arg(1)->Arg(2)->Unit(benchmark::kMillisecond)->UseRealTime();
+
+// `dnfkit clean --taps 100` on one channel (the defaults: pre-filters, guard,
+// the LMS, NLMS and Laplace columns), without (0) and with (1) the DNF's
+// Wiener stage: its cost is the ratio of the two rows of one run.
+void BM_Clean100Taps(benchmark::State& state) {
+  static const auto sim = datasets::simulate({.seconds = 60.0, .seed = 1});
+  pipeline::ChainSettings settings;
+  settings.set("dnf.taps", std::uint64_t{100}, "benchmark");
+  if (state.range(0) == 0) settings.set("dnf.wiener_rate", 0.0, "benchmark");
+  const auto config = settings.resolve(250.0);
+  for (auto _ : state) {
+    auto out = pipeline::clean(config, sim.inner, sim.outer, sim.trigger);
+    benchmark::DoNotOptimize(out.output.channels.data());
+  }
+  state.SetItemsProcessed(state.iterations() * static_cast<std::int64_t>(sim.inner.size()));
+}
+BENCHMARK(BM_Clean100Taps)->Arg(0)->Arg(1)->Unit(benchmark::kMillisecond)->Repetitions(5)->ReportAggregatesOnly(true);
 
 }  // namespace
 
