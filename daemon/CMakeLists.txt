@@ -28,7 +28,7 @@ if(DNFKIT_BUILD_TOOLS)
   add_library(dnfkit_daemon STATIC admission.cpp config.cpp ${DNFKIT_DAEMON_SOURCE_TYPES} ${_sink_files} pipeline.cpp
                                    requests.cpp stream_server.cpp ${CMAKE_CURRENT_BINARY_DIR}/web_assets.cpp)
   target_include_directories(dnfkit_daemon PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
-  target_link_libraries(dnfkit_daemon PUBLIC dnfkit::pipeline nlohmann_json::nlohmann_json Boost::headers
+  target_link_libraries(dnfkit_daemon PUBLIC dnfkit::pipeline dnfkit::lsl nlohmann_json::nlohmann_json Boost::headers
                                               Threads::Threads PRIVATE dnfkit_build_flags)
   add_executable(dnfkitd dnfkitd.cpp)
   target_link_libraries(dnfkitd PRIVATE dnfkit_daemon CLI11::CLI11 dnfkit_build_flags)

@@ -254,9 +254,9 @@ void read_lsl(const toml::table& t, const TomlReader& r, const std::filesystem::
   }
   const auto format = r.string(*l, "lsl.", "channel_format").value_or("double64");
   if (format == "double64") {
-    s.channel_format = io::lsl::ChannelFormat::double64;
+    s.channel_format = lsl::ChannelFormat::double64;
   } else if (format == "float32") {
-    s.channel_format = io::lsl::ChannelFormat::float32;
+    s.channel_format = lsl::ChannelFormat::float32;
   } else {
     r.fail(l->get("channel_format"), "lsl.channel_format", "'" + format + "': expected \"double64\" or \"float32\"");
   }
@@ -268,14 +268,14 @@ void read_lsl(const toml::table& t, const TomlReader& r, const std::filesystem::
     if (s.api_file.is_relative()) s.api_file = file.parent_path() / s.api_file;
     if (!std::filesystem::is_regular_file(s.api_file)) r.fail(l->get("config"), "lsl.config", s.api_file.string() + " does not exist");
     try {
-      s.api = io::load_lsl_config(s.api_file);
+      s.api = lsl::load_lsl_config(s.api_file);
     } catch (const std::exception& e) {
       r.fail(l->get("config"), "lsl.config", e.what());
     }
   } else {
     // Without the key, the file every liblsl program of the lab reads.
     try {
-      s.api = io::load_lsl_config();
+      s.api = lsl::load_lsl_config();
     } catch (const std::exception& e) {
       r.fail(l, "lsl.config", std::string("liblsl's configuration: ") + e.what());
     }

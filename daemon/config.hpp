@@ -13,8 +13,8 @@
 #include <string_view>
 #include <vector>
 
-#include "dnfkit/io/lsl_config.hpp"
-#include "dnfkit/io/lsl_xml.hpp"
+#include "dnfkit/lsl/config.hpp"
+#include "dnfkit/lsl/stream_info.hpp"
 #include "dnfkit/pipeline/channels.hpp"
 #include "source_types.hpp"
 
@@ -34,7 +34,7 @@ struct LslSinkSettings {
   /// Stable across restarts, so that inlets recover by themselves: the
   /// stream id unless given (the markers': source_id + "-markers").
   std::string source_id;
-  io::lsl::ChannelFormat channel_format = io::lsl::ChannelFormat::double64;  ///< or float32
+  lsl::ChannelFormat channel_format = lsl::ChannelFormat::double64;  ///< or float32
   /// Sockets on 127.0.0.1 only, as the TCP stream's default: other
   /// machines neither find nor reach the outlets.
   bool loopback_only = true;
@@ -45,7 +45,7 @@ struct LslSinkSettings {
   /// [lsl] config: an lsl_api.cfg (ports, SessionID, the scope) read when
   /// the configuration is; empty: liblsl's defaults.
   std::filesystem::path api_file;
-  io::LslConfig api;
+  lsl::LslConfig api;
 };
 
 /// [web]: the live view in the browser (web_sink.hpp).

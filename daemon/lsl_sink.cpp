@@ -6,12 +6,12 @@
 #include <stdexcept>
 
 #include "dnfkit/io/live_recorder.hpp"
-#include "dnfkit/io/lsl_protocol.hpp"
+#include "dnfkit/lsl/clock.hpp"
 
 namespace dnfkit::daemon {
 namespace {
 
-using io::lsl::XmlNode;
+using lsl::XmlNode;
 
 // A metadata value as an element's text: strings as they are, numbers as
 // the metadata reply writes them, lists comma-separated.
@@ -55,8 +55,8 @@ std::string lsl_unit(std::string_view unit) {
   return std::string(unit);
 }
 
-io::LslOutletConfig lsl_outlet_config(const LslSinkSettings& settings, const StreamDescription& stream) {
-  io::LslOutletConfig c;
+lsl::LslOutletConfig lsl_outlet_config(const LslSinkSettings& settings, const StreamDescription& stream) {
+  lsl::LslOutletConfig c;
   c.name = settings.name;
   c.type = settings.type;
   c.channel_format = settings.channel_format;
@@ -65,7 +65,7 @@ io::LslOutletConfig lsl_outlet_config(const LslSinkSettings& settings, const Str
   c.lsl = settings.api;
   c.loopback_only = settings.loopback_only;
   for (std::size_t k = 0; k < stream.cleaned.size(); ++k) {
-    io::LslChannel ch{.label = stream.cleaned[k].label, .unit = lsl_unit(stream.cleaned[k].unit), .type = "EEG"};
+    lsl::LslChannel ch{.label = stream.cleaned[k].label, .unit = lsl_unit(stream.cleaned[k].unit), .type = "EEG"};
     if (k < stream.cleaned_settings.size()) ch.extra.push_back(dnf_element(stream.cleaned_settings[k]));
     c.channels.push_back(std::move(ch));
   }
@@ -82,17 +82,17 @@ void LslSink::start(const StreamDescription& stream) {
   clock_.emplace(dsp::StampClock::Config{.fs = fs_});
   width_ = stream.frame_width();
   has_trigger_ = stream.trigger.has_value();
-  data_ = std::make_unique<io::LslOutlet>(lsl_outlet_config(settings_, stream));
-  auto markers = io::LslOutletConfig::markers(settings_.name + "-markers", settings_.source_id + "-markers");
+  data_ = std::make_unique<lsl::LslOutlet>(lsl_outlet_config(settings_, stream));
+  auto markers = lsl::LslOutletConfig::markers(settings_.name + "-markers", settings_.source_id + "-markers");
   markers.lsl = settings_.api;
   markers.loopback_only = settings_.loopback_only;
   markers.desc.push_back(text_element("manufacturer", "dnfkit"));
   markers.desc.push_back(text_element("stream_id", stream.id));
-  markers_ = std::make_unique<io::LslOutlet>(std::move(markers));
+  markers_ = std::make_unique<lsl::LslOutlet>(std::move(markers));
 }
 
 double LslSink::stamp_of(std::uint64_t sample) const {
-  if (!last_sample_) return io::lsl::local_clock();  // nothing to count from: now
+  if (!last_sample_) return lsl::local_clock();  // nothing to count from: now
   const double steps = sample >= *last_sample_ ? static_cast<double>(sample - *last_sample_)
                                                : -static_cast<double>(*last_sample_ - sample);
   return last_stamp_ + steps / fs_;
@@ -111,7 +111,7 @@ void LslSink::push_frame(std::span<const double> values, double stamp) {
 }
 
 void LslSink::frame(const SinkFrame& f) {
-  const double arrived = io::lsl::to_local_clock(f.arrival);
+  const double arrived = lsl::to_local_clock(f.arrival);
   const double given = f.timestamp != 0.0 ? f.timestamp : arrived;
   const auto checked = clock_->stamp(f.sample, given);
   double stamp = settings_.dejitter ? checked.fitted : checked.checked;

@@ -39,7 +39,7 @@
 
 #include "config.hpp"
 #include "dnfkit/dsp/stamp_clock.hpp"
-#include "dnfkit/io/lsl_outlet.hpp"
+#include "dnfkit/lsl/outlet.hpp"
 #include "dnfkit/dsp/trigger_onsets.hpp"
 #include "frame_sink.hpp"
 
@@ -61,8 +61,8 @@ class LslSink final : public FrameSink {
   void status(nlohmann::json& counters) const override;
 
   /// The outlets' descriptions, for the tests (valid after start()).
-  [[nodiscard]] const io::LslOutlet& data() const { return *data_; }
-  [[nodiscard]] const io::LslOutlet& markers() const { return *markers_; }
+  [[nodiscard]] const lsl::LslOutlet& data() const { return *data_; }
+  [[nodiscard]] const lsl::LslOutlet& markers() const { return *markers_; }
 
  private:
   // Stamp of sample `sample`, counted from the last frame's.
@@ -75,7 +75,7 @@ class LslSink final : public FrameSink {
   double fs_ = 0;
   std::size_t width_ = 0;
   bool has_trigger_ = false;
-  std::unique_ptr<io::LslOutlet> data_, markers_;
+  std::unique_ptr<lsl::LslOutlet> data_, markers_;
   // The last frame's counter and stamp: gaps and notes are stamped from it.
   std::optional<std::uint64_t> last_sample_;
   double last_stamp_ = 0;
@@ -85,7 +85,7 @@ class LslSink final : public FrameSink {
 };
 
 /// The outlet's configuration for `stream`: channels, units, types, desc.
-io::LslOutletConfig lsl_outlet_config(const LslSinkSettings& settings, const StreamDescription& stream);
+lsl::LslOutletConfig lsl_outlet_config(const LslSinkSettings& settings, const StreamDescription& stream);
 
 /// LSL's spelling of a unit ("V" -> "volts", "uV" -> "microvolts"); others as given.
 std::string lsl_unit(std::string_view unit);

@@ -42,12 +42,12 @@ dnfkit_test(dnfkit_io_tests SOURCES io/test_atomic_file.cpp io/test_attys.cpp io
   LINK dnfkit::io)
 # Lab Streaming Layer: the parsers and the XML, then dnfkit's outlet and
 # inlet against each other on loopback (ports of their own, 26571..).
-dnfkit_test(dnfkit_lsl_tests SOURCES io/test_lsl.cpp io/test_lsl_loopback.cpp LINK dnfkit::io)
-dnfkit_test(dnfkit_lsl_no_allocation_tests SOURCES io/test_lsl_no_allocation.cpp LINK dnfkit::io)
+dnfkit_test(dnfkit_lsl_tests SOURCES lsl/test_protocol.cpp lsl/test_loopback.cpp LINK dnfkit::lsl_private)
+dnfkit_test(dnfkit_lsl_no_allocation_tests SOURCES lsl/test_no_allocation.cpp LINK dnfkit::lsl_private)
 dnfkit_test(dnfkit_pipeline_tests SOURCES pipeline/test_pipeline.cpp LINK dnfkit::pipeline dnfkit::datasets)
 if(DNFKIT_BUILD_TOOLS)
   dnfkit_test(dnfkit_daemon_tests SOURCES daemon/test_daemon_parts.cpp daemon/test_lsl_sink.cpp daemon/test_pipeline.cpp daemon/test_sources.cpp
-    LINK dnfkit_daemon)
+    LINK dnfkit_daemon dnfkit::lsl_private)
 endif()
 
 # Lab Streaming Layer against the real liblsl (issue 25): tests/lsl/interop.py
@@ -59,7 +59,7 @@ endif()
 # skipped.
 get_filename_component(DNFKIT_SHARED_VENDOR ${PROJECT_SOURCE_DIR}/../shared/vendor ABSOLUTE)
 add_executable(dnfkit_lsl_peer lsl/peer.cpp)
-target_link_libraries(dnfkit_lsl_peer PRIVATE dnfkit::io Threads::Threads dnfkit_build_flags)
+target_link_libraries(dnfkit_lsl_peer PRIVATE dnfkit::lsl_private Threads::Threads dnfkit_build_flags)
 find_program(DNFKIT_LSL_PYTHON NAMES python3)
 if(DNFKIT_LSL_PYTHON)
   # Each scenario runs in a network namespace of its own when this works (root).

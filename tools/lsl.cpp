@@ -12,8 +12,8 @@
 #include <vector>
 
 #include "commands.hpp"
-#include "dnfkit/io/lsl_config.hpp"
-#include "dnfkit/io/lsl_resolver.hpp"
+#include "dnfkit/lsl/config.hpp"
+#include "dnfkit/lsl/resolver.hpp"
 
 namespace dnfkit::tools {
 namespace {
@@ -33,18 +33,18 @@ std::string rate_text(double rate) {
 }
 
 int run_lsl_list(const LslListOptions& o) {
-  const auto config = o.config.empty() ? io::load_lsl_config() : io::load_lsl_config(o.config);
-  const io::LslResolver resolver(config);
+  const auto config = o.config.empty() ? lsl::load_lsl_config() : lsl::load_lsl_config(o.config);
+  const lsl::LslResolver resolver(config);
   const auto query = o.query.empty() ? resolver.session_query() : o.query;
   const auto streams = resolver.resolve(query, o.timeout);
-  const std::string where = "scope " + std::string(io::to_string(config.scope)) +
+  const std::string where = "scope " + std::string(lsl::to_string(config.scope)) +
                             (config.origin.empty() ? ", liblsl's defaults" : ", " + config.origin);
   if (o.json) {
     auto out = nlohmann::json::array();
     for (const auto& s : streams) {
       const auto& i = s.info;
       out.push_back({{"name", i.name}, {"type", i.type}, {"channel_count", i.channel_count},
-                     {"nominal_srate", i.nominal_srate}, {"channel_format", io::lsl::to_string(i.channel_format)},
+                     {"nominal_srate", i.nominal_srate}, {"channel_format", lsl::to_string(i.channel_format)},
                      {"hostname", i.hostname}, {"source_id", i.source_id}, {"session_id", i.session_id}, {"uid", i.uid},
                      {"address", i.v4address}, {"data_port", i.v4data_port}, {"service_port", i.v4service_port}});
     }
@@ -61,7 +61,7 @@ int run_lsl_list(const LslListOptions& o) {
   for (const auto& s : streams) {
     const auto& i = s.info;
     rows.push_back({i.name, i.type, std::to_string(i.channel_count), rate_text(i.nominal_srate),
-                    std::string(io::lsl::to_string(i.channel_format)), i.hostname, i.source_id,
+                    std::string(lsl::to_string(i.channel_format)), i.hostname, i.source_id,
                     i.v4address + ":" + std::to_string(i.v4data_port)});
   }
   std::vector<std::size_t> width(rows[0].size(), 0);

@@ -22,7 +22,7 @@
 #include <vector>
 
 #include "analysis.hpp"
-#include "dnfkit/io/lsl_xml.hpp"
+#include "dnfkit/io/xml.hpp"
 #include "dnfkit/io/recording.hpp"
 #include "dnfkit/pipeline/chain.hpp"
 #include "commands.hpp"
@@ -150,7 +150,7 @@ int run_benchmark(const BenchmarkOptions& o) {
   }
   if (!o.report.empty()) {
     std::ostringstream html;
-    html << "<h2>Semi-synthetic benchmark</h2>\n<pre>" << io::lsl::xml_escape(text) << "</pre>\n";
+    html << "<h2>Semi-synthetic benchmark</h2>\n<pre>" << io::xml_escape(text) << "</pre>\n";
     write_report(o.report, report,
                  {.title = "dnfkit semi-synthetic P300 benchmark", .start = start, .band_low = 5.0,
                   .band_high = o.band_high, .extra_html = html.str()});

@@ -19,7 +19,7 @@
 #include "commands.hpp"
 #include "dnfkit/datasets/simulator.hpp"
 #include "dnfkit/dsp/welch.hpp"
-#include "dnfkit/io/lsl_xml.hpp"
+#include "dnfkit/io/xml.hpp"
 #include "dnfkit/io/table.hpp"
 #include "plot.hpp"
 #include "snr_summary.hpp"
@@ -71,8 +71,8 @@ Figure make_figure(const fs::path& dir, const std::string& stem, std::string cap
 
 std::string figure_html(const Figure& f) {
   const auto& files = f.rendered.files;
-  return "<figure><img src=\"" + io::lsl::xml_escape(files.at(1)) + "\" alt=\"" + io::lsl::xml_escape(f.caption) +
-         "\"><figcaption>" + io::lsl::xml_escape(f.caption) + " (<a href=\"" + io::lsl::xml_escape(files.at(0)) +
+  return "<figure><img src=\"" + io::xml_escape(files.at(1)) + "\" alt=\"" + io::xml_escape(f.caption) +
+         "\"><figcaption>" + io::xml_escape(f.caption) + " (<a href=\"" + io::xml_escape(files.at(0)) +
          "\">PNG</a>)</figcaption></figure>\n";
 }
 
@@ -296,11 +296,11 @@ void require_replaceable(const fs::path& folder) {
 
 std::string page_head(const std::string& title) {
   return std::string(kMarker) + "\n<!DOCTYPE html>\n<html lang=\"en\"><head><meta charset=\"utf-8\"><title>" +
-         io::lsl::xml_escape(title) +
+         io::xml_escape(title) +
          "</title>\n<style>body{font-family:sans-serif;max-width:1400px;margin:auto;padding:1em}"
          "img{max-width:100%}table{border-collapse:collapse}td,th{border:1px solid #999;padding:2px 8px;"
          "text-align:right}th{background:#eee}figure{margin:1em 0}</style></head><body>\n<h1>" +
-         io::lsl::xml_escape(title) + "</h1>\n";
+         io::xml_escape(title) + "</h1>\n";
 }
 
 std::vector<SnrRecording> recordings_with_snr(const std::vector<ReportRecording>& recordings,
@@ -327,7 +327,7 @@ std::string snr_table_html(const SnrSummary& summary, const ReportOptions& o) {
   for (std::size_t k = 1; k < 4; ++k) html << "<th>" << kOutputNames[k] << " - inner dB</th>";
   html << "</tr>\n";
   for (std::size_t r = 0; r < summary.recordings.size(); ++r) {
-    html << "<tr><td style=\"text-align:left\">" << io::lsl::xml_escape(summary.recordings[r].name) << "</td><td>"
+    html << "<tr><td style=\"text-align:left\">" << io::xml_escape(summary.recordings[r].name) << "</td><td>"
          << summary.recordings[r].columns[0].epochs << "</td>";
     for (const auto& c : summary.recordings[r].columns) html << "<td>" << format("%.2f", c.snr_db) << "</td>";
     for (std::size_t k = 1; k < 4; ++k) html << "<td>" << format("%+.2f", summary.improvement[k][r]) << "</td>";
@@ -348,12 +348,12 @@ std::string snr_tests_html(const SnrSummary& summary) {
   std::ostringstream html;
   html << "<table><tr><th>test</th><th>Wilcoxon T</th><th>p</th><th>paired t</th><th>p</th></tr>\n";
   for (const auto& c : summary.comparisons) {
-    html << "<tr><td style=\"text-align:left\">" << io::lsl::xml_escape(c.a) << " vs " << io::lsl::xml_escape(c.b) << "</td>";
+    html << "<tr><td style=\"text-align:left\">" << io::xml_escape(c.a) << " vs " << io::xml_escape(c.b) << "</td>";
     if (c.wilcoxon) {
       html << "<td>" << format("%g", c.wilcoxon->statistic) << "</td><td>" << format("%.3g", c.wilcoxon->p_value)
            << "</td><td>" << format("%.3f", c.t->statistic) << "</td><td>" << format("%.3g", c.t->p_value) << "</td>";
     } else {
-      html << "<td colspan=\"4\">not done: " << io::lsl::xml_escape(c.why_not) << "</td>";
+      html << "<td colspan=\"4\">not done: " << io::xml_escape(c.why_not) << "</td>";
     }
     html << "</tr>\n";
   }
@@ -395,14 +395,14 @@ std::string snr_section(const fs::path& dir, const std::vector<ReportRecording>&
   }
   for (std::size_t i = 0; i < recordings.size(); ++i) {
     if (!rendered[i].snr_problem.empty()) {
-      html += "<p>" + io::lsl::xml_escape(recordings[i].name) + ": no SNR (" + io::lsl::xml_escape(rendered[i].snr_problem) + ").</p>\n";
+      html += "<p>" + io::xml_escape(recordings[i].name) + ": no SNR (" + io::xml_escape(rendered[i].snr_problem) + ").</p>\n";
     }
   }
   return html;
 }
 
 std::string recording_section(const ReportRecording& r, const RecordingFigures& rendered) {
-  std::string html = "<h2>" + io::lsl::xml_escape(r.name) + "</h2>\n";
+  std::string html = "<h2>" + io::xml_escape(r.name) + "</h2>\n";
   for (const auto& f : rendered.figures) html += figure_html(f);
   if (r.distances.empty()) html += "<p>No weight distances were recorded for this file.</p>\n";
   return html;

@@ -1,5 +1,5 @@
 // [source] type = "lsl": a Lab Streaming Layer stream, any amplifier with an
-// LSL driver (io::LslInletSource): the stream's nominal rate is fs, its
+// LSL driver (lsl::LslInletSource): the stream's nominal rate is fs, its
 // channel labels name the source channels (or their positions, 1..N), a
 // vanished outlet is a gap, and the samples keep their timestamps (on this
 // host's clock) through to the daemon's own LSL outlet.
@@ -7,7 +7,7 @@
 #include <stdexcept>
 
 #include "config.hpp"
-#include "dnfkit/io/lsl_inlet_source.hpp"
+#include "dnfkit/lsl/inlet_source.hpp"
 
 namespace dnfkit::daemon {
 namespace {
@@ -16,7 +16,7 @@ constexpr std::string_view keys[] = {"query", "timeout", "config"};
 
 class LslSourceSettings final : public SourceSettings {
  public:
-  explicit LslSourceSettings(io::LslInletConfig config) : config_(std::move(config)) {}
+  explicit LslSourceSettings(lsl::LslInletConfig config) : config_(std::move(config)) {}
 
   // Only the resolved stream tells its rate.
   [[nodiscard]] std::optional<double> nominal_fs() const override { return std::nullopt; }
@@ -26,19 +26,19 @@ class LslSourceSettings final : public SourceSettings {
   // Resolves the stream (also for --check: the chains are checked at its rate).
   [[nodiscard]] std::unique_ptr<io::Source> open(const DaemonConfig& config, bool) const override {
     try {
-      return std::make_unique<io::LslInletSource>(config_);
+      return std::make_unique<lsl::LslInletSource>(config_);
     } catch (const std::exception& e) {
       throw std::runtime_error(config.where("source.query") + ": " + e.what());
     }
   }
 
  private:
-  io::LslInletConfig config_;
+  lsl::LslInletConfig config_;
 };
 
 std::unique_ptr<SourceSettings> read(const toml::table& source, const pipeline::TomlReader& r,
                                      const std::filesystem::path& config_file) {
-  io::LslInletConfig c;
+  lsl::LslInletConfig c;
   c.query = r.string(source, "source.", "query").value_or("");
   if (c.query.empty()) r.fail(&source, "source.query", "missing (which stream: name='MyAmp', type='EEG' and ...)");
   c.resolve_timeout_seconds = r.number(source, "source.", "timeout").value_or(c.resolve_timeout_seconds);
@@ -52,14 +52,14 @@ std::unique_ptr<SourceSettings> read(const toml::table& source, const pipeline::
       r.fail(source.get("config"), "source.config", "'" + path.string() + "': no such lsl_api.cfg");
     }
     try {
-      c.lsl = io::load_lsl_config(path);
+      c.lsl = lsl::load_lsl_config(path);
     } catch (const std::exception& e) {
       r.fail(source.get("config"), "source.config", e.what());
     }
   } else {
     // Without the key, the file every liblsl program of the lab reads.
     try {
-      c.lsl = io::load_lsl_config();
+      c.lsl = lsl::load_lsl_config();
     } catch (const std::exception& e) {
       r.fail(&source, "source.config", std::string("liblsl's configuration: ") + e.what());
     }

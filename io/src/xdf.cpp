@@ -14,8 +14,7 @@
 #include <vector>
 
 #include "dnfkit/io/live_recorder.hpp"
-#include "dnfkit/io/lsl_inlet_source.hpp"
-#include "dnfkit/io/lsl_xml.hpp"
+#include "dnfkit/io/stream_info.hpp"
 #include "text_number.hpp"
 
 namespace dnfkit::io {
@@ -69,36 +68,36 @@ struct Stream {
   std::string name, type;
   std::uint32_t channels = 0;
   double srate = 0;
-  lsl::ChannelFormat format = lsl::ChannelFormat::float32;
+  ChannelFormat format = ChannelFormat::float32;
   std::vector<std::string> labels, units;
   std::vector<double> stamps;
   std::vector<std::vector<double>> values;  // [channel][sample]; numeric streams
   std::vector<std::string> strings;         // channel 1 of string streams
   std::vector<std::pair<double, double>> offsets;  // (collection time, offset)
-  [[nodiscard]] bool numeric() const noexcept { return format != lsl::ChannelFormat::string; }
+  [[nodiscard]] bool numeric() const noexcept { return format != ChannelFormat::string; }
 };
 
 Stream stream_of(std::string_view xml, const Bytes& at) {
-  lsl::XmlNode root;
+  XmlNode root;
   try {
-    root = lsl::parse_xml(xml);
+    root = parse_xml(xml);
   } catch (const std::runtime_error& e) {
     at.fail(std::string("a stream header that is not XML: ") + e.what());
   }
-  const lsl::XmlNode* info = root.name == "info" ? &root : root.child("info");
+  const XmlNode* info = root.name == "info" ? &root : root.child("info");
   if (!info) at.fail("a stream header without <info>");
   Stream s;
   s.name = info->child_text("name");
   s.type = info->child_text("type");
   const auto channels = detail::parse_number<std::uint32_t>(info->child_text("channel_count"));
-  if (!channels || *channels == 0 || *channels > lsl::kMaxChannels) {
+  if (!channels || *channels == 0 || *channels > kMaxChannels) {
     at.fail("stream '" + s.name + "': channel_count '" + info->child_text("channel_count") + "' (1..65536)");
   }
   s.channels = *channels;
   const auto srate = detail::parse_number<double>(info->child_text("nominal_srate"));
   if (!srate || !std::isfinite(*srate) || *srate < 0) at.fail("stream '" + s.name + "': nominal_srate '" + info->child_text("nominal_srate") + "'");
   s.srate = *srate;
-  const auto format = lsl::parse_channel_format(info->child_text("channel_format"));
+  const auto format = parse_channel_format(info->child_text("channel_format"));
   if (!format) at.fail("stream '" + s.name + "': channel_format '" + info->child_text("channel_format") + "'");
   s.format = *format;
   if (const auto* desc = info->child("desc")) {
@@ -141,13 +140,13 @@ void read_samples(Stream& s, Bytes& b) {
     for (std::uint32_t c = 0; c < s.channels; ++c) {
       double v = 0;
       switch (s.format) {
-        case lsl::ChannelFormat::float32: v = static_cast<double>(b.value<float>()); break;
-        case lsl::ChannelFormat::double64: v = b.value<double>(); break;
-        case lsl::ChannelFormat::int8: v = static_cast<double>(b.value<std::int8_t>()); break;
-        case lsl::ChannelFormat::int16: v = static_cast<double>(b.value<std::int16_t>()); break;
-        case lsl::ChannelFormat::int32: v = static_cast<double>(b.value<std::int32_t>()); break;
-        case lsl::ChannelFormat::int64: v = static_cast<double>(b.value<std::int64_t>()); break;
-        case lsl::ChannelFormat::string: {
+        case ChannelFormat::float32: v = static_cast<double>(b.value<float>()); break;
+        case ChannelFormat::double64: v = b.value<double>(); break;
+        case ChannelFormat::int8: v = static_cast<double>(b.value<std::int8_t>()); break;
+        case ChannelFormat::int16: v = static_cast<double>(b.value<std::int16_t>()); break;
+        case ChannelFormat::int32: v = static_cast<double>(b.value<std::int32_t>()); break;
+        case ChannelFormat::int64: v = static_cast<double>(b.value<std::int64_t>()); break;
+        case ChannelFormat::string: {
           const auto length = b.varlen();
           if (length > b.left()) b.fail("a string of " + std::to_string(length) + " bytes where " + std::to_string(b.left()) + " are left");
           const auto text = b.take(static_cast<std::size_t>(length));

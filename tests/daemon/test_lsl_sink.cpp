@@ -31,8 +31,8 @@
 #include <vector>
 
 #include "config.hpp"
-#include "dnfkit/io/lsl_inlet_source.hpp"
-#include "dnfkit/io/lsl_protocol.hpp"
+#include "dnfkit/lsl/inlet_source.hpp"
+#include "dnfkit/lsl/protocol.hpp"
 #include "lsl_sink.hpp"
 #include "pipeline.hpp"
 #include "support/reference.hpp"
@@ -76,7 +76,7 @@ TEST(LslSinkConfig, DefaultsWithoutTheTableAndWithIt) {
   EXPECT_EQ(none.lsl.name, "dnfkit");
   EXPECT_EQ(none.lsl.type, "EEG");
   EXPECT_EQ(none.lsl.source_id, none.stream_id);  // stable across restarts, as the id
-  EXPECT_EQ(none.lsl.channel_format, io::lsl::ChannelFormat::double64);
+  EXPECT_EQ(none.lsl.channel_format, lsl::ChannelFormat::double64);
   EXPECT_TRUE(none.lsl.loopback_only);
   EXPECT_TRUE(none.lsl.api_file.empty());
   EXPECT_EQ(none.lsl.api.multicast_port, 16571);
@@ -103,7 +103,7 @@ TEST(LslSinkConfig, EveryKeyIsRead) {
   EXPECT_EQ(c.lsl.name, "clean");
   EXPECT_EQ(c.lsl.type, "ExG");
   EXPECT_EQ(c.lsl.source_id, "bench-3");
-  EXPECT_EQ(c.lsl.channel_format, io::lsl::ChannelFormat::float32);
+  EXPECT_EQ(c.lsl.channel_format, lsl::ChannelFormat::float32);
   EXPECT_FALSE(c.lsl.loopback_only);
   EXPECT_FALSE(c.lsl.dejitter);
   EXPECT_EQ(c.lsl.api_file, test::scratch_file("lab_api.cfg"));  // beside the configuration
@@ -197,7 +197,7 @@ TEST(LslSink, OutletDescribesTheStreamedChannels) {
   EXPECT_EQ(outlet.name, "dnfkit");
   EXPECT_EQ(outlet.type, "EEG");
   EXPECT_EQ(outlet.source_id, c.stream_id);
-  EXPECT_EQ(outlet.channel_format, io::lsl::ChannelFormat::float32);
+  EXPECT_EQ(outlet.channel_format, lsl::ChannelFormat::float32);
   EXPECT_EQ(outlet.nominal_srate, 250.0);
   EXPECT_TRUE(outlet.loopback_only);
   ASSERT_EQ(outlet.channels.size(), stream.frame_width());
@@ -286,7 +286,7 @@ class StreamedFrames final : public FrameSink {
 
 // What dnfkit's inlet gets, with the outlet's own timestamps.
 struct Received final : io::SourceListener {
-  io::LslInletSource* source = nullptr;
+  lsl::LslInletSource* source = nullptr;
   std::mutex mutex;
   std::vector<std::vector<double>> frames;
   std::vector<double> stamps;
@@ -319,7 +319,7 @@ struct ThroughInlet {
 void run_through_inlet(DaemonConfig& c, PacedSource& source, ThroughInlet& out, std::uint16_t base_port) {
   c.bridge_seconds = 0.1;
   // Ports of this test's own, and KnownPeers on loopback (as interop.py's configuration).
-  c.lsl.api = io::loopback_lsl_config();
+  c.lsl.api = lsl::loopback_lsl_config();
   c.lsl.api.multicast_port = static_cast<std::uint16_t>(base_port - 1);
   c.lsl.api.base_port = base_port;
   Pipeline pipeline(c, source, no_log);
@@ -333,8 +333,8 @@ void run_through_inlet(DaemonConfig& c, PacedSource& source, ThroughInlet& out, 
   EXPECT_EQ(sink.markers().info().type, "Markers");
   EXPECT_EQ(sink.markers().info().source_id, c.stream_id + "-markers");
 
-  io::LslInletConfig inlet_config{.query = "name='" + c.lsl.name + "'", .lsl = c.lsl.api, .resolve_timeout_seconds = 10};
-  io::LslInletSource inlet(inlet_config);
+  lsl::LslInletConfig inlet_config{.query = "name='" + c.lsl.name + "'", .lsl = c.lsl.api, .resolve_timeout_seconds = 10};
+  lsl::LslInletSource inlet(inlet_config);
   ASSERT_EQ(inlet.channels().size(), 2u);  // Cz, trigger
   EXPECT_EQ(inlet.channels()[0].label, "Cz");
   EXPECT_EQ(inlet.channels()[1].label, "trigger");
@@ -379,9 +379,9 @@ TEST(LslSink, AnInletGetsEveryStreamedFrameWithItsArrivalStamp) {
     }
     // Real frames: their arrival, but never before the stamp of the frame
     // before; bridged ones: 1/fs after the frame before the gap.
-    const double expected = k >= 250 && k < 260 ? io::lsl::to_local_clock(source.arrival(249)) + static_cast<double>(k - 249) / kFs
-                            : k == 300          ? io::lsl::to_local_clock(source.arrival(299))
-                                                : io::lsl::to_local_clock(source.arrival(k));
+    const double expected = k >= 250 && k < 260 ? lsl::to_local_clock(source.arrival(249)) + static_cast<double>(k - 249) / kFs
+                            : k == 300          ? lsl::to_local_clock(source.arrival(299))
+                                                : lsl::to_local_clock(source.arrival(k));
     ASSERT_TRUE(same_bits(received.stamps[k], expected)) << "sample " << k << ": " << received.stamps[k] << " vs " << expected;
   }
   // Markers: each rise of the streamed (delayed) trigger, bridged frames
@@ -448,13 +448,13 @@ TEST(LslSource, TheResolvedStreamGivesRateAndChannels) {
   // An amplifier: dnfkit's own outlet, on ports of this test's own.
   test::write_scratch_file("amp_api.cfg", "[ports]\nMulticastPort = 28581\nBasePort = 28582\n[multicast]\nResolveScope = machine\n"
                        "AddressesOverride = {127.0.0.1}\n[lab]\nKnownPeers = {127.0.0.1}\n");
-  io::LslOutletConfig amp;
+  lsl::LslOutletConfig amp;
   amp.name = "amp-test";
   amp.nominal_srate = 500;
   amp.source_id = "amp-test-1";
-  amp.lsl = io::load_lsl_config(test::scratch_file("amp_api.cfg"));
+  amp.lsl = lsl::load_lsl_config(test::scratch_file("amp_api.cfg"));
   amp.channels = {{.label = "inner", .unit = "microvolts", .type = "EEG"}, {.label = "outer", .unit = "microvolts", .type = "EEG"}};
-  io::LslOutlet outlet(amp);
+  lsl::LslOutlet outlet(amp);
   const std::string channel = "[[channel]]\nlabel = \"Cz\"\nsignal = \"inner\"\nreference = \"outer\"\n";
   const auto c = load_config(test::write_scratch_file("lsl-amp.toml", "[source]\ntype = \"lsl\"\nquery = \"name='amp-test'\"\ntimeout = 5\n"
                                                    "config = \"amp_api.cfg\"\n" + channel));

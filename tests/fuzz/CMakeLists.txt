@@ -42,10 +42,10 @@ dnfkit_fuzzer(network_load LINK dnfkit::dnf)
 dnfkit_fuzzer(dnf_load LINK dnfkit::dnf)
 dnfkit_fuzzer(controller_load LINK dnfkit::closed_loop)
 # Lab Streaming Layer: what peers send (queries, requests and datagrams, samples, stream info).
-dnfkit_fuzzer(lsl_query LINK dnfkit::io)
-dnfkit_fuzzer(lsl_request LINK dnfkit::io)
-dnfkit_fuzzer(lsl_samples LINK dnfkit::io)
-dnfkit_fuzzer(lsl_stream_info LINK dnfkit::io)
+dnfkit_fuzzer(lsl_query LINK dnfkit::lsl_private)
+dnfkit_fuzzer(lsl_request LINK dnfkit::lsl_private)
+dnfkit_fuzzer(lsl_samples LINK dnfkit::lsl_private)
+dnfkit_fuzzer(lsl_stream_info LINK dnfkit::lsl_private)
 # The daemon's own sources, compiled here unchanged (the tools, and with
 # them the daemon's library, are not built for fuzzing).
 dnfkit_fuzzer(daemon_config SOURCES ${PROJECT_SOURCE_DIR}/daemon/config.cpp ${DNFKIT_DAEMON_SOURCE_TYPES}
@@ -56,5 +56,5 @@ target_include_directories(fuzz_metadata_request PRIVATE ${PROJECT_SOURCE_DIR}/d
 
 # The seed corpora, written by the project's own writers (make_seeds.cpp).
 add_executable(dnfkit_fuzz_seeds make_seeds.cpp)
-target_link_libraries(dnfkit_fuzz_seeds PRIVATE dnfkit::pipeline dnfkit::closed_loop dnfkit_build_flags)
+target_link_libraries(dnfkit_fuzz_seeds PRIVATE dnfkit::pipeline dnfkit::lsl_private dnfkit::closed_loop dnfkit_build_flags)
 add_dependencies(dnfkit_fuzzers dnfkit_fuzz_seeds)

@@ -1,15 +1,15 @@
-// LSL resolver queries (io/lsl_query.hpp): the query line of every
+// LSL resolver queries (lsl/private/dnfkit/lsl/query.hpp): the query line of every
 // LSL:shortinfo datagram and TCP request a peer sends, parsed and evaluated
 // on an outlet's full document, as the outlet does. Parsing either succeeds
 // or rejects with std::invalid_argument; a parsed query evaluates the same
 // twice, and not(query) is its negation.
 
-#include "dnfkit/io/lsl_query.hpp"
+#include "dnfkit/lsl/query.hpp"
 #include "fuzz_support.hpp"
 
 namespace {
 
-using namespace dnfkit::io::lsl;
+using namespace dnfkit::lsl;
 
 const XmlNode& document() {
   static const XmlNode tree = [] {

@@ -1,17 +1,17 @@
 // What LSL peers send on a line basis, as dnfkit's outlet and inlet read it
-// (io/lsl_protocol.hpp): a TCP request arriving in pieces (scan_request at
+// (lsl/private/dnfkit/lsl/protocol.hpp): a TCP request arriving in pieces (scan_request at
 // every piece, the first byte choosing the piece size), a complete feed
 // request's headers and the outlet's answer; the UDP datagrams (resolver
 // queries, time probes); and, inlet side, a response head and a time reply.
 // Every parser rejects with std::runtime_error or succeeds; an accepted
 // feed is answered with a head the inlet side reads back as 200 OK.
 
-#include "dnfkit/io/lsl_protocol.hpp"
+#include "dnfkit/lsl/protocol.hpp"
 #include "fuzz_support.hpp"
 
 extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size) {
   using namespace dnfkit;
-  using namespace dnfkit::io::lsl;
+  using namespace dnfkit::lsl;
   if (size == 0) return 0;
   const std::size_t piece = 1 + data[0] % 64;
   const auto input = fuzz::text(fuzz::bytes(data + 1, size - 1));

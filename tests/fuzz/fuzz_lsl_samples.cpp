@@ -1,4 +1,4 @@
-// The sample format of LSL protocol 1.10 (io/lsl_protocol.hpp's
+// The sample format of LSL protocol 1.10 (lsl/private/dnfkit/lsl/protocol.hpp's
 // SampleDecoder) on the bytes an outlet sends after its test patterns.
 // Input: a byte choosing the channel format and byte order, a byte of
 // channel count (0..31), a byte of piece size, then the stream. The stream
@@ -9,12 +9,12 @@
 #include <cstring>
 #include <vector>
 
-#include "dnfkit/io/lsl_protocol.hpp"
+#include "dnfkit/lsl/protocol.hpp"
 #include "fuzz_support.hpp"
 
 namespace {
 
-using namespace dnfkit::io::lsl;
+using namespace dnfkit::lsl;
 
 struct Decoded {
   std::vector<std::uint64_t> numbers;  // timestamps' and values' bits, strings' bytes

@@ -1,14 +1,14 @@
-// Stream info documents as peers send them (io/lsl_xml.hpp): shortinfo
+// Stream info documents as peers send them (io/stream_info.hpp): shortinfo
 // replies to a resolver and fullinfo answers over TCP. parse_stream_info
 // rejects with std::runtime_error or returns an info that writes and reads
 // back to the same fields and the same desc.
 
-#include "dnfkit/io/lsl_xml.hpp"
+#include "dnfkit/lsl/stream_info.hpp"
 #include "fuzz_support.hpp"
 
 extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size) {
   using namespace dnfkit;
-  using namespace dnfkit::io::lsl;
+  using namespace dnfkit::lsl;
   const auto text = fuzz::text(fuzz::bytes(data, size));
   const XmlLimits limits{.max_bytes = 65536, .max_depth = 32, .max_nodes = 4096};
   (void)fuzz::parsed([&] { return parse_xml(text, limits); });

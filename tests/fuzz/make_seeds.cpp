@@ -17,7 +17,7 @@
 #include "dnfkit/closed_loop/controller.hpp"
 #include "dnfkit/dnf/deep_neuronal_filter.hpp"
 #include "dnfkit/io/attys_protocol.hpp"
-#include "dnfkit/io/lsl_protocol.hpp"
+#include "dnfkit/lsl/protocol.hpp"
 #include "dnfkit/io/recording.hpp"
 #include "dnfkit/pipeline/chain.hpp"
 
@@ -246,8 +246,8 @@ void requests() {
 
 // Lab Streaming Layer: what liblsl's resolvers, inlets and outlets send,
 // made by dnfkit's own writers of the protocol.
-io::lsl::StreamInfo lsl_info(io::lsl::ChannelFormat format, std::uint32_t channels) {
-  io::lsl::StreamInfo info;
+lsl::StreamInfo lsl_info(lsl::ChannelFormat format, std::uint32_t channels) {
+  lsl::StreamInfo info;
   info.name = "dnfkit";
   info.type = "EEG";
   info.channel_count = channels;
@@ -272,7 +272,7 @@ io::lsl::StreamInfo lsl_info(io::lsl::ChannelFormat format, std::uint32_t channe
 }
 
 void lsl() {
-  using namespace io::lsl;
+  using namespace lsl;
   write("lsl_query", "resolve_all", "session_id='default'");
   write("lsl_query", "byprop", "session_id='default' and type='EEG'");
   write("lsl_query", "recovery", "channel_count='2' and name='dnfkit' and type='EEG' and source_id='dnfkitd-lab1' and channel_format='double64'");

@@ -215,7 +215,7 @@ def outlet_to_liblsl(peer, partner, env, processes, fmt="double64", channels=8, 
 
 
 def liblsl_to_inlet(peer, partner, env, processes):
-    """A liblsl outlet feeds io::LslInletSource: samples exact (microvolts in volts), the
+    """A liblsl outlet feeds lsl::LslInletSource: samples exact (microvolts in volts), the
     timestamps exact when pushed one by one and deduced within 1e-9 s in chunks."""
     out = Process("liblsl-outlet", [partner, "outlet", "--name", "liblsl-b", "--source-id", "liblsl-b-src", "--channels", "6",
                                     "--rate", "500", "--samples", "2500", "--t0", "7000", "--chunk", "10"], env)

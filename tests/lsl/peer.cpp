@@ -1,5 +1,5 @@
 // dnfkit's side of the liblsl interoperability tests (tests/lsl/interop.py):
-// an io::LslOutlet or an io::LslInletSource driven from the command line,
+// an lsl::LslOutlet or an lsl::LslInletSource driven from the command line,
 // configured from $LSLAPICFG as liblsl is, checking what it receives
 // against interop_values.hpp. Lines it prints for the driver start with a
 // word: "ready", "ok", "fail", "status", "gap", "info".
@@ -25,9 +25,9 @@
 #include <string>
 #include <thread>
 
-#include "dnfkit/io/lsl_inlet_source.hpp"
-#include "dnfkit/io/lsl_outlet.hpp"
-#include "dnfkit/io/lsl_protocol.hpp"
+#include "dnfkit/lsl/inlet_source.hpp"
+#include "dnfkit/lsl/outlet.hpp"
+#include "dnfkit/lsl/protocol.hpp"
 #include "interop_values.hpp"
 
 using namespace dnfkit;
@@ -64,31 +64,31 @@ void say(const std::string& line) {
 bool same_bits(double a, double b) { return std::memcmp(&a, &b, sizeof a) == 0; }
 
 int run_outlet(const Options& o) {
-  io::LslOutletConfig c;
+  lsl::LslOutletConfig c;
   c.name = o.get("name", "dnfkit-interop");
   c.type = o.get("type", "EEG");
   c.source_id = o.get("source-id", "");
   c.nominal_srate = o.number("rate", 1000);
-  c.channel_format = o.get("format", "double64") == "float32" ? io::lsl::ChannelFormat::float32 : io::lsl::ChannelFormat::double64;
-  c.lsl = io::load_lsl_config();
+  c.channel_format = o.get("format", "double64") == "float32" ? lsl::ChannelFormat::float32 : lsl::ChannelFormat::double64;
+  c.lsl = lsl::load_lsl_config();
   c.stuck_inlet_seconds = o.number("stuck", 5);
   c.loopback_only = o.number("lan", 0) == 0;
   const auto channels = static_cast<std::uint32_t>(o.number("channels", 8));
   for (std::uint32_t k = 0; k < channels; ++k) {
-    io::LslChannel ch{.label = "ch" + std::to_string(k + 1), .unit = k < 2 ? "counts" : "microvolts", .type = k < 2 ? "Misc" : "EEG"};
-    io::lsl::XmlNode dnf{.name = "dnf"};
+    lsl::LslChannel ch{.label = "ch" + std::to_string(k + 1), .unit = k < 2 ? "counts" : "microvolts", .type = k < 2 ? "Misc" : "EEG"};
+    lsl::XmlNode dnf{.name = "dnf"};
     dnf.add("taps", "50");
     dnf.add("learning_rate", "0.01");
     ch.extra.push_back(std::move(dnf));
     c.channels.push_back(std::move(ch));
   }
-  c.desc.push_back(io::lsl::XmlNode{.name = "manufacturer", .children = {io::lsl::XmlNode{.text = "dnfkit"}}});
-  io::LslOutlet outlet(c);
+  c.desc.push_back(lsl::XmlNode{.name = "manufacturer", .children = {lsl::XmlNode{.text = "dnfkit"}}});
+  lsl::LslOutlet outlet(c);
   // A second outlet in the same process, as dnfkitd's markers: a marker
   // "sample N" every 100 samples, stamped as that sample.
-  std::optional<io::LslOutlet> markers;
+  std::optional<lsl::LslOutlet> markers;
   if (o.number("markers", 0) != 0) {
-    auto m = io::LslOutletConfig::markers(c.name + "-markers", c.source_id + "-markers");
+    auto m = lsl::LslOutletConfig::markers(c.name + "-markers", c.source_id + "-markers");
     m.lsl = c.lsl;
     markers.emplace(m);
   }
@@ -117,7 +117,7 @@ int run_outlet(const Options& o) {
     if (pace) std::this_thread::sleep_until(start + std::chrono::duration_cast<Clock::duration>(std::chrono::duration<double>(static_cast<double>(i) / rate)));
     for (std::uint32_t k = 0; k < channels; ++k) frame[k] = lsl_interop::value(run, i, k);
     const auto before = Clock::now();
-    const double stamp = fixed_t0 ? lsl_interop::timestamp(t0, i, rate) : io::lsl::local_clock();
+    const double stamp = fixed_t0 ? lsl_interop::timestamp(t0, i, rate) : lsl::local_clock();
     outlet.push(frame, stamp);
     if (markers && i % 100 == 0) markers->push_marker("sample " + std::to_string(i), stamp);
     longest_push = std::max(longest_push, std::chrono::duration<double>(Clock::now() - before).count());
@@ -152,7 +152,7 @@ int run_outlet(const Options& o) {
 
 // Checks each frame as it arrives (on the source's thread).
 struct Checker final : io::SourceListener {
-  io::LslInletSource& source;
+  lsl::LslInletSource& source;
   std::uint32_t channels;
   double rate, t0;
   bool check_timestamps;
@@ -165,7 +165,7 @@ struct Checker final : io::SourceListener {
   std::vector<io::SourceGap> gaps;
   std::string failure;
 
-  Checker(io::LslInletSource& s, std::uint32_t c, double r, double t, bool check, std::uint64_t k)
+  Checker(lsl::LslInletSource& s, std::uint32_t c, double r, double t, bool check, std::uint64_t k)
       : source(s), channels(c), rate(r), t0(t), check_timestamps(check), chunk(k) {}
 
   void fail(const std::string& what) {
@@ -220,9 +220,9 @@ struct Checker final : io::SourceListener {
 };
 
 int run_inlet(const Options& o) {
-  io::LslInletConfig c{.query = o.get("query", ""), .lsl = io::load_lsl_config(), .resolve_timeout_seconds = 20,
+  lsl::LslInletConfig c{.query = o.get("query", ""), .lsl = lsl::load_lsl_config(), .resolve_timeout_seconds = 20,
                        .watchdog_seconds = o.number("watchdog", 2)};
-  io::LslInletSource source(c);
+  lsl::LslInletSource source(c);
   const auto channels = static_cast<std::uint32_t>(o.number("channels", 4));
   const double rate = o.number("rate", 500);
   if (source.fs() != rate) {
@@ -284,19 +284,19 @@ int run_inlet(const Options& o) {
 // Latency: from a sample's push (its timestamp, the outlet's
 // lsl_local_clock() on this host) to its arrival at the source.
 struct LatencyMeter final : io::SourceListener {
-  io::LslInletSource& source;
+  lsl::LslInletSource& source;
   std::mutex lock;
   std::vector<double> latency;
-  explicit LatencyMeter(io::LslInletSource& s) : source(s) {}
+  explicit LatencyMeter(lsl::LslInletSource& s) : source(s) {}
   void on_frame(const io::SourceFrame& f) override {
     std::lock_guard g(lock);
-    latency.push_back(io::lsl::to_local_clock(f.arrival) - source.last_source_timestamp());
+    latency.push_back(lsl::to_local_clock(f.arrival) - source.last_source_timestamp());
   }
   void on_gap(const io::SourceGap&) override {}
 };
 
 int run_latency(const Options& o) {
-  io::LslInletSource source({.query = o.get("query", ""), .lsl = io::load_lsl_config(), .resolve_timeout_seconds = 20});
+  lsl::LslInletSource source({.query = o.get("query", ""), .lsl = lsl::load_lsl_config(), .resolve_timeout_seconds = 20});
   say("ready");
   LatencyMeter meter(source);
   const auto samples = static_cast<std::size_t>(o.number("samples", 5000));

@@ -16,20 +16,15 @@
 #include <string_view>
 #include <vector>
 
-#include "dnfkit/io/lsl_xml.hpp"
+#include "dnfkit/lsl/clock.hpp"
+#include "dnfkit/lsl/stream_info.hpp"
 
-namespace dnfkit::io::lsl {
+namespace dnfkit::lsl {
 
 inline constexpr int kProtocolVersion = 110;  ///< 1.10, the only data protocol spoken
 inline constexpr std::size_t kMaxDatagram = 65536;
 /// A TCP request (request line and header lines) longer than this is refused.
 inline constexpr std::size_t kMaxRequestBytes = 16384;
-
-/// liblsl's lsl_local_clock(): std::chrono::steady_clock in seconds
-/// (CLOCK_MONOTONIC on Linux, the time since boot).
-double local_clock() noexcept;
-double to_local_clock(std::chrono::steady_clock::time_point t) noexcept;
-std::chrono::steady_clock::time_point from_local_clock(double seconds) noexcept;
 
 // UDP ------------------------------------------------------------------------
 
@@ -216,4 +211,4 @@ class SampleDecoder {
   std::uint64_t samples_ = 0;
 };
 
-}  // namespace dnfkit::io::lsl
+}  // namespace dnfkit::lsl

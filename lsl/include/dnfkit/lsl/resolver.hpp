@@ -10,10 +10,10 @@
 #include <string_view>
 #include <vector>
 
-#include "dnfkit/io/lsl_config.hpp"
-#include "dnfkit/io/lsl_xml.hpp"
+#include "dnfkit/lsl/config.hpp"
+#include "dnfkit/lsl/stream_info.hpp"
 
-namespace dnfkit::io {
+namespace dnfkit::lsl {
 
 struct LslResolvedStream {
   /// The shortinfo (empty desc); v4address is the reply's source address
@@ -25,7 +25,7 @@ class LslResolver {
  public:
   explicit LslResolver(LslConfig config) : config_(std::move(config)) {}
 
-  /// Streams that answer `query` (lsl_query.hpp's subset; "" is every
+  /// Streams that answer `query` (query.hpp's subset; "" is every
   /// stream) within `timeout_seconds`. With `minimum` > 0 it returns once
   /// that many are found and `linger_seconds` more have passed (replies to
   /// the same wave from other outlets). Sorted by name, then uid. Throws
@@ -47,4 +47,4 @@ class LslResolver {
 /// than 1 MiB or a bad document.
 lsl::StreamInfo fetch_fullinfo(const std::string& address, std::uint16_t port, double timeout_seconds);
 
-}  // namespace dnfkit::io
+}  // namespace dnfkit::lsl

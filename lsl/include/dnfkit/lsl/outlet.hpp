@@ -5,7 +5,7 @@
 //
 // It serves, on one Boost.Asio thread of its own:
 //  - discovery: a UDP responder on [ports] MulticastPort (16571) answering
-//    resolver queries (lsl_query.hpp's subset, evaluated on the full
+//    resolver queries (query.hpp's subset, evaluated on the full
 //    document, desc included) with the shortinfo. A unicast query reaches
 //    only one of the sockets bound there, so each responder answers for
 //    every outlet of the process bound there too (dnfkitd's data and
@@ -47,10 +47,10 @@
 #include <string_view>
 #include <vector>
 
-#include "dnfkit/io/lsl_config.hpp"
-#include "dnfkit/io/lsl_xml.hpp"
+#include "dnfkit/lsl/config.hpp"
+#include "dnfkit/lsl/stream_info.hpp"
 
-namespace dnfkit::io {
+namespace dnfkit::lsl {
 
 /// One channel's entry of desc/channels: label, unit, type, and free-form
 /// elements appended inside <channel> (e.g. the DNF settings that clean it).
@@ -161,4 +161,4 @@ class LslOutlet {
   std::unique_ptr<Impl> impl_;
 };
 
-}  // namespace dnfkit::io
+}  // namespace dnfkit::lsl

@@ -20,13 +20,15 @@
 #include <mutex>
 #include <thread>
 
-#include "dnfkit/io/lsl_inlet_source.hpp"
-#include "dnfkit/io/lsl_outlet.hpp"
-#include "dnfkit/io/lsl_protocol.hpp"
-#include "dnfkit/io/lsl_query.hpp"
-#include "dnfkit/io/lsl_resolver.hpp"
+#include "dnfkit/lsl/inlet_source.hpp"
+#include "dnfkit/lsl/outlet.hpp"
+#include "dnfkit/lsl/protocol.hpp"
+#include "dnfkit/lsl/query.hpp"
+#include "dnfkit/lsl/resolver.hpp"
 
+using namespace dnfkit;
 using namespace dnfkit::io;
+using namespace dnfkit::lsl;
 using namespace std::chrono_literals;
 
 namespace {

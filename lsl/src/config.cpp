@@ -1,4 +1,4 @@
-#include "dnfkit/io/lsl_config.hpp"
+#include "dnfkit/lsl/config.hpp"
 
 #include <arpa/inet.h>
 
@@ -10,7 +10,7 @@
 #include <set>
 #include <stdexcept>
 
-namespace dnfkit::io {
+namespace dnfkit::lsl {
 
 std::string_view to_string(LslScope scope) noexcept {
   switch (scope) {
@@ -213,4 +213,4 @@ LslConfig loopback_lsl_config() {
   return c;
 }
 
-}  // namespace dnfkit::io
+}  // namespace dnfkit::lsl

@@ -25,9 +25,9 @@
 #include <string>
 #include <string_view>
 
-#include "dnfkit/io/lsl_xml.hpp"
+#include "dnfkit/lsl/stream_info.hpp"
 
-namespace dnfkit::io::lsl {
+namespace dnfkit::lsl {
 
 inline constexpr std::size_t kMaxQueryBytes = 8192;
 inline constexpr std::size_t kMaxQueryDepth = 64;
@@ -56,4 +56,4 @@ class Query {
 /// "" when it holds both (no XPath 1.0 literal can).
 std::string query_literal(std::string_view value);
 
-}  // namespace dnfkit::io::lsl
+}  // namespace dnfkit::lsl

@@ -15,7 +15,7 @@
 #include <string_view>
 #include <vector>
 
-namespace dnfkit::io {
+namespace dnfkit::lsl {
 
 enum class LslScope { machine, link, site, organization, global };
 
@@ -59,4 +59,4 @@ LslConfig load_lsl_config();
 /// scope machine, AddressesOverride and KnownPeers {127.0.0.1}.
 LslConfig loopback_lsl_config();
 
-}  // namespace dnfkit::io
+}  // namespace dnfkit::lsl

@@ -28,15 +28,15 @@
 #include <string>
 #include <vector>
 
-#include "dnfkit/io/lsl_config.hpp"
-#include "dnfkit/io/lsl_xml.hpp"
+#include "dnfkit/lsl/config.hpp"
+#include "dnfkit/lsl/stream_info.hpp"
 #include "dnfkit/io/source.hpp"
 
-namespace dnfkit::io {
+namespace dnfkit::lsl {
 
 struct LslInletConfig {
   /// Which stream: "name='Amp'", "type='EEG' and source_id='X'", ... (the
-  /// subset of lsl_query.hpp). Exactly one stream may match.
+  /// subset of query.hpp). Exactly one stream may match.
   std::string query;
   LslConfig lsl;                       ///< where to look; load_lsl_config() reads liblsl's file
   double resolve_timeout_seconds = 10;  ///< how long the constructor looks
@@ -48,17 +48,17 @@ struct LslInletConfig {
   void validate() const;
 };
 
-class LslInletSource final : public Source {
+class LslInletSource final : public io::Source {
  public:
   /// Throws std::invalid_argument for a bad configuration or query,
   /// std::runtime_error when no stream or several match within the
   /// timeout, or the stream cannot be a source (irregular rate, strings).
   explicit LslInletSource(LslInletConfig config);
   [[nodiscard]] double fs() const override { return fs_; }
-  [[nodiscard]] const std::vector<ChannelInfo>& channels() const override { return channels_; }
+  [[nodiscard]] const std::vector<io::ChannelInfo>& channels() const override { return channels_; }
   /// Reconnects after outages; an exception from the listener ends run()
   /// and is rethrown.
-  void run(SourceListener& listener, std::stop_token stop) override;
+  void run(io::SourceListener& listener, std::stop_token stop) override;
 
   /// The stream's fullinfo as resolved at construction.
   [[nodiscard]] const lsl::StreamInfo& info() const noexcept { return info_; }
@@ -77,14 +77,11 @@ class LslInletSource final : public Source {
   LslInletConfig config_;
   lsl::StreamInfo info_;
   double fs_ = 0;
-  std::vector<ChannelInfo> channels_;
+  std::vector<io::ChannelInfo> channels_;
   std::vector<double> scale_;  // per channel: to volts, or 1
   double last_timestamp_ = 0, last_source_timestamp_ = 0;
   std::atomic<double> correction_{0.0}, uncertainty_{0.0};
 };
 
-/// The factor from an LSL unit to volts (1e-6 for "microvolts"), 0 for a
-/// unit that is not a voltage.
-double lsl_unit_to_volts(std::string_view unit) noexcept;
 
-}  // namespace dnfkit::io
+}  // namespace dnfkit::lsl

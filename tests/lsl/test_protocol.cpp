@@ -9,13 +9,13 @@
 #include <cstring>
 #include <limits>
 
-#include "dnfkit/io/lsl_config.hpp"
-#include "dnfkit/io/lsl_protocol.hpp"
-#include "dnfkit/io/lsl_query.hpp"
-#include "dnfkit/io/lsl_xml.hpp"
+#include "dnfkit/lsl/config.hpp"
+#include "dnfkit/lsl/protocol.hpp"
+#include "dnfkit/lsl/query.hpp"
+#include "dnfkit/lsl/stream_info.hpp"
 
 using namespace dnfkit::io;
-using namespace dnfkit::io::lsl;
+using namespace dnfkit::lsl;
 
 namespace {
 

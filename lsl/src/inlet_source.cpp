@@ -1,4 +1,4 @@
-#include "dnfkit/io/lsl_inlet_source.hpp"
+#include "dnfkit/lsl/inlet_source.hpp"
 
 #include <utility>  // before Boost 1.74 Asio, which uses std::exchange without it
 #include <boost/asio.hpp>
@@ -14,24 +14,16 @@
 #include <set>
 #include <stdexcept>
 
-#include "dnfkit/io/lsl_protocol.hpp"
-#include "dnfkit/io/lsl_query.hpp"
+#include "dnfkit/lsl/protocol.hpp"
+#include "dnfkit/lsl/query.hpp"
 #include "asio_support.hpp"
-#include "dnfkit/io/lsl_resolver.hpp"
+#include "dnfkit/lsl/resolver.hpp"
 
-namespace dnfkit::io {
+namespace dnfkit::lsl {
 
 namespace {
 
 using namespace detail;  // the Asio aliases, Clock and seconds() (asio_support.hpp)
-
-std::string lower(std::string_view s) {
-  std::string out(s);
-  for (auto& c : out) {
-    if (c >= 'A' && c <= 'Z') c = static_cast<char>(c - 'A' + 'a');
-  }
-  return out;
-}
 
 std::string number(double v) {
   char text[32];
@@ -63,15 +55,6 @@ constexpr auto kWaveListen = std::chrono::milliseconds(100);  // after the last 
 constexpr auto kWaveInterval = std::chrono::seconds(2);
 
 }  // namespace
-
-double lsl_unit_to_volts(std::string_view unit) noexcept {
-  const auto u = lower(unit);
-  if (u == "v" || u == "volt" || u == "volts") return 1.0;
-  if (u == "mv" || u == "millivolt" || u == "millivolts") return 1e-3;
-  if (u == "uv" || u == "microvolt" || u == "microvolts" || u == "\xc2\xb5v" || u == "\xce\xbcv") return 1e-6;
-  if (u == "nv" || u == "nanovolt" || u == "nanovolts") return 1e-9;
-  return 0.0;
-}
 
 void LslInletConfig::validate() const {
   if (query.empty()) throw std::invalid_argument("LSL inlet: no query (for example name='MyAmp' or type='EEG')");
@@ -128,7 +111,7 @@ LslInletSource::LslInletSource(LslInletConfig config) : config_(std::move(config
 // One run(): the connections one after the other, on this thread's io_context.
 struct LslInletSource::Session {
   LslInletSource& source;
-  SourceListener& listener;
+  io::SourceListener& listener;
   const std::stop_token& stop;
   asio::io_context io;
   tcp::socket data{io};
@@ -167,7 +150,7 @@ struct LslInletSource::Session {
   std::vector<Probe> replies;
   bool wave_done = false, wave_good = false;
 
-  Session(LslInletSource& s, SourceListener& l, const std::stop_token& st) : source(s), listener(l), stop(st), stream(s.info_) {
+  Session(LslInletSource& s, io::SourceListener& l, const std::stop_token& st) : source(s), listener(l), stop(st), stream(s.info_) {
     values.resize(s.channels_.size());
   }
 
@@ -515,7 +498,7 @@ struct LslInletSource::Session {
     for (std::size_t c = 0; c < values.size(); ++c) values[c] = v[c] * source.scale_[c];
     source.last_timestamp_ = local;
     source.last_source_timestamp_ = remote;
-    SourceFrame frame{.sample = counter, .arrival = arrival, .values = values, .timestamp = local};
+    io::SourceFrame frame{.sample = counter, .arrival = arrival, .values = values, .timestamp = local};
     listener.on_frame(frame);
     ++counter;
     source.counters_.received.fetch_add(1, std::memory_order_relaxed);
@@ -633,10 +616,10 @@ struct LslInletSource::Session {
   }
 };
 
-void LslInletSource::run(SourceListener& listener, std::stop_token stop) {
+void LslInletSource::run(io::SourceListener& listener, std::stop_token stop) {
   Session session(*this, listener, stop);
   std::stop_callback wake(stop, [&session] { session.io.stop(); });
   session.run();
 }
 
-}  // namespace dnfkit::io
+}  // namespace dnfkit::lsl

@@ -1,66 +1,20 @@
 #pragma once
-// The XML of Lab Streaming Layer stream descriptions: a small element tree,
-// a writer in liblsl's layout (declaration, tab indentation) and a
-// defensive reader for what peers send (UDP shortinfo replies, TCP
-// fullinfo documents): bounded size, depth and element count; no DOCTYPE
-// (so no entity expansion); the five predefined entities, character
-// references, comments, processing instructions and CDATA. Attributes are
-// read and kept but play no part in LSL.
-//
-// Then the stream info (`<info>`) as liblsl 1.16 writes and checks it:
-// ../shared/docs/lsl.md section 3.
+// A stream's description as Lab Streaming Layer defines it (`<info>`, as
+// liblsl 1.16 writes and checks it: ../shared/docs/lsl.md section 3): the
+// network's stream info (lsl/) and the stream headers of an XDF file
+// (xdf.hpp) alike. It lives here, with the files, so that io reads XDF
+// without the network library, which builds on io's sources.
 
 #include <cstddef>
 #include <cstdint>
 #include <optional>
 #include <string>
 #include <string_view>
-#include <utility>
 #include <vector>
 
-namespace dnfkit::io::lsl {
+#include "dnfkit/io/xml.hpp"
 
-/// An element or, with an empty name, a text node.
-struct XmlNode {
-  std::string name;  ///< empty for a text node
-  std::string text;  ///< a text node's characters (an element has none of its own)
-  std::vector<std::pair<std::string, std::string>> attributes;
-  std::vector<XmlNode> children;
-
-  [[nodiscard]] bool is_text() const noexcept { return name.empty(); }
-  /// Appends a child element (with one text child when `text` is not
-  /// empty) and returns it.
-  XmlNode& add(std::string child_name, std::string child_text = {});
-  /// The first child element called `child_name`, or nullptr.
-  [[nodiscard]] const XmlNode* child(std::string_view child_name) const noexcept;
-  [[nodiscard]] XmlNode* child(std::string_view child_name) noexcept;
-  /// The direct text children, concatenated (pugixml's child_value()
-  /// for the usual single text child).
-  [[nodiscard]] std::string own_text() const;
-  /// XPath's string-value: every descendant text node in document order.
-  [[nodiscard]] std::string string_value() const;
-  /// own_text() of the first child element called `child_name`, "" without one.
-  [[nodiscard]] std::string child_text(std::string_view child_name) const;
-};
-
-struct XmlLimits {
-  std::size_t max_bytes = std::size_t{1} << 20;
-  std::size_t max_depth = 32;
-  std::size_t max_nodes = 200000;
-};
-
-/// Parses a document with one root element. Throws std::runtime_error
-/// "XML line L: ..." for malformed input or input past the limits.
-XmlNode parse_xml(std::string_view document, const XmlLimits& limits = {});
-/// `<?xml version="1.0"?>`, then `root` with one tab per level; an element
-/// with text in it is written on one line as it is (so that parse_xml reads
-/// back the same text), an empty one as `<name />`.
-std::string write_xml(const XmlNode& root);
-/// Text or attribute value escaped for XML (& < > " ').
-std::string xml_escape(std::string_view text);
-
-// ---------------------------------------------------------------------------
-
+namespace dnfkit::io {
 enum class ChannelFormat { float32, double64, string, int32, int16, int8, int64 };
 
 std::string_view to_string(ChannelFormat format) noexcept;
@@ -113,8 +67,12 @@ std::string info_xml(const StreamInfo& info, bool with_desc);
 /// channel_count is at most kMaxChannels and the rate finite and >= 0.
 /// Throws std::runtime_error naming the field.
 StreamInfo parse_stream_info(std::string_view document, const XmlLimits& limits = {});
+/// Volts per unit of an LSL channel's `unit` (V, mV, uV or their words, any
+/// case, "µV" too); 0 for anything else (kept as is).
+double lsl_unit_to_volts(std::string_view unit) noexcept;
+
 /// liblsl's number format in the info: 16 significant digits, always a
 /// point ("250.0000000000000", "1.100000000000000").
 std::string format_info_double(double value);
 
-}  // namespace dnfkit::io::lsl
+}  // namespace dnfkit::io

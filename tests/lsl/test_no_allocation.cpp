@@ -13,8 +13,8 @@
 #include <new>
 #include <thread>
 
-#include "dnfkit/io/lsl_outlet.hpp"
-#include "dnfkit/io/lsl_protocol.hpp"
+#include "dnfkit/lsl/outlet.hpp"
+#include "dnfkit/lsl/protocol.hpp"
 
 namespace {
 thread_local std::size_t allocations_here = 0;
@@ -32,9 +32,11 @@ void operator delete(void* p, std::size_t) noexcept { std::free(p); }
 
 namespace {
 
+using namespace dnfkit;
 using namespace dnfkit::io;
+using namespace dnfkit::lsl;
 
-dnfkit::io::LslConfig ports() {
+dnfkit::lsl::LslConfig ports() {
   auto c = loopback_lsl_config();
   c.multicast_port = 26571;
   c.base_port = 26572;

@@ -1,4 +1,4 @@
-#include "dnfkit/io/lsl_outlet.hpp"
+#include "dnfkit/lsl/outlet.hpp"
 
 #include <sys/eventfd.h>
 #include <unistd.h>
@@ -20,11 +20,11 @@
 #include <type_traits>
 #include <unordered_map>
 
-#include "dnfkit/io/lsl_protocol.hpp"
-#include "dnfkit/io/lsl_query.hpp"
+#include "dnfkit/lsl/protocol.hpp"
+#include "dnfkit/lsl/query.hpp"
 #include "asio_support.hpp"
 
-namespace dnfkit::io {
+namespace dnfkit::lsl {
 
 namespace {
 
@@ -880,4 +880,4 @@ LslOutletCounters LslOutlet::counters() const {
           d.zero_buffer_feeds_closed.load(), d.samples_dropped.load(), d.markers_truncated.load()};
 }
 
-}  // namespace dnfkit::io
+}  // namespace dnfkit::lsl

@@ -1,4 +1,4 @@
-#include "dnfkit/io/lsl_protocol.hpp"
+#include "dnfkit/lsl/protocol.hpp"
 
 #include <algorithm>
 #include <bit>
@@ -9,7 +9,7 @@
 #include <limits>
 #include <stdexcept>
 
-namespace dnfkit::io::lsl {
+namespace dnfkit::lsl {
 
 double local_clock() noexcept { return to_local_clock(std::chrono::steady_clock::now()); }
 
@@ -657,4 +657,4 @@ bool SampleDecoder::next(std::span<const std::uint8_t>& input) {
   }
 }
 
-}  // namespace dnfkit::io::lsl
+}  // namespace dnfkit::lsl

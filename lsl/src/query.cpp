@@ -1,4 +1,4 @@
-#include "dnfkit/io/lsl_query.hpp"
+#include "dnfkit/lsl/query.hpp"
 
 #include <charconv>
 #include <cmath>
@@ -7,7 +7,7 @@
 #include <variant>
 #include <vector>
 
-namespace dnfkit::io::lsl {
+namespace dnfkit::lsl {
 
 enum class CompareOp { eq, ne, lt, le, gt, ge };
 
@@ -495,4 +495,4 @@ std::string query_literal(std::string_view value) {
   return {};
 }
 
-}  // namespace dnfkit::io::lsl
+}  // namespace dnfkit::lsl

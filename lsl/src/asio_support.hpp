@@ -7,7 +7,7 @@
 
 #include <boost/asio.hpp>
 
-namespace dnfkit::io::detail {
+namespace dnfkit::lsl::detail {
 
 namespace asio = boost::asio;
 using tcp = asio::ip::tcp;
@@ -18,4 +18,4 @@ inline Clock::duration seconds(double s) {
   return std::chrono::duration_cast<Clock::duration>(std::chrono::duration<double>(s));
 }
 
-}  // namespace dnfkit::io::detail
+}  // namespace dnfkit::lsl::detail

@@ -1,4 +1,4 @@
-#include "dnfkit/io/lsl_resolver.hpp"
+#include "dnfkit/lsl/resolver.hpp"
 
 #include <utility>  // before Boost 1.74 Asio, which uses std::exchange without it
 #include <boost/asio.hpp>
@@ -11,11 +11,11 @@
 #include <set>
 #include <stdexcept>
 
-#include "dnfkit/io/lsl_protocol.hpp"
-#include "dnfkit/io/lsl_query.hpp"
+#include "dnfkit/lsl/protocol.hpp"
+#include "dnfkit/lsl/query.hpp"
 #include "asio_support.hpp"
 
-namespace dnfkit::io {
+namespace dnfkit::lsl {
 
 namespace {
 
@@ -206,4 +206,4 @@ lsl::StreamInfo fetch_fullinfo(const std::string& address, std::uint16_t port, d
   }
 }
 
-}  // namespace dnfkit::io
+}  // namespace dnfkit::lsl
