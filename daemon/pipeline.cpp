@@ -258,7 +258,7 @@ void Pipeline::on_gap(const io::SourceGap& g) {
   gaps_.push_back(g);
   if (gaps_.size() > kGapsKept) gaps_.erase(gaps_.begin());
   // Before the first sample there is nothing to bridge.
-  const bool bridged = delivered_ && static_cast<double>(g.count) <= config_.bridge_seconds * source_.fs();
+  const bool bridged = delivered_ && g.bridgeable && static_cast<double>(g.count) <= config_.bridge_seconds * source_.fs();
   burst_.clear();
   if (bridged) {
     for (std::uint64_t k = 0; k < g.count; ++k) {
@@ -360,6 +360,7 @@ nlohmann::json Pipeline::status(const std::function<bool(std::string_view label)
   j["samples_lost"] = c.lost.load();
   j["lines_malformed"] = c.malformed.load();
   j["reconnects"] = c.reconnects.load();
+  j["broken"] = c.broken.load();
   j["last_sample"] = last_sample;
   j["threads"] = bank_.threads();
   j["realtime_priority"] = realtime_priority_;

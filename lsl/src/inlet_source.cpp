@@ -7,6 +7,7 @@
 #include <array>
 #include <bit>
 #include <chrono>
+#include <deque>
 #include <cmath>
 #include <cstdio>
 #include <memory>
@@ -47,6 +48,9 @@ std::string recovery_query(const lsl::StreamInfo& s) {
   }
   return q + " and channel_format='" + std::string(lsl::to_string(s.channel_format)) + "'";
 }
+
+constexpr std::size_t kFramingBreaks = 3;
+constexpr auto kFramingWindow = std::chrono::seconds(30);
 
 constexpr int kProbesPerWave = 8;
 constexpr int kMinimumProbes = 6;  // of 8, as liblsl's TimeUpdateMinProbes
@@ -140,6 +144,9 @@ struct LslInletSource::Session {
 
   bool broken = false;
   std::string break_reason;
+  // Malformed samples of the last kFramingWindow: kFramingBreaks of them make
+  // the framing broken (SourceCounters::broken) until a window passes clean.
+  std::deque<Clock::time_point> framing_breaks;
   Clock::time_point last_data{};  // the last sample of this connection (or its start)
 
   std::uint64_t wave = 0;
@@ -490,7 +497,26 @@ struct LslInletSource::Session {
     });
   }
 
+  // An outlet that reconnects and breaks again (a sample of 9 values for 8
+  // channels every 0.35 s) would be bridged gap after gap into a smooth
+  // stream of mostly held values: it is named, and its gaps are not bridged.
+  void note_framing_break(Clock::time_point at) {
+    framing_breaks.push_back(at);
+    while (at - framing_breaks.front() > kFramingWindow) framing_breaks.pop_front();
+    if (framing_breaks.size() < kFramingBreaks || source.counters_.broken.load(std::memory_order_relaxed)) return;
+    source.counters_.broken.store(true, std::memory_order_relaxed);
+    status("the outlet's framing keeps breaking (" + std::to_string(framing_breaks.size()) + " malformed samples within " +
+           number(std::chrono::duration<double>(kFramingWindow).count()) +
+           " s): its outages are gaps that are not bridged, until it sends that long without a break");
+  }
+
   void deliver(Clock::time_point arrival) {
+    if (source.counters_.broken.load(std::memory_order_relaxed) && arrival - framing_breaks.back() > kFramingWindow) {
+      source.counters_.broken.store(false, std::memory_order_relaxed);
+      framing_breaks.clear();
+      status("the outlet's framing holds again (" + number(std::chrono::duration<double>(kFramingWindow).count()) +
+             " s without a break)");
+    }
     const double remote = decoder->timestamp();
     const double local = remote + source.correction_.load(std::memory_order_relaxed);
     if (outage) recovered(arrival, local);
@@ -524,7 +550,9 @@ struct LslInletSource::Session {
     source.counters_.reconnects.fetch_add(1, std::memory_order_relaxed);
     if (lost > 0) {
       source.counters_.lost.fetch_add(lost, std::memory_order_relaxed);
-      listener.on_gap({counter, lost, "LSL outlet lost: " + reason});
+      const bool broken_framing = source.counters_.broken.load(std::memory_order_relaxed);
+      listener.on_gap({counter, lost, (broken_framing ? "LSL outlet's framing broken: " : "LSL outlet lost: ") + reason,
+                       !broken_framing});
       counter += lost;
     }
     if (after_samples) {
@@ -543,6 +571,7 @@ struct LslInletSource::Session {
       } catch (const std::runtime_error& e) {
         source.counters_.malformed.fetch_add(1, std::memory_order_relaxed);
         break_reason = std::string("malformed data: ") + e.what();
+        note_framing_break(arrival);
         return false;
       }
       if (!complete) return true;

@@ -44,8 +44,8 @@ class ScriptedSource final : public io::Source {
   void frames(std::uint64_t first, std::uint64_t end) {
     for (auto k = first; k < end; ++k) script_.emplace_back(k);
   }
-  void gap(std::uint64_t first, std::uint64_t count, std::string reason) {
-    script_.emplace_back(io::SourceGap{first, count, std::move(reason)});
+  void gap(std::uint64_t first, std::uint64_t count, std::string reason, bool bridgeable = true) {
+    script_.emplace_back(io::SourceGap{first, count, std::move(reason), bridgeable});
   }
   static std::vector<double> values(std::uint64_t k) {
     using std::numbers::pi;
@@ -261,6 +261,26 @@ TEST(Pipeline, AGapReachesEverySinkOnceAndAlike) {
   EXPECT_EQ(status["last_sample"], 749);
   ASSERT_EQ(status["gaps"].size(), 2u);
   EXPECT_EQ(status["gaps"][1]["reason"], "stall");
+}
+
+// A source whose data keeps breaking (an LSL outlet's framing) says its gaps
+// are not to be bridged: however short, the chain restarts and no frame is
+// made up for them.
+TEST(Pipeline, AnUnbridgeableGapRestartsHoweverShort) {
+  auto c = config();
+  c.bridge_seconds = 0.5;
+  ScriptedSource source;
+  source.frames(0, 100);
+  source.gap(100, 10, "framing broken", false);
+  source.frames(110, 150);
+  Pipeline pipeline(c, source, keep_log);
+  Kept a;
+  pipeline.add_sink(std::make_unique<KeepingSink>(a, "a"));
+  pipeline.start();
+  source.run(pipeline, {});
+  ASSERT_EQ(a.gaps.size(), 1u);
+  EXPECT_FALSE(a.gaps[0].bridged);
+  EXPECT_TRUE(a.gaps[0].frames.empty());
 }
 
 TEST(Pipeline, AGapBeforeTheFirstSampleRestarts) {

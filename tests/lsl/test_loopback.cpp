@@ -741,7 +741,8 @@ namespace {
 // never answers.
 class HostileOutlet {
  public:
-  HostileOutlet() {
+  /// keeps_breaking: every feed instead sends 20 good samples, then a bad tag.
+  explicit HostileOutlet(bool keeps_breaking = false) : keeps_breaking_(keeps_breaking) {
     info_.name = "hostile";
     info_.type = "EEG";
     info_.channel_count = 2;
@@ -808,6 +809,18 @@ class HostileOutlet {
       std::string reply;
       if (scan.kind == lsl::RequestKind::fullinfo) {
         reply = lsl::info_xml(info_, true);
+      } else if (scan.kind == lsl::RequestKind::streamfeed && keeps_breaking_) {
+        reply = lsl::answer_feed_request(lsl::parse_feed_request(request), info_).head;
+        const int feed = feeds++;
+        const auto patterns = lsl::test_pattern_bytes(lsl::ChannelFormat::double64, 2);
+        reply.append(patterns.begin(), patterns.end());
+        std::vector<std::uint8_t> sample(lsl::numeric_sample_bytes(lsl::ChannelFormat::double64, 2));
+        for (int i = 0; i < 20; ++i) {
+          const double values[] = {static_cast<double>(feed), static_cast<double>(i)};
+          lsl::encode_numeric_sample(lsl::ChannelFormat::double64, 500.0 + feed * 10 + i * 0.01, values, sample.data());
+          reply.append(sample.begin(), sample.end());
+        }
+        reply += '\x07';  // neither tag 1 nor 2
       } else if (scan.kind == lsl::RequestKind::streamfeed) {
         reply = lsl::answer_feed_request(lsl::parse_feed_request(request), info_).head;
         const int feed = feeds++;
@@ -833,6 +846,7 @@ class HostileOutlet {
     for (const int c : open) ::close(c);
   }
 
+  bool keeps_breaking_;
   lsl::StreamInfo info_;
   Socket responder_{SOCK_DGRAM}, silent_{SOCK_DGRAM}, tcp_{SOCK_STREAM};
   std::jthread discovery_, service_;
@@ -864,4 +878,34 @@ TEST(LslInletSource, AHostileOutletCostsOnlyItsConnections) {
   EXPECT_EQ(log.find("0 samples lost"), std::string::npos) << log;  // no recovery news before any sample
   EXPECT_NE(log.find("does not answer: timestamps uncorrected"), std::string::npos) << log;
   EXPECT_EQ(source.time_correction(), 0.0);
+}
+
+// An outlet whose framing breaks on every connection: the first two breaks
+// are outages bridged as usual; the third within 30 s names the framing as
+// broken (status message, SourceCounters::broken), and the gaps after it
+// are not bridgeable, so that no consumer fills them with held values.
+TEST(LslInletSource, AnOutletWhoseFramingKeepsBreakingIsNamedAndNotBridged) {
+  HostileOutlet hostile(true);
+  LslInletSource source({.query = "name='hostile'", .lsl = test_config(), .resolve_timeout_seconds = 5,
+                         .reconnect_seconds = 0.2});
+  Collector got;
+  std::jthread run([&](std::stop_token stop) { source.run(got, stop); });
+  const auto gaps = [&] {
+    std::lock_guard l(got.lock);
+    return got.gaps;
+  };
+  ASSERT_TRUE(eventually([&] { return gaps().size() >= 4; }, 40s)) << gaps().size();
+  run.request_stop();
+  run.join();
+  const auto g = gaps();
+  EXPECT_TRUE(g[0].bridgeable && g[1].bridgeable);
+  for (std::size_t k = 2; k < g.size(); ++k) {
+    EXPECT_FALSE(g[k].bridgeable) << k;
+    EXPECT_NE(g[k].reason.find("framing broken"), std::string::npos) << g[k].reason;
+  }
+  EXPECT_TRUE(source.counters().broken.load());
+  EXPECT_GE(source.counters().malformed.load(), 4u);
+  std::string log;
+  for (const auto& m : got.message_list()) log += m + "\n";
+  EXPECT_NE(log.find("the outlet's framing keeps breaking (3 malformed samples within 30 s)"), std::string::npos) << log;
 }

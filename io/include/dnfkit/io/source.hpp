@@ -36,6 +36,10 @@ struct SourceGap {
   std::uint64_t first = 0;  ///< counter of the first lost sample
   std::uint64_t count = 0;
   std::string reason;
+  /// False where the source's data keeps breaking (SourceCounters::broken):
+  /// bridging such gaps would make a smooth stream of mostly held values,
+  /// so a consumer restarts instead.
+  bool bridgeable = true;
 };
 
 class SourceListener {
@@ -50,6 +54,9 @@ class SourceListener {
 /// What a source has seen, readable from any thread.
 struct SourceCounters {
   std::atomic<std::uint64_t> received{0}, lost{0}, malformed{0}, reconnects{0};
+  /// The source's data keeps breaking (an LSL outlet whose framing fails
+  /// again and again): its gaps come unbridgeable until it holds again.
+  std::atomic<bool> broken{false};
 };
 
 class Source {
