@@ -49,7 +49,7 @@ dnfkit_fuzzer(lsl_stream_info LINK dnfkit::lsl_private)
 # The daemon's own sources, compiled here unchanged (the tools, and with
 # them the daemon's library, are not built for fuzzing).
 dnfkit_fuzzer(daemon_config SOURCES ${PROJECT_SOURCE_DIR}/daemon/config.cpp ${DNFKIT_DAEMON_SOURCE_TYPES}
-              LINK dnfkit::pipeline Boost::headers)
+              LINK dnfkit::pipeline dnfkit::lsl Boost::headers)
 target_include_directories(fuzz_daemon_config PRIVATE ${PROJECT_SOURCE_DIR}/daemon)
 dnfkit_fuzzer(metadata_request SOURCES ${PROJECT_SOURCE_DIR}/daemon/requests.cpp LINK nlohmann_json::nlohmann_json)
 target_include_directories(fuzz_metadata_request PRIVATE ${PROJECT_SOURCE_DIR}/daemon)

@@ -271,8 +271,8 @@ lsl::StreamInfo lsl_info(lsl::ChannelFormat format, std::uint32_t channels) {
   return info;
 }
 
-void lsl() {
-  using namespace lsl;
+void lsl_seeds() {
+  using namespace dnfkit::lsl;
   write("lsl_query", "resolve_all", "session_id='default'");
   write("lsl_query", "byprop", "session_id='default' and type='EEG'");
   write("lsl_query", "recovery", "channel_count='2' and name='dnfkit' and type='EEG' and source_id='dnfkitd-lab1' and channel_format='double64'");
@@ -335,6 +335,6 @@ int main(int argc, char** argv) {
   daemon_configs();
   weight_files();
   requests();
-  lsl();
+  lsl_seeds();
   return 0;
 }
