@@ -38,37 +38,9 @@ import re
 import numpy as np
 import scipy.signal as ss
 
-
-def prefilter(x, fs, highpass):
-    x = ss.sosfilt(ss.butter(2, highpass, "highpass", fs=fs, output="sos"), x)
-    return ss.sosfilt(ss.butter(2, [48.75, 51.25], "bandstop", fs=fs, output="sos"), x)
-
-
-def dnf_window(reference, taps):
-    """Columns reference[n + delay - k], k = 0 .. taps - 1, delay = taps / 2: what the DNF sees for output n."""
-    delay = taps // 2
-    n = len(reference)
-    out = np.zeros((n, taps))
-    for k in range(taps):
-        lag = delay - k
-        if lag >= 0:
-            out[: n - lag, k] = reference[lag:]
-        else:
-            out[-lag:, k] = reference[: n + lag]
-    return out
-
-
-def ridge_fit(x, y):
-    # As tools/quality.cpp's linear_ceiling: a loading of 1e-4 of the mean eigenvalue.
-    gram = x.T @ x
-    gram += 1e-4 * np.trace(gram) / len(gram) * np.eye(len(gram))
-    return np.linalg.solve(gram, x.T @ y)
-
-
-def si_snr(y, truth):
-    gain = (y @ truth) / (truth @ truth)
-    e = y - gain * truth
-    return 10 * np.log10(gain * gain * (truth @ truth) / (e @ e)), gain
+# The chain's pre-filter, the window around the output instant, the ridge
+# fit and the score, as the linear ceiling's benchmark has them.
+from eeg_emg_ceiling import centred_window, prefilter, ridge_fit, si_snr
 
 
 def block_causal(features, target, block):
@@ -103,7 +75,7 @@ def main():
         inner, outer, truth = rows[:, 1], rows[:, 2], rows[:, 3]
         # The chain delays its outputs by D; scoring aligned signals needs no delay here.
         s, t = prefilter(inner, fs, 0.5), prefilter(truth, fs, 0.5)
-        window = dnf_window(prefilter(outer, fs, 40.0), taps)
+        window = centred_window(prefilter(outer, fs, 40.0), taps)
         noise = s - t
         n = len(s)
         scored = slice(n - min(n // 2, int(60 * fs)), n)  # tools/quality.cpp, scored_from

@@ -263,6 +263,18 @@ TEST(Pipeline, AGapReachesEverySinkOnceAndAlike) {
   EXPECT_EQ(status["gaps"][1]["reason"], "stall");
 }
 
+// What one sink kept of a scripted run.
+Kept run_with_one_sink(const DaemonConfig& c, ScriptedSource& source) {
+  Kept kept;
+  {
+    Pipeline pipeline(c, source, keep_log);
+    pipeline.add_sink(std::make_unique<KeepingSink>(kept, "a"));
+    pipeline.start();
+    source.run(pipeline, {});
+  }
+  return kept;
+}
+
 // A source whose data keeps breaking (an LSL outlet's framing) says its gaps
 // are not to be bridged: however short, the chain restarts and no frame is
 // made up for them.
@@ -273,11 +285,7 @@ TEST(Pipeline, AnUnbridgeableGapRestartsHoweverShort) {
   source.frames(0, 100);
   source.gap(100, 10, "framing broken", false);
   source.frames(110, 150);
-  Pipeline pipeline(c, source, keep_log);
-  Kept a;
-  pipeline.add_sink(std::make_unique<KeepingSink>(a, "a"));
-  pipeline.start();
-  source.run(pipeline, {});
+  const auto a = run_with_one_sink(c, source);
   ASSERT_EQ(a.gaps.size(), 1u);
   EXPECT_FALSE(a.gaps[0].bridged);
   EXPECT_TRUE(a.gaps[0].frames.empty());
@@ -287,12 +295,7 @@ TEST(Pipeline, AGapBeforeTheFirstSampleRestarts) {
   ScriptedSource source;
   source.gap(0, 5, "connect");  // short, but there is nothing to bridge
   source.frames(5, 20);
-  const auto c = config();
-  Pipeline pipeline(c, source, keep_log);
-  Kept a;
-  pipeline.add_sink(std::make_unique<KeepingSink>(a, "a"));
-  pipeline.start();
-  source.run(pipeline, {});
+  const auto a = run_with_one_sink(config(), source);
   ASSERT_EQ(a.gaps.size(), 1u);
   EXPECT_FALSE(a.gaps[0].bridged);
   EXPECT_EQ(a.gaps[0].held_raw, std::vector<double>(3, 0.0));

@@ -16,6 +16,16 @@ namespace {
 
 using namespace dnfkit;
 
+// Uniform noise in [-0.5, 0.5) from a small LCG: deterministic, and the same
+// everywhere (no <random> distribution differences).
+struct UniformNoise {
+  std::uint64_t state;
+  double operator()() {
+    state = state * 6364136223846793005ULL + 1442695040888963407ULL;
+    return static_cast<double>(state >> 11) / 9007199254740992.0 - 0.5;
+  }
+};
+
 // The ring simulation (seed 3, 120 s) with its noise scaled, in both
 // electrodes, to an input SNR in 1-40 Hz (as the benchmark families do).
 struct Mix {
@@ -151,11 +161,7 @@ TEST(SignalGuard, TheGatesBandLeavesOutTheSlowWaves) {
   dsp::BiquadCascade<double> muscle_band(dsp::butterworth_highpass(4, fs, 20.0));
   double applied[2] = {};
   for (const double gate_low : {0.0, 4.0}) {
-    std::uint64_t state = 5;
-    const auto noise = [&] {
-      state = state * 6364136223846793005ULL + 1442695040888963407ULL;
-      return static_cast<double>(state >> 11) / 9007199254740992.0 - 0.5;
-    };
+    UniformNoise noise{5};
     muscle_band.reset();
     dnf::SignalGuard guard({.time_constant = 2.0 * fs, .gate_low = gate_low}, fs, 40.0);
     for (int i = 0; i < 60 * 250; ++i) {
@@ -225,21 +231,31 @@ TEST(LinearPath, CancelsAScaledReferenceAsNlmsDoes) {
   ASSERT_EQ(f.linear_weights().size(), 8u);
 }
 
-TEST(LinearPath, SaveAndLoadContinueBitForBit) {
-  dnf::DnfConfig c;
-  c.taps = 12;
-  c.linear_rate = 0.05;
-  c.burst_exponent = 2.0;
-  c.burst_time_constant = 40.0;
-  c.power_time_constant = 400.0;
-  dnf::DeepNeuronalFilter a(c);
-  for (int i = 0; i < 3000; ++i) a.filter(std::sin(0.2 * i) + std::cos(0.9 * i), std::cos(0.9 * i));
-  std::stringstream file;
-  a.save(file);
-  auto b = dnf::DeepNeuronalFilter::load(file);
-  EXPECT_EQ(b.config(), a.config());
-  EXPECT_EQ(b.linear_weights(), a.linear_weights());
-  EXPECT_NE(a.linear_weights()[0], 0.0);
+// The file keeps the stages' settings and weights (version 4 with the
+// linear stage, 5 with the Wiener stage too); the running state is the
+// archive's (Chains/RunningState, whose defaults have both stages).
+TEST(LinearPath, SaveAndLoadKeepTheStagesWeights) {
+  for (const bool wiener : {false, true}) {
+    dnf::DnfConfig c;
+    c.taps = 12;
+    c.linear_rate = 0.05;
+    c.burst_exponent = 2.0;
+    c.burst_time_constant = 40.0;
+    c.power_time_constant = 400.0;
+    c.wiener_rate = wiener ? 0.05 : 0.0;
+    c.wiener_highpass = wiener ? 0.1 : 0.0;
+    dnf::DeepNeuronalFilter a(c);
+    for (int i = 0; i < 3000; ++i) a.filter(std::tanh(2 * std::cos(0.9 * i)) + 0.1 * std::sin(0.05 * i), std::cos(0.9 * i));
+    std::stringstream file;
+    a.save(file);
+    EXPECT_EQ(file.str().rfind(wiener ? "dnfkit-dnf 5" : "dnfkit-dnf 4", 0), 0u) << file.str().substr(0, 20);
+    auto b = dnf::DeepNeuronalFilter::load(file);
+    EXPECT_EQ(b.config(), a.config());
+    EXPECT_EQ(b.linear_weights(), a.linear_weights());
+    EXPECT_EQ(b.wiener_weights(), a.wiener_weights());
+    EXPECT_NE(a.linear_weights()[0], 0.0);
+    EXPECT_EQ(a.wiener_weights()[0] != 0.0, wiener);
+  }
 }
 
 }  // namespace
@@ -256,11 +272,7 @@ TEST(LinearPath, BurstWeightNeverMakesItUnstable) {
   c.burst_time_constant = 50.0;
   c.power_time_constant = 1000.0;
   dnf::DeepNeuronalFilter f(c);
-  std::uint64_t state = 12345;
-  const auto noise = [&] {  // a small LCG: deterministic, no <random> distribution differences
-    state = state * 6364136223846793005ULL + 1442695040888963407ULL;
-    return static_cast<double>(state >> 11) / 9007199254740992.0 - 0.5;
-  };
+  UniformNoise noise{12345};
   double worst = 0;
   for (int i = 0; i < 20000; ++i) {
     // Moderate, rare bursts: q / mean(q) is large while the power ratio
@@ -344,11 +356,7 @@ TEST(LinearStage, TheNetAddsTheNonlinearPart) {
 TEST(GuardBands, ShrinkTheRemoversJunkAndKeepWhatMatches) {
   const double fs = 250.0, pi = 3.14159265358979;
   std::vector<double> d, y;
-  std::uint64_t state = 99;
-  const auto noise = [&] {
-    state = state * 6364136223846793005ULL + 1442695040888963407ULL;
-    return static_cast<double>(state >> 11) / 9007199254740992.0 - 0.5;
-  };
+  UniformNoise noise{99};
   for (int i = 0; i < 60 * 250; ++i) {
     const double t = i / fs, muscle = std::sin(2 * pi * 12 * t) + 0.3 * noise();
     d.push_back(0.05 * std::sin(2 * pi * 2.5 * t) + muscle);
@@ -441,11 +449,7 @@ double wiener_residual_db(double knee, double wiener_rate, double* kept = nullpt
   c.power_time_constant = 2500.0;
   dnf::DeepNeuronalFilter f(c);
   dsp::BiquadCascade<double> muscle_band(dsp::butterworth_highpass(4, fs, 40.0));
-  std::uint64_t state = 7;
-  const auto noise = [&] {
-    state = state * 6364136223846793005ULL + 1442695040888963407ULL;
-    return static_cast<double>(state >> 11) / 9007199254740992.0 - 0.5;
-  };
+  UniformNoise noise{7};
   const double rms = 0.5 / std::sqrt(3.0) * 0.8;  // of the high-passed uniform noise, about
   double residual = 0, noise_power = 0, signal_in = 0, signal_out = 0;
   const int n = 120 * 250, from = 60 * 250;
@@ -474,27 +478,6 @@ TEST(WienerStage, LearnsACompressingElectrodeAndKeepsTheSignal) {
                                            << with_stage << " dB";
   EXPECT_NEAR(kept, 1.0, 0.05);
   EXPECT_NEAR(wiener_residual_db(0.0, 0.03), wiener_residual_db(0.0, 0.0), 0.5);
-}
-
-// The file keeps the stage's settings and weights (version 5); the running
-// state is the archive's (Chains/RunningState, with the defaults' stage).
-TEST(WienerStage, SaveAndLoadKeepItsWeights) {
-  dnf::DnfConfig c;
-  c.taps = 12;
-  c.linear_rate = 0.05;
-  c.wiener_rate = 0.05;
-  c.wiener_highpass = 0.1;
-  c.power_time_constant = 400.0;
-  dnf::DeepNeuronalFilter a(c);
-  const auto input = [](int i) { return std::tanh(2 * std::cos(0.9 * i)) + 0.1 * std::sin(0.05 * i); };
-  for (int i = 0; i < 3000; ++i) a.filter(input(i), std::cos(0.9 * i));
-  std::stringstream file;
-  a.save(file);
-  EXPECT_EQ(file.str().rfind("dnfkit-dnf 5", 0), 0u) << file.str().substr(0, 20);
-  auto b = dnf::DeepNeuronalFilter::load(file);
-  EXPECT_EQ(b.config(), a.config());
-  EXPECT_EQ(b.wiener_weights(), a.wiener_weights());
-  EXPECT_NE(a.wiener_weights()[0], 0.0);
 }
 
 }  // namespace
