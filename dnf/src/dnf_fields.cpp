@@ -71,10 +71,10 @@ const DnfField fields[] = {
      "with the linear stage: the net learns its residual above this (default 5 Hz; 0 = the whole band)", 4,
      DNFKIT_NUMBER(net_highpass)},
     {"wiener_rate", "wiener_rate", same, number, 0,
-     "with the linear stage: NLMS step of the Wiener stage, odd shapes of its prediction (default 0.03; 0 = none)", 5,
+     "with the linear stage: NLMS step of the Wiener stage, odd shapes of its prediction (0 = none, the default; 0.03 measured best)", 5,
      DNFKIT_NUMBER(wiener_rate)},
     {"wiener_highpass", "wiener_highpass", hertz, number, 0,
-     "the band above which the Wiener stage learns (default 40 Hz; 0 = the whole band)", 5,
+     "the band above which the Wiener stage learns (40 Hz measured best; 0 = the whole band)", 5,
      DNFKIT_NUMBER(wiener_highpass)},
 };
 #undef DNFKIT_COUNT

@@ -189,12 +189,10 @@ CancellerConfig CancellerConfig::defaults_for(double fs) {
   // residual is EEG the net cannot predict, and learning it filled an EEG
   // band with junk (signal-preservation.md, attempt 11: 0, 5, 10, 20, 30, 40 Hz).
   c.dnf.net_highpass = 5.0 / fs;
-  // The Wiener stage (a static nonlinearity after the linear stage) learns
-  // where the reference holds noise only, above its 40 Hz high-pass (at most
-  // fs / 4 at low rates); step 0.03, chosen on the families' tuning parts
-  // among 0.003-0.3 and 10-60 Hz (signal-preservation.md, attempt 12).
-  c.dnf.wiener_rate = 0.03;
-  c.dnf.wiener_highpass = std::min(40.0, fs / 4.0) / fs;
+  // No Wiener stage by default: at its best setting (step 0.03 above 40 Hz)
+  // it gained up to +0.75 dB on the families, but put +3.6 dB of its own
+  // products into 8-16 Hz of one EEG recording of the report part, against
+  // the whole-band rule (signal-preservation.md, attempt 12).
   c.guard.time_constant = 5.0 * fs;
   // A band-stop that does not fit below Nyquist has nothing to stop: the
   // amplifier's anti-alias filter has already removed the mains there.

@@ -56,13 +56,17 @@ void BM_CleanChannels(benchmark::State& state) {
 BENCHMARK(BM_CleanChannels)->Arg(1)->Arg(2)->Unit(benchmark::kMillisecond)->UseRealTime();
 
 // `dnfkit clean --taps 100` on one channel (the defaults: pre-filters, guard,
-// the LMS, NLMS and Laplace columns), without (0) and with (1) the DNF's
-// Wiener stage: its cost is the ratio of the two rows of one run.
+// the LMS, NLMS and Laplace columns), without (0, the default) and with (1)
+// the DNF's Wiener stage at its best setting: its cost is the ratio of the
+// two rows of one run.
 void BM_Clean100Taps(benchmark::State& state) {
   static const auto sim = datasets::simulate({.seconds = 60.0, .seed = 1});
   pipeline::ChainSettings settings;
   settings.set("dnf.taps", std::uint64_t{100}, "benchmark");
-  if (state.range(0) == 0) settings.set("dnf.wiener_rate", 0.0, "benchmark");
+  if (state.range(0) == 1) {
+    settings.set("dnf.wiener_rate", 0.03, "benchmark");
+    settings.set("dnf.wiener_highpass", 40.0, "benchmark");
+  }
   const auto config = settings.resolve(250.0);
   for (auto _ : state) {
     auto out = pipeline::clean(config, sim.inner, sim.outer, sim.trigger);
