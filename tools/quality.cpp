@@ -89,7 +89,7 @@ InBand linear_ceiling(std::span<const double> signal, std::span<const double> re
   const auto noise_in_band = dsp::sosfiltfilt(band, noise), reference_in_band = dsp::sosfiltfilt(band, reference);
   // Tap k of output i is the reference column at i + delay - k (the column
   // is delayed by D already); outside the recording it is 0.
-  const auto windows = [&](const std::vector<double>& r, std::size_t first, std::size_t count) {
+  const auto windows = [&](std::span<const double> r, std::size_t first, std::size_t count) {
     Eigen::MatrixXd x = Eigen::MatrixXd::Zero(static_cast<Eigen::Index>(count), static_cast<Eigen::Index>(taps));
     for (std::size_t i = 0; i < count; ++i) {
       for (std::size_t k = 0; k < taps; ++k) {
@@ -100,7 +100,6 @@ InBand linear_ceiling(std::span<const double> signal, std::span<const double> re
     return x;
   };
   const auto block = static_cast<std::size_t>(10.0 * fs);
-  const std::vector<double> reference_copy(reference.begin(), reference.end());
   std::vector<double> output(signal.begin(), signal.end());
   for (std::size_t start = block; start < n; start += block) {
     const Eigen::MatrixXd fit = windows(reference_in_band, start - block, block);
@@ -111,7 +110,7 @@ InBand linear_ceiling(std::span<const double> signal, std::span<const double> re
     gram.diagonal().array() += 1e-4 * gram.trace() / static_cast<double>(taps);
     const Eigen::VectorXd w = gram.ldlt().solve(fit.transpose() * target);
     const std::size_t count = std::min(block, n - start);
-    const Eigen::VectorXd remover = windows(reference_copy, start, count) * w;
+    const Eigen::VectorXd remover = windows(reference, start, count) * w;
     for (std::size_t i = 0; i < count; ++i) output[start + i] -= remover(static_cast<Eigen::Index>(i));
   }
   return in_band(output, truth, fs, from);

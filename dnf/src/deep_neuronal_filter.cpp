@@ -225,14 +225,17 @@ double BasicDeepNeuronalFilter<T>::filter(double signal, std::span<const double>
   // The Wiener stage's shapes and target in its learning band (filtered-x:
   // the same filter on both, so that the weights fitted there are the
   // weights of the whole band). The target is the linear stage's residual.
+  // The linear stage's residual in the net's units: what the stage learns
+  // from, and the Wiener stage's target.
+  const double linear_residual = config_.normalise
+                                     ? (out_scale > 0.0 ? (delayed_signal_ / out_scale) - linear_output : 0.0)
+                                     : delayed_signal_ - linear_output;
   std::array<double, kWienerShapes> band_shapes = shapes;
   double wiener_target = 0.0;
   if (config_.has_wiener_stage()) {
-    const double residual = config_.normalise ? (out_scale > 0.0 ? delayed_signal_ / out_scale : 0.0) - linear_output
-                                              : delayed_signal_ - linear_output;
-    wiener_target = residual;
+    wiener_target = linear_residual;
     if (wiener_target_filter_) {
-      wiener_target = wiener_target_filter_->filter(residual);
+      wiener_target = wiener_target_filter_->filter(linear_residual);
       for (std::size_t i = 0; i < kWienerShapes; ++i) band_shapes[i] = wiener_shape_filters_[i].filter(shapes[i]);
     }
   }
@@ -254,9 +257,7 @@ double BasicDeepNeuronalFilter<T>::filter(double signal, std::span<const double>
       // NLMS on the linear stage's own error: a fraction of it, whatever the
       // input's size, and no burst weighting, as the NLMS baseline learns
       // (LinearStage.EqualsTheNlmsColumn: within 2.5 % of the remover).
-      const double own = config_.normalise ? (out_scale > 0.0 ? (delayed_signal_ / out_scale) - linear_output : 0.0)
-                                           : delayed_signal_ - linear_output;
-      const T step = static_cast<T>(config_.linear_rate * own) / input_energy;
+      const T step = static_cast<T>(config_.linear_rate * linear_residual) / input_energy;
       for (std::size_t k = 0; k < window_inputs; ++k) linear_[k] += step * net_input_[k];
     }
     if (config_.has_wiener_stage()) {

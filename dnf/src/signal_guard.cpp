@@ -107,10 +107,11 @@ double SignalGuard::apply(double d, double y, bool active, bool counted) noexcep
   noise_cross_.push(d_high * y_high);
   noise_remover_.push(y_high * y_high);
   signal_input_.push(d_low * d_low);
+  // Without a gate band the gate's signal is the whole band's (one average, not two).
   const double d_gate = gate_highpass_ ? gate_highpass_->filter(d_low) : d_low;
-  gate_signal_.push(d_gate * d_gate);
+  if (gate_highpass_) gate_signal_.push(d_gate * d_gate);
   Moments now{.noise_cross = noise_cross_.value(), .noise_remover = noise_remover_.value(),
-              .signal_input = signal_input_.value(), .gate_signal = gate_signal_.value()};
+              .signal_input = signal_input_.value(), .gate_signal = gate_signal()};
   fraction_ = fraction_for(reading(now).snr_db);
   const double applied_low = fraction_ * y_low;
   applied_cross_.push(d_low * applied_low);
@@ -173,9 +174,13 @@ GuardReading SignalGuard::reading(const Moments& m) const noexcept {
   return r;
 }
 
+double SignalGuard::gate_signal() const noexcept {
+  return gate_highpass_ ? gate_signal_.value() : signal_input_.value();
+}
+
 GuardReading SignalGuard::recent() const noexcept {
   return reading({noise_cross_.value(), noise_remover_.value(), signal_input_.value(), applied_cross_.value(),
-                  applied_power_.value(), applied_.value(), gate_signal_.value()});
+                  applied_power_.value(), applied_.value(), gate_signal()});
 }
 
 GuardReading SignalGuard::overall() const noexcept {

@@ -158,6 +158,8 @@ class SignalGuard {
   };
   [[nodiscard]] GuardReading reading(const Moments& m) const noexcept;
   [[nodiscard]] double fraction_for(double snr_db) const noexcept;
+  /// <d_G^2> over the last time constant: the gate band's, or the whole band's without one.
+  [[nodiscard]] double gate_signal() const noexcept;
   /// The remover with each band scaled by its gain so far (then updated).
   double scaled_by_band(double d, double y) noexcept;
 
@@ -166,7 +168,7 @@ class SignalGuard {
   dsp::BiquadCascade<double> d_low_, y_low_;
   std::optional<dsp::BiquadCascade<double>> gate_highpass_;  // with gate_low
   dsp::RunningMean noise_cross_, noise_remover_, signal_input_, applied_cross_, applied_power_, applied_;
-  dsp::RunningMean gate_signal_;
+  dsp::RunningMean gate_signal_;  // with gate_low
   Moments total_;  // sums over the counted samples
   std::size_t counted_ = 0, held_ = 0;
   // The bands: one low-pass per edge for d and for y, each band's <d y> and <y^2>.
