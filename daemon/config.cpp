@@ -9,14 +9,11 @@
 #include <cerrno>
 #include <cstdio>
 #include <cstring>
-#include <ctime>
-#include <set>
 #include <span>
 #include <stdexcept>
 
 #include "dnfkit/dnf/canceller.hpp"
 #include "dnfkit/io/fingerprint.hpp"
-#include "dnfkit/io/recording_session.hpp"
 
 namespace dnfkit::daemon {
 namespace {
@@ -28,10 +25,10 @@ constexpr std::string_view stream_keys[] = {"address", "port",        "metadata_
                                             "max_clients", "queue_seconds", "slow_client", "stuck_client_seconds",
                                             "token", "auth_seconds", "trigger", "id"};
 constexpr std::string_view processing_keys[] = {"threads", "realtime_priority"};
-constexpr std::string_view record_keys[] = {"file", "chains"};
-constexpr std::string_view lsl_keys[] = {"enabled", "name", "type", "source_id", "channel_format", "loopback_only", "dejitter",
-                                         "config"};
-constexpr std::string_view web_keys[] = {"enabled", "address", "port", "token", "max_viewers"};
+// [record] is shared: the chains' file is the pipeline's, the recording a sink's.
+constexpr std::string_view record_keys[] = {"chains"};
+// The daemon's own tables; each sink brings its own (sink_types()).
+constexpr std::string_view own_tables[] = {"source", "channel", "processing", "stream", "record"};
 constexpr std::string_view source_common_keys[] = {"type", "bridge_seconds"};
 
 // Where each key of `table` stands, for messages given once the source is open.
@@ -116,14 +113,6 @@ void read_channels(const toml::table& t, const TomlReader& r, DaemonConfig& c) {
   }
 }
 
-// `table`'s address key over `value`, which must be an IP address.
-void read_address(const toml::table& table, std::string_view where, const TomlReader& r, std::string& value) {
-  value = r.string(table, where, "address").value_or(value);
-  boost::system::error_code e;
-  boost::asio::ip::make_address(value, e);
-  if (e) r.fail(table.get("address"), std::string(where) + "address", "'" + value + "' is not an IP address");
-}
-
 void read_stream(const toml::table& t, const TomlReader& r, DaemonConfig& c) {
   if (const auto* s = r.table(t, "", "stream")) {
     r.only(*s, "stream.", stream_keys);
@@ -194,114 +183,40 @@ std::optional<std::string> cannot_create_in(const std::filesystem::path& folder)
   return std::nullopt;
 }
 
-// A file the daemon writes: absolute (the log and the status name it
-// wherever the daemon runs, e.g. systemd's WorkingDirectory), in a folder
-// that exists and takes new files.
-std::filesystem::path writable_path(const std::string& name, const std::filesystem::path& config_file,
-                                    const toml::node* at, const TomlReader& r, const std::string& key) {
-  std::filesystem::path path = name;
-  if (path.is_relative()) path = std::filesystem::absolute(config_file.parent_path() / path);
-  const auto folder = path.parent_path().empty() ? std::filesystem::path(".") : path.parent_path();
-  if (!std::filesystem::is_directory(folder)) r.fail(at, key, "the folder " + folder.string() + " does not exist");
-  if (const auto why = cannot_create_in(folder)) r.fail(at, key, "cannot create files in " + folder.string() + ": " + *why);
-  return path;
+// The keys `table` may hold: the daemon's own and those of the sinks it configures.
+std::vector<std::string_view> table_keys(std::string_view table) {
+  std::vector<std::string_view> keys;
+  if (table == "record") keys.assign(std::begin(record_keys), std::end(record_keys));
+  for (const auto* type : sink_types()) {
+    if (type->table == table) keys.insert(keys.end(), type->keys.begin(), type->keys.end());
+  }
+  return keys;
 }
 
+// [record] chains: the file that keeps the trained chains (the recording's
+// own key is its sink's, sinks/recording_sink.cpp).
 void read_record(const toml::table& t, const TomlReader& r, const std::filesystem::path& file, DaemonConfig& c) {
   const auto* rec = r.table(t, "", "record");
   if (!rec) return;
-  r.only(*rec, "record.", record_keys);
-  note_positions(*rec, "record.", r, c);
-  const auto f = r.string(*rec, "record.", "file");
   const auto chains = r.string(*rec, "record.", "chains");
-  if ((!f || f->empty()) && (!chains || chains->empty())) {
-    r.fail(rec, "record.file", "missing (a .bdf file to write, or chains = a file for the trained chains)");
-  }
-  if (chains) {
-    if (chains->empty()) r.fail(rec->get("chains"), "record.chains", "must name a file");
-    c.chains = writable_path(*chains, file, rec->get("chains"), r, "record.chains");
-    if (std::filesystem::is_directory(c.chains)) {
-      r.fail(rec->get("chains"), "record.chains", c.chains.string() + " is a directory (give a file name in it)");
-    }
-  }
-  if (!f) return;
-  const auto* at = rec->get("file");
-  if (f->empty()) r.fail(at, "record.file", "must name a .bdf file");
-  c.record = writable_path(*f, file, at, r, "record.file");
-  std::filesystem::path first;
-  try {
-    first = io::expand_recording_name(c.record, std::time(nullptr));
-  } catch (const std::invalid_argument& e) {
-    r.fail(at, "record.file", e.what());
-  }
-  if (first.extension() != ".bdf") r.fail(at, "record.file", "must end in .bdf (BDF+, 24 bit)");
-  if (std::filesystem::is_directory(first)) {
-    r.fail(at, "record.file", first.string() + " is a directory (give a file name in it)");
+  if (!chains) return;
+  if (chains->empty()) r.fail(rec->get("chains"), "record.chains", "must name a file");
+  c.chains = writable_path(*chains, file, rec->get("chains"), r, "record.chains");
+  if (std::filesystem::is_directory(c.chains)) {
+    r.fail(rec->get("chains"), "record.chains", c.chains.string() + " is a directory (give a file name in it)");
   }
 }
 
-void read_lsl(const toml::table& t, const TomlReader& r, const std::filesystem::path& file, DaemonConfig& c) {
-  const auto* l = r.table(t, "", "lsl");
-  if (!l) return;
-  r.only(*l, "lsl.", lsl_keys);
-  note_positions(*l, "lsl.", r, c);
-  auto& s = c.lsl;
-  s.enabled = r.boolean(*l, "lsl.", "enabled").value_or(s.enabled);
-  // Inlets find the streams by these: an empty one matches nothing.
-  for (auto [key, value] : {std::pair{"name", &s.name}, std::pair{"type", &s.type}, std::pair{"source_id", &s.source_id}}) {
-    *value = r.string(*l, "lsl.", key).value_or(*value);
-    if (l->get(key) && value->empty()) r.fail(l->get(key), std::string("lsl.") + key, "must not be empty");
-  }
-  const auto format = r.string(*l, "lsl.", "channel_format").value_or("double64");
-  if (format == "double64") {
-    s.channel_format = lsl::ChannelFormat::double64;
-  } else if (format == "float32") {
-    s.channel_format = lsl::ChannelFormat::float32;
-  } else {
-    r.fail(l->get("channel_format"), "lsl.channel_format", "'" + format + "': expected \"double64\" or \"float32\"");
-  }
-  s.loopback_only = r.boolean(*l, "lsl.", "loopback_only").value_or(s.loopback_only);
-  s.dejitter = r.boolean(*l, "lsl.", "dejitter").value_or(s.dejitter);
-  if (const auto api = r.string(*l, "lsl.", "config")) {
-    if (api->empty()) r.fail(l->get("config"), "lsl.config", "must name an lsl_api.cfg");
-    s.api_file = *api;
-    if (s.api_file.is_relative()) s.api_file = file.parent_path() / s.api_file;
-    if (!std::filesystem::is_regular_file(s.api_file)) r.fail(l->get("config"), "lsl.config", s.api_file.string() + " does not exist");
-    try {
-      s.api = lsl::load_lsl_config(s.api_file);
-    } catch (const std::exception& e) {
-      r.fail(l->get("config"), "lsl.config", e.what());
+// Every sink type's table (or its defaults when absent), in the table's order.
+void read_sinks(const toml::table& t, const TomlReader& r, DaemonConfig& c) {
+  for (const auto* type : sink_types()) {
+    const std::string prefix = std::string(type->table) + ".";
+    const auto* table = r.table(t, "", type->table);
+    if (table) {
+      r.only(*table, prefix, table_keys(type->table));
+      note_positions(*table, prefix, r, c);
     }
-  } else {
-    // Without the key, the file every liblsl program of the lab reads.
-    try {
-      s.api = lsl::load_lsl_config();
-    } catch (const std::exception& e) {
-      r.fail(l, "lsl.config", std::string("liblsl's configuration: ") + e.what());
-    }
-  }
-}
-
-void read_web(const toml::table& t, const TomlReader& r, DaemonConfig& c) {
-  const auto* w = r.table(t, "", "web");
-  if (!w) return;
-  r.only(*w, "web.", web_keys);
-  note_positions(*w, "web.", r, c);
-  auto& s = c.web;
-  s.enabled = r.boolean(*w, "web.", "enabled").value_or(s.enabled);
-  read_address(*w, "web.", r, s.address);
-  const auto port = r.count(*w, "web.", "port").value_or(s.port);
-  if (port < 1 || port > 65535 || (s.enabled && (port == c.port || port == c.metadata_port))) {
-    r.fail(w->get("port"), "web.port", "must be 1..65535 and differ from the stream's ports");
-  }
-  s.port = static_cast<unsigned short>(port);
-  s.max_viewers = r.count(*w, "web.", "max_viewers", 1).value_or(s.max_viewers);
-  if (s.max_viewers > 64) r.fail(w->get("max_viewers"), "web.max_viewers", "must be 1..64");
-  // The stream's token unless the view has its own: one secret to hand out.
-  s.token = r.string(*w, "web.", "token").value_or(c.token);
-  if (s.enabled && !is_loopback(s.address) && s.token.size() < 16) {
-    r.fail(w->get("address"), "web.token",
-           "serving the view on " + s.address + " (not loopback) needs a token of at least 16 characters");
+    c.sinks.push_back({type, type->read(table, r, c)});
   }
 }
 
@@ -318,6 +233,27 @@ std::string derived_stream_id(const DaemonConfig& c) {
 }
 
 }  // namespace
+
+// A file the daemon writes: absolute (the log and the status name it
+// wherever the daemon runs, e.g. systemd's WorkingDirectory), in a folder
+// that exists and takes new files.
+std::filesystem::path writable_path(const std::string& name, const std::filesystem::path& config_file,
+                                    const toml::node* at, const TomlReader& r, const std::string& key) {
+  std::filesystem::path path = name;
+  if (path.is_relative()) path = std::filesystem::absolute(config_file.parent_path() / path);
+  const auto folder = path.parent_path().empty() ? std::filesystem::path(".") : path.parent_path();
+  if (!std::filesystem::is_directory(folder)) r.fail(at, key, "the folder " + folder.string() + " does not exist");
+  if (const auto why = cannot_create_in(folder)) r.fail(at, key, "cannot create files in " + folder.string() + ": " + *why);
+  return path;
+}
+
+// `table`'s address key over `value`, which must be an IP address.
+void read_address(const toml::table& table, std::string_view where, const TomlReader& r, std::string& value) {
+  value = r.string(table, where, "address").value_or(value);
+  boost::system::error_code e;
+  boost::asio::ip::make_address(value, e);
+  if (e) r.fail(table.get("address"), std::string(where) + "address", "'" + value + "' is not an IP address");
+}
 
 bool is_loopback(const std::string& address) {
   boost::system::error_code e;
@@ -337,11 +273,18 @@ std::vector<std::string> config_keys() {
   add("processing", processing_keys);
   add("stream", stream_keys);
   add("record", record_keys);
-  add("lsl", lsl_keys);
-  add("web", web_keys);
+  for (const auto* type : sink_types()) add(type->table, type->keys);
   std::sort(keys.begin(), keys.end());
   keys.erase(std::unique(keys.begin(), keys.end()), keys.end());
   return keys;
+}
+
+std::vector<std::string_view> config_tables() {
+  std::vector<std::string_view> tables(std::begin(own_tables), std::end(own_tables));
+  for (const auto* type : sink_types()) {
+    if (std::find(tables.begin(), tables.end(), type->table) == tables.end()) tables.push_back(type->table);
+  }
+  return tables;
 }
 
 std::string DaemonConfig::where(std::string_view key) const {
@@ -352,7 +295,7 @@ std::string DaemonConfig::where(std::string_view key) const {
 DaemonConfig load_config(const std::filesystem::path& file) {
   const auto t = TomlReader::parse_file(file);
   const TomlReader r(file.string());
-  r.only(t, "", pipeline::with_chain_sections(pipeline::daemon_sections));
+  r.only(t, "", pipeline::with_chain_sections(config_tables()));
   DaemonConfig c;
   c.file = file;
   read_source(t, r, file, c);
@@ -360,10 +303,8 @@ DaemonConfig load_config(const std::filesystem::path& file) {
   read_processing(t, r, c);
   read_stream(t, r, c);
   read_record(t, r, file, c);
-  read_lsl(t, r, file, c);
-  read_web(t, r, c);
   if (c.stream_id.empty()) c.stream_id = derived_stream_id(c);
-  if (c.lsl.source_id.empty()) c.lsl.source_id = c.stream_id;
+  read_sinks(t, r, c);
   return c;
 }
 

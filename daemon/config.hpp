@@ -9,13 +9,13 @@
 #include <map>
 #include <memory>
 #include <optional>
+#include <stdexcept>
 #include <string>
 #include <string_view>
 #include <vector>
 
-#include "dnfkit/lsl/config.hpp"
-#include "dnfkit/lsl/stream_info.hpp"
 #include "dnfkit/pipeline/channels.hpp"
+#include "sink_types.hpp"
 #include "source_types.hpp"
 
 namespace dnfkit::daemon {
@@ -24,40 +24,6 @@ enum class SlowClientPolicy { drop_oldest, disconnect };
 
 /// One cleaned channel: what it is called and where its inputs come from.
 using ChannelSpec = pipeline::ChannelSpec;
-
-/// [lsl]: the streamed frames as a Lab Streaming Layer outlet, with a
-/// second outlet of markers (lsl_sink.hpp).
-struct LslSinkSettings {
-  bool enabled = false;
-  std::string name = "dnfkit";  ///< the markers' outlet: name + "-markers"
-  std::string type = "EEG";
-  /// Stable across restarts, so that inlets recover by themselves: the
-  /// stream id unless given (the markers': source_id + "-markers").
-  std::string source_id;
-  lsl::ChannelFormat channel_format = lsl::ChannelFormat::double64;  ///< or float32
-  /// Sockets on 127.0.0.1 only, as the TCP stream's default: other
-  /// machines neither find nor reach the outlets.
-  bool loopback_only = true;
-  /// The data outlet's stamps on the fitted sample clock (dsp::StampClock),
-  /// not as the source gave them: a regular stream's jitter removed. Either
-  /// way a stamp off the clock (a glitch) is replaced.
-  bool dejitter = true;
-  /// [lsl] config: an lsl_api.cfg (ports, SessionID, the scope) read when
-  /// the configuration is; empty: liblsl's defaults.
-  std::filesystem::path api_file;
-  lsl::LslConfig api;
-};
-
-/// [web]: the live view in the browser (web_sink.hpp).
-struct WebSinkSettings {
-  bool enabled = false;
-  std::string address = "127.0.0.1";
-  unsigned short port = 8080;
-  /// Needed on every page and WebSocket request when set (or when the
-  /// address is not loopback): [stream] token unless [web] gives its own.
-  std::string token;
-  std::size_t max_viewers = 8;  ///< WebSocket viewers at once; more are refused (503)
-};
 
 struct DaemonConfig {
   std::filesystem::path file;  ///< the configuration file itself
@@ -92,16 +58,28 @@ struct DaemonConfig {
   /// after connecting is closed ([stream] auth_seconds); until then it holds
   /// no client slot.
   double auth_seconds = 2.0;
-  /// The recording's name, or a pattern with the start time (%Y%m%d-%H%M%S,
-  /// io::RecordingSession); empty: no recording.
-  std::filesystem::path record;
   /// [record] chains: every channel's chain with its whole running state,
   /// written on SIGHUP and at shutdown, and continued from at start when the
   /// file exists; empty: none.
   std::filesystem::path chains;
   std::string stream_id;         ///< default: derived from the source and channel map
-  LslSinkSettings lsl;
-  WebSinkSettings web;
+  /// Per sink type (sink_types(), in its order), what it read from its table.
+  struct ConfiguredSink {
+    const SinkType* type = nullptr;
+    std::shared_ptr<const SinkSettings> settings;
+  };
+  std::vector<ConfiguredSink> sinks;
+  /// The settings that the sink of table `table` read, as its type's
+  /// settings class `S`; throws std::logic_error when there is no such sink.
+  template <class S>
+  [[nodiscard]] const S& sink(std::string_view table) const {
+    for (const auto& s : sinks) {
+      if (s.type->table == table) {
+        if (const auto* settings = dynamic_cast<const S*>(s.settings.get())) return *settings;
+      }
+    }
+    throw std::logic_error("no sink of table [" + std::string(table) + "] with these settings");
+  }
   /// "FILE:LINE" of each key given ("source.fs", "channel[0].signal", ...),
   /// for the problems found only once the source is open.
   std::map<std::string, std::string, std::less<>> positions;
@@ -118,5 +96,22 @@ bool is_loopback(const std::string& address);
 /// under "source.", a chain setting as "dnf.taps"; a [[channel]] may also
 /// hold the chain settings), sorted: `dnfkitd --list-keys`.
 std::vector<std::string> config_keys();
+
+/// The top-level tables of a configuration besides [[channel]] and the
+/// chain sections: [source], [processing], [stream], [record] and every
+/// sink's. `dnfkit clean --config` accepts and ignores them, so that a
+/// daemon's recording is cleaned as it streamed.
+std::vector<std::string_view> config_tables();
+
+/// A file the daemon writes, named by `name` at `at` (key `key`): absolute
+/// (the log and the status name it wherever the daemon runs, e.g.
+/// systemd's WorkingDirectory), relative names beside `config_file`, in a
+/// folder that exists and takes new files.
+std::filesystem::path writable_path(const std::string& name, const std::filesystem::path& config_file,
+                                    const toml::node* at, const pipeline::TomlReader& reader, const std::string& key);
+
+/// `table`'s address key (prefix `where`, "web.") over `value`, which must be an IP address.
+void read_address(const toml::table& table, std::string_view where, const pipeline::TomlReader& reader,
+                  std::string& value);
 
 }  // namespace dnfkit::daemon

@@ -1,7 +1,7 @@
 // dnfkitd: acquisition, cleaning, recording and streaming. main's part:
 // the process (signals, limits, real-time priority), the configured source
-// (source_types.hpp) and the pipeline (pipeline.hpp) with its sinks, the
-// TCP stream, the LSL outlets and the recording.
+// (source_types.hpp) and the pipeline (pipeline.hpp) with the TCP stream
+// and the configured sinks (sink_types.hpp).
 
 #include <sched.h>
 #include <sys/resource.h>
@@ -20,12 +20,9 @@
 
 #include "config.hpp"
 #include "dnfkit/dnf/kernels.hpp"
-#include "lsl_sink.hpp"
 #include "pipeline.hpp"
-#include "recording_sink.hpp"
+#include "sinks/stream_sink.hpp"
 #include "stream_server.hpp"
-#include "stream_sink.hpp"
-#include "web_sink.hpp"
 
 namespace dnfkit::daemon {
 namespace {
@@ -55,17 +52,13 @@ void print_summary(const DaemonConfig& config, const Pipeline& pipeline) {
     for (const auto& r : c.references) refs += (refs.empty() ? "" : ", ") + r;
     std::printf(" %s = DNF(%s; %s)", c.label.c_str(), c.signal.c_str(), refs.c_str());
   }
-  std::string lsl = "off";
-  if (config.lsl.enabled) {
-    lsl = "outlets \"" + config.lsl.name + "\" and \"" + config.lsl.name + "-markers\" (source_id " + config.lsl.source_id +
-          ", " + (config.lsl.loopback_only ? "this machine only" : "the network") + ")";
-  }
-  const std::string web = config.web.enabled ? "http://" + config.web.address + ":" + std::to_string(config.web.port) + "/" : "off";
-  std::printf("%s%s; %zu streamed value(s) per frame; stream on %s:%u (metadata %u)%s; recording %s; LSL %s; web view %s\n",
+  std::printf("%s%s; %zu streamed value(s) per frame; stream on %s:%u (metadata %u)%s",
               config.trigger.empty() ? "" : " + trigger ", config.trigger.c_str(), stream.frame_width(),
-              config.address.c_str(), config.port, config.metadata_port,
-              config.counter ? ", with sample counters" : "", config.record.empty() ? "off" : config.record.c_str(),
-              lsl.c_str(), web.c_str());
+              config.address.c_str(), config.port, config.metadata_port, config.counter ? ", with sample counters" : "");
+  for (const auto& sink : config.sinks) {
+    std::printf("; %s %s", std::string(sink.type->title).c_str(), sink.settings->summary().c_str());
+  }
+  std::printf("\n");
   std::fflush(stdout);
 }
 
@@ -115,28 +108,16 @@ int run(const std::string& config_file, bool check_only) {
                 config.stream_id.c_str());
     return 0;
   }
-  // The sinks: the stream and the LSL outlets ([lsl]) (their ports bound
-  // first, so that a taken port stops the daemon before a recording is
-  // opened), then the recording.
+  // The sinks: the stream, then the configured ones in the table's order
+  // (sink_types.hpp: those that bind ports first, so that a taken port
+  // stops the daemon before a recording is opened).
   StreamServer server(config, source->fs(), pipeline.description().frame_width(),
                       [&] { return stream_metadata(config, pipeline, server).dump(); });
   pipeline.add_sink(std::make_unique<StreamSink>(server, config.counter));
-  if (auto lsl = make_lsl_sink(config)) pipeline.add_sink(std::move(lsl));
-  if (auto web = make_web_sink(
-          config,
-          [&](const std::vector<std::string>& shown) {
-            const auto wanted = [&](std::string_view label) {
-              return std::find(shown.begin(), shown.end(), label) != shown.end();
-            };
-            return nlohmann::json{{"counters", pipeline.status(wanted)},
-                                  {"fs", pipeline.description().fs},
-                                  {"source", {{"type", config.source_type->name}, {"origin", config.source->origin()}}},
-                                  {"clients", stream_clients(server)}};
-          },
-          log_to_stderr)) {
-    pipeline.add_sink(std::move(web));
+  const SinkContext context{.config = config, .pipeline = pipeline, .server = server, .log = log_to_stderr};
+  for (const auto& sink : config.sinks) {
+    if (auto made_sink = sink.settings->make(context)) pipeline.add_sink(std::move(made_sink));
   }
-  if (!config.record.empty()) pipeline.add_sink(std::make_unique<RecordingSink>(config.record, log_to_stderr));
   pipeline.start();
   print_summary(config, pipeline);
 

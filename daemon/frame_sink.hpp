@@ -5,16 +5,7 @@
 // lock of its own for what these calls touch; it must not block for long
 // (a slow consumer queues or drops, as StreamServer does).
 //
-// Adding a sink (an LSL outlet, a web view) takes one file and the line
-// that adds it:
-//   - daemon/NAME_sink.cpp: the class implementing FrameSink, and a function
-//     making it from the DaemonConfig (nothing when the configuration does
-//     not ask for it); recording_sink.cpp and stream_sink.cpp are models;
-//   - in dnfkitd.cpp's run(), that function's declaration and its
-//     Pipeline::add_sink before Pipeline::start (daemon/CMakeLists.txt
-//     takes every *_sink.cpp by itself).
-// A sink with settings of its own reads them from its own TOML table in
-// config.cpp, where [stream] and [record] are read.
+// Adding a sink takes one file and one line: sink_types.hpp says which.
 
 #include <chrono>
 #include <cstdint>

@@ -47,7 +47,7 @@ dnfkit_test(dnfkit_lsl_no_allocation_tests SOURCES lsl/test_no_allocation.cpp LI
 dnfkit_test(dnfkit_pipeline_tests SOURCES pipeline/test_pipeline.cpp LINK dnfkit::pipeline dnfkit::datasets)
 if(DNFKIT_BUILD_TOOLS)
   dnfkit_test(dnfkit_daemon_tests SOURCES daemon/test_daemon_parts.cpp daemon/test_lsl_sink.cpp daemon/test_pipeline.cpp daemon/test_sources.cpp
-    LINK dnfkit_daemon dnfkit::lsl_private)
+    daemon/test_view_model.cpp LINK dnfkit_daemon dnfkit::lsl_private)
 endif()
 
 # Lab Streaming Layer against the real liblsl (issue 25): tests/lsl/interop.py

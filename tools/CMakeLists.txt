@@ -5,7 +5,7 @@ add_executable(dnfkit dnfkit.cpp analysis.cpp bids.cpp clean.cpp demo.cpp lsl.cp
                       snr.cpp snr_summary.cpp)
 # PLplot draws the report figures (its cairo driver for PNG and SVG).
 pkg_check_modules(PLPLOT REQUIRED IMPORTED_TARGET plplot)
-target_link_libraries(dnfkit PRIVATE dnfkit::pipeline dnfkit::lsl dnfkit::datasets dnfkit::closed_loop CLI11::CLI11 nlohmann_json::nlohmann_json PkgConfig::PLPLOT
+target_link_libraries(dnfkit PRIVATE dnfkit::pipeline dnfkit_daemon dnfkit::lsl dnfkit::datasets dnfkit::closed_loop CLI11::CLI11 nlohmann_json::nlohmann_json PkgConfig::PLPLOT
                                      Threads::Threads dnfkit_build_flags)
 # `dnfkit --version` and the derivatives' GeneratedBy: the project's version.
 set_source_files_properties(dnfkit.cpp bids.cpp PROPERTIES COMPILE_DEFINITIONS "DNFKIT_VERSION=\"${PROJECT_VERSION}\"")

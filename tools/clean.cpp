@@ -24,6 +24,7 @@
 #include "analysis.hpp"
 #include "clean.hpp"
 #include "commands.hpp"
+#include "config.hpp"
 #include "dnfkit/dnf/noise_canceller.hpp"
 #include "dnfkit/dsp/format.hpp"
 #include "dnfkit/dsp/quality.hpp"
@@ -155,12 +156,15 @@ void read_config_file(CleanOptions& o) {
   }
   const auto root = pipeline::TomlReader::parse_file(o.config_file);
   const pipeline::TomlReader reader(o.config_file);
+  // A daemon's configuration cleans a recording as it streamed: its own
+  // tables are accepted and left to it.
+  const auto daemon_tables = daemon::config_tables();
   for (const auto& [section, node] : root) {
     const auto name = section.str();
     const bool known = name == "input" ||
                        std::find(std::begin(pipeline::chain_sections), std::end(pipeline::chain_sections), name) !=
                            std::end(pipeline::chain_sections) ||
-                       std::find(std::begin(pipeline::daemon_sections), std::end(pipeline::daemon_sections), name) != std::end(pipeline::daemon_sections);
+                       std::find(daemon_tables.begin(), daemon_tables.end(), name) != daemon_tables.end();
     if (!known) reader.fail(&node, std::string(name), "unknown section");
   }
   read_input_section(root, reader, o);

@@ -33,7 +33,7 @@
 #include "config.hpp"
 #include "dnfkit/lsl/inlet_source.hpp"
 #include "dnfkit/lsl/protocol.hpp"
-#include "lsl_sink.hpp"
+#include "sinks/lsl_sink.hpp"
 #include "pipeline.hpp"
 #include "support/reference.hpp"
 
@@ -68,29 +68,31 @@ std::string message_of(const fs::path& config) {
 
 void no_log(const std::string&) {}
 
+const LslSinkSettings& lsl_of(const DaemonConfig& c) { return c.sink<LslSinkSettings>("lsl"); }
+
 }  // namespace
 
 TEST(LslSinkConfig, DefaultsWithoutTheTableAndWithIt) {
   const auto none = load_config(test::write_scratch_file("none.toml", replay_config()));
-  EXPECT_FALSE(none.lsl.enabled);
-  EXPECT_EQ(none.lsl.name, "dnfkit");
-  EXPECT_EQ(none.lsl.type, "EEG");
-  EXPECT_EQ(none.lsl.source_id, none.stream_id);  // stable across restarts, as the id
-  EXPECT_EQ(none.lsl.channel_format, lsl::ChannelFormat::double64);
-  EXPECT_TRUE(none.lsl.loopback_only);
-  EXPECT_TRUE(none.lsl.api_file.empty());
-  EXPECT_EQ(none.lsl.api.multicast_port, 16571);
-  EXPECT_EQ(none.lsl.api.session_id, "default");
-  EXPECT_EQ(make_lsl_sink(none), nullptr);
+  EXPECT_FALSE(lsl_of(none).enabled);
+  EXPECT_EQ(lsl_of(none).name, "dnfkit");
+  EXPECT_EQ(lsl_of(none).type, "EEG");
+  EXPECT_EQ(lsl_of(none).source_id, none.stream_id);  // stable across restarts, as the id
+  EXPECT_EQ(lsl_of(none).channel_format, lsl::ChannelFormat::double64);
+  EXPECT_TRUE(lsl_of(none).loopback_only);
+  EXPECT_TRUE(lsl_of(none).api_file.empty());
+  EXPECT_EQ(lsl_of(none).api.multicast_port, 16571);
+  EXPECT_EQ(lsl_of(none).api.session_id, "default");
+  EXPECT_EQ(lsl_of(none).summary(), "off");  // no outlet: [lsl] enabled is false
 
   const auto on = load_config(test::write_scratch_file("on.toml", replay_config() + "[lsl]\nenabled = true\n"));
-  EXPECT_TRUE(on.lsl.enabled);
-  EXPECT_EQ(on.lsl.source_id, on.stream_id);
+  EXPECT_TRUE(lsl_of(on).enabled);
+  EXPECT_EQ(lsl_of(on).source_id, on.stream_id);
   EXPECT_TRUE(on.stream_id.starts_with("dnfkit-"));
-  EXPECT_NE(make_lsl_sink(on), nullptr);
+  EXPECT_TRUE(lsl_of(on).summary().starts_with("outlets \"dnfkit\" and \"dnfkit-markers\""));
   // A given stream id is the source_id too.
   const auto named = load_config(test::write_scratch_file("named.toml", replay_config() + "id = \"lab-amp-1\"\n[lsl]\nenabled = true\n"));
-  EXPECT_EQ(named.lsl.source_id, "lab-amp-1");
+  EXPECT_EQ(lsl_of(named).source_id, "lab-amp-1");
 }
 
 TEST(LslSinkConfig, EveryKeyIsRead) {
@@ -99,16 +101,16 @@ TEST(LslSinkConfig, EveryKeyIsRead) {
                                                    "[lsl]\nenabled = true\nname = \"clean\"\ntype = \"ExG\"\n"
                                                    "source_id = \"bench-3\"\nchannel_format = \"float32\"\n"
                                                    "loopback_only = false\ndejitter = false\nconfig = \"lab_api.cfg\"\n"));
-  EXPECT_TRUE(c.lsl.enabled);
-  EXPECT_EQ(c.lsl.name, "clean");
-  EXPECT_EQ(c.lsl.type, "ExG");
-  EXPECT_EQ(c.lsl.source_id, "bench-3");
-  EXPECT_EQ(c.lsl.channel_format, lsl::ChannelFormat::float32);
-  EXPECT_FALSE(c.lsl.loopback_only);
-  EXPECT_FALSE(c.lsl.dejitter);
-  EXPECT_EQ(c.lsl.api_file, test::scratch_file("lab_api.cfg"));  // beside the configuration
-  EXPECT_EQ(c.lsl.api.base_port, 17000);
-  EXPECT_EQ(c.lsl.api.session_id, "lab7");
+  EXPECT_TRUE(lsl_of(c).enabled);
+  EXPECT_EQ(lsl_of(c).name, "clean");
+  EXPECT_EQ(lsl_of(c).type, "ExG");
+  EXPECT_EQ(lsl_of(c).source_id, "bench-3");
+  EXPECT_EQ(lsl_of(c).channel_format, lsl::ChannelFormat::float32);
+  EXPECT_FALSE(lsl_of(c).loopback_only);
+  EXPECT_FALSE(lsl_of(c).dejitter);
+  EXPECT_EQ(lsl_of(c).api_file, test::scratch_file("lab_api.cfg"));  // beside the configuration
+  EXPECT_EQ(lsl_of(c).api.base_port, 17000);
+  EXPECT_EQ(lsl_of(c).api.session_id, "lab7");
 }
 
 // Without a config key, the lsl_api.cfg every liblsl program reads, in
@@ -131,18 +133,18 @@ TEST(LslSinkConfig, ReadsLiblslsFilesWithoutTheKey) {
   unsetenv("LSLAPICFG");
   setenv("HOME", home_dir.c_str(), 1);
   if (!fs::exists("lsl_api.cfg") && !fs::exists("/etc/lsl_api/lsl_api.cfg")) {
-    EXPECT_EQ(load_config(toml).lsl.api.session_id, "from-home");
+    EXPECT_EQ(lsl_of(load_config(toml)).api.session_id, "from-home");
   }
   // $LSLAPICFG comes first.
   const auto env_file = test::write_scratch_file("env_api.cfg", "[lab]\nSessionID = from-env\n");
   setenv("LSLAPICFG", env_file.c_str(), 1);
   const auto c = load_config(toml);
-  EXPECT_EQ(c.lsl.api.session_id, "from-env");
-  EXPECT_EQ(c.lsl.api.origin, env_file.string());
+  EXPECT_EQ(lsl_of(c).api.session_id, "from-env");
+  EXPECT_EQ(lsl_of(c).api.origin, env_file.string());
   // The TOML's key wins over both.
   test::write_scratch_file("key_api.cfg", "[lab]\nSessionID = from-key\n");
   const auto keyed = test::write_scratch_file("liblsl-key.toml", replay_config() + "[lsl]\nenabled = true\nconfig = \"key_api.cfg\"\n");
-  EXPECT_EQ(load_config(keyed).lsl.api.session_id, "from-key");
+  EXPECT_EQ(lsl_of(load_config(keyed)).api.session_id, "from-key");
   // A $LSLAPICFG naming nothing is an error, for the outlet and for an LSL source.
   setenv("LSLAPICFG", test::scratch_file("missing_api.cfg").c_str(), 1);
   EXPECT_TRUE(message_of(toml).find("lsl.config: liblsl's configuration: LSLAPICFG=") != std::string::npos) << message_of(toml);
@@ -193,7 +195,7 @@ TEST(LslSink, OutletDescribesTheStreamedChannels) {
   const auto source = c.source->open(c, false);
   Pipeline pipeline(c, *source, no_log);
   const auto& stream = pipeline.description();
-  const auto outlet = lsl_outlet_config(c.lsl, stream);
+  const auto outlet = lsl_outlet_config(lsl_of(c), stream);
   EXPECT_EQ(outlet.name, "dnfkit");
   EXPECT_EQ(outlet.type, "EEG");
   EXPECT_EQ(outlet.source_id, c.stream_id);
@@ -319,21 +321,22 @@ struct ThroughInlet {
 void run_through_inlet(DaemonConfig& c, PacedSource& source, ThroughInlet& out, std::uint16_t base_port) {
   c.bridge_seconds = 0.1;
   // Ports of this test's own, and KnownPeers on loopback (as interop.py's configuration).
-  c.lsl.api = lsl::loopback_lsl_config();
-  c.lsl.api.multicast_port = static_cast<std::uint16_t>(base_port - 1);
-  c.lsl.api.base_port = base_port;
+  auto settings = lsl_of(c);
+  settings.api = lsl::loopback_lsl_config();
+  settings.api.multicast_port = static_cast<std::uint16_t>(base_port - 1);
+  settings.api.base_port = base_port;
   Pipeline pipeline(c, source, no_log);
   pipeline.add_sink(std::make_unique<StreamedFrames>(out.streamed));
-  auto owned = std::make_unique<LslSink>(c.lsl);
+  auto owned = std::make_unique<LslSink>(settings);
   const auto& sink = *owned;
   pipeline.add_sink(std::move(owned));
   pipeline.start();
-  EXPECT_EQ(sink.data().info().name, c.lsl.name);
-  EXPECT_EQ(sink.markers().info().name, c.lsl.name + "-markers");
+  EXPECT_EQ(sink.data().info().name, settings.name);
+  EXPECT_EQ(sink.markers().info().name, settings.name + "-markers");
   EXPECT_EQ(sink.markers().info().type, "Markers");
   EXPECT_EQ(sink.markers().info().source_id, c.stream_id + "-markers");
 
-  lsl::LslInletConfig inlet_config{.query = "name='" + c.lsl.name + "'", .lsl = c.lsl.api, .resolve_timeout_seconds = 10};
+  lsl::LslInletConfig inlet_config{.query = "name='" + settings.name + "'", .lsl = settings.api, .resolve_timeout_seconds = 10};
   lsl::LslInletSource inlet(inlet_config);
   ASSERT_EQ(inlet.channels().size(), 2u);  // Cz, trigger
   EXPECT_EQ(inlet.channels()[0].label, "Cz");

@@ -23,7 +23,7 @@
 #include "dnfkit/io/recording.hpp"
 #include "dnfkit/io/source.hpp"
 #include "pipeline.hpp"
-#include "recording_sink.hpp"
+#include "sinks/recording_sink.hpp"
 #include "support/reference.hpp"
 
 using namespace dnfkit;

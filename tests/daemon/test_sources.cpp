@@ -6,6 +6,7 @@
 #include <gtest/gtest.h>
 #include <unistd.h>
 
+#include <algorithm>
 #include <cstdio>
 #include <filesystem>
 #include <fstream>
@@ -219,4 +220,55 @@ TEST(SourceTable, MainsOtherThan50Or60IsRefusedNamingFileAndLine) {
   EXPECT_EQ(message_of(own), own.string() + ":9: channel[0].prefilter.mains: 0.5 must be 50, 60 or 0");
   const auto ok = test::write_scratch_file("mains-60.toml", source + kChannel + "[prefilter]\nmains = 60\n");
   EXPECT_EQ(message_of(ok), "");
+}
+
+// The sink table (daemon/sink_types.hpp) through load_config: every row's
+// table and keys known, its settings read in the table's order, its keys
+// checked, and [record] shared with the chains' file.
+TEST(SinkTable, EveryRowsTableAndKeysAreTheConfigurations) {
+  const auto data = clean_output("sinks.tsv", 250, 10);
+  const auto file = test::write_scratch_file("sinks.toml", "[source]\ntype = \"replay\"\nfile = \"" + data.string() + "\"\n" + kChannel);
+  const auto c = load_config(file);
+  const auto types = sink_types();
+  ASSERT_EQ(c.sinks.size(), types.size());
+  const auto tables = config_tables();
+  const auto keys = config_keys();
+  for (std::size_t k = 0; k < types.size(); ++k) {
+    EXPECT_EQ(c.sinks[k].type, types[k]);
+    EXPECT_EQ(c.sinks[k].settings->summary(), "off") << types[k]->table << ": nothing asked for, nothing on";
+    EXPECT_NE(std::find(tables.begin(), tables.end(), types[k]->table), tables.end()) << types[k]->table;
+    for (const auto key : types[k]->keys) {
+      const auto name = std::string(types[k]->table) + "." + std::string(key);
+      EXPECT_TRUE(std::binary_search(keys.begin(), keys.end(), name)) << name;
+    }
+  }
+  // An unknown key of a sink's table names the table, the line and what it takes.
+  const auto typo = test::write_scratch_file("sinks-typo.toml", "[source]\ntype = \"replay\"\nfile = \"" + data.string() +
+                                                                    "\"\n" + kChannel + "[web]\nenabld = true\n");
+  EXPECT_TRUE(message_of(typo).starts_with(typo.string() + ":9: web.enabld: unknown key")) << message_of(typo);
+  // An unknown table too.
+  const auto table = test::write_scratch_file("sinks-table.toml", "[source]\ntype = \"replay\"\nfile = \"" + data.string() +
+                                                                      "\"\n" + kChannel + "[webview]\nenabled = true\n");
+  EXPECT_NE(message_of(table).find("webview"), std::string::npos) << message_of(table);
+}
+
+TEST(SinkTable, RecordIsSharedByTheChainsFileAndTheRecording) {
+  const auto data = clean_output("record.tsv", 250, 10);
+  const std::string head = "[source]\ntype = \"replay\"\nfile = \"" + data.string() + "\"\n" + kChannel;
+  const auto recording = [](const DaemonConfig& c) {
+    for (const auto& s : c.sinks) {
+      if (s.type->table == "record") return s.settings->summary();
+    }
+    return std::string("no row");
+  };
+  const auto chains = load_config(test::write_scratch_file("record-chains.toml", head + "[record]\nchains = \"c.chains\"\n"));
+  EXPECT_EQ(chains.chains, test::scratch_file("c.chains"));
+  EXPECT_EQ(recording(chains), "off");
+  const auto both = load_config(test::write_scratch_file("record-both.toml", head + "[record]\nfile = \"r.bdf\"\nchains = \"c.chains\"\n"));
+  EXPECT_EQ(recording(both), test::scratch_file("r.bdf").string());
+  EXPECT_EQ(both.chains, test::scratch_file("c.chains"));
+  const auto neither = test::write_scratch_file("record-neither.toml", head + "[record]\n");
+  EXPECT_NE(message_of(neither).find("record.file: missing"), std::string::npos) << message_of(neither);
+  const auto wrong = test::write_scratch_file("record-wrong.toml", head + "[record]\nfile = \"r.edf\"\n");
+  EXPECT_NE(message_of(wrong).find(":9: record.file: must end in .bdf"), std::string::npos) << message_of(wrong);
 }

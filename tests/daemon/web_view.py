@@ -1,5 +1,5 @@
 #!/usr/bin/env python3
-"""dnfkitd's live view ([web], daemon/web_sink.hpp) in a real browser (issue 26).
+"""dnfkitd's live view ([web], daemon/sinks/web/web_sink.hpp) in a real browser (issue 26).
 
 usage: web_view.py DNFKITD DATASETS SCREENSHOT
 

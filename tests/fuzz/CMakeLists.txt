@@ -46,11 +46,9 @@ dnfkit_fuzzer(lsl_query LINK dnfkit::lsl_private)
 dnfkit_fuzzer(lsl_request LINK dnfkit::lsl_private)
 dnfkit_fuzzer(lsl_samples LINK dnfkit::lsl_private)
 dnfkit_fuzzer(lsl_stream_info LINK dnfkit::lsl_private)
-# The daemon's own sources, compiled here unchanged (the tools, and with
-# them the daemon's library, are not built for fuzzing).
-dnfkit_fuzzer(daemon_config SOURCES ${PROJECT_SOURCE_DIR}/daemon/config.cpp ${DNFKIT_DAEMON_SOURCE_TYPES}
-              LINK dnfkit::pipeline dnfkit::lsl Boost::headers)
-target_include_directories(fuzz_daemon_config PRIVATE ${PROJECT_SOURCE_DIR}/daemon)
+# The daemon's configuration, with every source and sink type's reader (the
+# daemon's library, instrumented as the others).
+dnfkit_fuzzer(daemon_config LINK dnfkit_daemon)
 dnfkit_fuzzer(metadata_request SOURCES ${PROJECT_SOURCE_DIR}/daemon/requests.cpp LINK nlohmann_json::nlohmann_json)
 target_include_directories(fuzz_metadata_request PRIVATE ${PROJECT_SOURCE_DIR}/daemon)
 

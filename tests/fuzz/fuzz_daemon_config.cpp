@@ -1,5 +1,5 @@
-// dnfkitd's configuration loader (daemon/config.cpp and its source types,
-// compiled into this target unchanged), and the rate it promises.
+// dnfkitd's configuration loader (daemon/config.cpp with its source and
+// sink types), and the rate it promises.
 
 #include "config.hpp"
 #include "fuzz_support.hpp"

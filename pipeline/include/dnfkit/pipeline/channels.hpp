@@ -19,10 +19,6 @@ namespace dnfkit::pipeline {
 
 /// The keys of a [[channel]] table besides the chain sections.
 inline constexpr std::string_view channel_keys[] = {"label", "signal", "reference", "unit"};
-/// The top-level tables of a dnfkitd configuration besides [[channel]] and
-/// the chain sections: `dnfkit clean --config` accepts and ignores them, so
-/// that a daemon's recording is cleaned as it streamed.
-inline constexpr std::string_view daemon_sections[] = {"source", "channel", "processing", "stream", "record", "lsl", "web"};
 
 /// One [[channel]] table: which source channels it cleans and how.
 struct ChannelSpec {

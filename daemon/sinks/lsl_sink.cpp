@@ -1,10 +1,11 @@
-#include "lsl_sink.hpp"
+#include "sinks/lsl_sink.hpp"
 
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
 #include <stdexcept>
 
+#include "config.hpp"
 #include "dnfkit/io/live_recorder.hpp"
 #include "dnfkit/lsl/clock.hpp"
 
@@ -168,9 +169,67 @@ void LslSink::status(nlohmann::json& counters) const {
                                   {"dropped", m.samples_dropped}}}};
 }
 
-std::unique_ptr<FrameSink> make_lsl_sink(const DaemonConfig& config) {
-  if (!config.lsl.enabled) return nullptr;
-  return std::make_unique<LslSink>(config.lsl);
+std::string LslSinkSettings::summary() const {
+  if (!enabled) return "off";
+  return "outlets \"" + name + "\" and \"" + name + "-markers\" (source_id " + source_id + ", " +
+         (loopback_only ? "this machine only" : "the network") + ")";
 }
+
+std::unique_ptr<FrameSink> LslSinkSettings::make(const SinkContext&) const {
+  if (!enabled) return nullptr;
+  return std::make_unique<LslSink>(*this);
+}
+
+namespace {
+
+constexpr std::string_view keys[] = {"enabled", "name", "type", "source_id", "channel_format", "loopback_only", "dejitter",
+                                     "config"};
+
+std::unique_ptr<SinkSettings> read(const toml::table* l, const pipeline::TomlReader& r, const DaemonConfig& c) {
+  auto settings = std::make_unique<LslSinkSettings>();
+  auto& s = *settings;
+  // Stable across restarts: the stream id unless given.
+  s.source_id = c.stream_id;
+  if (!l) return settings;
+  s.enabled = r.boolean(*l, "lsl.", "enabled").value_or(s.enabled);
+  // Inlets find the streams by these: an empty one matches nothing.
+  for (auto [key, value] : {std::pair{"name", &s.name}, std::pair{"type", &s.type}, std::pair{"source_id", &s.source_id}}) {
+    *value = r.string(*l, "lsl.", key).value_or(*value);
+    if (l->get(key) && value->empty()) r.fail(l->get(key), std::string("lsl.") + key, "must not be empty");
+  }
+  const auto format = r.string(*l, "lsl.", "channel_format").value_or("double64");
+  if (format == "double64") {
+    s.channel_format = lsl::ChannelFormat::double64;
+  } else if (format == "float32") {
+    s.channel_format = lsl::ChannelFormat::float32;
+  } else {
+    r.fail(l->get("channel_format"), "lsl.channel_format", "'" + format + "': expected \"double64\" or \"float32\"");
+  }
+  s.loopback_only = r.boolean(*l, "lsl.", "loopback_only").value_or(s.loopback_only);
+  s.dejitter = r.boolean(*l, "lsl.", "dejitter").value_or(s.dejitter);
+  if (const auto api = r.string(*l, "lsl.", "config")) {
+    if (api->empty()) r.fail(l->get("config"), "lsl.config", "must name an lsl_api.cfg");
+    s.api_file = *api;
+    if (s.api_file.is_relative()) s.api_file = c.file.parent_path() / s.api_file;
+    if (!std::filesystem::is_regular_file(s.api_file)) r.fail(l->get("config"), "lsl.config", s.api_file.string() + " does not exist");
+    try {
+      s.api = lsl::load_lsl_config(s.api_file);
+    } catch (const std::exception& e) {
+      r.fail(l->get("config"), "lsl.config", e.what());
+    }
+  } else {
+    // Without the key, the file every liblsl program of the lab reads.
+    try {
+      s.api = lsl::load_lsl_config();
+    } catch (const std::exception& e) {
+      r.fail(l, "lsl.config", std::string("liblsl's configuration: ") + e.what());
+    }
+  }
+  return settings;
+}
+
+}  // namespace
+
+extern const SinkType lsl_sink_type{.table = "lsl", .title = "LSL", .keys = keys, .read = read};
 
 }  // namespace dnfkit::daemon

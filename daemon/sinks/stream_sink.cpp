@@ -1,4 +1,4 @@
-#include "stream_sink.hpp"
+#include "sinks/stream_sink.hpp"
 
 #include <limits>
 

@@ -1,6 +1,6 @@
 #pragma once
-// The live view's page (daemon/web/), built into dnfkitd by
-// daemon/web/embed.cmake.
+// The live view's page (daemon/sinks/web/), built into dnfkitd by
+// daemon/sinks/web/embed.cmake.
 
 #include <string_view>
 

@@ -1,9 +1,11 @@
-#include "recording_sink.hpp"
+#include "sinks/recording_sink.hpp"
 
 #include <algorithm>
 #include <cmath>
+#include <ctime>
 #include <limits>
 
+#include "config.hpp"
 #include "dnfkit/dsp/format.hpp"
 
 namespace dnfkit::daemon {
@@ -80,5 +82,49 @@ void RecordingSink::status(nlohmann::json& j) const {
 }
 
 void RecordingSink::stop() { session_->close(); }
+
+namespace {
+
+constexpr std::string_view keys[] = {"file"};
+
+// [record] file: the recording's name, or a pattern with the start time
+// (%Y%m%d-%H%M%S, io::RecordingSession); none: no recording.
+struct RecordingSettings final : SinkSettings {
+  std::filesystem::path file;
+
+  [[nodiscard]] std::string summary() const override { return file.empty() ? "off" : file.string(); }
+  [[nodiscard]] std::unique_ptr<FrameSink> make(const SinkContext& context) const override {
+    if (file.empty()) return nullptr;
+    return std::make_unique<RecordingSink>(file, context.log);
+  }
+};
+
+std::unique_ptr<SinkSettings> read(const toml::table* rec, const pipeline::TomlReader& r, const DaemonConfig& c) {
+  auto s = std::make_unique<RecordingSettings>();
+  if (!rec) return s;
+  const auto f = r.string(*rec, "record.", "file");
+  if ((!f || f->empty()) && c.chains.empty()) {
+    r.fail(rec, "record.file", "missing (a .bdf file to write, or chains = a file for the trained chains)");
+  }
+  if (!f) return s;
+  const auto* at = rec->get("file");
+  if (f->empty()) r.fail(at, "record.file", "must name a .bdf file");
+  s->file = writable_path(*f, c.file, at, r, "record.file");
+  std::filesystem::path first;
+  try {
+    first = io::expand_recording_name(s->file, std::time(nullptr));
+  } catch (const std::invalid_argument& e) {
+    r.fail(at, "record.file", e.what());
+  }
+  if (first.extension() != ".bdf") r.fail(at, "record.file", "must end in .bdf (BDF+, 24 bit)");
+  if (std::filesystem::is_directory(first)) {
+    r.fail(at, "record.file", first.string() + " is a directory (give a file name in it)");
+  }
+  return s;
+}
+
+}  // namespace
+
+extern const SinkType recording_sink_type{.table = "record", .title = "recording", .keys = keys, .read = read};
 
 }  // namespace dnfkit::daemon

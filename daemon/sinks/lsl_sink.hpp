@@ -37,13 +37,47 @@
 #include <optional>
 #include <vector>
 
-#include "config.hpp"
+#include <filesystem>
+#include <string>
+
 #include "dnfkit/dsp/stamp_clock.hpp"
-#include "dnfkit/lsl/outlet.hpp"
 #include "dnfkit/dsp/trigger_onsets.hpp"
+#include "dnfkit/lsl/config.hpp"
+#include "dnfkit/lsl/outlet.hpp"
+#include "dnfkit/lsl/stream_info.hpp"
 #include "frame_sink.hpp"
+#include "sink_types.hpp"
 
 namespace dnfkit::daemon {
+
+/// [lsl]: the streamed frames as a Lab Streaming Layer outlet, with a
+/// second outlet of markers (lsl_sink.hpp).
+struct LslSinkSettings final : SinkSettings {
+  bool enabled = false;
+  std::string name = "dnfkit";  ///< the markers' outlet: name + "-markers"
+  std::string type = "EEG";
+  /// Stable across restarts, so that inlets recover by themselves: the
+  /// stream id unless given (the markers': source_id + "-markers").
+  std::string source_id;
+  lsl::ChannelFormat channel_format = lsl::ChannelFormat::double64;  ///< or float32
+  /// Sockets on 127.0.0.1 only, as the TCP stream's default: other
+  /// machines neither find nor reach the outlets.
+  bool loopback_only = true;
+  /// The data outlet's stamps on the fitted sample clock (dsp::StampClock),
+  /// not as the source gave them: a regular stream's jitter removed. Either
+  /// way a stamp off the clock (a glitch) is replaced.
+  bool dejitter = true;
+  /// [lsl] config: an lsl_api.cfg (ports, SessionID, the scope) read when
+  /// the configuration is; empty: liblsl's defaults.
+  std::filesystem::path api_file;
+  lsl::LslConfig api;
+
+  [[nodiscard]] std::string summary() const override;
+  /// The outlets when enabled, else nothing.
+  [[nodiscard]] std::unique_ptr<FrameSink> make(const SinkContext& context) const override;
+};
+
+
 
 class LslSink final : public FrameSink {
  public:
@@ -89,8 +123,5 @@ lsl::LslOutletConfig lsl_outlet_config(const LslSinkSettings& settings, const St
 
 /// LSL's spelling of a unit ("V" -> "volts", "uV" -> "microvolts"); others as given.
 std::string lsl_unit(std::string_view unit);
-
-/// The [lsl] outlet, or nothing when [lsl] enabled is not true.
-std::unique_ptr<FrameSink> make_lsl_sink(const DaemonConfig& config);
 
 }  // namespace dnfkit::daemon
