@@ -197,7 +197,7 @@ void ViewModel::compute_spectra(int group, const std::vector<bool>& wanted) {
     const auto& ring = spectrum_rings_[r];
     bool finite = true;
     for (std::size_t k = 0; k < n; ++k) {
-      spectrum_input_[k] = ring[(spectrum_at_ + spectrum_length_ - n + k) % spectrum_length_];
+      spectrum_input_[k] = static_cast<double>(ring[(spectrum_at_ + spectrum_length_ - n + k) % spectrum_length_]);
       finite = finite && std::isfinite(spectrum_input_[k]);
     }
     float* out = spectra_.data() + r * bins;
