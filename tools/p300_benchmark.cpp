@@ -44,8 +44,8 @@ struct BenchmarkOptions {
   bool json = false;
 };
 
-constexpr auto& kCompared = dnf::compared_columns;
-constexpr std::size_t kFilters = kCompared.size();
+// The compared outputs: the input, the DNF and the reported baselines.
+const std::vector<std::string_view>& compared() { return dnf::compared_columns(); }
 
 // Largest value of the average between 0.2 and 0.45 s: the P300 peak.
 double peak(const std::vector<double>& average, double fs) {
@@ -76,7 +76,7 @@ int run_benchmark(const BenchmarkOptions& o) {
   const dsp::PaperSnrConfig snr_config{.evoked = {.fs = fs, .start = start}, .band_low = 5.0, .band_high = o.band_high};
 
   std::vector<SnrRecording> rows;
-  std::vector<std::vector<double>> kept(kFilters);  // [filter][recording]
+  std::vector<std::vector<double>> kept(compared().size());  // [filter][recording]
   std::vector<ReportRecording> report;
   for (std::size_t f = 0; f < files.size(); ++f) {
     const auto rec = load_recording(files[f], fs);
@@ -89,17 +89,17 @@ int run_benchmark(const BenchmarkOptions& o) {
     SnrRecording row{files[f].filename().string(), {}};
     const auto truth = dnf::clean_as_output(semi.evoked, config);
     const double truth_peak = peak(dsp::paper_evoked(truth, trigger, snr_config.evoked).average, fs);
-    for (std::size_t k = 0; k < kFilters; ++k) {
-      const auto& x = pipeline::column(with.output, kCompared[k]);
+    for (std::size_t k = 0; k < compared().size(); ++k) {
+      const auto& x = pipeline::column(with.output, compared()[k]);
       row.columns.push_back(dsp::paper_snr(x, trigger, snr_config));
-      const auto through = difference(x, pipeline::column(without.output, kCompared[k]));
+      const auto through = difference(x, pipeline::column(without.output, compared()[k]));
       kept[k].push_back(peak(dsp::paper_evoked(through, trigger, snr_config.evoked).average, fs) / truth_peak);
     }
     rows.push_back(std::move(row));
     report.push_back({files[f].filename().string(), std::move(with.output), std::move(with.distance_times),
                       std::move(with.distances)});
   }
-  const auto summary = summarise_snr(pipeline::labels_of(kCompared), rows, snr_config);
+  const auto summary = summarise_snr(pipeline::labels_of(compared()), rows, snr_config);
 
   char line[256];
   std::string text = "Semi-synthetic P300 benchmark: " + std::to_string(files.size()) + " recordings of " +
@@ -114,23 +114,28 @@ int run_benchmark(const BenchmarkOptions& o) {
           "waveform through the pre-filter):\n";
   std::snprintf(line, sizeof line, "%-32s", "recording");
   text += line;
-  for (const auto output : kCompared) {
+  for (const auto output : compared()) {
     std::snprintf(line, sizeof line, " %8s",
                   output == dnf::signal_column ? "inner" : std::string(output).c_str());
     text += line;
   }
   std::snprintf(line, sizeof line, "\n");
   text += line;
-  static_assert(kFilters == 4, "the rows below print four columns");
-  for (std::size_t r = 0; r < rows.size(); ++r) {
-    std::snprintf(line, sizeof line, "%-32s %7.1f%% %7.1f%% %7.1f%% %7.1f%%\n", rows[r].name.c_str(), 100 * kept[0][r],
-                  100 * kept[1][r], 100 * kept[2][r], 100 * kept[3][r]);
+  const auto percent_row = [&](const std::string& name, const auto& value_of) {
+    std::snprintf(line, sizeof line, "%-32s", name.c_str());
     text += line;
-  }
-  std::snprintf(line, sizeof line, "%-32s %7.1f%% %7.1f%% %7.1f%% %7.1f%%\n", "mean", 100 * dsp::mean(kept[0]),
-                100 * dsp::mean(kept[1]), 100 * dsp::mean(kept[2]), 100 * dsp::mean(kept[3]));
-  text += line;
-  const double dnf_gain = dsp::mean(summary.improvement[1]), lms_gain = dsp::mean(summary.improvement[2]);
+    for (std::size_t k = 0; k < compared().size(); ++k) {
+      std::snprintf(line, sizeof line, " %7.1f%%", 100 * value_of(k));
+      text += line;
+    }
+    text += "\n";
+  };
+  for (std::size_t r = 0; r < rows.size(); ++r) percent_row(rows[r].name, [&](std::size_t k) { return kept[k][r]; });
+  percent_row("mean", [&](std::size_t k) { return dsp::mean(kept[k]); });
+  // The paper's two figures: the DNF's (column 1) and LMS's.
+  const auto lms = static_cast<std::size_t>(std::find(compared().begin(), compared().end(), "lms") - compared().begin());
+  const double dnf_gain = dsp::mean(summary.improvement[1]);
+  const double lms_gain = lms < compared().size() ? dsp::mean(summary.improvement[lms]) : std::nan("");
   std::snprintf(line, sizeof line,
                 "\nagainst the paper (its own data: DNF %+.1f +- 2.8 dB, LMS %+.1f +- 1.3 dB, DNF keeps ~75%% of the "
                 "peak):\n  DNF %+.2f dB (%+.2f dB vs the paper), LMS %+.2f dB (%+.2f dB), DNF keeps %.1f%% of the peak "
@@ -145,7 +150,7 @@ int run_benchmark(const BenchmarkOptions& o) {
     j["alpha"] = o.alpha;
     j["seed"] = o.seed;
     j["learning_rate"] = config.dnf.learning_rate;
-    for (std::size_t k = 0; k < kFilters; ++k) j["peak_kept"][std::string(kCompared[k])] = kept[k];
+    for (std::size_t k = 0; k < compared().size(); ++k) j["peak_kept"][std::string(compared()[k])] = kept[k];
     write_text(o.json_file, j.dump(2) + "\n");
   }
   if (!o.report.empty()) {

@@ -8,6 +8,7 @@
 // (ring-eeg, ecg-emg). Every table says whether it is signal-aware.
 
 #include <algorithm>
+#include <array>
 #include <cmath>
 #include <cstdint>
 #include <cstdio>
@@ -53,14 +54,29 @@ struct QualityOptions {
 
 }  // namespace
 
+const std::vector<ScoredOutput>& scored_outputs() {
+  static const auto outputs = [] {
+    std::vector<ScoredOutput> o{{dnf::signal_column, std::string(dnf::column_title(dnf::signal_column)), false},
+                                {dnf::dnf_column, std::string(dnf::column_title(dnf::dnf_column)), false}};
+    for (const bool learning : {true, false}) {
+      for (const auto* type : dnf::baseline_types()) {
+        if (type->learns != learning) continue;
+        for (const auto column : type->columns) o.push_back({column, std::string(dnf::column_title(column)), learning});
+      }
+    }
+    return o;
+  }();
+  return outputs;
+}
+
 Outputs run_chain(const pipeline::ChainConfig& config, const std::vector<double>& signal,
                   const std::vector<double>& reference) {
   const std::vector<double> no_trigger(signal.size(), 0.0);
-  auto with_regression = config;
-  with_regression.canceller.baselines["baselines.regression"] = true;
-  auto cleaned = pipeline::clean(with_regression, signal, reference, no_trigger);
+  auto with_baselines = config;
+  for (const auto* type : dnf::baseline_types()) with_baselines.canceller.baselines[std::string(type->enabled_key)] = true;
+  auto cleaned = pipeline::clean(with_baselines, signal, reference, no_trigger);
   Outputs o;
-  for (std::size_t k = 0; k < kOutputs; ++k) o.column[k] = pipeline::column(cleaned.output, kScored[k].first);
+  for (const auto& scored : scored_outputs()) o.column.push_back(pipeline::column(cleaned.output, scored.column));
   o.divergences = cleaned.divergences;
   o.warned = cleaned.guard && cleaned.guard->overall().harm();
   for (const auto& d : cleaned.distances) o.layer_distance.push_back(d.empty() ? 0.0 : d.back());
@@ -123,7 +139,8 @@ std::size_t scored_from(std::size_t n, double fs) {
 namespace {
 
 void simulated(const char* title, const datasets::SimConfig& model, const QualityOptions& o) {
-  double sum[kOutputs][6] = {};
+  const std::size_t outputs = scored_outputs().size();
+  std::vector<std::array<double, 6>> sum(outputs);
   double fs = 0;
   for (unsigned seed = 1; seed <= o.seeds; ++seed) {
     auto sim = model;
@@ -136,7 +153,7 @@ void simulated(const char* title, const datasets::SimConfig& model, const Qualit
     const auto clean = dnf::clean_as_output(rec.clean, config.canceller);
     const std::size_t from = scored_from(rec.inner.size(), rec.fs);
     const auto c = std::span<const double>(clean).subspan(from);
-    for (std::size_t k = 0; k < kOutputs; ++k) {
+    for (std::size_t k = 0; k < outputs; ++k) {
       const auto y = std::span<const double>(out.column[k]).subspan(from);
       std::vector<double> residual(y.size());
       for (std::size_t i = 0; i < y.size(); ++i) residual[i] = y[i] - c[i];
@@ -153,9 +170,9 @@ void simulated(const char* title, const datasets::SimConfig& model, const Qualit
               title, fs, o.seeds, o.seconds);
   std::printf("  %-8s %9s %9s %7s %16s %10s %9s\n", "output", "SNR dB", "SI-SNR dB", "gain", "residual 5-125Hz",
               "SI 1-40 dB", "kept 1-40");
-  for (std::size_t k = 0; k < kOutputs; ++k) {
+  for (std::size_t k = 0; k < outputs; ++k) {
     const double n = o.seeds;
-    std::printf("  %-8s %9.2f %9.2f %7.2f %16.3e %10.2f %9.3f\n", kScored[k].second, sum[k][0] / n, sum[k][1] / n,
+    std::printf("  %-8s %9.2f %9.2f %7.2f %16.3e %10.2f %9.3f\n", scored_outputs()[k].title.c_str(), sum[k][0] / n, sum[k][1] / n,
                 sum[k][2] / n, sum[k][3] / n, sum[k][4] / n, sum[k][5] / n);
   }
   if (model.model == datasets::SimModel::published) {
@@ -184,11 +201,11 @@ void eeg_with_real_emg(const QualityOptions& o) {
               "  SI-SNR in 1-40 Hz (dB) and gain kept, last 60 s, vs the truth through the pre-filter and delay\n  %-26s",
               root.string().c_str(), mix.emg_highpass, mix.input_snr_db, mix.knee, mix.ring_delay, mix.ring_gain,
               mix.leak, static_cast<unsigned long long>(mix.seed), "file");
-  for (const auto& scored : kScored) std::printf(" %14s", scored.second);
+  for (const auto& scored : scored_outputs()) std::printf(" %14s", scored.title.c_str());
   std::printf("\n");
-  double sum[kOutputs][2] = {}, change[kOutputs] = {}, worst_gain[kOutputs], worst_change[kOutputs];
-  std::fill(std::begin(worst_gain), std::end(worst_gain), 1e300);
-  std::fill(std::begin(worst_change), std::end(worst_change), 1e300);
+  const std::size_t outputs = scored_outputs().size();
+  std::vector<std::array<double, 2>> sum(outputs);
+  std::vector<double> change(outputs), worst_gain(outputs, 1e300), worst_change(outputs, 1e300);
   for (const auto& rec : set) {
     const auto config = o.chain(rec.fs);
     const auto out = run_chain(config, rec.inner, rec.outer);
@@ -196,7 +213,7 @@ void eeg_with_real_emg(const QualityOptions& o) {
     const std::size_t from = scored_from(rec.inner.size(), rec.fs);
     std::printf("  %-26s", rec.name.c_str());
     double base = 0;
-    for (std::size_t k = 0; k < kOutputs; ++k) {
+    for (std::size_t k = 0; k < outputs; ++k) {
       const auto s = in_band(out.column[k], truth, rec.fs, from);
       if (k == 0) base = s.si_snr_db;
       sum[k][0] += s.si_snr_db;
@@ -210,11 +227,11 @@ void eeg_with_real_emg(const QualityOptions& o) {
   }
   const double n = static_cast<double>(set.size());
   std::printf("  %-26s", "mean");
-  for (std::size_t k = 0; k < kOutputs; ++k) std::printf("   %6.2f %5.3f", sum[k][0] / n, sum[k][1] / n);
+  for (std::size_t k = 0; k < outputs; ++k) std::printf("   %6.2f %5.3f", sum[k][0] / n, sum[k][1] / n);
   std::printf("\n  %-26s", "mean change vs inner, dB");
-  for (std::size_t k = 0; k < kOutputs; ++k) std::printf(" %14.2f", change[k] / n);
+  for (std::size_t k = 0; k < outputs; ++k) std::printf(" %14.2f", change[k] / n);
   std::printf("\n  %-26s", "worst change, lowest gain");
-  for (std::size_t k = 0; k < kOutputs; ++k) std::printf("   %+6.2f %5.3f", worst_change[k], worst_gain[k]);
+  for (std::size_t k = 0; k < outputs; ++k) std::printf("   %+6.2f %5.3f", worst_change[k], worst_gain[k]);
   std::printf("\n");
 }
 
@@ -229,9 +246,10 @@ void real(const QualityOptions& o, const char* name, const char* what) {
               "  [NOT signal-aware: power only; removing the signal lowers it too, so lower is not better cleaning]\n",
               folder.string().c_str(), what);
   std::printf("  %-28s", "file");
-  for (const auto& scored : kScored) std::printf(" %11s", scored.second);
+  for (const auto& scored : scored_outputs()) std::printf(" %11s", scored.title.c_str());
   std::printf(" %6s\n", "diverg");
-  double log_sum[kOutputs] = {};
+  const std::size_t outputs = scored_outputs().size();
+  std::vector<double> log_sum(outputs);
   for (const auto& file : files) {
     const auto rec = io::read_recording(file);
     const double fs = 250.0;
@@ -239,7 +257,7 @@ void real(const QualityOptions& o, const char* name, const char* what) {
     const auto out = run_chain(config, rec.channels.at(1), rec.channels.at(2));
     const std::size_t divergences = out.divergences;
     std::printf("  %-28s", file.filename().string().c_str());
-    for (std::size_t k = 0; k < kOutputs; ++k) {
+    for (std::size_t k = 0; k < outputs; ++k) {
       const double p = dsp::noise_band_power(std::span<const double>(out.column[k]).subspan(config.canceller.dnf.warmup), fs);
       log_sum[k] += 10 * std::log10(p);
       std::printf(" %11.3e", p);
@@ -247,7 +265,7 @@ void real(const QualityOptions& o, const char* name, const char* what) {
     std::printf(" %6zu\n", divergences);
   }
   std::printf("  %-28s", "mean change vs inner, dB");
-  for (std::size_t k = 0; k < kOutputs; ++k) std::printf(" %11.2f", (log_sum[k] - log_sum[0]) / static_cast<double>(files.size()));
+  for (std::size_t k = 0; k < outputs; ++k) std::printf(" %11.2f", (log_sum[k] - log_sum[0]) / static_cast<double>(files.size()));
   std::printf("\n");
 }
 
@@ -264,9 +282,10 @@ void ecg_beats(const QualityOptions& o) {
   std::printf("\nECG beat-locked SNR [signal-aware], %s (R-peaks on the delayed input; epochs -0.25..0.45 s after 30 s,\n"
               "  0.5-45 Hz):\n"
               "  SNR in dB, change vs inner in dB, and the beat kept (1 = intact)\n  %-18s", folder.string().c_str(), "file");
-  for (const auto& scored : kScored) std::printf(" %22s", scored.second);
+  for (const auto& scored : scored_outputs()) std::printf(" %22s", scored.title.c_str());
   std::printf("\n");
-  double change_sum[kOutputs] = {};
+  const std::size_t outputs = scored_outputs().size();
+  std::vector<double> change_sum(outputs);
   for (const auto& file : files) {
     const auto rec = io::read_recording(file);
     const auto out = run_chain(o.chain(fs), rec.channels.at(1), rec.channels.at(2));
@@ -275,7 +294,7 @@ void ecg_beats(const QualityOptions& o) {
     const auto peaks = dsp::find_r_peaks(input, config);
     const double base = dsp::beat_locked_snr(input, input, peaks, config).snr_db;
     std::printf("  %-18s", file.filename().string().c_str());
-    for (std::size_t k = 0; k < kOutputs; ++k) {
+    for (std::size_t k = 0; k < outputs; ++k) {
       const auto score = dsp::beat_locked_snr(out.column[k], input, peaks, config);
       change_sum[k] += score.snr_db - base;
       std::printf("   %6.2f %+6.2f %5.2f", score.snr_db, score.snr_db - base, score.beat_kept);
@@ -283,7 +302,7 @@ void ecg_beats(const QualityOptions& o) {
     std::printf("\n");
   }
   std::printf("  %-18s", "mean change, dB");
-  for (std::size_t k = 0; k < kOutputs; ++k) std::printf(" %22.2f", change_sum[k] / static_cast<double>(files.size()));
+  for (std::size_t k = 0; k < outputs; ++k) std::printf(" %22.2f", change_sum[k] / static_cast<double>(files.size()));
   std::printf("\n");
 }
 

@@ -37,11 +37,21 @@ struct Score {
   [[nodiscard]] bool harmed() const { return !(change_db >= kHarmDb) || !(kept >= kKeptAtLeast); }
 };
 
+constexpr std::size_t kDnf = kDnfOutput;
+
 // The linear baselines a DNF is held against (the benchmark notes: "the
-// best of the linear baselines dnfkit ships").
-constexpr std::size_t kDnf = 1, kLms = 2, kNlms = 3, kRegression = 4;
-constexpr std::size_t kLinear[] = {kLms, kNlms, kRegression};
-static_assert(kScored[kRegression].first == "regression");
+// best of the linear baselines dnfkit ships"): the learning ones.
+const std::vector<std::size_t>& linear_outputs() {
+  static const auto linear = [] {
+    std::vector<std::size_t> k;
+    for (std::size_t i = 0; i < scored_outputs().size(); ++i) {
+      if (scored_outputs()[i].learns) k.push_back(i);
+    }
+    if (k.empty()) throw std::logic_error("no learning baseline is registered to judge the DNF against");
+    return k;
+  }();
+  return linear;
+}
 
 // The member classes of ../shared/docs/benchmarks.md: noisy is an input
 // SI-SNR of at most 10 dB; the whole-band rule allows 0.5 dB over the input
@@ -50,18 +60,19 @@ constexpr double kNoisyDb = 10.0, kBandDb = 0.5;
 
 struct CaseResult {
   const BenchmarkCase* c = nullptr;
-  Score score[kOutputs];
+  std::vector<Score> score = std::vector<Score>(scored_outputs().size());
   bool warned = false;
   double input_db = 0;                 ///< the input's signal-aware figure (SI-SNR; NaN for ECG)
-  double band_db[kOutputs] = {};       ///< each output's worst octave band over the input's, dB
+  /// Each output's worst octave band over the input's, dB.
+  std::vector<double> band_db = std::vector<double>(scored_outputs().size());
   std::vector<double> layer_distance;  ///< the DNF's, per layer
   double net_share = 0, wiener_share = 0;
   double ceiling_db = std::nan("");    ///< the truth-aware linear ceiling's change (NaN for ECG)
   [[nodiscard]] bool noisy() const { return input_db <= kNoisyDb; }
   /// The member's best linear baseline (by change).
   [[nodiscard]] std::size_t best_linear() const {
-    std::size_t best = kLms;
-    for (const auto k : kLinear) {
+    std::size_t best = linear_outputs().front();
+    for (const auto k : linear_outputs()) {
       if (score[k].change_db > score[best].change_db) best = k;
     }
     return best;
@@ -82,7 +93,7 @@ CaseResult score_case(const BenchmarkCase& c, const pipeline::ChainConfig& confi
   // The whole-band rule over the scored stretch (after learning has begun).
   const auto whole_from = std::min(config.canceller.dnf.warmup, c.inner.size());
   const auto after = [&](const std::vector<double>& x) { return std::span<const double>(x).subspan(whole_from); };
-  for (std::size_t k = 0; k < kOutputs; ++k) {
+  for (std::size_t k = 0; k < scored_outputs().size(); ++k) {
     const auto bands = dsp::octave_band_changes(after(out.column[0]), after(out.column[k]), c.fs);
     const auto* worst = dsp::worst_band(bands);
     r.band_db[k] = worst ? worst->change_db() : 0.0;
@@ -92,7 +103,7 @@ CaseResult score_case(const BenchmarkCase& c, const pipeline::ChainConfig& confi
     const auto from = scored_from(c.inner.size(), c.fs);
     const auto input = in_band(out.column[0], truth, c.fs, from);
     r.input_db = input.si_snr_db;
-    for (std::size_t k = 0; k < kOutputs; ++k) {
+    for (std::size_t k = 0; k < scored_outputs().size(); ++k) {
       const auto s = in_band(out.column[k], truth, c.fs, from);
       r.score[k] = {s.si_snr_db - input.si_snr_db, s.gain / input.gain};
     }
@@ -104,7 +115,7 @@ CaseResult score_case(const BenchmarkCase& c, const pipeline::ChainConfig& confi
     const auto& input = out.column[0];
     const auto peaks = dsp::find_r_peaks(input, beats);
     const double base = dsp::beat_locked_snr(input, input, peaks, beats).snr_db;
-    for (std::size_t k = 0; k < kOutputs; ++k) {
+    for (std::size_t k = 0; k < scored_outputs().size(); ++k) {
       const auto s = dsp::beat_locked_snr(out.column[k], input, peaks, beats);
       r.score[k] = {s.snr_db - base, s.beat_kept};
     }
@@ -113,15 +124,19 @@ CaseResult score_case(const BenchmarkCase& c, const pipeline::ChainConfig& confi
 }
 
 struct Tally {
-  double sum[kOutputs] = {}, worst[kOutputs], lowest_kept[kOutputs], worst_band[kOutputs];
-  std::size_t n = 0, harmed[kOutputs] = {}, warned = 0, below_linear = 0;
+  std::vector<double> sum, worst, lowest_kept, worst_band;
+  std::size_t n = 0, warned = 0, below_linear = 0;
+  std::vector<std::size_t> harmed;
   double input_db = 0, net_share = 0, wiener_share = 0, ceiling_db = 0;
   std::size_t ceilings = 0;  ///< members with a ceiling (scored on the truth)
   std::vector<double> layer_distance;
   Tally() {
-    std::fill(std::begin(worst), std::end(worst), 1e300);
-    std::fill(std::begin(lowest_kept), std::end(lowest_kept), 1e300);
-    std::fill(std::begin(worst_band), std::end(worst_band), -1e300);
+    const auto outputs = scored_outputs().size();
+    sum.assign(outputs, 0.0);
+    worst.assign(outputs, 1e300);
+    lowest_kept.assign(outputs, 1e300);
+    worst_band.assign(outputs, -1e300);
+    harmed.assign(outputs, 0);
   }
   void add(const CaseResult& r) {
     ++n;
@@ -136,7 +151,7 @@ struct Tally {
     }
     layer_distance.resize(std::max(layer_distance.size(), r.layer_distance.size()), 0.0);
     for (std::size_t l = 0; l < r.layer_distance.size(); ++l) layer_distance[l] += r.layer_distance[l];
-    for (std::size_t k = 0; k < kOutputs; ++k) {
+    for (std::size_t k = 0; k < scored_outputs().size(); ++k) {
       sum[k] += r.score[k].change_db;
       worst[k] = std::min(worst[k], r.score[k].change_db);
       lowest_kept[k] = std::min(lowest_kept[k], r.score[k].kept);
@@ -147,7 +162,7 @@ struct Tally {
   [[nodiscard]] double mean(std::size_t k) const { return n ? sum[k] / static_cast<double>(n) : 0.0; }
   [[nodiscard]] double best_linear_mean() const {
     double best = -1e300;
-    for (const auto k : kLinear) best = std::max(best, mean(k));
+    for (const auto k : linear_outputs()) best = std::max(best, mean(k));
     return best;
   }
   [[nodiscard]] double per_case(double total) const { return n ? total / static_cast<double>(n) : 0.0; }
@@ -174,7 +189,7 @@ void print_family(const std::string& family, const std::vector<CaseResult>& resu
   std::printf("\nfamily %s [signal-aware]: change over the inner channel, dB (mean, worst) and lowest kept; "
               "harmed = below %.1f dB or kept < %.2f\n  %-16s %-7s %3s", family.c_str(), kHarmDb, kKeptAtLeast, "member",
               "part", "n");
-  for (std::size_t k = 1; k < kOutputs; ++k) std::printf(" %27s", kScored[k].second);
+  for (std::size_t k = 1; k < scored_outputs().size(); ++k) std::printf(" %27s", scored_outputs()[k].title.c_str());
   std::printf(" %6s %5s %8s %8s %9s  %s\n", "warned", "below", "input", "ceiling", "DNF band",
               "Wiener and net share, layer distances");
   std::vector<std::pair<std::string, FamilyPart>> keys;
@@ -187,7 +202,7 @@ void print_family(const std::string& family, const std::vector<CaseResult>& resu
   for (const auto& key : keys) {
     const auto& t = tallies[key];
     std::printf("  %-16s %-7s %3zu", key.first.c_str(), part_name(key.second), t.n);
-    for (std::size_t k = 1; k < kOutputs; ++k) {
+    for (std::size_t k = 1; k < scored_outputs().size(); ++k) {
       std::printf("   %+6.2f %+6.2f %5.2f h%-3zu", t.mean(k), t.worst[k], t.lowest_kept[k], t.harmed[k]);
     }
     std::printf(" %6zu %5zu %+8.2f %+8.2f %+9.2f  %.2f %.2f,", t.warned, t.below_linear, t.per_case(t.input_db),
@@ -213,7 +228,7 @@ int run_families(const FamiliesOptions& o, const std::function<pipeline::ChainCo
     cases_out.open(o.cases_file);
     if (!cases_out) throw std::runtime_error(o.cases_file + ": cannot write");
     cases_out << "family\tmember\tname\tpart\tscore\tquiet\twarned";
-    for (const auto& s : kScored) cases_out << '\t' << s.second << "_change_db\t" << s.second << "_kept";
+    for (const auto& s : scored_outputs()) cases_out << '\t' << s.title << "_change_db\t" << s.title << "_kept";
     cases_out << "\tlinear_ceiling_change_db\n";
   }
   Confusion confusion[2];

@@ -5,6 +5,7 @@
 
 #include <cstddef>
 #include <span>
+#include <string_view>
 #include <string>
 #include <vector>
 
@@ -13,15 +14,20 @@
 
 namespace dnfkit::tools {
 
-// The outputs scored, with the names the tables print.
-inline constexpr std::pair<std::string_view, const char*> kScored[] = {
-    {dnf::signal_column, "inner"}, {dnf::dnf_column, "DNF"}, {std::string_view("lms"), "LMS"},
-    {std::string_view("nlms"), "NLMS"}, {std::string_view("regression"), "regression"},
-    {std::string_view("laplace"), "Laplace"}};
-inline constexpr std::size_t kOutputs = std::size(kScored);
-
+/// One scored output and the name the tables print.
+struct ScoredOutput {
+  std::string_view column;
+  std::string title;
+  bool learns = false;  ///< a learning baseline: the DNF is judged against the best of them
+};
+/// The outputs scored: the input, the DNF, then every registered baseline's
+/// columns (dnf::baseline_types()), the learning ones first, each group in
+/// the registry's order.
+const std::vector<ScoredOutput>& scored_outputs();
+/// The index of the DNF among them (the input's is 0).
+inline constexpr std::size_t kDnfOutput = 1;
 struct Outputs {
-  std::vector<double> column[kOutputs];
+  std::vector<std::vector<double>> column;  ///< as scored_outputs()
   std::size_t divergences = 0;
   /// The chain's do-no-harm verdict over the run (false without a monitor).
   bool warned = false;
@@ -35,8 +41,8 @@ struct Outputs {
   std::vector<double> reference;
 };
 
-/// Runs the chain with the regression baseline on (it is one of the linear
-/// baselines every score is compared with).
+/// Runs the chain with every registered baseline on (the linear baselines
+/// every score is compared with).
 Outputs run_chain(const pipeline::ChainConfig& config, const std::vector<double>& signal,
                   const std::vector<double>& reference);
 

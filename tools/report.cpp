@@ -89,15 +89,15 @@ std::string format(const char (&pattern)[N], double v) {
 
 struct RecordingFigures {
   std::vector<Figure> figures;
-  std::optional<dsp::PaperSnr> snr[dnf::compared_columns.size()];  // as kOutputs
+  std::vector<std::optional<dsp::PaperSnr>> snr;  // as compared()
   std::string snr_problem;
 };
 
 using pipeline::column;
-// The compared outputs (dnf::compared_columns) as the figures name them.
-constexpr auto& kOutputs = dnf::compared_columns;
-constexpr const char* kOutputNames[] = {"inner", "DNF", "LMS", "Laplace"};
-static_assert(std::size(kOutputNames) == kOutputs.size());
+// The compared outputs (the registry's reported baselines), and how the
+// figures name them.
+const std::vector<std::string_view>& compared() { return dnf::compared_columns(); }
+std::string title_of(std::size_t k) { return std::string(dnf::column_title(compared()[k])); }
 
 // Volts are drawn in the unit that needs no x10^n on the axis.
 struct VoltageUnit {
@@ -205,10 +205,11 @@ std::optional<Figure> psd_figure(const fs::path& dir, const std::string& prefix,
   dsp::Welch welch({.fs = fs, .nperseg = static_cast<std::size_t>(fs)});
   PlotPanel psd{r.name + ": Welch PSD after the first " + format("%g", start) + " s", "frequency / Hz", "V^2/Hz", {},
                 true, std::nullopt, std::nullopt};
-  for (std::size_t k = 0; k < 3; ++k) {
-    const auto s = welch.estimate(slice(column(r.output, kOutputs[k]), from));
+  // The input, the DNF and the first baseline: more lines hide each other.
+  for (std::size_t k = 0; k < std::min<std::size_t>(3, compared().size()); ++k) {
+    const auto s = welch.estimate(slice(column(r.output, compared()[k]), from));
     // Bin 0 is zero after detrending and cannot be drawn in log scale.
-    psd.lines.push_back({slice(s.frequencies, 1), slice(s.power, 1), kOutputNames[k], false});
+    psd.lines.push_back({slice(s.frequencies, 1), slice(s.power, 1), title_of(k), false});
   }
   return make_figure(dir, prefix + "psd", r.name + ": power spectral density (log power, 1 Hz bins)", {psd},
                      {.columns = 1, .width = 1000, .height = 600});
@@ -227,9 +228,10 @@ std::optional<Figure> p300_figure(const fs::path& dir, const std::string& prefix
                                        .band_low = o.band_low, .band_high = o.band_high};
   try {
     std::vector<PlotPanel> p300;
-    for (std::size_t k = 0; k < kOutputs.size(); ++k) {
-      out.snr[k] = dsp::paper_snr(column(r.output, kOutputs[k]), trigger, snr_config);
-      p300.push_back({kOutputNames[k], "time after the trigger / s", "uV",
+    out.snr.resize(compared().size());
+    for (std::size_t k = 0; k < compared().size(); ++k) {
+      out.snr[k] = dsp::paper_snr(column(r.output, compared()[k]), trigger, snr_config);
+      p300.push_back({title_of(k), "time after the trigger / s", "uV",
                       {{out.snr[k]->evoked.times, scaled(out.snr[k]->evoked.average, 1e6), "", false}}, false,
                       std::nullopt, std::nullopt});
     }
@@ -307,7 +309,7 @@ std::vector<SnrRecording> recordings_with_snr(const std::vector<ReportRecording>
                                               const std::vector<RecordingFigures>& rendered) {
   std::vector<SnrRecording> with_snr;
   for (std::size_t i = 0; i < recordings.size(); ++i) {
-    if (!rendered[i].snr[0]) continue;
+    if (rendered[i].snr.empty() || !rendered[i].snr[0]) continue;
     SnrRecording s{recordings[i].name, {}};
     for (const auto& v : rendered[i].snr) s.columns.push_back(*v);
     with_snr.push_back(std::move(s));
@@ -323,22 +325,23 @@ std::string snr_table_html(const SnrSummary& summary, const ReportOptions& o) {
           "baseline, no rejection). Noise power: Welch, 1 Hz bins, scaling \"spectrum\", summed over "
        << format("%g", used.band_low) << "-" << format("%g", used.band_high) << " Hz. The first "
        << format("%g", o.start) << " s (learning) are skipped.</p>\n<table><tr><th>recording</th><th>epochs</th>";
-  for (const char* n : kOutputNames) html << "<th>" << n << " dB</th>";
-  for (std::size_t k = 1; k < 4; ++k) html << "<th>" << kOutputNames[k] << " - inner dB</th>";
+  const std::size_t n = compared().size();
+  for (std::size_t k = 0; k < n; ++k) html << "<th>" << title_of(k) << " dB</th>";
+  for (std::size_t k = 1; k < n; ++k) html << "<th>" << title_of(k) << " - inner dB</th>";
   html << "</tr>\n";
   for (std::size_t r = 0; r < summary.recordings.size(); ++r) {
     html << "<tr><td style=\"text-align:left\">" << io::xml_escape(summary.recordings[r].name) << "</td><td>"
          << summary.recordings[r].columns[0].epochs << "</td>";
     for (const auto& c : summary.recordings[r].columns) html << "<td>" << format("%.2f", c.snr_db) << "</td>";
-    for (std::size_t k = 1; k < 4; ++k) html << "<td>" << format("%+.2f", summary.improvement[k][r]) << "</td>";
+    for (std::size_t k = 1; k < n; ++k) html << "<td>" << format("%+.2f", summary.improvement[k][r]) << "</td>";
     html << "</tr>\n";
   }
   html << "</table>\n<p>Improvement over the inner signal, mean &plusmn; sd over " << summary.recordings.size()
        << " recording(s): ";
-  for (std::size_t k = 1; k < 4; ++k) {
-    html << kOutputNames[k] << " " << format("%+.2f", dsp::mean(summary.improvement[k]));
+  for (std::size_t k = 1; k < n; ++k) {
+    html << title_of(k) << " " << format("%+.2f", dsp::mean(summary.improvement[k]));
     if (summary.recordings.size() > 1) html << " &plusmn; " << format("%.2f", dsp::sample_sd(summary.improvement[k]));
-    html << " dB" << (k < 3 ? "; " : ".");
+    html << " dB" << (k + 1 < n ? "; " : ".");
   }
   html << "</p>\n";
   return html.str();
@@ -369,11 +372,11 @@ Figure snr_figure(const fs::path& dir, const SnrSummary& summary) {
   before.x_tick = gain.x_tick = 1.0;  // recordings are numbered
   std::vector<double> x;
   for (std::size_t r = 0; r < summary.recordings.size(); ++r) x.push_back(static_cast<double>(r + 1));
-  for (std::size_t k = 0; k < kOutputs.size(); ++k) {
+  for (std::size_t k = 0; k < compared().size(); ++k) {
     std::vector<double> y;
     for (const auto& rec : summary.recordings) y.push_back(rec.columns[k].snr_db);
-    before.lines.push_back({x, y, kOutputNames[k], true});
-    if (k > 0) gain.lines.push_back({x, summary.improvement[k], kOutputNames[k], true});
+    before.lines.push_back({x, y, title_of(k), true});
+    if (k > 0) gain.lines.push_back({x, summary.improvement[k], title_of(k), true});
   }
   return make_figure(dir, "snr", "SNR before/after and the improvements, per recording", {before, gain},
                      {.columns = 2, .width = 1300, .height = 500});
@@ -389,7 +392,7 @@ std::string snr_section(const fs::path& dir, const std::vector<ReportRecording>&
     html += "<p>No recording has triggers: no P300 average and no SNR.</p>\n";
   } else {
     const dsp::PaperSnrConfig cfg{.evoked = {.start = o.start}, .band_low = o.band_low, .band_high = o.band_high};
-    const auto summary = summarise_snr(pipeline::labels_of(kOutputs), with_snr, cfg);
+    const auto summary = summarise_snr(pipeline::labels_of(compared()), with_snr, cfg);
     figures.push_back(snr_figure(dir, summary));
     html += snr_table_html(summary, o) + snr_tests_html(summary) + figure_html(figures.back());
   }

@@ -18,7 +18,7 @@ namespace {
 
 struct SnrOptions {
   std::vector<std::string> files;
-  std::vector<std::string> columns = pipeline::labels_of(dnf::compared_columns);
+  std::vector<std::string> columns = pipeline::labels_of(dnf::compared_columns());
   std::string band = "5:125", output, channel;
   std::optional<std::string> trigger_column;
   std::optional<double> fs;

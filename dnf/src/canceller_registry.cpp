@@ -26,6 +26,13 @@ const CancellerType* find_baseline(std::string_view name) {
   return nullptr;
 }
 
+const CancellerType* baseline_of_column(std::string_view column) {
+  for (const auto* t : baseline_types()) {
+    if (std::find(t->columns.begin(), t->columns.end(), column) != t->columns.end()) return t;
+  }
+  return nullptr;
+}
+
 const SettingValue& setting_or_default(const CancellerSettings& settings, const SettingSpec& spec) {
   const auto it = settings.find(spec.dotted());
   return it != settings.end() ? it->second : spec.default_value;

@@ -11,6 +11,24 @@
 #include "dnfkit/dsp/zero_phase.hpp"
 
 namespace dnfkit::dnf {
+
+const std::vector<std::string_view>& compared_columns() {
+  static const auto columns = [] {
+    std::vector<std::string_view> c{signal_column, dnf_column};
+    for (const auto* type : baseline_types()) {
+      if (type->reported) c.insert(c.end(), type->columns.begin(), type->columns.end());
+    }
+    return c;
+  }();
+  return columns;
+}
+
+std::string_view column_title(std::string_view column) {
+  if (column == signal_column) return "inner";
+  if (column == dnf_column) return "DNF";
+  const auto* type = baseline_of_column(column);
+  return type && type->columns.size() == 1 ? type->title : column;
+}
 namespace {
 
 using dsp::format_number;

@@ -52,6 +52,32 @@ TEST(CancellerRegistry, NamesColumnsAndSwitchesAreConsistent) {
   EXPECT_EQ(NoiseCanceller(config).columns(), expected);
 }
 
+// What the analyses compare and how they name it come from the registry,
+// so a new baseline is reported and titled without another file touched.
+TEST(CancellerRegistry, TheAnalysesCompareAndNameTheReportedBaselines) {
+  std::vector<std::string_view> expected{signal_column, dnf_column};
+  bool some_learn = false;
+  for (const auto* t : baseline_types()) {
+    if (t->reported) expected.insert(expected.end(), t->columns.begin(), t->columns.end());
+    EXPECT_FALSE(t->title.empty()) << t->name;
+    some_learn = some_learn || t->learns;
+    for (const auto c : t->columns) {
+      EXPECT_EQ(baseline_of_column(c), t);
+      if (t->columns.size() == 1) {
+        EXPECT_EQ(column_title(c), t->title);
+      }
+    }
+  }
+  EXPECT_TRUE(some_learn) << "no learning baseline to judge the DNF against";
+  EXPECT_EQ(compared_columns(), expected);
+  EXPECT_EQ(column_title(signal_column), "inner");
+  EXPECT_EQ(column_title(dnf_column), "DNF");
+  EXPECT_EQ(column_title("remover"), "remover");  // not a baseline's: as it is
+  EXPECT_EQ(baseline_of_column("remover"), nullptr);
+  // The report's comparison as published: the input, the DNF, LMS and the Laplace difference.
+  EXPECT_EQ(compared_columns(), (std::vector<std::string_view>{"signal", "dnf", "lms", "laplace"}));
+}
+
 // The regression's output at instant n is the signal minus beta_n . x_n,
 // beta_n solving (C + r I) beta = c for the exponentially weighted moments
 // of the instants before n: C = sum_k a (1 - a)^(n-1-k) x_k x_k^T.

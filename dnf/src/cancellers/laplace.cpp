@@ -28,7 +28,8 @@ const CancellerType& laplace_type() {
   static const CancellerType type{
       "laplace", kColumns, kSettings, "baselines.laplace", [](const CancellerSettings&, const ChainShape&) {},
       [](const CancellerSettings&, const ChainShape&) -> std::unique_ptr<Canceller> { return std::make_unique<Laplace>(); },
-      [](const ChainShape& s) { return static_cast<double>(s.references); }};
+      [](const ChainShape& s) { return static_cast<double>(s.references); },
+      "Laplace", false, true};
   return type;
 }
 

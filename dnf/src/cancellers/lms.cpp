@@ -164,7 +164,8 @@ const CancellerType& lms_type() {
       [](const CancellerSettings& s, const ChainShape& shape) -> std::unique_ptr<Canceller> {
         return std::make_unique<AdaptiveFir>(number_setting(s, kLmsSettings, "baselines.lms_step"), false, shape);
       },
-      fir_cost};
+      fir_cost,
+      "LMS", true, true};
   return type;
 }
 
@@ -177,7 +178,8 @@ const CancellerType& nlms_type() {
       [](const CancellerSettings& s, const ChainShape& shape) -> std::unique_ptr<Canceller> {
         return std::make_unique<AdaptiveFir>(number_setting(s, kNlmsSettings, "baselines.nlms_step"), true, shape);
       },
-      fir_cost};
+      fir_cost,
+      "NLMS", true, false};  // not reported: LMS's twin: the report compares LMS
   return type;
 }
 

@@ -126,7 +126,8 @@ const CancellerType& regression_type() {
       [](const CancellerSettings& s, const ChainShape& shape) -> std::unique_ptr<Canceller> {
         return std::make_unique<Regression>(number_setting(s, kSettings, "baselines.regression_seconds"), shape);
       },
-      [](const ChainShape& s) { return static_cast<double>(s.references * s.references * s.references); }};
+      [](const ChainShape& s) { return static_cast<double>(s.references * s.references * s.references); },
+      "regression", true, false};  // not reported: a fit of the FIR family LMS already shows
   return type;
 }
 

@@ -98,12 +98,24 @@ struct CancellerType {
   std::unique_ptr<Canceller> (*make)(const CancellerSettings&, const ChainShape&);
   /// Multiply-adds a sample, for the bank's split of chains over threads.
   double (*cost)(const ChainShape&);
+  /// How the analyses' tables and figures name it ("LMS").
+  std::string_view title;
+  /// Whether it learns from the data: the learning baselines are those a
+  /// learning canceller is judged against, member by member (the best of
+  /// them per recording); a fixed one (the Laplace difference) is scored
+  /// beside them.
+  bool learns = true;
+  /// Whether `dnfkit report`, `snr` and the P300 benchmark compare it; every
+  /// registered baseline is in the quality benchmark's tables.
+  bool reported = true;
 };
 
 /// The registered baselines, in column order (canceller_registry.cpp).
 std::span<const CancellerType* const> baseline_types();
 /// A type by name, or nullptr.
 const CancellerType* find_baseline(std::string_view name);
+/// The baseline whose columns include `column`, or nullptr.
+const CancellerType* baseline_of_column(std::string_view column);
 /// Whether a type is on with these settings.
 bool is_enabled(const CancellerType& type, const CancellerSettings& settings);
 

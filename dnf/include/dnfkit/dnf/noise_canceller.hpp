@@ -106,9 +106,13 @@ std::vector<double> clean_as_output(std::span<const double> clean, const Cancell
 /// The columns every chain gives, whatever its baselines.
 inline constexpr std::string_view signal_column = "signal", dnf_column = "dnf", remover_column = "remover",
                                   trigger_column = "trigger", reference_column = "reference";
-/// What the analyses compare, in this order: the input, the DNF and the
-/// baselines that subtract a prediction (NLMS is LMS's twin and left out).
-inline constexpr std::array<std::string_view, 4> compared_columns{"signal", "dnf", "lms", "laplace"};
+/// What `dnfkit report`, `snr` and the P300 benchmark compare, in this
+/// order: the input, the DNF and the columns of every reported baseline
+/// (CancellerType::reported), in the registry's order.
+const std::vector<std::string_view>& compared_columns();
+/// How the analyses name a column: "inner", "DNF", a baseline's title;
+/// another column as it is.
+std::string_view column_title(std::string_view column);
 
 /// A DNF in double or in float (its net's arithmetic), behind one type: the
 /// chain's, and Python's DeepNeuronalFilter.
