@@ -111,6 +111,34 @@ int realtime_priority_now() {
   return sched_getscheduler(0) == SCHED_FIFO && sched_getparam(0, &param) == 0 ? param.sched_priority : 0;
 }
 
+// The longest gap bridged, in samples. Every sink gets a bridged gap's
+// frames at once, so their values are bounded (kMaxBridgedBytes): no
+// declared rate and no channel count makes a short outage take the host's
+// memory. A bridge_seconds the configuration gives that needs more is
+// refused (at --check too); the default is shortened, and the log says so.
+std::uint64_t bridged_samples(const DaemonConfig& config, double fs, std::size_t width, const Pipeline::Log& log) {
+  constexpr double kMaxBridgedBytes = 32.0 * 1024 * 1024;
+  const double bytes_per_second = fs * static_cast<double>(width) * sizeof(double);
+  const double most = kMaxBridgedBytes / bytes_per_second;
+  if (config.bridge_seconds <= most) return static_cast<std::uint64_t>(config.bridge_seconds * fs);
+  char why[200];
+  std::snprintf(why, sizeof why, "bridging %s s of %zu values at %s Hz takes %.0f MiB, more than the %.0f MiB a gap may",
+                dsp::format_number(config.bridge_seconds).c_str(), width, dsp::format_number(fs).c_str(),
+                config.bridge_seconds * bytes_per_second / (1024 * 1024), kMaxBridgedBytes / (1024 * 1024));
+  // The most, floored to 3 significant digits: what the message says is
+  // what is bridged.
+  const double step = std::pow(10.0, std::floor(std::log10(most)) - 2);
+  const double seconds = std::floor(most / step) * step;
+  char shorter[32];
+  std::snprintf(shorter, sizeof shorter, "%.3g", seconds);
+  if (config.positions.contains("source.bridge_seconds")) {
+    throw std::runtime_error(config.where("source.bridge_seconds") + ": " + why + " (at most " + shorter + " s here)");
+  }
+  log(std::string("gaps up to ") + shorter + " s are bridged, not " + dsp::format_number(config.bridge_seconds) +
+      " s: " + why + " ([source] bridge_seconds)");
+  return static_cast<std::uint64_t>(std::round(seconds * fs));
+}
+
 }  // namespace
 
 Pipeline::Pipeline(const DaemonConfig& config, io::Source& source, Log log)
@@ -166,6 +194,7 @@ Pipeline::Pipeline(const DaemonConfig& config, io::Source& source, Log log)
   removers_.resize(bank_.size());
   guard_notes_.resize(bank_.size());
   guard_check_interval_ = std::max<std::uint64_t>(1, static_cast<std::uint64_t>(std::lround(source.fs() / 10)));
+  bridged_samples_ = bridged_samples(config, source.fs(), description_.frame_width(), log_);
 }
 
 template <class F>
@@ -258,7 +287,7 @@ void Pipeline::on_gap(const io::SourceGap& g) {
   gaps_.push_back(g);
   if (gaps_.size() > kGapsKept) gaps_.erase(gaps_.begin());
   // Before the first sample there is nothing to bridge.
-  const bool bridged = delivered_ && g.bridgeable && static_cast<double>(g.count) <= config_.bridge_seconds * source_.fs();
+  const bool bridged = delivered_ && g.bridgeable && g.count <= bridged_samples_;
   burst_.clear();
   if (bridged) {
     for (std::uint64_t k = 0; k < g.count; ++k) {

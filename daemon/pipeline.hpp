@@ -121,6 +121,7 @@ class Pipeline final : public io::SourceListener {
   std::vector<double> raw_, frame_, removers_, burst_;
   std::vector<io::SourceGap> gaps_;
   std::uint64_t last_sample_ = 0;
+  std::uint64_t bridged_samples_ = 0;  // the longest gap bridged ([source] bridge_seconds, bounded)
   // 0-20 ms in 10 us bins (longer ones: the maximum is exact).
   dsp::StreamingHistogram handling_ms_{0.01, 2000};
   std::mutex mutex_;

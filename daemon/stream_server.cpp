@@ -19,6 +19,14 @@ namespace {
 namespace asio = boost::asio;
 using tcp = asio::ip::tcp;
 using Frame = std::shared_ptr<const std::string>;
+// A frame queued `copies` times over: a restart's NaN frames, which without
+// counters are all the same bytes, cost one entry however long the gap.
+struct Queued {
+  Frame bytes;
+  std::uint64_t copies = 1;
+};
+// Copies of a repeated frame written at once.
+constexpr std::uint64_t kCopiesPerWrite = 64;
 
 constexpr std::size_t kMaxRequest = kMaxRequestLine;
 
@@ -91,10 +99,13 @@ struct StreamServer::Impl::DataClient : std::enable_shared_from_this<DataClient>
   tcp::socket socket;
   std::uint64_t id;
   std::string peer;
-  std::deque<Frame> queue;
+  std::deque<Queued> queue;
+  std::uint64_t queued = 0;     // frames in the queue, its entries' copies
+  std::uint64_t in_flight = 0;  // copies of the front being written
+  std::vector<asio::const_buffer> gather;  // the write in flight
   bool writing = false, ready = false, closed = false;
   std::uint64_t sent = 0, dropped = 0;
-  std::size_t burst_queued = 0;  // frames of bursts not yet sent
+  std::uint64_t burst_queued = 0;  // frames of bursts not yet sent
   asio::streambuf handshake{kMaxRequest};  // bounded: an unauthenticated client must not grow it
   asio::steady_timer write_deadline;  // a write pending this long: the client is stuck
   asio::steady_timer auth_deadline;   // no token this long after connecting: closed
@@ -139,15 +150,16 @@ struct StreamServer::Impl::DataClient : std::enable_shared_from_this<DataClient>
   /// Queues a frame; a full queue drops its oldest or the client, as
   /// configured. A burst's frames count against the bound only once they
   /// have been sent (burst_queued), so a fast client keeps all of them.
-  void push(const Frame& f, bool burst = false) {
+  void push(const Queued& f, bool burst = false) {
     if (!ready || closed) return;
     if (burst) {
-      ++burst_queued;
-    } else if (queue.size() >= server->queue_limit + burst_queued) {
+      burst_queued += f.copies;
+    } else if (queued >= server->queue_limit + burst_queued) {
       if (server->config.slow_client == SlowClientPolicy::disconnect) return close();
       drop_oldest();
     }
     queue.push_back(f);
+    queued += f.copies;
     pump();
   }
 
@@ -197,7 +209,8 @@ struct StreamServer::Impl::DataClient : std::enable_shared_from_this<DataClient>
  public:
   void begin_stream() {
     ready = true;
-    queue.push_front(server->preamble());
+    queue.push_front({server->preamble()});
+    ++queued;
     pump();
     watch_peer();
   }
@@ -216,29 +229,40 @@ struct StreamServer::Impl::DataClient : std::enable_shared_from_this<DataClient>
  private:
   // The oldest frame not already being written.
   void drop_oldest() {
-    queue.erase(queue.begin() + (writing ? 1 : 0));
+    auto at = queue.begin();
+    if (writing && at->copies == in_flight) ++at;
+    if (at == queue.end()) return;
+    if (--at->copies == 0) queue.erase(at);
+    --queued;
     ++dropped;
     ++server->dropped;
   }
 
-  // Writes the queue's front, one frame at a time.
+  // Writes the queue's front: one frame, or a run of one repeated frame.
   void pump() {
     if (writing || queue.empty() || closed) return;
     writing = true;
     auto self = shared_from_this();
-    const Frame f = queue.front();
+    const Frame f = queue.front().bytes;
+    in_flight = std::min(queue.front().copies, kCopiesPerWrite);
+    gather.assign(in_flight, asio::buffer(*f));
     write_deadline.expires_after(std::chrono::duration_cast<std::chrono::steady_clock::duration>(
         std::chrono::duration<double>(server->config.stuck_client_seconds)));
     write_deadline.async_wait([self](const boost::system::error_code& e) {
       if (!e && self->writing) self->close();
     });
-    asio::async_write(socket, asio::buffer(*f), [self, f](const boost::system::error_code& e, std::size_t) {
+    asio::async_write(socket, gather, [self, f](const boost::system::error_code& e, std::size_t) {
       self->writing = false;
       self->write_deadline.cancel();
       if (e) return self->close();
-      self->queue.pop_front();
-      if (self->burst_queued > 0) --self->burst_queued;
-      ++self->sent;
+      const auto written = self->in_flight;
+      self->in_flight = 0;
+      auto& front = self->queue.front();
+      front.copies -= written;
+      if (front.copies == 0) self->queue.pop_front();
+      self->queued -= written;
+      self->burst_queued -= std::min(self->burst_queued, written);
+      self->sent += written;
       self->pump();
     });
   }
@@ -404,7 +428,7 @@ void StreamServer::publish(std::uint64_t sample, std::span<const double> values)
   asio::post(impl_->io, [this, frame] {
     // Copy: a push may close (and remove) a client.
     const auto snapshot = impl_->clients;
-    for (const auto& c : snapshot) c->push(frame);
+    for (const auto& c : snapshot) c->push({frame});
   });
 }
 
@@ -418,8 +442,19 @@ void StreamServer::publish_burst(std::uint64_t first, std::span<const double> va
   asio::post(impl_->io, [this, frames] {
     const auto snapshot = impl_->clients;
     for (const auto& c : snapshot) {
-      for (const auto& f : *frames) c->push(f, true);
+      for (const auto& f : *frames) c->push({f}, true);
     }
+  });
+}
+
+void StreamServer::publish_repeated(std::uint64_t first, std::span<const double> values, std::uint64_t copies) {
+  if (impl_->config.counter) throw std::logic_error("publish_repeated: frames with counters differ");
+  if (values.size() != impl_->channels) throw std::invalid_argument("publish_repeated: not one frame");
+  if (copies == 0) return;
+  const Queued run{frame_bytes(false, first, values), copies};
+  asio::post(impl_->io, [this, run] {
+    const auto snapshot = impl_->clients;
+    for (const auto& c : snapshot) c->push(run, true);
   });
 }
 
@@ -456,7 +491,7 @@ void StreamServer::stop() {
 
 std::vector<ClientStats> StreamServer::clients() const {
   std::vector<ClientStats> out;
-  for (const auto& c : impl_->clients) out.push_back({c->id, c->peer, c->sent, c->dropped, c->queue.size()});
+  for (const auto& c : impl_->clients) out.push_back({c->id, c->peer, c->sent, c->dropped, static_cast<std::size_t>(c->queued)});
   return out;
 }
 

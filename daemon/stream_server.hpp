@@ -45,6 +45,11 @@ class StreamServer {
   /// produced at once (a gap): every client queues the whole burst on top of
   /// its bound, so that a fast client loses neither frames nor its link.
   void publish_burst(std::uint64_t first, std::span<const double> values);
+  /// One frame `copies` times over, as a burst (a restart's NaN frames on a
+  /// stream without counters): one queue entry per client however many, so
+  /// that a long outage at a high rate costs no memory. Throws
+  /// std::logic_error on a stream with counters (its frames differ).
+  void publish_repeated(std::uint64_t first, std::span<const double> values, std::uint64_t copies);
   /// Runs the server (and the signals' handling) until stop(): `on_signal`
   /// is called on SIGINT or SIGTERM, `on_hangup` on every SIGHUP, on the
   /// server's thread.

@@ -6,16 +6,17 @@
 
 namespace dnfkit::daemon {
 
-void StreamSink::start(const StreamDescription& stream) { width_ = stream.frame_width(); }
+void StreamSink::start(const StreamDescription& stream) {
+  nan_frame_.assign(stream.frame_width(), std::numeric_limits<double>::quiet_NaN());
+}
 
 void StreamSink::frame(const SinkFrame& f) { server_.publish(f.sample, f.cleaned); }
 
 void StreamSink::gap(const SinkGap& g) {
   if (g.bridged) {
     if (!g.frames.empty()) server_.publish_burst(g.first, g.frames);
-  } else if (!counter_ && g.count > 0) {
-    nan_burst_.assign(g.count * width_, std::numeric_limits<double>::quiet_NaN());
-    server_.publish_burst(g.first, nan_burst_);
+  } else if (!counter_) {
+    server_.publish_repeated(g.first, nan_frame_, g.count);
   }
 }
 

@@ -6,7 +6,9 @@
 // publish_burst), so that a gap never costs a fast client frames or its
 // connection: a bridged gap's frames, and for a restart one NaN frame per
 // lost instant when frames carry no counter (so that counting frames stays
-// counting samples); with counters a restart sends nothing (the counter
+// counting samples; those identical frames are queued as one entry per
+// client, StreamServer::publish_repeated, so a long outage at a high rate
+// costs no memory); with counters a restart sends nothing (the counter
 // jumps).
 
 #include "config.hpp"
@@ -30,8 +32,7 @@ class StreamSink final : public FrameSink {
  private:
   StreamServer& server_;
   bool counter_;
-  std::size_t width_ = 0;
-  std::vector<double> nan_burst_;
+  std::vector<double> nan_frame_;  // a restart's frame without counters
 };
 
 /// The metadata port's reply: the pipeline's metadata and the stream's
