@@ -112,17 +112,21 @@ int realtime_priority_now() {
 }
 
 // The longest gap bridged, in samples. Every sink gets a bridged gap's
-// frames at once, so their values are bounded (kMaxBridgedBytes): no
+// frames at once, so what they take is bounded (kMaxBridgedBytes): no
 // declared rate and no channel count makes a short outage take the host's
 // memory. A bridge_seconds the configuration gives that needs more is
 // refused (at --check too); the default is shortened, and the log says so.
 std::uint64_t bridged_samples(const DaemonConfig& config, double fs, std::size_t width, const Pipeline::Log& log) {
   constexpr double kMaxBridgedBytes = 32.0 * 1024 * 1024;
-  const double bytes_per_second = fs * static_cast<double>(width) * sizeof(double);
+  // A bridged instant's cost: its values here, and the stream's frame of
+  // them (its bytes, the counter, a shared string's own ~96 bytes), held
+  // until the clients have it.
+  const double bytes_per_frame = 8.0 * static_cast<double>(width) + 8.0 * static_cast<double>(width + 1) + 96.0;
+  const double bytes_per_second = fs * bytes_per_frame;
   const double most = kMaxBridgedBytes / bytes_per_second;
   if (config.bridge_seconds <= most) return static_cast<std::uint64_t>(config.bridge_seconds * fs);
   char why[200];
-  std::snprintf(why, sizeof why, "bridging %s s of %zu values at %s Hz takes %.0f MiB, more than the %.0f MiB a gap may",
+  std::snprintf(why, sizeof why, "bridging %s s of %zu values at %s Hz takes %.0f MiB, more than the %.0f MiB a gap may take",
                 dsp::format_number(config.bridge_seconds).c_str(), width, dsp::format_number(fs).c_str(),
                 config.bridge_seconds * bytes_per_second / (1024 * 1024), kMaxBridgedBytes / (1024 * 1024));
   // The most, floored to 3 significant digits: what the message says is
