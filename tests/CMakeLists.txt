@@ -75,7 +75,7 @@ if(DNFKIT_LSL_PYTHON)
   if(DNFKIT_BUILD_TOOLS)
     list(APPEND _dnfkit_lsl_args --tool $<TARGET_FILE:dnfkit>)  # `dnfkit lsl list` in list_streams
   endif()
-  foreach(scenario outlet_to_liblsl outlet_float32 liblsl_to_inlet inlet_recovers liblsl_recovers slow_inlet list_streams
+  foreach(scenario outlet_to_liblsl outlet_float32 liblsl_to_inlet inlet_recovers liblsl_recovers slow_inlet idle_feeds list_streams
                    markers_one_process lan_multicast)
     add_test(NAME lsl_interop_${scenario}
              COMMAND ${DNFKIT_LSL_PYTHON} ${CMAKE_CURRENT_SOURCE_DIR}/lsl/interop.py run ${scenario} ${_dnfkit_lsl_args}

@@ -306,6 +306,34 @@ def slow_inlet(peer, partner, env, processes):
     stalled.kill()
 
 
+def idle_feeds(peer, partner, env, processes):
+    """200 feed requests that never read (a small receive buffer) and 40 that ask for a zero
+    buffer, all open on dnfkit's outlet at 1 kHz: a liblsl inlet started after them gets its
+    samples every time, none later than a second after its push (three inlets in turn)."""
+    out = Process("dnfkit-outlet", [peer, "outlet", "--name", "dnfkit-idle", "--channels", "8", "--rate", "1000",
+                                    "--samples", "0", "--wait-inlets", "0", "--stuck", "1"], env)
+    processes.append(out)
+    ready = fields(out.wait_line("ready", 10))
+    idle = []
+    for k in range(240):
+        s = socket.create_connection(("127.0.0.1", int(ready["data_port"])))
+        s.setsockopt(socket.SOL_SOCKET, socket.SO_RCVBUF, 4096)
+        buffer = 0 if k >= 200 else 1000
+        s.sendall(("LSL:streamfeed/110 " + ready["uid"] + "\r\nNative-Byte-Order: 1234\r\nValue-Size: 8\r\n"
+                   f"Max-Buffer-Length: {buffer}\r\n\r\n").encode())
+        idle.append(s)
+    for attempt in range(3):
+        inlet = Process(f"liblsl-inlet-{attempt}", [partner, "latency", "--by", "name", "--value", "dnfkit-idle",
+                                                    "--samples", "2000"], env)
+        processes.append(inlet)
+        result = fields(inlet.finish(60))
+        log(f"liblsl inlet {attempt} beside {len(idle)} idle feeds:", result)
+        assert float(result["max_ms"]) < 1000, result
+    for s in idle:
+        s.close()
+    out.kill()
+
+
 def list_streams(peer, partner, env, processes, tool=None):
     """Two dnfkit outlets and a liblsl outlet on one host: liblsl's resolve_streams finds both
     dnfkit outlets (one answers on 16571, the other through KnownPeers), and `dnfkit lsl list`
@@ -949,6 +977,7 @@ SCENARIOS = {
     "inlet_recovers": inlet_recovers,
     "liblsl_recovers": liblsl_recovers,
     "slow_inlet": slow_inlet,
+    "idle_feeds": idle_feeds,
     "list_streams": list_streams,
     "markers_one_process": markers_one_process,
     "lan_multicast": lan_multicast,
