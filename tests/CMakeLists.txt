@@ -48,6 +48,10 @@ dnfkit_test(dnfkit_pipeline_tests SOURCES pipeline/test_pipeline.cpp LINK dnfkit
 if(DNFKIT_BUILD_TOOLS)
   dnfkit_test(dnfkit_daemon_tests SOURCES daemon/test_daemon_parts.cpp daemon/test_lsl_sink.cpp daemon/test_pipeline.cpp daemon/test_sources.cpp
     daemon/test_view_model.cpp LINK dnfkit_daemon dnfkit::lsl_private)
+  # A sink added through the table alone: its file and the table with its
+  # line, linked before the daemon's library (whose own table is then not).
+  dnfkit_test(dnfkit_example_sink_tests SOURCES daemon/example_sink/test_example_sink.cpp
+    daemon/example_sink/counting_sink.cpp daemon/example_sink/sink_types.cpp LINK dnfkit_daemon)
 endif()
 
 # Lab Streaming Layer against the real liblsl (issue 25): tests/lsl/interop.py
