@@ -12,15 +12,18 @@ Admission::Admission(double deadline_seconds, std::size_t capacity)
   if (!(deadline_seconds > 0) || capacity == 0) throw std::invalid_argument("admission: deadline and capacity must be positive");
 }
 
+void Admission::evict_oldest() {
+  if (waiting_.empty()) return;
+  // The oldest has had the longest to send its token. Its close() leaves
+  // (and so shortens the list) or not; either way it goes.
+  auto oldest = std::move(waiting_.front());
+  waiting_.pop_front();
+  ++evicted_;
+  if (oldest.close) oldest.close();
+}
+
 Admission::Ticket Admission::enter(std::function<void()> close) {
-  while (waiting_.size() >= capacity_) {
-    // The oldest has had the longest to send its token. Its close() leaves
-    // (and so shortens the list) or not; either way it goes.
-    auto oldest = std::move(waiting_.front());
-    waiting_.pop_front();
-    ++evicted_;
-    if (oldest.close) oldest.close();
-  }
+  while (waiting_.size() >= capacity_) evict_oldest();
   const Ticket ticket = next_++;
   waiting_.push_back({ticket, std::move(close)});
   return ticket;

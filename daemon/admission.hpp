@@ -33,6 +33,9 @@ class Admission {
   /// The connection stops waiting (admitted, refused or gone); a ticket
   /// already gone is ignored.
   void leave(Ticket ticket) noexcept;
+  /// Closes the oldest waiting connection (counted as evicted), when one
+  /// waits: room for a newcomer where the port has no other bound to free.
+  void evict_oldest();
   /// Counted reasons for closing a waiting connection.
   void count_timeout() noexcept { ++timed_out_; }
   void count_refusal() noexcept { ++refused_; }

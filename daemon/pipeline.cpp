@@ -118,10 +118,12 @@ int realtime_priority_now() {
 // refused (at --check too); the default is shortened, and the log says so.
 std::uint64_t bridged_samples(const DaemonConfig& config, double fs, std::size_t width, const Pipeline::Log& log) {
   constexpr double kMaxBridgedBytes = 32.0 * 1024 * 1024;
-  // A bridged instant's cost: its values here, and the stream's frame of
-  // them (its bytes, the counter, a shared string's own ~96 bytes), held
-  // until the clients have it.
-  const double bytes_per_frame = 8.0 * static_cast<double>(width) + 8.0 * static_cast<double>(width + 1) + 96.0;
+  // A bridged instant's cost: its values here, the stream's frame of them
+  // (its bytes, the counter, a shared string's own ~96 bytes, its place in
+  // the burst's list) and its entry in every client's queue (24 bytes),
+  // held until the clients have it.
+  const double bytes_per_frame = 8.0 * static_cast<double>(width) + 8.0 * static_cast<double>(width + 1) + 96.0 + 16.0 +
+                                 24.0 * static_cast<double>(config.max_clients);
   const double bytes_per_second = fs * bytes_per_frame;
   const double most = kMaxBridgedBytes / bytes_per_second;
   if (config.bridge_seconds <= most) return static_cast<std::uint64_t>(config.bridge_seconds * fs);
@@ -140,7 +142,8 @@ std::uint64_t bridged_samples(const DaemonConfig& config, double fs, std::size_t
   }
   log(std::string("gaps up to ") + shorter + " s are bridged, not " + dsp::format_number(config.bridge_seconds) +
       " s: " + why + " ([source] bridge_seconds)");
-  return static_cast<std::uint64_t>(std::round(seconds * fs));
+  // seconds * fs is a whole number but for rounding: floored past it.
+  return static_cast<std::uint64_t>(std::floor(seconds * fs * (1 + 1e-12)));
 }
 
 }  // namespace
@@ -294,6 +297,7 @@ void Pipeline::on_gap(const io::SourceGap& g) {
   const bool bridged = delivered_ && g.bridgeable && g.count <= bridged_samples_;
   burst_.clear();
   if (bridged) {
+    burst_.reserve(g.count * frame_.size());
     for (std::uint64_t k = 0; k < g.count; ++k) {
       fill_frame(bank_.bridge());
       burst_.insert(burst_.end(), frame_.begin(), frame_.end());
@@ -304,6 +308,8 @@ void Pipeline::on_gap(const io::SourceGap& g) {
   if (g.count > 0) last_sample_ = g.first + g.count - 1;
   const SinkGap gap{g.first, g.count, g.reason, bridged, raw_, burst_};
   each_sink("gap", [&](FrameSink& s) { s.gap(gap); });
+  // A long bridged gap's frames are not kept for the next (rare) one.
+  if (burst_.capacity() > (std::size_t{1} << 17)) std::vector<double>().swap(burst_);
 }
 
 void Pipeline::on_status(std::string_view message) { log_(std::string(message)); }

@@ -156,7 +156,8 @@ struct StreamServer::Impl::DataClient : std::enable_shared_from_this<DataClient>
       burst_queued += f.copies;
     } else if (queued >= server->queue_limit + burst_queued) {
       if (server->config.slow_client == SlowClientPolicy::disconnect) return close();
-      drop_oldest();
+      // Nothing but the frames being written: the newcomer is the one lost.
+      if (!drop_oldest()) return count_dropped();
     }
     queue.push_back(f);
     queued += f.copies;
@@ -227,13 +228,18 @@ struct StreamServer::Impl::DataClient : std::enable_shared_from_this<DataClient>
   }
 
  private:
-  // The oldest frame not already being written.
-  void drop_oldest() {
+  // The oldest frame not already being written; false when every queued
+  // frame is.
+  bool drop_oldest() {
     auto at = queue.begin();
     if (writing && at->copies == in_flight) ++at;
-    if (at == queue.end()) return;
+    if (at == queue.end()) return false;
     if (--at->copies == 0) queue.erase(at);
     --queued;
+    count_dropped();
+    return true;
+  }
+  void count_dropped() {
     ++dropped;
     ++server->dropped;
   }
@@ -245,13 +251,13 @@ struct StreamServer::Impl::DataClient : std::enable_shared_from_this<DataClient>
     auto self = shared_from_this();
     const Frame f = queue.front().bytes;
     in_flight = std::min(queue.front().copies, kCopiesPerWrite);
-    gather.assign(in_flight, asio::buffer(*f));
     write_deadline.expires_after(std::chrono::duration_cast<std::chrono::steady_clock::duration>(
         std::chrono::duration<double>(server->config.stuck_client_seconds)));
     write_deadline.async_wait([self](const boost::system::error_code& e) {
       if (!e && self->writing) self->close();
     });
-    asio::async_write(socket, gather, [self, f](const boost::system::error_code& e, std::size_t) {
+    // One frame as one buffer, a run as copies of it (no list to copy per frame).
+    auto done = [self, f](const boost::system::error_code& e, std::size_t) {
       self->writing = false;
       self->write_deadline.cancel();
       if (e) return self->close();
@@ -264,7 +270,13 @@ struct StreamServer::Impl::DataClient : std::enable_shared_from_this<DataClient>
       self->burst_queued -= std::min(self->burst_queued, written);
       self->sent += written;
       self->pump();
-    });
+    };
+    if (in_flight == 1) {
+      asio::async_write(socket, asio::buffer(*f), std::move(done));
+    } else {
+      gather.assign(in_flight, asio::buffer(*f));
+      asio::async_write(socket, gather, std::move(done));
+    }
   }
 };
 

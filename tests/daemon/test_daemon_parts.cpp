@@ -25,6 +25,18 @@ TEST(Admission, FullRoomClosesTheOldestForANewcomer) {
   EXPECT_EQ(room.counters()["evicted"], 1);
 }
 
+TEST(Admission, EvictingClosesTheOldestWaiting) {
+  Admission room(1.0, 4);
+  std::vector<int> closed;
+  room.evict_oldest();  // nobody waits: nothing happens
+  room.enter([&] { closed.push_back(1); });
+  room.enter([&] { closed.push_back(2); });
+  room.evict_oldest();
+  EXPECT_EQ(closed, std::vector<int>{1});
+  EXPECT_EQ(room.waiting(), 1u);
+  EXPECT_EQ(room.counters()["evicted"], 1);
+}
+
 TEST(Admission, LeavingFreesThePlace) {
   Admission room(1.0, 1);
   bool first_closed = false;

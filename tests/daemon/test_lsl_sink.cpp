@@ -35,6 +35,7 @@
 #include "dnfkit/lsl/protocol.hpp"
 #include "sinks/lsl_sink.hpp"
 #include "pipeline.hpp"
+#include "stream_server.hpp"
 #include "support/reference.hpp"
 
 using namespace dnfkit;
@@ -70,6 +71,16 @@ void no_log(const std::string&) {}
 
 const LslSinkSettings& lsl_of(const DaemonConfig& c) { return c.sink<LslSinkSettings>("lsl"); }
 
+// Whether the [lsl] row's factory makes a sink from `c`, as dnfkitd makes it.
+bool makes_a_sink(const DaemonConfig& c) {
+  const auto source = c.source->open(c, false);
+  Pipeline pipeline(c, *source, no_log);
+  auto any_port = c;  // ports the system picks: this test's own
+  any_port.port = any_port.metadata_port = 0;
+  StreamServer server(any_port, source->fs(), pipeline.description().frame_width(), [] { return std::string("{}"); });
+  return lsl_of(c).make({.config = c, .pipeline = pipeline, .server = server, .log = no_log}) != nullptr;
+}
+
 }  // namespace
 
 TEST(LslSinkConfig, DefaultsWithoutTheTableAndWithIt) {
@@ -83,13 +94,15 @@ TEST(LslSinkConfig, DefaultsWithoutTheTableAndWithIt) {
   EXPECT_TRUE(lsl_of(none).api_file.empty());
   EXPECT_EQ(lsl_of(none).api.multicast_port, 16571);
   EXPECT_EQ(lsl_of(none).api.session_id, "default");
-  EXPECT_EQ(lsl_of(none).summary(), "off");  // no outlet: [lsl] enabled is false
+  EXPECT_EQ(lsl_of(none).summary(), "off");
+  EXPECT_FALSE(makes_a_sink(none));  // no outlet: [lsl] enabled is false
 
   const auto on = load_config(test::write_scratch_file("on.toml", replay_config() + "[lsl]\nenabled = true\n"));
   EXPECT_TRUE(lsl_of(on).enabled);
   EXPECT_EQ(lsl_of(on).source_id, on.stream_id);
   EXPECT_TRUE(on.stream_id.starts_with("dnfkit-"));
   EXPECT_TRUE(lsl_of(on).summary().starts_with("outlets \"dnfkit\" and \"dnfkit-markers\""));
+  EXPECT_TRUE(makes_a_sink(on));
   // A given stream id is the source_id too.
   const auto named = load_config(test::write_scratch_file("named.toml", replay_config() + "id = \"lab-amp-1\"\n[lsl]\nenabled = true\n"));
   EXPECT_EQ(lsl_of(named).source_id, "lab-amp-1");

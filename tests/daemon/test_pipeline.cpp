@@ -169,21 +169,22 @@ TEST(Pipeline, AbsurdDeclaredShapesAreRefused) {
 
 // A bridged gap's frames are made at once for every sink: at most 32 MiB of
 // them, whatever the declared rate and width. One channel (3 values a
-// frame: 24 bytes here, 32 + 96 in the stream) at 100 kHz bridges at most
-// 32 MiB / 15.2 MB/s = 2.2075 s, floored to 2.2 s as the log says.
+// frame: 24 bytes here, 32 + 96 + 16 in the stream, 24 in each of the 16
+// clients' queues: 552 bytes) at 100 kHz bridges at most 32 MiB / 55.2 MB/s
+// = 0.6079 s, floored to 0.607 s as the log says.
 TEST(Pipeline, ABridgedGapsMemoryIsBounded) {
   auto c = config();
   c.bridge_seconds = 20;  // the default's place: no position, so shortened and logged
   ScriptedSource source(1e5);
   source.frames(0, 10);
-  source.gap(10, 220000, "drop");  // 2.2 s: the most bridged
-  source.frames(220010, 220020);
-  source.gap(220020, 220001, "drop");  // one more: restarted
-  source.frames(440021, 440030);
+  source.gap(10, 60700, "drop");  // 0.607 s: the most bridged
+  source.frames(60710, 60720);
+  source.gap(60720, 60701, "drop");  // one more: restarted
+  source.frames(121421, 121430);
   logged.clear();
   Pipeline pipeline(c, source, keep_log);
   EXPECT_NE(std::find(logged.begin(), logged.end(),
-                      "gaps up to 2.2 s are bridged, not 20 s: bridging 20 s of 3 values at 100000 Hz takes 290 MiB, "
+                      "gaps up to 0.607 s are bridged, not 20 s: bridging 20 s of 3 values at 100000 Hz takes 1053 MiB, "
                       "more than the 32 MiB a gap may take ([source] bridge_seconds)"),
             logged.end())
       << (logged.empty() ? "" : logged.back());
@@ -194,7 +195,7 @@ TEST(Pipeline, ABridgedGapsMemoryIsBounded) {
   pipeline.stop();
   ASSERT_EQ(kept.gaps.size(), 2u);
   EXPECT_TRUE(kept.gaps[0].bridged);
-  EXPECT_EQ(kept.gaps[0].frames.size(), 3u * 220000u);
+  EXPECT_EQ(kept.gaps[0].frames.size(), 3u * 60700u);
   EXPECT_FALSE(kept.gaps[1].bridged);
   EXPECT_TRUE(kept.gaps[1].frames.empty());
   // Given in the configuration, the same is refused, naming the key: --check says it too.
@@ -204,8 +205,8 @@ TEST(Pipeline, ABridgedGapsMemoryIsBounded) {
     ADD_FAILURE() << "accepted";
   } catch (const std::runtime_error& e) {
     EXPECT_STREQ(e.what(),
-                 "test.toml:3: source.bridge_seconds: bridging 20 s of 3 values at 100000 Hz takes 290 MiB, more than "
-                 "the 32 MiB a gap may take (at most 2.2 s here)");
+                 "test.toml:3: source.bridge_seconds: bridging 20 s of 3 values at 100000 Hz takes 1053 MiB, more than "
+                 "the 32 MiB a gap may take (at most 0.607 s here)");
   }
 }
 

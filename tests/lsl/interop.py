@@ -316,12 +316,22 @@ def idle_feeds(peer, partner, env, processes):
     ready = fields(out.wait_line("ready", 10))
     idle = []
     for k in range(240):
-        s = socket.create_connection(("127.0.0.1", int(ready["data_port"])))
-        s.setsockopt(socket.SOL_SOCKET, socket.SO_RCVBUF, 4096)
+        s = socket.socket()
+        s.setsockopt(socket.SOL_SOCKET, socket.SO_RCVBUF, 4096)  # before connecting: the window stays small
+        s.connect(("127.0.0.1", int(ready["data_port"])))
         buffer = 0 if k >= 200 else 1000
         s.sendall(("LSL:streamfeed/110 " + ready["uid"] + "\r\nNative-Byte-Order: 1234\r\nValue-Size: 8\r\n"
                    f"Max-Buffer-Length: {buffer}\r\n\r\n").encode())
         idle.append(s)
+    # The never-reading ones are feeds indeed: each was answered 200 (11 bytes read, no more).
+    for s in idle[:200]:
+        s.settimeout(10)
+        head = b""
+        while len(head) < 11:
+            part = s.recv(11 - len(head))
+            assert part, "an idle feed was closed before its answer"
+            head += part
+        assert head == b"LSL/110 200", head
     for attempt in range(3):
         inlet = Process(f"liblsl-inlet-{attempt}", [partner, "latency", "--by", "name", "--value", "dnfkit-idle",
                                                     "--samples", "2000"], env)

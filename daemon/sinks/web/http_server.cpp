@@ -270,8 +270,11 @@ void ViewServer::accept() {
     if (e == asio::error::operation_aborted) return;
     if (!e) {
       if (http_sessions_ >= kMaxWaiting + 1) {
+        // A bounded number of sockets: this one is refused, and the oldest
+        // idle connection makes room, so that a person's retry gets in.
+        waiting_.evict_oldest();
         beast::error_code ignored;
-        socket.close(ignored);  // every session busy: a bounded number of sockets
+        socket.close(ignored);
       } else {
         std::make_shared<HttpSession>(*this, std::move(socket))->read();
       }
