@@ -1,4 +1,4 @@
-// The daemon's LSL outlet ([lsl], daemon/lsl_sink.hpp) and source ([source] type =
+// The daemon's LSL outlet ([lsl], daemon/sinks/lsl_sink.hpp) and source ([source] type =
 // "lsl", daemon/sources/lsl.cpp). The outlet: its configuration
 // (defaults, errors naming FILE:LINE: lsl.KEY), the outlet's description
 // built from the pipeline's stream, and the sink read back by dnfkit's own
