@@ -25,19 +25,10 @@ import threading
 import time
 
 sys.path.insert(0, os.path.join(os.path.dirname(os.path.abspath(__file__)), "..", "support"))
-from loopback import free_ports  # noqa: E402
+from loopback import connect, free_ports  # noqa: E402
 
-LOOPBACK_CFG = """[ports]
-IPv6 = disable
-[multicast]
-ResolveScope = machine
-AddressesOverride = {127.0.0.1}
-Interfaces = {127.0.0.1}
-[lab]
-KnownPeers = {127.0.0.1}
-[log]
-level = -2
-"""
+sys.path.insert(0, os.path.join(os.path.dirname(os.path.abspath(__file__)), "..", "lsl"))
+from interop import LOOPBACK_CFG  # noqa: E402  (the interop suite's loopback-only lsl_api.cfg)
 
 
 def rss_kib(pid):
@@ -76,15 +67,7 @@ def main():
     stop = threading.Event()
 
     def client():
-        deadline = time.time() + 20
-        while time.time() < deadline:
-            try:
-                s = socket.create_connection(("127.0.0.1", port), timeout=1)
-                break
-            except OSError:
-                time.sleep(0.2)
-        else:
-            return
+        s = connect(port, timeout=20)  # the daemon opens its port once the stream is found
         s.settimeout(1)
         while not stop.is_set():
             try:
