@@ -26,6 +26,11 @@ void GuardConfig::validate() const {
   if (!std::isfinite(gate_low) || gate_low < 0.0) {
     throw std::invalid_argument("guard: gate_low " + dsp::format_number(gate_low) + " Hz must be 0 or positive");
   }
+  if (!std::isfinite(matched_removal) || matched_removal < 0.0 || matched_removal > 1.0) {
+    // Above 1 the remover would take out more than the noise there: signal.
+    throw std::invalid_argument("guard: matched_removal " + dsp::format_number(matched_removal) +
+                                " must be between 0 and 1");
+  }
   if (!std::isfinite(noise_share) || !(noise_share > 0.0)) {
     throw std::invalid_argument("guard: noise share " + dsp::format_number(noise_share) + " must be positive");
   }
@@ -52,6 +57,10 @@ SignalGuard::SignalGuard(const GuardConfig& config, double fs, double reference_
       gate_signal_(config.time_constant),
       fs_(fs) {
   if (config_.gate_low > 0.0) gate_highpass_.emplace(dsp::butterworth_highpass(2, fs, config_.gate_low));
+  if (config_.matched_removal > 0.0) {
+    remover_low_.emplace(config.time_constant);
+    cross_low_.emplace(config.time_constant);
+  }
   if (!config_.bands || !config_.enabled) return;
   // The whole-band rule's octave edges, while a 2nd-order low-pass there is well below Nyquist.
   for (const auto& band : dsp::octave_bands(fs)) {
@@ -113,6 +122,11 @@ double SignalGuard::apply(double d, double y, bool active, bool counted) noexcep
   Moments now{.noise_cross = noise_cross_.value(), .noise_remover = noise_remover_.value(),
               .signal_input = signal_input_.value(), .gate_signal = gate_signal()};
   fraction_ = fraction_for(reading(now).snr_db);
+  if (remover_low_) {
+    remover_low_->push(y_low * y_low);
+    cross_low_->push(d_low * y_low);
+    fraction_ = std::max(fraction_, matched_fraction(noise_in_signal_band(now)));
+  }
   const double applied_low = fraction_ * y_low;
   applied_cross_.push(d_low * applied_low);
   applied_power_.push(applied_low * applied_low);
@@ -154,9 +168,24 @@ std::optional<dsp::BandChange> SignalGuard::worst_band_overall() const {
   return octaves_ ? worst_of(octaves_->overall()) : std::nullopt;
 }
 
+double SignalGuard::noise_in_signal_band(const Moments& m) const noexcept {
+  return config_.noise_share * std::max(0.0, 2.0 * m.noise_cross - m.noise_remover);
+}
+
+double SignalGuard::matched_fraction(double noise) const noexcept {
+  const double power = remover_low_->value(), cross = cross_low_->value();
+  if (!config_.enabled || !(power > 0.0)) return 0.0;
+  double a = std::min(1.0, noise / power);
+  // 2 a C - a^2 P <= m N holds for every a up to the smaller root of its
+  // equality; with C <= 0, or no real root, for every a.
+  const double discriminant = cross * cross - power * config_.matched_removal * noise;
+  if (cross > 0.0 && discriminant > 0.0) a = std::min(a, (cross - std::sqrt(discriminant)) / power);
+  return a;
+}
+
 GuardReading SignalGuard::reading(const Moments& m) const noexcept {
   GuardReading r;
-  const double noise = config_.noise_share * std::max(0.0, 2.0 * m.noise_cross - m.noise_remover);
+  const double noise = noise_in_signal_band(m);
   const double signal = std::max(0.0, m.signal_input - noise);
   // The gate's SNR, in its band (the whole signal band without gate_low).
   const double gate_signal = std::max(0.0, m.gate_signal - noise);
@@ -199,6 +228,10 @@ void SignalGuard::reset() noexcept {
   y_low_.reset();
   if (gate_highpass_) gate_highpass_->reset();
   gate_signal_.reset();
+  if (remover_low_) {
+    remover_low_->reset();
+    cross_low_->reset();
+  }
   for (auto& f : band_d_) f.reset();
   for (auto& f : band_y_) f.reset();
   for (auto& m : band_cross_) m.reset();
@@ -215,6 +248,10 @@ void SignalGuard::archive(dsp::StateArchive& a) {
   y_low_.archive(a);
   if (gate_highpass_) gate_highpass_->archive(a);
   gate_signal_.archive(a);
+  if (remover_low_) {
+    remover_low_->archive(a);
+    cross_low_->archive(a);
+  }
   for (auto& f : band_d_) f.archive(a);
   for (auto& f : band_y_) f.archive(a);
   for (auto& m : band_cross_) m.archive(a);

@@ -53,6 +53,10 @@ const Setting chain_rows[] = {
     {"guard", "gate_low", SettingType::number, 0,
      "Hz: the gate's SNR counts the signal from here to the reference high-pass (default 0: the whole band below it)",
      DNFKIT_FIELD(canceller.guard.gate_low, dnf::number_value)},
+    {"guard", "matched_removal", SettingType::number, 0,
+     "where the SNR gate holds the remover back, apply what takes at most this share of the estimated noise out "
+     "of the signal band (0-1; default 0: off)",
+     DNFKIT_FIELD(canceller.guard.matched_removal, dnf::number_value)},
     {"guard", "bands", SettingType::boolean, 0,
      "scale the remover in each octave band by its least-squares gain on the input, at most 1 (default false)",
      DNFKIT_FIELD(canceller.guard.bands, bool_of)},

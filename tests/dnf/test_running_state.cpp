@@ -53,6 +53,13 @@ TEST_P(RunningState, ARestoredChainContinuesBitForBit) {
     case 1: single = true; break;
     case 2: config.dnf.references = 2; break;
     case 3: config.prefilter.enabled = false; break;
+    case 4:  // every optional part of the guard's state
+      config.guard.gate_low = 2.0;
+      config.guard.bands = true;
+      config.guard.matched_removal = 0.5;
+      config.guard.noisy_db = -200.0;  // below any reading (+-99 dB): the matched fraction decides
+      config.guard.quiet_db = -150.0;
+      break;
     default: break;
   }
   const std::size_t n = sim.inner.size();
@@ -85,10 +92,10 @@ TEST_P(RunningState, ARestoredChainContinuesBitForBit) {
 }
 
 std::string chain_name(const testing::TestParamInfo<int>& info) {
-  const char* names[] = {"Defaults", "Float", "TwoReferences", "NoPrefilter"};
+  const char* names[] = {"Defaults", "Float", "TwoReferences", "NoPrefilter", "GuardOptions"};
   return names[info.param];
 }
-INSTANTIATE_TEST_SUITE_P(Chains, RunningState, testing::Values(0, 1, 2, 3), chain_name);
+INSTANTIATE_TEST_SUITE_P(Chains, RunningState, testing::Values(0, 1, 2, 3, 4), chain_name);
 
 TEST(RunningState, AStateOfOtherSettingsIsRefused) {
   auto config = dnf::CancellerConfig::defaults_for(250.0);

@@ -175,6 +175,55 @@ TEST(SignalGuard, TheGatesBandLeavesOutTheSlowWaves) {
   EXPECT_GT(applied[1], 0.9);
 }
 
+// matched_removal: a quiet recording (a 10 Hz wave of power 50 over white
+// noise of power 1/12, estimated SNR about 25 dB), which the SNR gate leaves
+// alone. A remover that is the noise itself: C = P = <n_L^2>, N = 0.5 <n_H^2>
+// (n_H = n - n_L, so N / P is 1.56 for white noise), and the largest
+// fraction is the root of 2a - a^2 = m N / P. A remover that also holds a
+// trace of the signal (0.3 of it) takes out far more than the noise, so it
+// is held back to a tenth of that, and the wave is kept.
+TEST(SignalGuard, TheMatchedRemovalAppliesWhatTheEvidenceAllows) {
+  const double fs = 250.0, pi = 3.14159265358979;
+  struct Result {
+    double applied, kept, expected;
+  };
+  const auto run = [&](double matched, double trace) {
+    UniformNoise noise{11};
+    dnf::SignalGuard guard({.time_constant = 5.0 * fs, .matched_removal = matched}, fs, 40.0);
+    dsp::BiquadCascade<double> noise_low(dsp::butterworth_lowpass(2, fs, 40.0));
+    double wave_out = 0.0, wave_in = 0.0, low = 0.0, high = 0.0;
+    for (int i = 0; i < 60 * 250; ++i) {
+      const double wave = 10.0 * std::sin(2 * pi * 10.0 * i / fs), n = noise();
+      const double out = guard.apply(wave + n, n + trace * wave, true, true);
+      const double n_low = noise_low.filter(n);
+      if (i >= 30 * 250) {
+        wave_out += (out - n) * wave;  // the wave's share of the output, by its correlation
+        wave_in += wave * wave;
+        low += n_low * n_low;
+        high += (n - n_low) * (n - n_low);
+      }
+    }
+    const double m_n_over_p = matched * 0.5 * high / low;
+    return Result{guard.recent().applied, wave_out / wave_in, 1.0 - std::sqrt(1.0 - m_n_over_p)};
+  };
+  const auto off = run(0.0, 0.0), noise_only = run(0.5, 0.0), traced = run(0.5, 0.3);
+  std::printf("applied: off %.3f, the noise %.3f, with a trace %.4f (kept %.4f)\n", off.applied, noise_only.applied,
+              traced.applied, traced.kept);
+  EXPECT_LT(off.applied, 0.01);
+  // The guard's averages run over the last 5 s, the expectation over 30 s.
+  EXPECT_NEAR(noise_only.applied, noise_only.expected, 0.05);
+  EXPECT_LT(traced.applied, 0.1 * noise_only.applied);
+  EXPECT_GT(traced.kept, 0.99);
+  // Above 1 the remover would take out more than the noise there.
+  dnf::GuardConfig g;
+  g.matched_removal = 1.5;
+  EXPECT_THROW(g.validate(), std::invalid_argument);
+  g.matched_removal = -0.1;
+  EXPECT_THROW(g.validate(), std::invalid_argument);
+  g.matched_removal = std::nan("");
+  EXPECT_THROW(g.validate(), std::invalid_argument);
+}
+
 // Adaptation mode control: with a steady reference every weight is 1 (q
 // equals its mean); a burst raises the weight, a quiet stretch lowers it.
 TEST(AdaptationModeControl, WeighsLoudStretchesOverQuietOnes) {

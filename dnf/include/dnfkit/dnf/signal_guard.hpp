@@ -73,6 +73,17 @@ struct GuardConfig {
   /// recording look quiet to the gate although the remover never touches
   /// their band. The monitor's loss and addition stay on the whole band.
   double gate_low = 0.0;
+  /// Where the SNR gate holds the remover back, apply it still at the
+  /// largest fraction a that its own evidence allows (0: off, the SNR gate
+  /// alone). With N the estimated noise in the signal band, P = <y_L^2> and
+  /// C = <d_L y_L>: a <= N / P, the least-error scale of a remover that is
+  /// the noise plus junk uncorrelated with it, and the power it takes out
+  /// of the signal band, 2 a C - a^2 P, at most `matched_removal` times N
+  /// (a remover that also holds a trace of the signal takes out more than
+  /// the noise there). Off by default: it gains 0.5-1.7 dB on the EEG
+  /// families' quiet members but harms 4 more of the report part's
+  /// (docs/design/signal-preservation.md, attempt 13).
+  double matched_removal = 0.0;
   /// Scale the remover per octave band (above). Off by default: on the
   /// families it cost 0.1-0.6 dB and no family broke the whole-band rule
   /// without it (docs/design/signal-preservation.md, attempt 11).
@@ -157,6 +168,8 @@ class SignalGuard {
     double gate_signal = 0;                     // <d_G^2>, the gate's band (gate_low .. f_r)
   };
   [[nodiscard]] GuardReading reading(const Moments& m) const noexcept;
+  /// N: noise_share times the remover's power removal above f_r.
+  [[nodiscard]] double noise_in_signal_band(const Moments& m) const noexcept;
   [[nodiscard]] double fraction_for(double snr_db) const noexcept;
   /// <d_G^2> over the last time constant: the gate band's, or the whole band's without one.
   [[nodiscard]] double gate_signal() const noexcept;
@@ -169,6 +182,9 @@ class SignalGuard {
   std::optional<dsp::BiquadCascade<double>> gate_highpass_;  // with gate_low
   dsp::RunningMean noise_cross_, noise_remover_, signal_input_, applied_cross_, applied_power_, applied_;
   dsp::RunningMean gate_signal_;  // with gate_low
+  std::optional<dsp::RunningMean> remover_low_, cross_low_;  // <y_L^2>, <d_L y_L>, with matched_removal
+  /// The largest fraction the signal band's evidence allows (matched_removal).
+  [[nodiscard]] double matched_fraction(double noise) const noexcept;
   Moments total_;  // sums over the counted samples
   std::size_t counted_ = 0, held_ = 0;
   // The bands: one low-pass per edge for d and for y, each band's <d y> and <y^2>.
