@@ -204,7 +204,10 @@ void ChainSettings::read(const toml::table& root, const TomlReader& reader, std:
       if (it == schema.end()) reader.fail(&node, prefix + std::string(key.str()), "unknown key");
       std::optional<SettingValue> value;
       if (const auto* b = node.as_boolean()) value = b->get();
-      if (const auto* i = node.as_integer(); i && i->get() >= 0) value = static_cast<std::uint64_t>(i->get());
+      // A negative whole number is a number (gate_low = -1), refused by its range, not by its type.
+      if (const auto* i = node.as_integer()) {
+        value = i->get() >= 0 ? SettingValue(static_cast<std::uint64_t>(i->get())) : SettingValue(static_cast<double>(i->get()));
+      }
       if (const auto* f = node.as_floating_point()) value = f->get();
       if (const auto* str = node.as_string()) value = str->get();
       const auto v = value ? typed(*it, *value) : std::nullopt;
@@ -229,7 +232,23 @@ ChainConfig ChainSettings::resolve(double fs, std::size_t references) const {
     }
   }
   if (!warmup_given) c.canceller.dnf.warmup = c.canceller.default_warmup();
-  c.canceller.validate();
+  try {
+    c.canceller.validate();
+  } catch (const std::invalid_argument& e) {
+    // The ranges live with the settings' structs: name the first given
+    // setting that is out of range on its own (file and line, or flag).
+    for (const auto& entry : entries_) {
+      ChainConfig probe{dnf::CancellerConfig::defaults_for(fs)};
+      probe.canceller.dnf.references = references;
+      entry.setting->set_in(probe, entry.value);
+      try {
+        probe.canceller.validate();
+      } catch (const std::invalid_argument&) {
+        throw std::invalid_argument(entry.origin + ": " + e.what());
+      }
+    }
+    throw;
+  }
   // The guard watches the signal band between the two high-passes: with
   // --reference-highpass 1 it was empty, and the summary said "ok" while
   // the QRS lost 10.8 dB.

@@ -69,6 +69,15 @@ TEST(ChainSettings, WrongTypesAreErrorsNamingFileLineAndKey) {
   EXPECT_EQ(error_of([] { ChainSettings().set("prefilter.mains", 49.5, "mains="); }), "mains=: prefilter.mains: 49.5 must be 50, 60 or 0");
   // An integer is a number: mains = 60 means 60 Hz.
   EXPECT_EQ(read_text("[prefilter]\nmains = 60\n").resolve(250.0).canceller.prefilter.mains, 60.0);
+  // A negative whole number is a number, refused by its range, which names
+  // where it was given (the range checks live with the settings' structs).
+  EXPECT_EQ(read_text("[guard]\nnoisy_db = -3\n").resolve(250.0).canceller.guard.noisy_db, -3.0);
+  EXPECT_EQ(error_of([] { (void)read_text("[guard]\ngate_low = -1\n").resolve(250.0); }),
+            "chain.toml:2: guard: gate_low -1 Hz must be 0 or positive");
+  EXPECT_EQ(error_of([] { (void)read_text("[dnf]\ntaps = 20\n[guard]\nmatched_removal = 1.5\n").resolve(250.0); }),
+            "chain.toml:4: guard: matched_removal 1.5 must be between 0 and 1");
+  EXPECT_EQ(error_of([] { (void)read_text("[dnf]\ntaps = -2\n"); }),
+            "chain.toml:2: dnf.taps: expected a whole number >= 1, got the integer -2");
   ChainSettings flags;
   EXPECT_THROW(flags.set("dnf.normalise", std::uint64_t{3}, "--x"), std::invalid_argument);
   EXPECT_THROW(flags.set("dnf.nonsense", true, "--x"), std::invalid_argument);
