@@ -68,10 +68,10 @@ def test_non_contiguous_and_byte_swapped_arrays_are_copied():
 
 
 def test_configuration_errors_carry_the_cpp_messages():
-    # The schema's check, as for Chain and the command line; then the C++ one.
+    # The schema's check, as for Chain and the command line; then the C++ one, naming the keyword.
     with pytest.raises(ValueError, match=r"^keyword taps: dnf.taps: expected a whole number >= 1, got 0$"):
         dnfkit.DeepNeuronalFilter(250.0, taps=0)
-    with pytest.raises(ValueError, match=r"^DNF: learning rate -1 must be finite and non-negative$"):
+    with pytest.raises(ValueError, match=r"^keyword learning_rate: DNF: learning rate -1 must be finite and non-negative$"):
         dnfkit.DeepNeuronalFilter(250.0, learning_rate=-1.0)
     with pytest.raises(ValueError, match=r'dnf.activation: expected one of "tanh", .*, got "softmax"$'):
         dnfkit.DeepNeuronalFilter(250.0, activation="softmax")
@@ -106,7 +106,7 @@ def test_chain_settings_errors_name_the_keyword_and_key():
         dnfkit.Chain(250.0, baselines={"rls": True})
     with pytest.raises(ValueError, match=r"^dnf.taps is given twice"):
         dnfkit.Chain(250.0, taps=20, dnf={"taps": 30})
-    with pytest.raises(ValueError, match=r"^high-pass 200 Hz must lie between 0 and fs/2 = 125 Hz$"):
+    with pytest.raises(ValueError, match=r"^keyword signal_highpass: high-pass 200 Hz must lie between 0 and fs/2 = 125 Hz$"):
         dnfkit.Chain(250.0, signal_highpass=200.0)
     with pytest.raises(ValueError, match=r"^sampling rate -1 Hz must be positive$"):
         dnfkit.Chain(-1.0)
