@@ -103,6 +103,13 @@ int run(const std::string& config_file, bool check_only) {
     }
   }();
   Pipeline& pipeline = *made;
+  for (const auto& sink : config.sinks) {
+    try {
+      sink.settings->check(config, pipeline.description());
+    } catch (const std::exception& e) {
+      throw ConfigurationError(e.what());
+    }
+  }
   if (check_only) {
     std::printf("%s: configuration OK (%zu channel(s), stream id %s)\n", config_file.c_str(), config.channels.size(),
                 config.stream_id.c_str());

@@ -226,11 +226,25 @@ void Pipeline::add_sink(std::unique_ptr<FrameSink> sink) { sinks_.push_back({std
 
 void Pipeline::start() {
   std::lock_guard lock(mutex_);
-  for (auto& s : sinks_) {
-    s.sink->start(description_);
-    if (const auto* q = s.sink->raw_quantiser()) {
-      if (quantiser_) throw std::logic_error("two sinks quantise the raw values: " + std::string(s.sink->name()));
-      quantiser_ = q;
+  for (std::size_t i = 0; i < sinks_.size(); ++i) {
+    try {
+      sinks_[i].sink->start(description_);
+      if (const auto* q = sinks_[i].sink->raw_quantiser()) {
+        if (quantiser_) throw std::logic_error("two sinks quantise the raw values: " + std::string(sinks_[i].sink->name()));
+        quantiser_ = q;
+      }
+    } catch (...) {
+      // The sinks already started stop, so that their threads end (the
+      // destructor joins them) and the error reaches the user: a recording
+      // that failed after the web view started once hung dnfkitd silently.
+      for (std::size_t j = 0; j < i; ++j) {
+        try {
+          sinks_[j].sink->stop();
+        } catch (const std::exception& e) {
+          log_(std::string(sinks_[j].sink->name()) + ": stop failed: " + e.what());
+        }
+      }
+      throw;
     }
   }
   started_ = true;

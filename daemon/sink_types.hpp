@@ -35,6 +35,7 @@ struct DaemonConfig;
 class FrameSink;
 class Pipeline;
 class StreamServer;
+struct StreamDescription;
 
 /// What a sink may take when it is made: the whole configuration, the
 /// pipeline (its status, for a view), the stream server (its clients), the log.
@@ -53,6 +54,10 @@ class SinkSettings {
   [[nodiscard]] virtual std::string summary() const = 0;
   /// The sink, or nothing when its table does not turn it on.
   [[nodiscard]] virtual std::unique_ptr<FrameSink> make(const SinkContext& context) const = 0;
+  /// What the sink would refuse of the stream the pipeline makes (its rate,
+  /// its channels), found before anything starts: at `--check` and at the
+  /// start alike. Throws std::runtime_error naming where its key was given.
+  virtual void check(const DaemonConfig& /*config*/, const StreamDescription& /*stream*/) const {}
 };
 
 struct SinkType {

@@ -14,7 +14,7 @@ RecordingSink::RecordingSink(std::filesystem::path file, io::RecordingSession::L
     : file_(std::move(file)), log_(std::move(log)) {}
 
 void RecordingSink::start(const StreamDescription& stream) {
-  io::RecordingSessionConfig rc{.file = file_, .fs = static_cast<int>(std::lround(stream.fs))};
+  io::RecordingSessionConfig rc{.file = file_, .fs = stream.fs};
   rc.channels = io::recorder_channels(stream.raw);
   digital_.clear();
   for (std::size_t k = 0; k < stream.raw.size(); ++k) {
@@ -96,6 +96,16 @@ struct RecordingSettings final : SinkSettings {
   [[nodiscard]] std::unique_ptr<FrameSink> make(const SinkContext& context) const override {
     if (file.empty()) return nullptr;
     return std::make_unique<RecordingSink>(file, context.log);
+  }
+  // A BDF record holds whole samples: 250.5 Hz takes 2 s records, an odd
+  // rate that no record of up to 60 s fits is refused before it starts.
+  void check(const DaemonConfig& config, const StreamDescription& stream) const override {
+    if (file.empty()) return;
+    try {
+      (void)io::record_layout(stream.fs);
+    } catch (const std::invalid_argument& e) {
+      throw std::runtime_error(config.where("record.file") + ": the source's rate: " + e.what());
+    }
   }
 };
 

@@ -17,6 +17,8 @@
 #include <stdexcept>
 #include <utility>
 
+#include "text_number.hpp"
+
 namespace dnfkit::io {
 namespace {
 
@@ -24,13 +26,13 @@ namespace {
 // bounds puts 0 V on a digital step exactly: the offset is 0.
 constexpr double kDigitalMin = -8388607.0, kDigitalMax = 8388607.0;
 constexpr double kAnnotationDigitalMin = -8388608.0;  // BDF+ requires the full range there
-// The annotation signal's samples per 1 s record. A gap needs a delivered
-// sample between it and the next, so at most fs / 2 gaps a second, each a
-// note of about 60 bytes: 10 fs samples (30 fs bytes) hold every note of
-// the worst link in the record it belongs to. (400, about 20 notes, lost the
-// notes of a link with 30 % bad lines, and with them the gaps that `dnfkit
-// clean` must bridge to reproduce the stream.)
-std::size_t annotation_samples(int fs) { return std::max<std::size_t>(400, 10 * static_cast<std::size_t>(fs)); }
+// The annotation signal's samples per record of n samples. A gap needs a
+// delivered sample between it and the next, so at most n / 2 gaps a record,
+// each a note of about 60 bytes: 10 n samples (30 n bytes) hold every note
+// of the worst link in the record it belongs to. (400, about 20 notes, lost
+// the notes of a link with 30 % bad lines, and with them the gaps that
+// `dnfkit clean` must bridge to reproduce the stream.)
+std::size_t annotation_samples(std::size_t record_samples) { return std::max<std::size_t>(400, 10 * record_samples); }
 
 std::string field(const std::string& text, std::size_t width) {
   std::string f = text.substr(0, width);
@@ -142,9 +144,28 @@ std::vector<RecorderChannel> recorder_channels(std::span<const ChannelInfo> sour
 
 RecorderChannel cleaned_recorder_channel(const std::string& label) { return {label, "uV", -100000, 100000}; }
 
+RecordLayout record_layout(double fs) {
+  if (!std::isfinite(fs) || !(fs > 0.0)) {
+    throw std::invalid_argument("the sampling rate " + detail::format_number(fs) + " Hz must be positive");
+  }
+  for (std::uint32_t seconds = 1; seconds <= kMaxRecordSeconds; ++seconds) {
+    const double samples = fs * seconds;
+    // A declared rate is a decimal such as 250.5 or 0.25: whole to 1e-9 of itself.
+    if (samples >= 1.0 && std::abs(samples - std::round(samples)) <= 1e-9 * samples) {
+      return {seconds, static_cast<std::size_t>(std::llround(samples))};
+    }
+  }
+  throw std::invalid_argument("at " + detail::format_number(fs) + " Hz no record of 1 to " +
+                              std::to_string(kMaxRecordSeconds) + " s holds a whole number of samples");
+}
+
 void RecorderConfig::validate() const {
   if (file.empty()) throw std::invalid_argument("recorder: no file");
-  if (fs < 1) throw std::invalid_argument("recorder: the sampling rate must be a positive integer");
+  try {
+    (void)record_layout(fs);
+  } catch (const std::invalid_argument& e) {
+    throw std::invalid_argument(std::string("recorder: ") + e.what());
+  }
   if (channels.empty()) throw std::invalid_argument("recorder: no channels");
   for (const auto& c : channels) {
     if (!(c.physical_max > c.physical_min)) {
@@ -204,7 +225,8 @@ void finalise_partial_recording(const std::filesystem::path& part, const std::fi
   rename_without_replacing(part, file);
 }
 
-LiveRecorder::LiveRecorder(RecorderConfig config) : config_(validated(std::move(config))), quantiser_(config_.channels) {
+LiveRecorder::LiveRecorder(RecorderConfig config)
+    : config_(validated(std::move(config))), layout_(record_layout(config_.fs)), quantiser_(config_.channels) {
   const std::size_t ns = config_.channels.size() + 1;
   std::error_code error;
   if (std::filesystem::symlink_status(config_.file, error).type() != std::filesystem::file_type::not_found) {
@@ -228,7 +250,7 @@ LiveRecorder::LiveRecorder(RecorderConfig config) : config_(validated(std::move(
   h += number(static_cast<double>(256 * (ns + 1)), 8);
   h += field("BDF+C", 44);
   h += field("0", 8);  // records: rewritten after each record
-  h += field("1", 8);  // 1 s per record
+  h += number(static_cast<double>(layout_.seconds), 8);  // the record's duration in s
   h += number(static_cast<double>(ns), 4);
   const auto each = [&](auto&& text_of, std::size_t width) {
     for (std::size_t s = 0; s < ns; ++s) h += field(text_of(s), width);
@@ -242,8 +264,8 @@ LiveRecorder::LiveRecorder(RecorderConfig config) : config_(validated(std::move(
   each([&](std::size_t s) { return number(is_annotation(s) ? kAnnotationDigitalMin : kDigitalMin, 8); }, 8);
   each([](std::size_t) { return number(kDigitalMax, 8); }, 8);
   each([](std::size_t) { return std::string(); }, 80);
-  const auto tal_samples = static_cast<double>(annotation_samples(config_.fs));
-  each([&](std::size_t s) { return number(is_annotation(s) ? tal_samples : static_cast<double>(config_.fs), 8); }, 8);
+  const auto tal_samples = static_cast<double>(annotation_samples(layout_.samples));
+  each([&](std::size_t s) { return number(is_annotation(s) ? tal_samples : static_cast<double>(layout_.samples), 8); }, 8);
   each([](std::size_t) { return std::string(); }, 32);
 
   // O_EXCL: a FILE.part left by a crash holds data of its own.
@@ -262,8 +284,8 @@ LiveRecorder::LiveRecorder(RecorderConfig config) : config_(validated(std::move(
     ::unlink(partial_file().c_str());
     throw RecorderFailure(partial_file().string() + ": " + e.what());
   }
-  annotation_bytes_ = 3 * annotation_samples(config_.fs);
-  record_.assign(3 * static_cast<std::size_t>(config_.fs) * config_.channels.size() + annotation_bytes_, 0);
+  annotation_bytes_ = 3 * annotation_samples(layout_.samples);
+  record_.assign(3 * layout_.samples * config_.channels.size() + annotation_bytes_, 0);
 }
 
 LiveRecorder::~LiveRecorder() {
@@ -277,16 +299,16 @@ LiveRecorder::~LiveRecorder() {
 void LiveRecorder::write(std::span<const double> values) {
   if (fd_ < 0) throw std::logic_error("recorder: closed");
   if (values.size() != config_.channels.size()) throw std::invalid_argument("recorder: wrong number of values");
-  const auto fs = static_cast<std::size_t>(config_.fs);
+  const std::size_t n = layout_.samples;
   for (std::size_t c = 0; c < values.size(); ++c) {
     const auto u = static_cast<std::uint32_t>(quantiser_.digital(c, values[c]));
-    std::uint8_t* p = record_.data() + 3 * (c * fs + filled_);
+    std::uint8_t* p = record_.data() + 3 * (c * n + filled_);
     p[0] = static_cast<std::uint8_t>(u);
     p[1] = static_cast<std::uint8_t>(u >> 8);
     p[2] = static_cast<std::uint8_t>(u >> 16);
   }
   ++samples_;
-  if (++filled_ == fs) write_record();
+  if (++filled_ == n) write_record();
 }
 
 std::filesystem::path LiveRecorder::partial_file() const {
@@ -322,12 +344,12 @@ std::string guard_annotation(const std::string& channel, const std::string& stat
 void LiveRecorder::annotate(std::uint64_t sample, const std::string& text) { annotations_.emplace_back(sample, text); }
 
 void LiveRecorder::write_record() {
-  const auto fs = static_cast<std::size_t>(config_.fs);
-  const std::size_t data_bytes = 3 * fs * config_.channels.size();
+  const std::size_t n = layout_.samples;
+  const std::size_t data_bytes = 3 * n * config_.channels.size();
   std::uint8_t* tal = record_.data() + data_bytes;
   std::memset(tal, 0, annotation_bytes_);
   char text[64];
-  std::snprintf(text, sizeof text, "+%llu\x14\x14", static_cast<unsigned long long>(records_));
+  std::snprintf(text, sizeof text, "+%llu\x14\x14", static_cast<unsigned long long>(records_ * layout_.seconds));
   std::size_t used = std::strlen(text) + 1;  // the time-keeping TAL and its 0
   std::memcpy(tal, text, used - 1);
   // Annotations that fit go into this record; the rest wait for the next.
@@ -337,10 +359,9 @@ void LiveRecorder::write_record() {
     std::snprintf(onset, sizeof onset, "+%.6f\x14", static_cast<double>(sample) / config_.fs);
     if (sample == kPaddingMark) {
       // The padding of the last record: onset and duration (0x15) in seconds.
-      const auto fs_samples = static_cast<std::size_t>(config_.fs);
       std::snprintf(onset, sizeof onset, "+%.6f\x15%.6f\x14",
-                    static_cast<double>(records_ * fs_samples + padding_from_) / config_.fs,
-                    static_cast<double>(fs_samples - padding_from_) / config_.fs);
+                    static_cast<double>(records_ * n + padding_from_) / config_.fs,
+                    static_cast<double>(n - padding_from_) / config_.fs);
     }
     std::string entry = onset + what.substr(0, 80) + "\x14";
     if (used + entry.size() + 1 <= annotation_bytes_) {
@@ -395,7 +416,7 @@ void LiveRecorder::close() {
     // and the padding annotated so that readers know it holds no data.
     padding_from_ = filled_;
     annotations_.emplace_back(kPaddingMark, "no data (padding of the last record)");
-    filled_ = static_cast<std::size_t>(config_.fs);
+    filled_ = layout_.samples;
     write_record();
   } else if (records_ > 0 && !annotations_.empty()) {
     // Notes after the last record: a record of padding carries them.

@@ -16,9 +16,12 @@
 #include "dnfkit/io/live_recorder.hpp"
 #include "dnfkit/io/xdf.hpp"
 #include "dnfkit/io/table.hpp"
+#include "text_number.hpp"
 
 namespace dnfkit::io {
 namespace {
+
+using detail::format_number;
 
 std::string lower_extension(const std::filesystem::path& file) {
   std::string ext = file.extension().string();
@@ -99,11 +102,14 @@ Recording read_edf(const std::filesystem::path& file) {
 }
 
 void write_edf(const std::filesystem::path& file, const Recording& r, bool bdf) {
-  const double fs_rounded = std::round(r.fs);
-  if (r.fs <= 0 || std::abs(r.fs - fs_rounded) > 1e-9) {
-    throw std::runtime_error(file.string() + ": EDF needs an integer sampling rate, got " + std::to_string(r.fs));
+  // 250.5 Hz: records of 2 s, 501 samples each.
+  RecordLayout layout;
+  try {
+    layout = record_layout(r.fs);
+  } catch (const std::invalid_argument& e) {
+    throw std::runtime_error(file.string() + ": EDF: " + e.what());
   }
-  const int fs = static_cast<int>(fs_rounded);
+  const int fs = static_cast<int>(layout.samples);
   AtomicFile out(file);
   std::lock_guard lock(edflib_mutex());
   const int nsig = static_cast<int>(r.channels.size());
@@ -114,7 +120,8 @@ void write_edf(const std::filesystem::path& file, const Recording& r, bool bdf) 
   // Volts are stored in uV; any other unit as it is.
   std::vector<double> scales;
   for (int s = 0; s < nsig; ++s) scales.push_back(r.unit(static_cast<std::size_t>(s)) == volts ? 1e6 : 1.0);
-  bool ok = true;
+  // EDFlib's duration is in units of 10 us.
+  bool ok = layout.seconds == 1 || edf_set_datarecord_duration(handle, static_cast<int>(layout.seconds) * 100000) == 0;
   for (int s = 0; s < nsig; ++s) {
     const auto& x = r.channels[static_cast<std::size_t>(s)];
     const double scale = scales[static_cast<std::size_t>(s)];
@@ -140,7 +147,7 @@ void write_edf(const std::filesystem::path& file, const Recording& r, bool bdf) 
     ok = ok && edf_set_startdatetime(handle, t.year, t.month, t.day, t.hour, t.minute, t.second) == 0 &&
          edf_set_subsecond_starttime(handle, static_cast<int>(t.subsecond)) == 0;
   }
-  // Whole 1 s records: the last one is padded with its final value.
+  // Whole records: the last one is padded with its final value.
   std::vector<double> record(static_cast<std::size_t>(fs));
   const std::size_t n = r.samples();
   for (std::size_t start = 0; ok && start < n; start += record.size()) {
@@ -208,14 +215,6 @@ void write_audio(const std::filesystem::path& file, const Recording& r) {
   const sf_count_t wrote = sf_writef_double(sf, frames.data(), static_cast<sf_count_t>(n));
   if (sf_close(sf) != 0 || wrote != static_cast<sf_count_t>(n)) throw std::runtime_error(file.string() + ": write failed");
   out.commit();
-}
-
-// As dsp::format_number (io uses no dsp): short, but enough digits to find
-// the value in the file.
-std::string format_number(double value) {
-  char text[32];
-  std::snprintf(text, sizeof text, "%.10g", value);
-  return text;
 }
 
 constexpr double kTimeStepTolerance = 0.01;  // of the first step (Recording::time_column_fs)

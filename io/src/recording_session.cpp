@@ -142,7 +142,7 @@ void RecordingSession::stop(const std::string& why) {
   // file's complete records to this row.
   const auto kept = recorder_->records();
   seconds_closed_ += kept;
-  stopped_at_ = file_first_ + kept * static_cast<std::uint64_t>(config_.fs);
+  stopped_at_ = file_first_ + kept * record_layout(config_.fs).samples;
   samples_lost_ += next_sample_ + 1 - stopped_at_;
   recorder_.reset();
   ++failures_;

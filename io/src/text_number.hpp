@@ -1,10 +1,12 @@
 #pragma once
-// What the text parts of the file readers (BrainVision's headers, XDF's
-// stream headers) share: blanks trimmed, and a number that is the whole
-// text. Private to io/src.
+// What the text parts of io share: blanks trimmed, a number that is the
+// whole text (BrainVision's headers, XDF's stream headers), and a number in
+// a message. Private to io/src.
 
 #include <charconv>
+#include <cstdio>
 #include <optional>
+#include <string>
 #include <string_view>
 
 namespace dnfkit::io::detail {
@@ -24,6 +26,14 @@ std::optional<T> parse_number(std::string_view text) {
   const auto [end, ec] = std::from_chars(text.data(), text.data() + text.size(), value);
   if (ec != std::errc() || end != text.data() + text.size()) return std::nullopt;
   return value;
+}
+
+/// As dsp::format_number (io uses no dsp): short, but enough digits to find
+/// the value in the file.
+inline std::string format_number(double value) {
+  char text[32];
+  std::snprintf(text, sizeof text, "%.10g", value);
+  return text;
 }
 
 }  // namespace dnfkit::io::detail

@@ -11,12 +11,15 @@
 #include <unistd.h>
 
 #include <cmath>
+#include <condition_variable>
 #include <filesystem>
 #include <memory>
+#include <mutex>
 #include <numbers>
 #include <optional>
 #include <stdexcept>
 #include <string>
+#include <thread>
 #include <variant>
 #include <vector>
 
@@ -208,6 +211,51 @@ TEST(Pipeline, ABridgedGapsMemoryIsBounded) {
                  "test.toml:3: source.bridge_seconds: bridging 20 s of 3 values at 100000 Hz takes 1053 MiB, more than "
                  "the 32 MiB a gap may take (at most 0.607 s here)");
   }
+}
+
+// A sink whose start fails after one that runs a thread of its own (the web
+// view's server): the error reaches the caller and the pipeline ends, the
+// started sink stopped. (dnfkitd once hung there, silent, in ~Pipeline's join.)
+TEST(Pipeline, ASinkThatFailsToStartStopsTheStartedOnes) {
+  class ThreadedSink final : public FrameSink {
+   public:
+    [[nodiscard]] std::string_view name() const override { return "threaded"; }
+    void start(const StreamDescription&) override {
+      worker_ = std::thread([this] {
+        std::unique_lock lock(mutex_);
+        stopped_.wait(lock, [this] { return stop_; });
+      });
+    }
+    void frame(const SinkFrame&) override {}
+    void gap(const SinkGap&) override {}
+    void stop() override {
+      std::lock_guard lock(mutex_);
+      stop_ = true;
+      stopped_.notify_all();
+    }
+    void join() override {
+      if (worker_.joinable()) worker_.join();
+    }
+
+   private:
+    std::mutex mutex_;
+    std::condition_variable stopped_;
+    bool stop_ = false;
+    std::thread worker_;
+  };
+  class FailingSink final : public FrameSink {
+   public:
+    [[nodiscard]] std::string_view name() const override { return "failing"; }
+    void start(const StreamDescription&) override { throw std::runtime_error("cannot start"); }
+    void frame(const SinkFrame&) override {}
+    void gap(const SinkGap&) override {}
+  };
+  ScriptedSource source;
+  auto pipeline = std::make_unique<Pipeline>(config(), source, keep_log);
+  pipeline->add_sink(std::make_unique<ThreadedSink>());
+  pipeline->add_sink(std::make_unique<FailingSink>());
+  EXPECT_THROW(pipeline->start(), std::runtime_error);
+  pipeline.reset();  // joins the threaded sink: returns only if it was stopped
 }
 
 TEST(Pipeline, EverySinkGetsTheFramesInOrder) {

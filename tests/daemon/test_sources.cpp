@@ -271,4 +271,23 @@ TEST(SinkTable, RecordIsSharedByTheChainsFileAndTheRecording) {
   EXPECT_NE(message_of(neither).find("record.file: missing"), std::string::npos) << message_of(neither);
   const auto wrong = test::write_scratch_file("record-wrong.toml", head + "[record]\nfile = \"r.edf\"\n");
   EXPECT_NE(message_of(wrong).find(":9: record.file: must end in .bdf"), std::string::npos) << message_of(wrong);
+  // The stream's rate is checked before anything starts (dnfkitd --check
+  // and the start alike): 250.5 Hz fits 2 s records, 250.123457 Hz none.
+  const auto settings = [&]() -> const SinkSettings& {
+    for (const auto& s : both.sinks) {
+      if (s.type->table == "record") return *s.settings;
+    }
+    throw std::logic_error("no record row");
+  };
+  StreamDescription stream;
+  stream.fs = 250.5;
+  EXPECT_NO_THROW(settings().check(both, stream));
+  stream.fs = 250.123457;
+  try {
+    settings().check(both, stream);
+    ADD_FAILURE() << "250.123457 Hz accepted";
+  } catch (const std::runtime_error& e) {
+    EXPECT_TRUE(std::string(e.what()).starts_with(test::scratch_file("record-both.toml").string() + ":9: record.file: ")) << e.what();
+    EXPECT_NE(std::string(e.what()).find("at 250.123457 Hz no record of 1 to 60 s"), std::string::npos) << e.what();
+  }
 }

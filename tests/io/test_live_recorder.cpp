@@ -138,6 +138,60 @@ TEST(LiveRecorder, NothingRecordedLeavesNoFile) {
   EXPECT_FALSE(std::filesystem::exists(partial));
 }
 
+// A record holds whole samples: a whole rate takes 1 s records, 250.5 Hz
+// 2 s records of 501 samples, 0.25 Hz 4 s of 1; no record of up to 60 s
+// fits 250.123457 Hz.
+TEST(RecordLayout, TheShortestRecordOfWholeSamples) {
+  EXPECT_EQ(record_layout(250.0).seconds, 1u);
+  EXPECT_EQ(record_layout(250.0).samples, 250u);
+  EXPECT_EQ(record_layout(250.5).seconds, 2u);
+  EXPECT_EQ(record_layout(250.5).samples, 501u);
+  EXPECT_EQ(record_layout(0.25).seconds, 4u);
+  EXPECT_EQ(record_layout(0.25).samples, 1u);
+  EXPECT_EQ(record_layout(2048.0).samples, 2048u);
+  EXPECT_THROW((void)record_layout(250.123457), std::invalid_argument);
+  EXPECT_THROW((void)record_layout(0.0), std::invalid_argument);
+  EXPECT_THROW((void)record_layout(std::nan("")), std::invalid_argument);
+  EXPECT_THROW(RecorderConfig({.file = "x.bdf", .fs = 250.123457, .channels = {cleaned_recorder_channel("c")}}).validate(),
+               std::invalid_argument);
+}
+
+// At 250.5 Hz the live recording and a written EDF read back (EDFlib) at
+// 250.5 Hz, every sample in place and the annotations at their times: they
+// were rounded to 251 Hz, so that an hour's last sample stood 7 s early.
+TEST(LiveRecorder, ARateOfHalfSamplesTakesTwoSecondRecords) {
+  const auto file = dnfkit::test::scratch_file("half_rate.bdf");
+  std::filesystem::remove(file);
+  const double fs = 250.5;
+  {
+    LiveRecorder recorder({.file = file, .fs = fs, .channels = {cleaned_recorder_channel("c")}});
+    for (int i = 0; i < 1002; ++i) {  // two records
+      recorder.write(std::vector<double>{1e-6 * (i % 100)});
+      if (i == 700) recorder.annotate(700, "mark");
+    }
+  }
+  const auto back = read_recording(file);
+  EXPECT_DOUBLE_EQ(back.fs, fs);
+  ASSERT_EQ(back.samples(), 1002u);
+  // Within half the cleaned channel's 24-bit step (0.2 V over 2^24 - 2 steps: 1.2e-8 V).
+  const double half_step = 0.5 * 0.2 / 16777214.0;
+  for (std::size_t i = 0; i < back.samples(); ++i) {
+    ASSERT_NEAR(back.channels[0][i], 1e-6 * static_cast<double>(i % 100), half_step) << i;
+  }
+  bool marked = false;
+  for (const auto& e : back.events) marked |= e.text == "mark" && e.sample == 700;
+  EXPECT_TRUE(marked);
+  std::filesystem::remove(file);
+  const auto edf = dnfkit::test::scratch_file("half_rate.edf");
+  std::filesystem::remove(edf);
+  write_recording(edf, back);
+  const auto again = read_recording(edf);
+  EXPECT_DOUBLE_EQ(again.fs, fs);
+  ASSERT_GE(again.samples(), 1002u);  // whole records: the last one padded
+  EXPECT_NEAR(again.channels[0][777], back.channels[0][777], 1e-9);
+  std::filesystem::remove(edf);
+}
+
 TEST(LiveRecorder, GapNotesRoundTrip) {
   const auto bridged = parse_gap_annotation(gap_annotation(7, "samples lost on the link", true));
   ASSERT_TRUE(bridged.has_value());

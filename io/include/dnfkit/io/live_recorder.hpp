@@ -128,9 +128,22 @@ std::optional<PartialRecording> inspect_partial_recording(const std::filesystem:
 /// (RecordingExists then; RecorderFailure for other errors).
 void finalise_partial_recording(const std::filesystem::path& part, const std::filesystem::path& file);
 
+/// A BDF record holds a whole number of samples: `seconds` long (1 for a
+/// whole rate; 250.5 Hz takes 2 s records of 501 samples).
+struct RecordLayout {
+  std::uint32_t seconds = 1;
+  std::size_t samples = 250;
+};
+/// The shortest record of 1 to kMaxRecordSeconds s holding a whole number
+/// of samples at `fs` (BDF and EDF alike; EDFlib's longest is 60 s); throws
+/// std::invalid_argument, naming the rate, when none does or the rate is
+/// not positive.
+RecordLayout record_layout(double fs);
+inline constexpr std::uint32_t kMaxRecordSeconds = 60;
+
 struct RecorderConfig {
   std::filesystem::path file;
-  int fs = 250;
+  double fs = 250;  ///< Hz
   std::vector<RecorderChannel> channels;
   std::string recording = "dnfkitd";
   void validate() const;
@@ -171,6 +184,7 @@ class LiveRecorder {
   [[nodiscard]] std::int64_t header_bytes() const noexcept;
 
   RecorderConfig config_;
+  RecordLayout layout_;
   SampleQuantiser quantiser_;
   int fd_ = -1;
   bool renamed_ = false;

@@ -44,7 +44,7 @@ std::filesystem::path numbered_recording_name(const std::filesystem::path& name,
 
 struct RecordingSessionConfig {
   std::filesystem::path file;  ///< name or strftime pattern (see above)
-  int fs = 250;
+  double fs = 250;  ///< Hz
   std::vector<RecorderChannel> channels;
   std::string recording = "dnfkitd";  ///< the header's recording field
   double first_retry_seconds = 1.0;   ///< after a failure; doubled after each failed retry
