@@ -65,8 +65,8 @@ std::vector<dnf::BankChannel> bank_channels(const DaemonConfig& config, const io
     try {
       resolved = saved.empty() ? spec.settings.resolve(source.fs(), spec.references.size()) : saved[i].chain.config();
     } catch (const std::exception& e) {
-      throw std::runtime_error(config.where(key) + ": at the source's " + std::to_string(std::lround(source.fs())) +
-                               " Hz: " + e.what());
+      throw std::runtime_error(config.where(key) + ": at the source's " + dsp::format_number(source.fs()) + " Hz: " +
+                               e.what());
     }
     dnf::ChannelRoute route{.signal = find_channel(source.channels(), spec.signal, config, key + ".signal"), .references = {}};
     for (const auto& r : spec.references) route.references.push_back(find_channel(source.channels(), r, config, key + ".reference"));

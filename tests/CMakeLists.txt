@@ -111,6 +111,16 @@ if(DNFKIT_LSL_PYTHON)
            COMMAND ${DNFKIT_LSL_PYTHON} ${CMAKE_CURRENT_SOURCE_DIR}/lsl/interop.py run loopback_only ${_dnfkit_lsl_args}
                    --peer $<TARGET_FILE:dnfkit_lsl_peer>)
   set_tests_properties(lsl_loopback_only PROPERTIES SKIP_RETURN_CODE 77 TIMEOUT 120)
+  if(DNFKIT_BUILD_TOOLS)
+    # Issue 37: --check and the start agree on every declared shape (dnfkit's programs alone).
+    add_test(NAME lsl_declared_shapes
+             COMMAND ${DNFKIT_LSL_PYTHON} ${CMAKE_CURRENT_SOURCE_DIR}/lsl/interop.py run declared_shapes ${_dnfkit_lsl_args}
+                     --peer $<TARGET_FILE:dnfkit_lsl_peer> --daemon $<TARGET_FILE:dnfkitd>)
+    set_tests_properties(lsl_declared_shapes PROPERTIES SKIP_RETURN_CODE 77 TIMEOUT 180)
+    if(NOT _dnfkit_lsl_netns)
+      set_tests_properties(lsl_declared_shapes PROPERTIES RESOURCE_LOCK lsl_host_loopback)
+    endif()
+  endif()
 else()
   message(STATUS "python3 not found: the liblsl interoperability tests are not registered")
 endif()

@@ -978,7 +978,79 @@ def loopback_only(peer, partner, env, processes, tool=None):
         p.kill()
 
 
-NO_LIBLSL = {"loopback_only"}  # dnfkit's own sockets only: runs without ../shared
+def declared_shapes(peer, partner, env, processes, tool=None, daemon=None):
+    """dnfkitd with every sink on (recording, TCP stream, LSL outlets, web view) against
+    dnfkit's outlets declaring one shape each: `--check` and the start agree on every one,
+    accepting the same and refusing the same with the same words. Accepted shapes run and
+    stop on SIGTERM with exit 0; a rate that is not a whole number of hertz is recorded at
+    that rate (the BDF's records hold whole samples: 250.5 Hz takes 2 s records)."""
+    if not daemon:
+        raise Skip("declared_shapes needs --daemon (dnfkitd)")
+    work = os.path.dirname(env["LSLAPICFG"])
+    shapes = [  # rate, channels, the words of a refusal (None: accepted)
+        (250, 8, None),
+        (250.5, 8, None),
+        (2048, 64, None),
+        (0.5, 8, "at the source's 0.5 Hz"),
+        (0, 8, "irregular rate"),
+        (100001, 8, "dnfkitd takes rates above 0 and up to 100000 Hz"),
+        (250, 1025, "dnfkitd takes up to 1024"),
+        (250.123457, 8, "record.file: the source's rate: at 250.123457 Hz no record of 1 to 60 s"),
+    ]
+    for k, (rate, channels, refusal) in enumerate(shapes):
+        name = f"shape{k}"
+        out = Process(f"outlet-{name}", [peer, "outlet", "--name", name, "--channels", str(channels), "--rate", str(rate),
+                                         "--samples", "0", "--wait-inlets", "0"], env)
+        processes.append(out)
+        out.wait_line("ready", 10)
+        port, meta, web = free_ports(3)
+        record = os.path.join(work, f"{name}.bdf")
+        config = os.path.join(work, f"{name}.toml")
+        with open(config, "w") as f:
+            f.write(f'[source]\ntype = "lsl"\nquery = "name=\'{name}\'"\ntimeout = 5\nconfig = "{env["LSLAPICFG"]}"\n'
+                    '[[channel]]\nlabel = "Cz"\nsignal = "ch3"\nreference = "ch4"\n'
+                    f'[stream]\nport = {port}\nmetadata_port = {meta}\n[record]\nfile = "{record}"\n'
+                    f'[lsl]\nenabled = true\nname = "{name}-clean"\nconfig = "{env["LSLAPICFG"]}"\n'
+                    f'[web]\nenabled = true\nport = {web}\n')
+        check = subprocess.run([daemon, "--config", config, "--check"], env=env, capture_output=True, text=True, timeout=30)
+        d = Process(f"dnfkitd-{name}", [daemon, "--config", config], env)
+        processes.append(d)
+        if refusal is None:
+            assert check.returncode == 0 and "configuration OK" in check.stdout, (rate, channels, check.stdout, check.stderr)
+            d.wait_line("dnfkitd ", 15)  # the start-up line: every sink started
+            time.sleep(2.5)  # two 2 s records at 250.5 Hz
+            d.kill(signal.SIGTERM)
+            code = d.proc.wait(15)
+            assert code == 0, (rate, channels, code)
+            fs = bdf_rate(record)
+            assert fs == rate, (rate, fs)
+            log(f"{rate} Hz x {channels}: --check OK, started, stopped, recorded at {fs} Hz")
+        else:
+            code = d.proc.wait(30)
+            with d.cond:
+                while not d.eof:
+                    d.cond.wait(0.2)
+                said = [l for l in d.lines if l.startswith("dnfkitd: error: ")]
+            checked = [l for l in check.stderr.splitlines() if l.startswith("dnfkitd: error: ")]
+            assert check.returncode == code != 0, (rate, channels, check.returncode, code)
+            assert said == checked and refusal in said[0], (rate, channels, checked, said)
+            assert not os.path.exists(record) and not os.path.exists(record + ".part"), record
+            log(f"{rate} Hz x {channels}: refused by --check and the start alike (exit {code}): {said[0]}")
+        out.kill()
+
+
+def bdf_rate(path):
+    """A BDF's sampling rate from its header: the first signal's samples per record over
+    the record's duration."""
+    with open(path, "rb") as f:
+        head = f.read(256)
+        signals = int(head[252:256])
+        f.seek(256 + 216 * signals)
+        samples = int(f.read(8))
+    return samples / float(head[244:252])
+
+
+NO_LIBLSL = {"loopback_only", "declared_shapes"}  # dnfkit's own programs only: runs without ../shared
 
 SCENARIOS = {
     "outlet_to_liblsl": outlet_to_liblsl,
@@ -997,6 +1069,7 @@ SCENARIOS = {
     "daemon_gaps": daemon_gaps,
     "daemon_restart": daemon_restart,
     "daemon_inlet_recovers": daemon_inlet_recovers,
+    "declared_shapes": declared_shapes,
 }
 
 
@@ -1010,7 +1083,7 @@ def run_scenario(name, peer, partner, tool, daemon, emulator):
         try:
             if name == "daemon_gaps":
                 SCENARIOS[name](peer, partner, env, processes, tool, daemon, emulator)
-            elif name in ("daemon_outlet", "daemon_inlet", "daemon_restart", "daemon_inlet_recovers"):
+            elif name in ("daemon_outlet", "daemon_inlet", "daemon_restart", "daemon_inlet_recovers", "declared_shapes"):
                 SCENARIOS[name](peer, partner, env, processes, tool, daemon)
             elif name in ("list_streams", "lan_multicast", "loopback_only", "markers_one_process"):
                 SCENARIOS[name](peer, partner, env, processes, tool)
