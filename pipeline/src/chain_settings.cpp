@@ -235,16 +235,17 @@ ChainConfig ChainSettings::resolve(double fs, std::size_t references) const {
   try {
     c.canceller.validate();
   } catch (const std::invalid_argument& e) {
-    // The ranges live with the settings' structs: name the first given
-    // setting that is out of range on its own (file and line, or flag).
+    // The ranges live with the settings' structs: name where the given
+    // setting was that makes the same error on its own (file and line, or
+    // flag); an error of several together is said as it is.
     for (const auto& entry : entries_) {
       ChainConfig probe{dnf::CancellerConfig::defaults_for(fs)};
       probe.canceller.dnf.references = references;
       entry.setting->set_in(probe, entry.value);
       try {
         probe.canceller.validate();
-      } catch (const std::invalid_argument&) {
-        throw std::invalid_argument(entry.origin + ": " + e.what());
+      } catch (const std::invalid_argument& alone) {
+        if (std::string_view(alone.what()) == e.what()) throw std::invalid_argument(entry.origin + ": " + e.what());
       }
     }
     throw;

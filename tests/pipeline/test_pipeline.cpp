@@ -76,6 +76,11 @@ TEST(ChainSettings, WrongTypesAreErrorsNamingFileLineAndKey) {
             "chain.toml:2: guard: gate_low -1 Hz must be 0 or positive");
   EXPECT_EQ(error_of([] { (void)read_text("[dnf]\ntaps = 20\n[guard]\nmatched_removal = 1.5\n").resolve(250.0); }),
             "chain.toml:4: guard: matched_removal 1.5 must be between 0 and 1");
+  // The line of the setting that makes the error, not of one that is out of range only beside the defaults.
+  EXPECT_EQ(error_of([] {
+              (void)read_text("[prefilter]\nreference_highpass = 60\n[guard]\ngate_low = 50\nmatched_removal = 2\n").resolve(250.0);
+            }),
+            "chain.toml:5: guard: matched_removal 2 must be between 0 and 1");
   EXPECT_EQ(error_of([] { (void)read_text("[dnf]\ntaps = -2\n"); }),
             "chain.toml:2: dnf.taps: expected a whole number >= 1, got the integer -2");
   ChainSettings flags;
