@@ -225,7 +225,24 @@ def liblsl_to_inlet(peer, partner, env, processes):
                                      "--channels", "6", "--t0", "7000", "--chunk", "10"], env)
     processes.append(inlet)
     log("dnfkit inlet:", inlet.finish(60))
-    out.finish(30)
+    partner_outlet_finish(out, 30)
+
+
+def partner_outlet_finish(out, timeout):
+    """A liblsl partner outlet's end: its 'ok' line; or, once it said it pushed every sample
+    (and dnfkit's side checked them all), a crash by a signal is liblsl 1.16's own, logged and
+    not failed: it segfaults now and then while an inlet disconnects or the outlet is torn down
+    (sccn/liblsl#220 and #259; seen once in this project's clean-clone runs)."""
+    try:
+        return out.finish(timeout)
+    except AssertionError:
+        code = out.proc.poll()
+        with out.cond:
+            pushed = any(l.startswith("info pushed") for l in out.lines)
+        if code is None or code >= 0 or not pushed:
+            raise
+        log(f"{out.name}: liblsl crashed (signal {-code}) after pushing every sample; dnfkit's inlet had them all")
+        return None
 
 
 def inlet_recovers(peer, partner, env, processes):
